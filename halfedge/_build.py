@@ -1,0 +1,461 @@
+"""Vectorized construction of half-edge connectivity from a face list.
+
+Everything here works on whole arrays: no Python loop runs over faces or
+halfedges (loops run only over the maximum face size or vertex degree, or
+build an error message once something is already known to be wrong).
+
+Halfedge numbering (shared with :mod:`halfedge.mesh`):
+
+* the two halfedges of edge ``e`` are ``2e`` and ``2e + 1``, so
+  ``twin(h) = h ^ 1`` and ``edge(h) = h // 2``;
+* edges are numbered in order of first appearance while reading the faces
+  corner by corner, and halfedge ``2e`` is the direction of that first
+  appearance. OpenMesh's ``add_face`` creates edges in the same order, so for
+  a manifold input both libraries give the same halfedge and edge ids.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from itertools import chain
+
+import numpy as np
+
+from .errors import (
+    DegenerateFaceError,
+    IndexOutOfRangeError,
+    InconsistentOrientationError,
+    MeshError,
+    NonFiniteCoordinatesError,
+    NonManifoldEdgeError,
+    NonManifoldVertexError,
+)
+
+INDEX = np.int64
+
+
+@dataclass(frozen=True)
+class FaceList:
+    """Faces as a flat corner array: face ``f`` is ``corners[start[f]:start[f] + size[f]]``."""
+
+    corners: np.ndarray  # (C,) vertex id of every corner, face after face
+    start: np.ndarray    # (F,) offset of each face's first corner
+    size: np.ndarray     # (F,) number of corners of each face
+    uniform: int         # k when every face has k corners, else 0
+
+
+@dataclass(frozen=True)
+class Connectivity:
+    """The arrays of a half-edge mesh (all int64, read-only after construction)."""
+
+    next: np.ndarray             # (H,)
+    prev: np.ndarray             # (H,), inverse of next
+    tail: np.ndarray             # (H,)
+    face: np.ndarray             # (H,), -1 for boundary halfedges
+    vertex_halfedge: np.ndarray  # (V,), -1 for isolated vertices
+    face_halfedge: np.ndarray    # (F,), from corner 0 to corner 1 of the face
+    corner_halfedge: np.ndarray  # (C,), halfedge leaving each corner, in FaceList order
+
+
+def as_vertices(vertices) -> np.ndarray:
+    """Check and copy vertex positions into a (V, 3) float64 array."""
+    try:
+        array = np.array(vertices, dtype=np.float64, copy=True)
+    except (TypeError, ValueError) as exc:
+        raise MeshError(f"vertices must be a (V, 3) array of numbers: {exc}") from None
+    if array.ndim != 2 or array.shape[1] != 3:
+        raise MeshError(f"vertices must have shape (V, 3), got {array.shape}")
+    finite = np.isfinite(array).all(axis=1)
+    if not finite.all():
+        bad = np.flatnonzero(~finite)
+        raise NonFiniteCoordinatesError(
+            f"vertex {bad[0]} has non-finite coordinates {array[bad[0]].tolist()}"
+            + (f" ({bad.size} vertices in all: {_few(bad)})" if bad.size > 1 else "")
+        )
+    return array
+
+
+def as_face_list(faces, n_vertices: int, padding=None) -> FaceList:
+    """Check faces (an (F, k) int array or a list of index sequences) and flatten them.
+
+    Raises
+    ------
+    MeshError
+        Wrong shape or dtype.
+    IndexOutOfRangeError
+        An index is negative or at least ``n_vertices``.
+    DegenerateFaceError
+        A face has fewer than 3 vertices or repeats a vertex.
+    """
+    if isinstance(faces, np.ndarray) and faces.dtype != object:
+        array = faces
+        if array.ndim != 2:
+            raise MeshError(f"faces must be an (F, k) array or a list of index sequences, got shape {array.shape}")
+        _check_integer_dtype(array.dtype)
+        array = array.astype(INDEX, copy=False)
+        if padding is not None:
+            return _from_padded(array, padding, n_vertices)
+        n_faces, k = array.shape
+        corners = array.reshape(-1).copy()
+        size = np.full(n_faces, k, dtype=INDEX)
+        start = np.arange(n_faces, dtype=INDEX) * k
+        uniform = k
+    else:
+        try:
+            faces = list(faces)
+            sizes = np.fromiter((len(f) for f in faces), dtype=INDEX, count=len(faces))
+        except TypeError as exc:
+            raise MeshError(f"faces must be an (F, k) array or a list of index sequences: {exc}") from None
+        total = int(sizes.sum())
+        try:
+            flat = np.asarray(list(chain.from_iterable(faces)))
+        except (TypeError, ValueError) as exc:
+            raise MeshError(f"faces must be an (F, k) array or a list of index sequences: {exc}") from None
+        if flat.size:
+            _check_integer_dtype(flat.dtype)
+        corners = flat.astype(INDEX, copy=False).reshape(-1)
+        if corners.size != total:
+            raise MeshError("faces must be a list of flat index sequences")
+        size = sizes
+        start = np.zeros(len(faces), dtype=INDEX)
+        np.cumsum(sizes[:-1], out=start[1:])
+        uniform = int(sizes[0]) if sizes.size and (sizes == sizes[0]).all() else 0
+        if padding is not None:
+            keep = corners != padding
+            if not keep.all():
+                # Padding is only allowed at the end of each face.
+                return _from_padded_lists(corners, start, size, padding, n_vertices)
+    result = FaceList(corners, start, size, uniform)
+    _check_faces(result, n_vertices)
+    return result
+
+
+def _check_integer_dtype(dtype) -> None:
+    if dtype == np.bool_ or not np.issubdtype(dtype, np.integer):
+        raise MeshError(f"faces must hold integer vertex indices, got dtype {dtype}")
+
+
+def _from_padded(array: np.ndarray, padding: int, n_vertices: int) -> FaceList:
+    keep = array != padding
+    size = keep.sum(axis=1).astype(INDEX)
+    # Padding must be trailing: row i keeps exactly its first size[i] entries.
+    if not (keep == (np.arange(array.shape[1]) < size[:, None])).all():
+        bad = int(np.flatnonzero((keep != (np.arange(array.shape[1]) < size[:, None])).any(axis=1))[0])
+        raise MeshError(f"face {bad}: padding value {padding} may only appear at the end of a row: {array[bad].tolist()}")
+    corners = array[keep]
+    start = np.zeros(array.shape[0], dtype=INDEX)
+    np.cumsum(size[:-1], out=start[1:])
+    uniform = int(size[0]) if size.size and (size == size[0]).all() else 0
+    result = FaceList(corners, start, size, uniform)
+    _check_faces(result, n_vertices)
+    return result
+
+
+def _from_padded_lists(corners, start, size, padding, n_vertices) -> FaceList:
+    width = int(size.max())
+    dense = np.full((size.size, width), padding, dtype=INDEX)
+    columns = np.arange(corners.size) - np.repeat(start, size)
+    dense[np.repeat(np.arange(size.size), size), columns] = corners
+    return _from_padded(dense, padding, n_vertices)
+
+
+def _check_faces(faces: FaceList, n_vertices: int) -> None:
+    corners, start, size = faces.corners, faces.start, faces.size
+    small = np.flatnonzero(size < 3)
+    if small.size:
+        f = int(small[0])
+        raise DegenerateFaceError(
+            f"face {f} has {int(size[f])} vertices {corners[start[f]:start[f] + size[f]].tolist()}; "
+            f"a face needs at least 3" + (f" ({small.size} such faces: {_few(small)})" if small.size > 1 else "")
+        )
+    if corners.size and (corners.min() < 0 or corners.max() >= n_vertices):
+        c = int(np.flatnonzero((corners < 0) | (corners >= n_vertices))[0])
+        f = int(_face_of_corner(faces)[c])
+        raise IndexOutOfRangeError(
+            f"face {f} uses vertex index {int(corners[c])}, out of range for {n_vertices} vertices "
+            f"(face {corners[start[f]:start[f] + size[f]].tolist()})"
+        )
+    # A repeated vertex inside a face: sort (face, vertex) keys and look for neighbours.
+    if 0 < faces.uniform <= 6:
+        rows = corners.reshape(-1, faces.uniform)
+        clash = np.zeros(rows.shape[0], dtype=bool)
+        for i in range(faces.uniform):
+            for j in range(i + 1, faces.uniform):
+                clash |= rows[:, i] == rows[:, j]
+        repeated = np.flatnonzero(clash)
+    elif faces.uniform:
+        rows = np.sort(corners.reshape(-1, faces.uniform), axis=1)
+        repeated = np.flatnonzero((rows[:, 1:] == rows[:, :-1]).any(axis=1))
+    else:
+        keys = np.sort(_face_of_corner(faces) * max(n_vertices, 1) + corners)
+        repeated = np.unique(keys[1:][keys[1:] == keys[:-1]] // max(n_vertices, 1))
+    if repeated.size:
+        f = int(repeated[0])
+        raise DegenerateFaceError(
+            f"face {f} repeats a vertex: {corners[start[f]:start[f] + size[f]].tolist()}"
+            + (f" ({repeated.size} such faces: {_few(repeated)})" if repeated.size > 1 else "")
+        )
+
+
+def _few(ids, limit: int = 10) -> str:
+    ids = np.asarray(ids).tolist()
+    text = ", ".join(str(i) for i in ids[:limit])
+    return text + (", ..." if len(ids) > limit else "")
+
+
+def _corner_tips(faces: FaceList) -> np.ndarray:
+    """The vertex after each corner in its face (wrapping around)."""
+    if faces.uniform:
+        k = faces.uniform
+        return np.roll(faces.corners.reshape(-1, k), -1, axis=1).reshape(-1)
+    return faces.corners[_next_corner(faces)]
+
+
+def _next_corner(faces: FaceList) -> np.ndarray:
+    """Index of the corner after each corner in its face (wrapping to the face's first corner)."""
+    n_corners = faces.corners.size
+    if faces.uniform:
+        k = faces.uniform
+        return np.roll(np.arange(n_corners, dtype=INDEX).reshape(-1, k), -1, axis=1).reshape(-1)
+    nxt = np.arange(1, n_corners + 1, dtype=INDEX)
+    nxt[faces.start + faces.size - 1] = faces.start
+    return nxt
+
+
+def _prev_corner(faces: FaceList, next_corner: np.ndarray) -> np.ndarray:
+    """Index of the corner before each corner in its face."""
+    if faces.uniform:
+        k = faces.uniform
+        return np.roll(np.arange(faces.corners.size, dtype=INDEX).reshape(-1, k), 1, axis=1).reshape(-1)
+    return inverse_permutation(next_corner)
+
+
+def _face_of_corner(faces: FaceList) -> np.ndarray:
+    if faces.uniform:
+        return np.arange(faces.corners.size, dtype=INDEX) // faces.uniform
+    return np.repeat(np.arange(faces.size.size, dtype=INDEX), faces.size)
+
+
+def _sort_undirected(corners: np.ndarray, tips: np.ndarray, n_vertices: int):
+    """Sort corners by undirected edge key, ties by corner index.
+
+    Returns (order, sorted_key). When key and corner index fit in 64 bits
+    together, one packed unsigned sort does it (several times faster than a
+    stable argsort); otherwise a stable argsort.
+    """
+    n_corners = corners.size
+    key = np.minimum(corners, tips)
+    key *= n_vertices
+    key += np.maximum(corners, tips)
+    corner_bits = max(int(n_corners).bit_length(), 1)
+    key_bits = max(int(n_vertices) * int(n_vertices), 1).bit_length()
+    if corner_bits + key_bits <= 64:
+        packed = key.astype(np.uint64)
+        packed <<= np.uint64(corner_bits)
+        packed |= np.arange(n_corners, dtype=np.uint64)
+        packed.sort()
+        order = (packed & np.uint64((1 << corner_bits) - 1)).astype(INDEX)
+        packed >>= np.uint64(corner_bits)
+        return order, packed.astype(INDEX)
+    order = np.argsort(key, kind="stable")
+    return order, key[order]
+
+
+def build_connectivity(faces: FaceList, n_vertices: int) -> Connectivity:
+    """Pair halfedges into edges, link boundary loops and check manifoldness.
+
+    Raises
+    ------
+    NonManifoldEdgeError, InconsistentOrientationError, NonManifoldVertexError
+        Naming the vertices and faces involved.
+    """
+    corners = faces.corners
+    n_corners = corners.size
+    n_faces = faces.size.size
+    tips = _corner_tips(faces)
+    order, sorted_key = _sort_undirected(corners, tips, n_vertices)
+
+    # Consecutive equal keys are the two corners of one interior edge.
+    same = sorted_key[1:] == sorted_key[:-1]
+    if n_corners > 2 and (same[1:] & same[:-1]).any():
+        _raise_non_manifold_edge(faces, order, sorted_key, same, tips)
+    pair_first, pair_second = order[:-1][same], order[1:][same]
+    if (corners[pair_first] == corners[pair_second]).any():
+        _raise_inconsistent(faces, pair_first, pair_second, tips)
+
+    # Edges are numbered in order of first appearance: rank the first corner of every edge.
+    is_first = np.ones(n_corners, dtype=bool)
+    is_first[pair_second] = False
+    rank = np.cumsum(is_first, dtype=INDEX)
+    rank -= 1
+    n_edges = int(rank[-1]) + 1 if n_corners else 0
+    corner_halfedge = 2 * rank
+    corner_halfedge[pair_second] = 2 * rank[pair_first] + 1
+
+    n_halfedges = 2 * n_edges
+    halfedge_corner = np.full(n_halfedges, -1, dtype=INDEX)
+    halfedge_corner[corner_halfedge] = np.arange(n_corners, dtype=INDEX)
+    boundary = np.flatnonzero(halfedge_corner < 0)
+    if boundary.size:
+        halfedge_corner[boundary] = halfedge_corner[boundary ^ 1]  # placeholder, fixed below
+    tail = corners[halfedge_corner]
+    face = _face_of_corner(faces)[halfedge_corner]
+    next_corner = _next_corner(faces)
+    nxt = corner_halfedge[next_corner][halfedge_corner]
+    prv = corner_halfedge[_prev_corner(faces, next_corner)][halfedge_corner]
+    if boundary.size:
+        face[boundary] = -1
+        tail[boundary] = tips[halfedge_corner[boundary]]  # tail(b) = tip(twin(b))
+        _link_boundary(nxt, tail, boundary, n_vertices, faces)
+        prv[nxt[boundary]] = boundary
+
+    # One outgoing halfedge per vertex; on the boundary, the interior one whose twin is a boundary
+    # halfedge, so that counter-clockwise circulation sweeps the fan from one boundary edge to the other.
+    vertex_halfedge = np.full(n_vertices, -1, dtype=INDEX)
+    vertex_halfedge[tail] = np.arange(n_halfedges, dtype=INDEX)
+    vertex_halfedge[tail[boundary ^ 1]] = boundary ^ 1
+
+    conn = Connectivity(
+        next=nxt, prev=prv, tail=tail, face=face, vertex_halfedge=vertex_halfedge,
+        face_halfedge=corner_halfedge[faces.start], corner_halfedge=corner_halfedge,
+    )
+    bowties = np.flatnonzero(~single_fan(conn, n_vertices))
+    if bowties.size:
+        v = int(bowties[0])
+        fans = _fans_of_vertex(conn, v)
+        raise NonManifoldVertexError(
+            f"vertex {v} is non-manifold: its faces form {len(fans)} separate fans: "
+            + "; ".join(_few(f) for f in fans)
+            + (f" ({bowties.size} such vertices in all)" if bowties.size > 1 else "")
+        )
+    for array in (nxt, prv, tail, face, vertex_halfedge, conn.face_halfedge, corner_halfedge):
+        array.flags.writeable = False
+    return conn
+
+
+def _link_boundary(nxt, tail, boundary, n_vertices, faces) -> None:
+    """Set ``next`` of every boundary halfedge: the boundary halfedge leaving its tip."""
+    outgoing = np.bincount(tail[boundary], minlength=n_vertices)
+    crowded = np.flatnonzero(outgoing > 1)
+    if crowded.size:
+        v = int(crowded[0])
+        around = np.unique(_face_of_corner(faces)[faces.corners == v])
+        raise NonManifoldVertexError(
+            f"vertex {v} is a bowtie: its faces form {int(outgoing[v])} separate fans "
+            f"(it lies on {int(outgoing[v])} boundary gaps); faces around it: {_few(around)}"
+            + (f" ({crowded.size} such vertices in all)" if crowded.size > 1 else "")
+        )
+    boundary_out = np.full(n_vertices, -1, dtype=INDEX)
+    boundary_out[tail[boundary]] = boundary
+    nxt[boundary] = boundary_out[tail[boundary ^ 1]]
+
+
+def _raise_non_manifold_edge(faces, order, sorted_key, same, tips):
+    triple = np.flatnonzero(same[1:] & same[:-1])
+    i = int(triple[0])
+    key = sorted_key[i]
+    members = order[sorted_key == key]
+    corners = faces.corners
+    a, b = sorted((int(corners[members[0]]), int(tips[members[0]])))
+    face_ids = sorted(int(f) for f in _face_of_corner(faces)[members])
+    n_bad = np.unique(sorted_key[1:][triple]).size
+    raise NonManifoldEdgeError(
+        f"edge ({a}, {b}) is shared by {len(face_ids)} faces: {', '.join(map(str, face_ids))}"
+        + (f" ({n_bad} non-manifold edges in all)" if n_bad > 1 else "")
+    )
+
+
+def _raise_inconsistent(faces, pair_first, pair_second, tips):
+    corners = faces.corners
+    bad = np.flatnonzero(corners[pair_first] == corners[pair_second])
+    c1, c2 = int(pair_first[bad[0]]), int(pair_second[bad[0]])
+    face_of_corner = _face_of_corner(faces)
+    raise InconsistentOrientationError(
+        f"faces {int(face_of_corner[c1])} and {int(face_of_corner[c2])} both use the directed edge "
+        f"({int(corners[c1])} -> {int(tips[c1])}): their orientations disagree"
+        + (f" ({bad.size} such edges in all)" if bad.size > 1 else "")
+    )
+
+
+def single_fan(conn: Connectivity, n_vertices: int) -> np.ndarray:
+    """(V,) bool: True where the outgoing halfedges of a vertex form one fan (isolated: True).
+
+    Walks ``h = twin(prev(h))`` from every vertex's halfedge at once, for as
+    many steps as the vertex has edges, marking the halfedges it meets: every
+    vertex has one fan exactly when every halfedge is met. Vertices are
+    taken in decreasing degree so that each step works on a prefix.
+    """
+    tail = conn.tail
+    degree = np.bincount(tail, minlength=n_vertices)
+    ok = np.ones(n_vertices, dtype=bool)
+    if tail.size == 0:
+        return ok
+    top = int(degree.max())
+    # Decreasing degree; a 16-bit key lets numpy use its linear-time radix sort.
+    key = (top - degree).astype(np.uint16 if top < 2**16 else np.int64)
+    by_degree = np.argsort(key, kind="stable")[: np.count_nonzero(degree)]
+    rotate = conn.prev ^ 1
+    seen = np.zeros(tail.size, dtype=bool)
+    h = conn.vertex_halfedge[by_degree]
+    at_least = np.bincount(degree, minlength=top + 1)[::-1].cumsum()[::-1]  # vertices with >= d edges
+    alive = at_least[1:]  # step s works on the vertices with more than s edges
+    for n in alive.tolist():
+        seen[h[:n]] = True
+        h[:n] = rotate[h[:n]]
+    if seen.all():
+        return ok
+    unseen_tails = np.unique(tail[~seen])
+    ok[unseen_tails] = False
+    return ok
+
+
+def inverse_permutation(perm: np.ndarray) -> np.ndarray:
+    """Return ``inv`` with ``inv[perm[i]] = i``."""
+    inv = np.empty_like(perm)
+    inv[perm] = np.arange(perm.size, dtype=perm.dtype)
+    return inv
+
+
+def rotation(nxt: np.ndarray) -> np.ndarray:
+    """The counter-clockwise rotation of outgoing halfedges, ``h -> twin(prev(h))``, for every h."""
+    return inverse_permutation(nxt) ^ 1
+
+
+def fans_per_vertex(nxt: np.ndarray, tail: np.ndarray, n_vertices: int) -> np.ndarray:
+    """Number of cycles of the rotation ``twin(prev(h))`` among each vertex's outgoing halfedges.
+
+    A manifold vertex has exactly one (isolated vertices have zero). Cycles are
+    labelled by their smallest halfedge with pointer doubling, so the cost is
+    ``O(H log(max degree))``.
+    """
+    n_halfedges = nxt.size
+    if n_halfedges == 0:
+        return np.zeros(n_vertices, dtype=INDEX)
+    step = rotation(nxt)
+    label = np.arange(n_halfedges, dtype=INDEX)
+    longest = int(np.bincount(tail, minlength=n_vertices).max())
+    reach = 1
+    while reach < longest:
+        np.minimum(label, label[step], out=label)
+        step = step[step]
+        reach *= 2
+    return np.bincount(tail[label == np.arange(n_halfedges)], minlength=n_vertices)
+
+
+def _fans_of_vertex(conn: Connectivity, v: int) -> list[list[int]]:
+    """Faces of each separate fan around vertex ``v`` (for error messages only)."""
+    prev = conn.prev
+    remaining = set(np.flatnonzero(conn.tail == v).tolist())
+    fans = []
+    while remaining:
+        start = h = min(remaining)
+        fan = []
+        while True:
+            remaining.discard(h)
+            if conn.face[h] >= 0:
+                fan.append(int(conn.face[h]))
+            h = int(prev[h]) ^ 1
+            if h == start or h not in remaining:
+                break
+        fans.append(sorted(fan))
+    return fans

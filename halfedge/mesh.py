@@ -1,0 +1,754 @@
+"""The half-edge surface mesh.
+
+Conventions (also in docs/conventions.md)
+-----------------------------------------
+* Elements are plain integers. Vertex ``i`` is ``vertices[i]``, face ``j`` is
+  ``faces[j]``, exactly as the caller gave them.
+* Every edge ``e`` has the two halfedges ``2e`` and ``2e + 1``:
+  ``twin(h) = h ^ 1`` and ``edge(h) = h // 2``.
+* A halfedge goes from its ``tail`` vertex to its ``tip`` vertex and has the
+  face on its left, seen from outside (faces are counter-clockwise around the
+  outward normal). A boundary halfedge has face ``-1``; boundary halfedges
+  are linked by ``next`` into closed boundary loops.
+* Every circulator turns **counter-clockwise around the outward normal**.
+  Around a vertex the step is ``h = twin(prev(h))``. For a boundary vertex
+  the fan is walked contiguously from one boundary edge to the other: it
+  starts at the interior halfedge along a boundary edge, ends with the
+  outgoing boundary halfedge, so the first and last adjacent vertices are the
+  two boundary neighbours. Around a face the step is ``h = next(h)``, starting
+  at the halfedge from the face's first to its second vertex, so
+  ``face_vertices(f)`` is the face as given.
+
+Where topology editing goes
+---------------------------
+Connectivity lives in a handful of int64 arrays (``next``, ``tail``,
+``face`` per halfedge; one halfedge per vertex and face). Every derived
+array or list is cached under the connectivity ``_version``; an editing
+operation (edge flip, split, collapse) changes the arrays in place and bumps
+``_version``, and the caches then rebuild themselves (see ``_cached``). The
+operations will live in ``halfedge/editing.py`` and act on these arrays.
+"""
+
+from __future__ import annotations
+
+from collections import namedtuple
+from typing import Iterator
+
+import numpy as np
+
+from ._build import (
+    INDEX,
+    FaceList,
+    as_face_list,
+    as_vertices,
+    build_connectivity,
+    fans_per_vertex,
+    inverse_permutation,
+)
+from .attributes import AttributeStore
+from .errors import IndexOutOfRangeError, InvalidMeshError, MeshError
+
+__all__ = ["SurfaceMesh"]
+
+# Python lists of the connectivity, for the circulators: indexing a list with
+# an int is several times faster than indexing a numpy array with one.
+_Lists = namedtuple("_Lists", "next prev tail tip face vertex_halfedge face_halfedge ccw_outgoing")
+
+
+def _readonly(array: np.ndarray) -> np.ndarray:
+    view = array.view()
+    view.flags.writeable = False
+    return view
+
+
+class SurfaceMesh:
+    """A manifold surface mesh (triangles or polygons, with or without boundary).
+
+    Parameters
+    ----------
+    vertices : (V, 3) array_like of float
+        Vertex positions. Copied; the mesh's copy is read-only.
+    faces : (F, k) array_like of int, or sequence of index sequences
+        Vertex indices of each face, counter-clockwise around the outward
+        normal. Faces may have any size k >= 3 and sizes may be mixed.
+        Unreferenced (isolated) vertices are allowed.
+    padding : int, optional
+        If given, this value marks unused trailing slots of a row (as in
+        ``fv_indices()`` of a mixed polygon mesh, or OpenMesh's arrays, which
+        pad with -1). Without it every entry must be a vertex index.
+
+    Raises
+    ------
+    MeshError
+        Wrong shapes or dtypes.
+    NonFiniteCoordinatesError
+        A vertex coordinate is NaN or infinite.
+    IndexOutOfRangeError
+        A face index is negative or ``>= V``.
+    DegenerateFaceError
+        A face has fewer than 3 vertices or repeats one.
+    NonManifoldEdgeError
+        An edge is used by more than two faces.
+    InconsistentOrientationError
+        Two faces use the same directed edge.
+    NonManifoldVertexError
+        The faces around a vertex form more than one fan.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from halfedge import SurfaceMesh
+    >>> mesh = SurfaceMesh(np.eye(3), [[0, 1, 2]])
+    >>> mesh.n_vertices, mesh.n_edges, mesh.n_faces, mesh.n_boundary_loops
+    (3, 3, 1, 1)
+    >>> list(mesh.adjacent_vertices(0))   # boundary neighbours first and last
+    [1, 2]
+    """
+
+    def __init__(self, vertices, faces, *, padding: int | None = None):
+        positions = as_vertices(vertices)
+        face_list = as_face_list(faces, positions.shape[0], padding)
+        conn = build_connectivity(face_list, positions.shape[0])
+        self._setup(positions, face_list, conn)
+
+    def _setup(self, positions, face_list: FaceList, conn) -> None:
+        positions.flags.writeable = False
+        self._positions = positions
+        self._faces = face_list
+        self._next = conn.next
+        self._prev = conn.prev
+        self._tail = conn.tail
+        self._face = conn.face
+        self._vertex_halfedge = conn.vertex_halfedge
+        self._face_halfedge = conn.face_halfedge
+        self._corner_halfedge = conn.corner_halfedge
+        self._version = 0
+        self._cache: dict = {}
+        self._cache_version = 0
+        self._list_cache = None
+        self._list_version = 0
+        self.vertex_data = AttributeStore("vertex", lambda: self.n_vertices)
+        self.face_data = AttributeStore("face", lambda: self.n_faces)
+        self.edge_data = AttributeStore("edge", lambda: self.n_edges)
+        self.halfedge_data = AttributeStore("halfedge", lambda: self.n_halfedges)
+
+    def _cached(self, name: str, compute):
+        """Return the derived value ``name``, recomputing it if connectivity changed."""
+        if self._cache_version != self._version:
+            self._cache.clear()
+            self._cache_version = self._version
+        try:
+            return self._cache[name]
+        except KeyError:
+            value = self._cache[name] = compute()
+            return value
+
+    def with_positions(self, vertices) -> "SurfaceMesh":
+        """A new mesh with the same connectivity and new vertex positions.
+
+        Connectivity arrays are shared (they are read-only), so this costs one
+        copy of the positions. Attributes are not carried over.
+
+        Parameters
+        ----------
+        vertices : (V, 3) array_like of float
+        """
+        positions = as_vertices(vertices)
+        if positions.shape[0] != self.n_vertices:
+            raise MeshError(f"with_positions needs {self.n_vertices} vertices, got {positions.shape[0]}")
+        other = object.__new__(SurfaceMesh)
+        other._setup(positions, self._faces, _Conn(self))
+        return other
+
+    # ------------------------------------------------------------------ counts
+    @property
+    def n_vertices(self) -> int:
+        """Number of vertices V (isolated ones included)."""
+        return int(self._positions.shape[0])
+
+    @property
+    def n_faces(self) -> int:
+        """Number of faces F."""
+        return int(self._face_halfedge.size)
+
+    @property
+    def n_halfedges(self) -> int:
+        """Number of halfedges H = 2E (boundary halfedges included)."""
+        return int(self._next.size)
+
+    @property
+    def n_edges(self) -> int:
+        """Number of edges E."""
+        return self.n_halfedges // 2
+
+    @property
+    def n_boundary_loops(self) -> int:
+        """Number of boundary loops (0 for a closed mesh)."""
+        return len(self.boundary_loops())
+
+    @property
+    def positions(self) -> np.ndarray:
+        """(V, 3) float64 read-only array of vertex positions."""
+        return self._positions
+
+    def __repr__(self) -> str:
+        kind = "triangle" if self.is_triangle_mesh() else "polygon"
+        return (f"<SurfaceMesh ({kind}): {self.n_vertices} vertices, {self.n_edges} edges, "
+                f"{self.n_faces} faces, {self.n_boundary_loops} boundary loops>")
+
+    # -------------------------------------------------- connectivity arrays
+    @property
+    def halfedge_next(self) -> np.ndarray:
+        """(H,) int64: the next halfedge around the same face (or boundary loop)."""
+        return _readonly(self._next)
+
+    @property
+    def halfedge_prev(self) -> np.ndarray:
+        """(H,) int64: the previous halfedge around the same face (or boundary loop)."""
+        return _readonly(self._prev)
+
+    @property
+    def halfedge_twin(self) -> np.ndarray:
+        """(H,) int64: the opposite halfedge of the same edge, ``h ^ 1``."""
+        return self._cached("twin", lambda: _readonly(np.arange(self.n_halfedges, dtype=INDEX) ^ 1))
+
+    @property
+    def halfedge_tail(self) -> np.ndarray:
+        """(H,) int64: the vertex each halfedge leaves."""
+        return _readonly(self._tail)
+
+    @property
+    def halfedge_tip(self) -> np.ndarray:
+        """(H,) int64: the vertex each halfedge points to, ``tail(twin(h))``."""
+        return self._cached("tip", lambda: _readonly(self._tail[np.arange(self.n_halfedges, dtype=INDEX) ^ 1]))
+
+    @property
+    def halfedge_face(self) -> np.ndarray:
+        """(H,) int64: the face to the left of each halfedge, -1 for boundary halfedges."""
+        return _readonly(self._face)
+
+    @property
+    def halfedge_edge(self) -> np.ndarray:
+        """(H,) int64: the edge of each halfedge, ``h // 2``."""
+        return self._cached("edge", lambda: _readonly(np.arange(self.n_halfedges, dtype=INDEX) // 2))
+
+    @property
+    def vertex_halfedge(self) -> np.ndarray:
+        """(V,) int64: the outgoing halfedge circulation starts from (-1 if isolated).
+
+        For a boundary vertex it is the interior halfedge along a boundary edge
+        (its twin is a boundary halfedge).
+        """
+        return _readonly(self._vertex_halfedge)
+
+    @property
+    def face_halfedge(self) -> np.ndarray:
+        """(F,) int64: the halfedge from each face's first vertex to its second."""
+        return _readonly(self._face_halfedge)
+
+    @property
+    def edge_halfedge(self) -> np.ndarray:
+        """(E,) int64: the first halfedge ``2e`` of each edge."""
+        return self._cached("edge_halfedge", lambda: _readonly(np.arange(0, self.n_halfedges, 2, dtype=INDEX)))
+
+    def _lists(self) -> _Lists:
+        """Python-list copies of the connectivity for the circulators (rebuilt after edits)."""
+        lists = self._list_cache
+        if lists is None or self._list_version != self._version:
+            lists = self._list_cache = _Lists(
+                next=self._next.tolist(), prev=self._prev.tolist(), tail=self._tail.tolist(),
+                tip=self.halfedge_tip.tolist(), face=self._face.tolist(),
+                vertex_halfedge=self._vertex_halfedge.tolist(), face_halfedge=self._face_halfedge.tolist(),
+                # the next outgoing halfedge counter-clockwise: twin(prev(h))
+                ccw_outgoing=(self._prev ^ 1).tolist())
+            self._list_version = self._version
+        return lists
+
+    # ------------------------------------------------------------ navigation
+    def _check(self, kind: str, index, count: int) -> int:
+        i = int(index)
+        if not 0 <= i < count or i != index:
+            raise IndexOutOfRangeError(f"{kind} {index!r} out of range: the mesh has {count} {kind}s")
+        return i
+
+    def next(self, h: int) -> int:
+        """The next halfedge around the face (or boundary loop) of ``h``."""
+        return self._lists().next[self._check("halfedge", h, self.n_halfedges)]
+
+    def prev(self, h: int) -> int:
+        """The previous halfedge around the face (or boundary loop) of ``h``."""
+        return self._lists().prev[self._check("halfedge", h, self.n_halfedges)]
+
+    def twin(self, h: int) -> int:
+        """The opposite halfedge of the same edge: ``h ^ 1``."""
+        return self._check("halfedge", h, self.n_halfedges) ^ 1
+
+    def tail(self, h: int) -> int:
+        """The vertex that halfedge ``h`` leaves."""
+        return self._lists().tail[self._check("halfedge", h, self.n_halfedges)]
+
+    def tip(self, h: int) -> int:
+        """The vertex that halfedge ``h`` points to (``tail(twin(h))``)."""
+        return self._lists().tip[self._check("halfedge", h, self.n_halfedges)]
+
+    def face(self, h: int) -> int:
+        """The face to the left of ``h``, or -1 if ``h`` is a boundary halfedge."""
+        return self._lists().face[self._check("halfedge", h, self.n_halfedges)]
+
+    def edge(self, h: int) -> int:
+        """The edge of halfedge ``h``: ``h // 2``."""
+        return self._check("halfedge", h, self.n_halfedges) // 2
+
+    def is_boundary_halfedge(self, h: int) -> bool:
+        """True if ``h`` has no face (it runs along a boundary loop)."""
+        return self.face(h) == -1
+
+    def halfedge_of_vertex(self, v: int) -> int:
+        """The outgoing halfedge that circulation around ``v`` starts from (-1 if isolated)."""
+        return self._lists().vertex_halfedge[self._check("vertex", v, self.n_vertices)]
+
+    def halfedge_of_face(self, f: int) -> int:
+        """The halfedge from the first to the second vertex of face ``f``."""
+        return self._lists().face_halfedge[self._check("face", f, self.n_faces)]
+
+    def halfedge_of_edge(self, e: int) -> int:
+        """The first halfedge ``2e`` of edge ``e``."""
+        return 2 * self._check("edge", e, self.n_edges)
+
+    def edge_vertices(self, e: int) -> tuple[int, int]:
+        """The two vertices ``(tail, tip)`` of the halfedge ``2e`` of edge ``e``."""
+        h = self.halfedge_of_edge(e)
+        tail = self._lists().tail
+        return tail[h], tail[h ^ 1]
+
+    def is_boundary_vertex(self, v: int) -> bool:
+        """True if ``v`` lies on a boundary loop (False for isolated vertices)."""
+        h = self.halfedge_of_vertex(v)
+        return h >= 0 and self._lists().face[h ^ 1] == -1
+
+    def is_boundary_edge(self, e: int) -> bool:
+        """True if edge ``e`` has a face on one side only."""
+        h = self.halfedge_of_edge(e)
+        face = self._lists().face
+        return face[h] == -1 or face[h ^ 1] == -1
+
+    def degree(self, v: int) -> int:
+        """Number of edges at vertex ``v`` (0 if isolated)."""
+        return int(self.vertex_degrees()[self._check("vertex", v, self.n_vertices)])
+
+    # ------------------------------------------------------------ circulators
+    def outgoing_halfedges(self, v: int) -> Iterator[int]:
+        """Halfedges leaving ``v``, counter-clockwise around the outward normal.
+
+        Starts at ``halfedge_of_vertex(v)``; for a boundary vertex that is the
+        interior halfedge along one boundary edge, and the outgoing boundary
+        halfedge comes last. Each step is ``h = twin(prev(h))``.
+
+        >>> mesh = SurfaceMesh([[0, 0, 0], [1, 0, 0], [0, 1, 0], [-1, 0, 0]], [[0, 1, 2], [0, 2, 3]])
+        >>> [mesh.tip(h) for h in mesh.outgoing_halfedges(0)]
+        [1, 2, 3]
+        """
+        lists = self._lists()
+        ccw_outgoing = lists.ccw_outgoing
+        start = h = _start(lists.vertex_halfedge, v, "vertex")
+        if h < 0:
+            return
+        while True:
+            yield h
+            h = ccw_outgoing[h]  # twin(prev(h))
+            if h == start:
+                return
+
+    def incoming_halfedges(self, v: int) -> Iterator[int]:
+        """Halfedges pointing to ``v``: the twins of :meth:`outgoing_halfedges`, same order."""
+        for h in self.outgoing_halfedges(v):
+            yield h ^ 1
+
+    def adjacent_vertices(self, v: int) -> Iterator[int]:
+        """Neighbours of ``v``, counter-clockwise around the outward normal.
+
+        For a boundary vertex the first and last are its two boundary neighbours.
+        """
+        lists = self._lists()
+        tip, ccw_outgoing = lists.tip, lists.ccw_outgoing
+        start = h = _start(lists.vertex_halfedge, v, "vertex")
+        if h < 0:
+            return
+        while True:
+            yield tip[h]
+            h = ccw_outgoing[h]  # twin(prev(h))
+            if h == start:
+                return
+
+    def adjacent_edges(self, v: int) -> Iterator[int]:
+        """Edges at ``v``, counter-clockwise around the outward normal (edge of each outgoing halfedge)."""
+        for h in self.outgoing_halfedges(v):
+            yield h >> 1
+
+    def adjacent_faces(self, v: int) -> Iterator[int]:
+        """Faces around ``v`` (real faces only), counter-clockwise around the outward normal.
+
+        For a boundary vertex the fan runs from one boundary edge to the other.
+        """
+        lists = self._lists()
+        face, ccw_outgoing = lists.face, lists.ccw_outgoing
+        start = h = _start(lists.vertex_halfedge, v, "vertex")
+        if h < 0:
+            return
+        while True:
+            f = face[h]
+            if f >= 0:
+                yield f
+            h = ccw_outgoing[h]  # twin(prev(h))
+            if h == start:
+                return
+
+    def face_halfedges(self, f: int) -> Iterator[int]:
+        """Halfedges of face ``f`` in its vertex order (counter-clockwise around the outward normal).
+
+        Starts at the halfedge from ``faces[f][0]`` to ``faces[f][1]``; each step is ``h = next(h)``.
+        """
+        lists = self._lists()
+        nxt = lists.next
+        start = h = _start(lists.face_halfedge, f, "face")
+        while True:
+            yield h
+            h = nxt[h]
+            if h == start:
+                return
+
+    def face_vertices(self, f: int) -> Iterator[int]:
+        """Vertices of face ``f`` in the order given (counter-clockwise around the outward normal)."""
+        tail = self._lists().tail
+        for h in self.face_halfedges(f):
+            yield tail[h]
+
+    def face_edges(self, f: int) -> Iterator[int]:
+        """Edges of face ``f``: edge ``i`` joins face vertex ``i`` to vertex ``i + 1`` (counter-clockwise)."""
+        for h in self.face_halfedges(f):
+            yield h >> 1
+
+    def face_faces(self, f: int) -> Iterator[int]:
+        """Faces across each edge of ``f``, counter-clockwise, skipping boundary edges."""
+        face = self._lists().face
+        for h in self.face_halfedges(f):
+            g = face[h ^ 1]
+            if g >= 0:
+                yield g
+
+    def boundary_loops(self) -> list[list[int]]:
+        """Boundary loops, each a list of boundary halfedges in ``next`` order.
+
+        A loop starts at its smallest halfedge; loops are sorted by it. Along a
+        loop the mesh lies to the right of each halfedge (the loop turns
+        clockwise around a hole, seen from outside).
+        """
+        def compute():
+            nxt = self._lists().next
+            loops = []
+            seen = np.zeros(self.n_halfedges, dtype=bool)
+            for b in np.flatnonzero(self._face == -1).tolist():
+                if seen[b]:
+                    continue
+                loop = []
+                h = b
+                while True:
+                    loop.append(h)
+                    seen[h] = True
+                    h = nxt[h]
+                    if h == b:
+                        break
+                loops.append(loop)
+            return loops
+        return [list(loop) for loop in self._cached("boundary_loops", compute)]
+
+    def boundary_loop_vertices(self) -> list[list[int]]:
+        """Boundary loops as lists of vertices (the tails of :meth:`boundary_loops`)."""
+        tail = self._lists().tail
+        return [[tail[h] for h in loop] for loop in self.boundary_loops()]
+
+    # ------------------------------------------------------------ bulk arrays
+    def face_sizes(self) -> np.ndarray:
+        """(F,) int64: number of vertices of each face."""
+        return _readonly(self._faces.size)
+
+    def _padded(self, flat: np.ndarray) -> np.ndarray:
+        """Scatter a per-corner array into an (F, kmax) array padded with -1."""
+        faces = self._faces
+        if faces.uniform:
+            return flat.reshape(-1, faces.uniform).copy()
+        width = int(faces.size.max()) if faces.size.size else 0
+        out = np.full((faces.size.size, width), -1, dtype=INDEX)
+        rows = np.repeat(np.arange(faces.size.size), faces.size)
+        out[rows, np.arange(flat.size) - np.repeat(faces.start, faces.size)] = flat
+        return out
+
+    def fv_indices(self) -> np.ndarray:
+        """(F, kmax) int64: vertices of each face in the given order, padded with -1."""
+        return self._cached("fv", lambda: _readonly(self._padded(self._faces.corners)))
+
+    def fh_indices(self) -> np.ndarray:
+        """(F, kmax) int64: halfedge ``i`` of a face goes from its vertex ``i`` to ``i + 1``; padded with -1."""
+        return self._cached("fh", lambda: _readonly(self._padded(self._corner_halfedge)))
+
+    def fe_indices(self) -> np.ndarray:
+        """(F, kmax) int64: edge ``i`` of a face joins its vertex ``i`` to ``i + 1``; padded with -1."""
+        def compute():
+            fh = self.fh_indices()
+            return _readonly(np.where(fh >= 0, fh // 2, -1))
+        return self._cached("fe", compute)
+
+    def ev_indices(self) -> np.ndarray:
+        """(E, 2) int64: tail and tip of the halfedge ``2e`` of each edge."""
+        return self._cached("ev", lambda: _readonly(self._tail.reshape(-1, 2).copy()))
+
+    def ef_indices(self) -> np.ndarray:
+        """(E, 2) int64: faces of halfedges ``2e`` and ``2e + 1`` (-1 on a boundary side)."""
+        return self._cached("ef", lambda: _readonly(self._face.reshape(-1, 2).copy()))
+
+    def vertex_degrees(self) -> np.ndarray:
+        """(V,) int64: number of edges at each vertex."""
+        return self._cached("degrees", lambda: _readonly(np.bincount(self._tail, minlength=self.n_vertices)))
+
+    def boundary_vertex_mask(self) -> np.ndarray:
+        """(V,) bool: True for vertices on a boundary loop."""
+        def compute():
+            mask = np.zeros(self.n_vertices, dtype=bool)
+            mask[self._tail[self._face == -1]] = True
+            return _readonly(mask)
+        return self._cached("boundary_vertices", compute)
+
+    def boundary_edge_mask(self) -> np.ndarray:
+        """(E,) bool: True for edges with a face on one side only."""
+        return self._cached("boundary_edges", lambda: _readonly((self._face.reshape(-1, 2) == -1).any(axis=1)))
+
+    def boundary_halfedge_mask(self) -> np.ndarray:
+        """(H,) bool: True for boundary halfedges (face -1)."""
+        return self._cached("boundary_halfedges", lambda: _readonly(self._face == -1))
+
+    def vh_indices(self) -> np.ndarray:
+        """(V, dmax) int64: outgoing halfedges of each vertex in circulator order, padded with -1."""
+        def compute():
+            degrees = self.vertex_degrees()
+            width = int(degrees.max()) if degrees.size else 0
+            out = np.full((self.n_vertices, width), -1, dtype=INDEX)
+            rotate = self.halfedge_prev ^ 1  # twin(prev(h))
+            active = np.flatnonzero(degrees > 0)
+            h = self._vertex_halfedge[active]
+            for step in range(width):
+                out[active, step] = h
+                h = rotate[h]
+                more = degrees[active] > step + 1
+                active, h = active[more], h[more]
+            return _readonly(out)
+        return self._cached("vh", compute)
+
+    def voh_indices(self) -> np.ndarray:
+        """Alias of :meth:`vh_indices` (OpenMesh's name for outgoing halfedges)."""
+        return self.vh_indices()
+
+    def vv_indices(self) -> np.ndarray:
+        """(V, dmax) int64: neighbours of each vertex in circulator order, padded with -1."""
+        def compute():
+            vh = self.vh_indices()
+            tip = self.halfedge_tip
+            return _readonly(np.where(vh >= 0, tip[vh], -1))
+        return self._cached("vv", compute)
+
+    def ve_indices(self) -> np.ndarray:
+        """(V, dmax) int64: edges at each vertex in circulator order, padded with -1."""
+        vh = self.vh_indices()
+        return np.where(vh >= 0, vh // 2, -1)
+
+    def vf_indices(self) -> np.ndarray:
+        """(V, dmax) int64: faces around each vertex in circulator order, padded with -1.
+
+        A boundary vertex's outgoing boundary halfedge is last in circulation,
+        so its row is its faces followed by the padding.
+        """
+        def compute():
+            vh = self.vh_indices()
+            return _readonly(np.where(vh >= 0, self._face[vh], -1))
+        return self._cached("vf", compute)
+
+    # -------------------------------------------------------- global queries
+    def euler_characteristic(self) -> int:
+        """V - E + F (isolated vertices count in V)."""
+        return self.n_vertices - self.n_edges + self.n_faces
+
+    def is_closed(self) -> bool:
+        """True if the mesh has no boundary halfedge."""
+        return not bool((self._face == -1).any())
+
+    def is_triangle_mesh(self) -> bool:
+        """True if every face is a triangle."""
+        return self._faces.uniform == 3 or (self.n_faces == 0)
+
+    def isolated_vertices(self) -> np.ndarray:
+        """(n,) int64: vertices used by no face, in increasing order."""
+        return np.flatnonzero(self._vertex_halfedge < 0)
+
+    def connected_components(self) -> np.ndarray:
+        """(V,) int64: component label of each vertex (isolated vertices get their own)."""
+        def compute():
+            from scipy.sparse import coo_matrix
+            from scipy.sparse.csgraph import connected_components
+            tail = self._tail
+            graph = coo_matrix((np.ones(tail.size // 2), (tail[0::2], tail[1::2])),
+                               shape=(self.n_vertices, self.n_vertices))
+            _, labels = connected_components(graph, directed=False)
+            return _readonly(labels.astype(INDEX))
+        return self._cached("components", compute)
+
+    @property
+    def n_components(self) -> int:
+        """Number of connected components (isolated vertices included)."""
+        labels = self.connected_components()
+        return int(labels.max()) + 1 if labels.size else 0
+
+    def triangulated(self, return_face_index: bool = False):
+        """Fan-triangulate every polygon (vertex 0 of each face to each later edge).
+
+        Parameters
+        ----------
+        return_face_index : bool
+            Also return the (T,) array giving, for each triangle, its face in this mesh.
+
+        Returns
+        -------
+        SurfaceMesh, or (SurfaceMesh, (T,) int64 array)
+            A new mesh with the same vertices; this mesh is not changed.
+        """
+        faces = self._faces
+        fans = faces.size - 2
+        parent = np.repeat(np.arange(faces.size.size, dtype=INDEX), fans)
+        offset = np.arange(fans.sum(), dtype=INDEX) - np.repeat(np.cumsum(fans) - fans, fans)
+        first = faces.start[parent]
+        triangles = np.stack([faces.corners[first], faces.corners[first + offset + 1],
+                              faces.corners[first + offset + 2]], axis=1)
+        mesh = SurfaceMesh(self._positions, triangles)
+        return (mesh, parent) if return_face_index else mesh
+
+    # ------------------------------------------------------------- validation
+    def validate(self) -> None:
+        """Check every connectivity invariant; raise naming the first failing halfedge.
+
+        Checked: array sizes; ``next`` is a permutation; the tail of ``next(h)``
+        is the tip of ``h``; ``twin`` (``h ^ 1``) is an involution without fixed
+        points whose tail is the tip of ``h``; each face's ``next`` cycle has the
+        face's size and stays in the face; boundary loops are closed (``next``
+        of a boundary halfedge is a boundary halfedge); each vertex's halfedge
+        leaves it (and for a boundary vertex has a boundary twin); every vertex
+        has exactly one fan.
+
+        Raises
+        ------
+        InvalidMeshError
+        """
+        n_h, n_v = self.n_halfedges, self.n_vertices
+        nxt, tail, face = self._next, self._tail, self._face
+        halfedges = np.arange(n_h, dtype=INDEX)
+
+        def fail(mask, what):
+            bad = np.flatnonzero(mask)
+            if bad.size:
+                raise InvalidMeshError(f"halfedge {int(bad[0])}: {what}" +
+                                       (f" ({bad.size} halfedges fail)" if bad.size > 1 else ""))
+
+        if n_h % 2 or tail.size != n_h or face.size != n_h:
+            raise InvalidMeshError("halfedge arrays have inconsistent sizes")
+        if n_h == 0:
+            if (self._vertex_halfedge != -1).any() or self.n_faces:
+                raise InvalidMeshError("a mesh without halfedges has a vertex or face halfedge")
+            return
+        fail((nxt < 0) | (nxt >= n_h), "next is out of range")
+        fail(np.bincount(nxt, minlength=n_h) != 1, "is the next of several halfedges (next is not a permutation)")
+        fail((tail < 0) | (tail >= n_v), "tail is out of range")
+        fail((face < -1) | (face >= self.n_faces), "face is out of range")
+        twin = halfedges ^ 1
+        fail((twin == halfedges) | (twin[twin] != halfedges), "twin is not an involution without fixed points")
+        fail(tail[twin] == tail, "has the same tail as its twin")
+        fail(tail[nxt] != tail[twin], "tail of next(h) is not tip(h)")
+        fail(face[nxt] != face, "next(h) lies in another face")
+        fail((face == -1) & (face[twin] == -1), "both halfedges of its edge are boundary halfedges")
+        # Each face's cycle: walking size[f] steps from its halfedge returns to it, visiting only its own.
+        sizes = self._faces.size
+        h = self._face_halfedge.copy()
+        fail(face[h] != np.arange(self.n_faces), "is a face's halfedge but not in that face")
+        visits = np.zeros(n_h, dtype=INDEX)
+        for step in range(int(sizes.max()) if sizes.size else 0):
+            alive = sizes > step
+            visits[h[alive]] += 1
+            h[alive] = nxt[h[alive]]
+        fail(h != self._face_halfedge, "face cycle length differs from the face size")
+        fail((face >= 0) & (visits != 1), "is not visited exactly once by its face's cycle")
+        vh = self._vertex_halfedge
+        used = vh >= 0
+        vertices = np.flatnonzero(used)
+        if (tail[vh[used]] != vertices).any():
+            v = int(vertices[tail[vh[used]] != vertices][0])
+            raise InvalidMeshError(f"vertex {v}: its halfedge {int(vh[v])} does not leave it")
+        on_boundary = np.zeros(n_v, dtype=bool)
+        on_boundary[tail[face == -1]] = True
+        wrong = on_boundary & used & (face[np.where(used, vh, 0) ^ 1] != -1)
+        if wrong.any():
+            v = int(np.flatnonzero(wrong)[0])
+            raise InvalidMeshError(f"vertex {v}: boundary vertex whose halfedge {int(vh[v])} has no boundary twin")
+        unused = (~used) & (np.bincount(tail, minlength=n_v) > 0)
+        if unused.any():
+            v = int(np.flatnonzero(unused)[0])
+            raise InvalidMeshError(f"vertex {v}: has outgoing halfedges but no vertex halfedge")
+        fans = fans_per_vertex(nxt, tail, n_v)
+        if (fans > 1).any():
+            v = int(np.flatnonzero(fans > 1)[0])
+            raise InvalidMeshError(f"vertex {v}: its halfedges form {int(fans[v])} fans (non-manifold vertex)")
+
+    # ------------------------------------------------------------ interop
+    @classmethod
+    def from_openmesh(cls, om_mesh) -> "SurfaceMesh":
+        """Build from an ``openmesh.TriMesh`` or ``openmesh.PolyMesh`` (positions and faces copied)."""
+        vertices = np.asarray(om_mesh.points(), dtype=np.float64)
+        faces = np.asarray(om_mesh.face_vertex_indices(), dtype=INDEX)
+        return cls(vertices, faces, padding=-1)
+
+    def to_openmesh(self):
+        """Return an ``openmesh.TriMesh`` (triangle meshes) or ``openmesh.PolyMesh`` with the same elements.
+
+        Requires the optional ``openmesh`` package. OpenMesh adds faces in the
+        same order and numbers edges by first appearance as we do, so vertex,
+        face, edge and halfedge ids agree.
+        """
+        try:
+            import openmesh
+        except ImportError:
+            raise ImportError("to_openmesh needs the openmesh package: pip install openmesh") from None
+        if self.is_triangle_mesh():
+            return openmesh.TriMesh(self._positions.copy(), self.fv_indices().astype(np.int32))
+        mesh = openmesh.PolyMesh()
+        handles = [mesh.add_vertex(p) for p in self._positions]
+        for row in self.fv_indices().tolist():
+            mesh.add_face([handles[i] for i in row if i >= 0])
+        return mesh
+
+
+def _start(halfedge_of: list, index, kind: str) -> int:
+    """``halfedge_of[index]``, rejecting negative and out-of-range indices with a clear error."""
+    try:
+        if index >= 0:
+            return halfedge_of[index]
+    except (IndexError, TypeError):
+        pass
+    raise IndexOutOfRangeError(f"{kind} {index!r} out of range: the mesh has {len(halfedge_of)} {kind}s")
+
+
+class _Conn:
+    """Connectivity of an existing mesh, in the shape ``SurfaceMesh._setup`` expects."""
+
+    def __init__(self, mesh: SurfaceMesh):
+        self.next = mesh._next
+        self.prev = mesh._prev
+        self.tail = mesh._tail
+        self.face = mesh._face
+        self.vertex_halfedge = mesh._vertex_halfedge
+        self.face_halfedge = mesh._face_halfedge
+        self.corner_halfedge = mesh._corner_halfedge

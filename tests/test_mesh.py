@@ -1,0 +1,251 @@
+"""Connectivity identities of SurfaceMesh, on named shapes and hypothesis meshes."""
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+import halfedge as he
+from halfedge import SurfaceMesh, shapes
+from halfedge.testing import strategies as hst
+
+SETTINGS = settings(max_examples=40, deadline=None)
+ANY_MESH = hst.meshes(kind="any", relabel=True, max_points=60)
+ANY_POLY_MESH = hst.meshes(kind="any", relabel=True, polygons=True, max_points=60)
+
+
+def check_identities(mesh: SurfaceMesh, faces=None):
+    """Every identity of the half-edge structure that must hold on any manifold mesh."""
+    mesh.validate()
+    H, E, V, F = mesh.n_halfedges, mesh.n_edges, mesh.n_vertices, mesh.n_faces
+    h = np.arange(H)
+    twin = mesh.halfedge_twin
+    assert H == 2 * E
+    # twin is an involution without fixed points, and swaps tail and tip
+    assert (twin[twin] == h).all() and (twin != h).all()
+    assert (mesh.halfedge_tail[twin] == mesh.halfedge_tip).all()
+    # next and prev are inverse permutations; next cycles have the face sizes
+    assert (mesh.halfedge_prev[mesh.halfedge_next] == h).all()
+    sizes = [len(list(mesh.face_halfedges(f))) for f in range(F)]
+    assert sizes == mesh.face_sizes().tolist()
+    # Euler characteristic and degrees
+    assert mesh.euler_characteristic() == V - E + F
+    assert mesh.vertex_degrees().sum() == 2 * E
+    # faces as given
+    if faces is not None:
+        for f, given_face in enumerate(faces):
+            assert list(mesh.face_vertices(f)) == list(given_face)
+    fv = mesh.fv_indices()
+    for f in range(F):
+        assert [int(x) for x in fv[f] if x >= 0] == list(mesh.face_vertices(f))
+        assert [int(x) for x in mesh.fh_indices()[f] if x >= 0] == list(mesh.face_halfedges(f))
+        assert [int(x) for x in mesh.fe_indices()[f] if x >= 0] == list(mesh.face_edges(f))
+        # face_faces is symmetric
+        for g in mesh.face_faces(f):
+            assert f in list(mesh.face_faces(g))
+    # vertex circulators agree with the bulk arrays and with each other
+    vv, vf, vh = mesh.vv_indices(), mesh.vf_indices(), mesh.vh_indices()
+    boundary_mask = mesh.boundary_vertex_mask()
+    for v in range(V):
+        out = list(mesh.outgoing_halfedges(v))
+        assert len(out) == mesh.degree(v) == mesh.vertex_degrees()[v]
+        assert [x for x in vh[v] if x >= 0] == out
+        assert list(mesh.incoming_halfedges(v)) == [o ^ 1 for o in out]
+        assert all(mesh.tail(o) == v for o in out)
+        assert list(mesh.adjacent_vertices(v)) == [mesh.tip(o) for o in out] == [x for x in vv[v] if x >= 0]
+        assert list(mesh.adjacent_edges(v)) == [o // 2 for o in out]
+        assert list(mesh.adjacent_faces(v)) == [x for x in vf[v] if x >= 0]
+        assert list(mesh.adjacent_faces(v)) == [mesh.face(o) for o in out if mesh.face(o) >= 0]
+        assert mesh.is_boundary_vertex(v) == boundary_mask[v]
+        if boundary_mask[v]:
+            # contiguous fan: the outgoing boundary halfedge is last, the first one runs along a boundary edge
+            assert mesh.is_boundary_halfedge(out[-1])
+            assert mesh.is_boundary_halfedge(out[0] ^ 1)
+            assert sum(mesh.is_boundary_halfedge(o) for o in out) == 1
+            assert len(list(mesh.adjacent_faces(v))) == len(out) - 1
+    # boundary loops cover every boundary halfedge exactly once, each loop closed under next
+    loops = mesh.boundary_loops()
+    covered = [b for loop in loops for b in loop]
+    assert sorted(covered) == np.flatnonzero(mesh.halfedge_face == -1).tolist()
+    for loop in loops:
+        for a, b in zip(loop, loop[1:] + loop[:1]):
+            assert mesh.next(a) == b
+    assert mesh.n_boundary_loops == len(loops)
+    assert mesh.is_closed() == (len(loops) == 0)
+    # edges
+    ev, ef = mesh.ev_indices(), mesh.ef_indices()
+    for e in range(E):
+        assert mesh.edge_vertices(e) == tuple(ev[e])
+        assert mesh.halfedge_of_edge(e) == 2 * e
+        assert (mesh.face(2 * e), mesh.face(2 * e + 1)) == tuple(ef[e])
+        assert mesh.is_boundary_edge(e) == mesh.boundary_edge_mask()[e]
+
+
+@SETTINGS
+@given(ANY_MESH)
+def test_identities_on_random_meshes(mesh):
+    check_identities(mesh)
+
+
+@SETTINGS
+@given(ANY_POLY_MESH)
+def test_identities_on_random_polygon_meshes(mesh):
+    check_identities(mesh)
+
+
+@SETTINGS
+@given(hst.meshes(kind="any", max_points=60))
+def test_rebuild_from_bulk_faces_gives_same_mesh(mesh):
+    again = SurfaceMesh(mesh.positions, mesh.fv_indices(), padding=-1)
+    assert (again.halfedge_next == mesh.halfedge_next).all()
+    assert (again.halfedge_tail == mesh.halfedge_tail).all()
+    assert (again.halfedge_face == mesh.halfedge_face).all()
+
+
+@SETTINGS
+@given(hst.delaunay_disks(max_points=60))
+def test_vertex_circulation_is_counter_clockwise_on_flat_disks(mesh):
+    """Around every vertex of a flat disk (normal +z), consecutive neighbours turn left."""
+    P = mesh.positions
+    for v in range(mesh.n_vertices):
+        ring = list(mesh.adjacent_vertices(v))
+        pairs = zip(ring, ring[1:]) if mesh.is_boundary_vertex(v) else zip(ring, ring[1:] + ring[:1])
+        for a, b in pairs:
+            d1, d2 = P[a] - P[v], P[b] - P[v]
+            assert d1[0] * d2[1] - d1[1] * d2[0] > 0
+
+
+@pytest.mark.parametrize("make, chi, loops", [
+    (shapes.tetrahedron, 2, 0), (shapes.cube, 2, 0), (lambda: shapes.icosphere(2), 2, 0),
+    (lambda: shapes.torus(8, 5), 0, 0), (lambda: shapes.grid(4, 3), 1, 1), (lambda: shapes.disk(3), 1, 1),
+    (lambda: shapes.cylinder(8, 3), 0, 2), (lambda: shapes.vertex_onering(7), 1, 1),
+])
+def test_identities_on_shapes(make, chi, loops):
+    mesh = make()
+    check_identities(mesh)
+    assert mesh.euler_characteristic() == chi
+    assert mesh.n_boundary_loops == loops
+
+
+def test_two_triangles_by_hand():
+    #  3 --- 2        faces (0 1 2) and (0 2 3), normal +z
+    #  |   / |
+    #  | /   |
+    #  0 --- 1
+    mesh = SurfaceMesh([[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0]], [[0, 1, 2], [0, 2, 3]])
+    assert (mesh.n_vertices, mesh.n_edges, mesh.n_faces) == (4, 5, 2)
+    # edges in order of first appearance: (0,1) (1,2) (2,0) (2,3) (3,0)
+    assert mesh.ev_indices().tolist() == [[0, 1], [1, 2], [2, 0], [2, 3], [3, 0]]
+    assert mesh.ef_indices().tolist() == [[0, -1], [0, -1], [0, 1], [1, -1], [1, -1]]
+    assert list(mesh.face_vertices(1)) == [0, 2, 3]
+    assert list(mesh.adjacent_vertices(0)) == [1, 2, 3]
+    assert list(mesh.adjacent_faces(0)) == [0, 1]
+    assert list(mesh.adjacent_vertices(2)) == [3, 0, 1]
+    assert list(mesh.face_faces(0)) == [1]
+    assert mesh.boundary_loop_vertices() == [[1, 0, 3, 2]]
+    h = mesh.halfedge_of_face(0)
+    assert (mesh.tail(h), mesh.tip(h)) == (0, 1)
+    assert mesh.next(mesh.next(mesh.next(h))) == h
+    assert mesh.prev(h) == mesh.next(mesh.next(h))
+    assert mesh.twin(h) == h ^ 1 and mesh.edge(h) == 0
+    assert mesh.is_boundary_halfedge(mesh.twin(h))
+    assert not mesh.is_closed() and mesh.is_triangle_mesh()
+
+
+def test_isolated_vertices_are_kept_and_reported():
+    mesh = SurfaceMesh([[0, 0, 0], [9, 9, 9], [1, 0, 0], [0, 1, 0]], [[0, 2, 3]])
+    assert mesh.n_vertices == 4
+    assert mesh.isolated_vertices().tolist() == [1]
+    assert list(mesh.adjacent_vertices(1)) == []
+    assert mesh.halfedge_of_vertex(1) == -1 and mesh.degree(1) == 0
+    assert not mesh.is_boundary_vertex(1)
+    assert mesh.n_components == 2
+    mesh.validate()
+
+
+def test_mixed_polygons_and_padding():
+    V = np.array([[0, 0, 0], [1, 0, 0], [2, 0, 0], [2, 1, 0], [1, 1, 0], [0, 1, 0]], float)
+    faces = [[0, 1, 4, 5], [1, 2, 3], [1, 3, 4]]
+    mesh = SurfaceMesh(V, faces)
+    check_identities(mesh, faces)
+    assert mesh.fv_indices().tolist() == [[0, 1, 4, 5], [1, 2, 3, -1], [1, 3, 4, -1]]
+    assert not mesh.is_triangle_mesh()
+    again = SurfaceMesh(V, mesh.fv_indices(), padding=-1)
+    assert again.fv_indices().tolist() == mesh.fv_indices().tolist()
+    tri, parent = mesh.triangulated(return_face_index=True)
+    assert tri.is_triangle_mesh() and tri.n_faces == 4 and parent.tolist() == [0, 0, 1, 2]
+    assert mesh.n_faces == 3  # unchanged
+
+
+def test_positions_are_read_only_and_copied():
+    V = np.eye(3)
+    mesh = SurfaceMesh(V, [[0, 1, 2]])
+    V[0, 0] = 5.0
+    assert mesh.positions[0, 0] == 1.0
+    with pytest.raises(ValueError):
+        mesh.positions[0, 0] = 2.0
+    with pytest.raises(ValueError):
+        mesh.halfedge_next[0] = 1
+    moved = mesh.with_positions(2 * np.eye(3))
+    assert moved.positions[0, 0] == 2.0 and mesh.positions[0, 0] == 1.0
+    assert (moved.halfedge_next == mesh.halfedge_next).all()
+
+
+def test_user_faces_are_not_changed():
+    F = np.array([[0, 1, 2], [0, 2, 3]])
+    copy = F.copy()
+    SurfaceMesh(np.random.default_rng(0).random((4, 3)), F)
+    assert (F == copy).all()
+
+
+def test_attributes_checked_and_copied():
+    mesh = shapes.tetrahedron()
+    temperature = np.arange(4.0)
+    mesh.vertex_data["t"] = temperature
+    temperature[0] = 99
+    assert mesh.vertex_data["t"][0] == 0.0
+    mesh.face_data["n"] = np.zeros((4, 3))
+    mesh.edge_data["w"] = np.ones(6)
+    mesh.halfedge_data["c"] = np.ones(12)
+    assert set(mesh.vertex_data) == {"t"} and len(mesh.face_data) == 1
+    with pytest.raises(he.MeshError, match="vertex attribute 'bad' needs one row per vertex"):
+        mesh.vertex_data["bad"] = np.zeros(5)
+    with pytest.raises(he.MeshError, match="edge"):
+        mesh.edge_data["bad"] = 3.0
+    del mesh.vertex_data["t"]
+    assert "t" not in mesh.vertex_data
+
+
+@pytest.mark.parametrize("call, arg", [
+    ("outgoing_halfedges", 4), ("adjacent_vertices", -1), ("adjacent_faces", 100), ("face_vertices", 4),
+    ("next", 12), ("tail", -1), ("halfedge_of_vertex", 4), ("halfedge_of_face", -2), ("edge_vertices", 6),
+])
+def test_navigation_rejects_out_of_range_indices(call, arg):
+    mesh = shapes.tetrahedron()
+    with pytest.raises(he.IndexOutOfRangeError, match="out of range"):
+        result = getattr(mesh, call)(arg)
+        list(result) if hasattr(result, "__next__") else result
+
+
+@settings(max_examples=30, deadline=None)
+@given(st.integers(0, 2**31 - 1))
+def test_openmesh_numbering_reproduced_on_relabelled_spheres(seed):
+    """Halfedge ids, next, tail and face arrays equal OpenMesh's element for element."""
+    om = pytest.importorskip("openmesh")
+    rng = np.random.default_rng(seed)
+    mesh = shapes.icosphere(1)
+    perm = rng.permutation(mesh.n_faces)
+    faces = np.roll(mesh.fv_indices()[perm], rng.integers(3), axis=1)
+    ours = SurfaceMesh(mesh.positions, faces)
+    theirs = om.TriMesh(mesh.positions, faces)
+    _assert_same_numbering(ours, theirs)
+
+
+def _assert_same_numbering(ours, theirs):
+    n = theirs.n_halfedges()
+    assert ours.n_halfedges == n
+    hh = [theirs.halfedge_handle(i) for i in range(n)]
+    assert ours.halfedge_next.tolist() == [theirs.next_halfedge_handle(h).idx() for h in hh]
+    assert ours.halfedge_tail.tolist() == [theirs.from_vertex_handle(h).idx() for h in hh]
+    assert ours.halfedge_face.tolist() == [theirs.face_handle(h).idx() for h in hh]
+    assert ours.ev_indices().tolist() == theirs.ev_indices().tolist()
