@@ -143,6 +143,18 @@ class SurfaceMesh:
             value = self._cache[name] = compute()
             return value
 
+    def cached(self, key, compute):
+        """Return ``compute()``, computed once per mesh and connectivity version.
+
+        For quantities derived from this mesh (areas, cotangents, operator
+        matrices): positions are read-only and connectivity edits bump a
+        version that clears the cache, so a cached value is never stale.
+        ``key`` must be hashable and should name the quantity and its
+        parameters, e.g. ``("cotan_laplacian", "vectorized")``. Callers must
+        treat the returned object as read-only.
+        """
+        return self._cached(("user", key), compute)
+
     def with_positions(self, vertices) -> "SurfaceMesh":
         """A new mesh with the same connectivity and new vertex positions.
 
