@@ -394,14 +394,16 @@ def single_fan(conn: Connectivity, n_vertices: int) -> np.ndarray:
     # Decreasing degree; a 16-bit key lets numpy use its linear-time radix sort.
     key = (top - degree).astype(np.uint16 if top < 2**16 else np.int64)
     by_degree = np.argsort(key, kind="stable")[: np.count_nonzero(degree)]
-    rotate = conn.prev ^ 1
+    prev = conn.prev
     seen = np.zeros(tail.size, dtype=bool)
     h = conn.vertex_halfedge[by_degree]
     at_least = np.bincount(degree, minlength=top + 1)[::-1].cumsum()[::-1]  # vertices with >= d edges
     alive = at_least[1:]  # step s works on the vertices with more than s edges
     for n in alive.tolist():
         seen[h[:n]] = True
-        h[:n] = rotate[h[:n]]
+        step = prev[h[:n]]
+        step ^= 1  # twin(prev(h))
+        h[:n] = step
     if seen.all():
         return ok
     unseen_tails = np.unique(tail[~seen])

@@ -1,0 +1,92 @@
+"""Discrete differential operators on triangle meshes (the CGDI practical, questions 2-6).
+
+>>> from halfedge import shapes
+>>> from halfedge import operators as ops
+>>> mesh = shapes.icosphere(2)
+>>> L = ops.cotan_laplacian(mesh)                 # (V, V) weak cotan Laplacian, PSD
+>>> M = ops.mass_matrix(mesh)                     # (V, V) diagonal barycentric areas
+>>> f = mesh.positions[:, 2]
+>>> g = ops.gradient(mesh, f)                     # (F, 3) per-face gradient
+>>> bool(abs(-ops.divergence(mesh, g) - 2 * (L @ f)).max() < 1e-12)   # -div grad = 2 L
+True
+
+Modules
+-------
+:mod:`~halfedge.operators.geometry`
+    per-face and per-halfedge geometry: :func:`face_areas`, :func:`face_normals`,
+    :func:`edge_vectors`, :func:`corner_angles`, :func:`cotan_weights`,
+    :func:`vertex_normals`, :func:`degenerate_faces`.
+:mod:`~halfedge.operators.vector_calculus`
+    :func:`gradient`, :func:`divergence`, :func:`curl`, :func:`rotate` and the
+    matrices :func:`gradient_matrix`, :func:`divergence_matrix`, :func:`curl_matrix`.
+:mod:`~halfedge.operators.laplacian`
+    :func:`cotan_laplacian`, :func:`mass_matrix`, :func:`laplace_beltrami`.
+
+Common parameters
+-----------------
+method : {"vectorized", "circulation"}
+    Every operator has two implementations that return the same values (to
+    rounding): ``"vectorized"`` (default) works on the halfedge arrays in
+    numpy; ``"circulation"`` loops over vertices (or faces, for per-face
+    formulas) with the circulators and accumulates the practical's terms
+    one by one. The circulation code is the readable specification.
+degenerate : {"raise", "clamp"}
+    Faces with (near-)zero area or non-finite geometry make cotangents and
+    ``1 / area`` infinite: by default the operators raise
+    :class:`halfedge.DegenerateGeometryError` naming them; ``"clamp"`` bounds
+    their doubled area from below (see :mod:`~halfedge.operators.geometry` and
+    :data:`DEGENERACY_TOLERANCE`).
+
+Results that depend only on the mesh (geometry arrays, matrices) are cached
+on it with ``mesh.cached``: arrays are returned read-only, sparse matrices as
+fresh copies. Positions are immutable, so a cache is never stale: move
+vertices with ``mesh.with_positions(V)``, which makes a new mesh.
+Triangle meshes only: polygon meshes raise :class:`halfedge.NotATriangleMeshError`
+(triangulate with ``mesh.triangulated()``). Sign conventions and the exact
+identities: docs/conventions.md.
+"""
+
+from .geometry import (
+    DEGENERACY_TOLERANCE,
+    corner_angles,
+    cotan_weights,
+    degenerate_faces,
+    edge_vectors,
+    face_areas,
+    face_normals,
+    vertex_normals,
+)
+from .laplacian import MASS_KINDS, cotan_laplacian, laplace_beltrami, mass_matrix
+from .vector_calculus import (
+    curl,
+    curl_matrix,
+    divergence,
+    divergence_matrix,
+    gradient,
+    gradient_matrix,
+    rotate,
+)
+from ._checks import METHODS
+
+__all__ = [
+    "DEGENERACY_TOLERANCE",
+    "METHODS",
+    "MASS_KINDS",
+    "face_areas",
+    "face_normals",
+    "edge_vectors",
+    "corner_angles",
+    "cotan_weights",
+    "vertex_normals",
+    "degenerate_faces",
+    "gradient",
+    "gradient_matrix",
+    "divergence",
+    "divergence_matrix",
+    "curl",
+    "curl_matrix",
+    "rotate",
+    "cotan_laplacian",
+    "mass_matrix",
+    "laplace_beltrami",
+]

@@ -1,0 +1,36 @@
+"""Sparse linear solvers and the PDEs of the practical (Q7-Q12).
+
+================================  ==========================================================
+:func:`factorize`                 factor a sparse SPD matrix once (backends scipy, cholespy,
+                                  pardiso, cholmod, amg), ``.solve(b)`` for (n,) or (n, k)
+:class:`DirichletSolver`          ``A x = b`` with ``x[fixed] = values``, fixed rows eliminated
+:func:`solve_dirichlet`           one-shot version
+:func:`solve_laplace`             harmonic interpolation ``L u = 0``, ``u = g`` on fixed vertices
+:func:`solve_poisson`             ``L u = M f`` with Dirichlet data or the zero-mean rule
+:func:`heat_diffusion`            backward Euler steps ``(M + t L) U = M U0``
+:class:`HeatGeodesics`            the heat method for geodesic distance, prefactored
+:func:`geodesic_distance`         one-shot heat-method distance
+================================  ==========================================================
+
+Conventions: ``L`` is the weak cotan Laplacian (positive semi-definite),
+``M`` the lumped mass matrix, ``Delta = -M^{-1} L``.
+"""
+
+from .linear import DirichletSolver, Factorization, available_backends, factorize, solve_dirichlet
+from .laplace import heat_diffusion, solve_laplace, solve_poisson
+from .heat import BOUNDARY_CONDITIONS, HeatGeodesics, HeatUnderflowError, geodesic_distance
+
+__all__ = [
+    "factorize",
+    "Factorization",
+    "available_backends",
+    "DirichletSolver",
+    "solve_dirichlet",
+    "solve_laplace",
+    "solve_poisson",
+    "heat_diffusion",
+    "HeatGeodesics",
+    "HeatUnderflowError",
+    "BOUNDARY_CONDITIONS",
+    "geodesic_distance",
+]
