@@ -8,6 +8,11 @@ They play the role of OpenMesh's properties::
 Each stored value is a copy of what was given (so later edits of the caller's
 array do not silently change the mesh's data, and the reverse), and its first
 axis must have one entry per element.
+
+The stores follow topology editing (see :mod:`halfedge.editing`): rows are
+added for new elements, and garbage collection drops the rows of deleted
+elements. ``store[name]`` is a (writable) view of the current rows; after an
+edit take it again, since the rows may have moved to a larger buffer.
 """
 
 from __future__ import annotations
@@ -41,7 +46,7 @@ class AttributeStore(MutableMapping):
         self._arrays: dict[str, np.ndarray] = {}
 
     def __getitem__(self, name: str) -> np.ndarray:
-        return self._arrays[name]
+        return self._arrays[name][: self._count()]
 
     def __setitem__(self, name: str, value) -> None:
         array = np.array(value, copy=True)
@@ -64,10 +69,33 @@ class AttributeStore(MutableMapping):
         return len(self._arrays)
 
     def __repr__(self) -> str:
-        items = ", ".join(f"{k!r}: {v.dtype}{list(v.shape)}" for k, v in self._arrays.items())
+        items = ", ".join(f"{k!r}: {self[k].dtype}{list(self[k].shape)}" for k in self._arrays)
         return f"<{self._element} data {{{items}}}>"
 
     def copy_to(self, other: "AttributeStore") -> None:
         """Copy every array of this store into ``other`` (same element count)."""
-        for name, array in self._arrays.items():
-            other[name] = array
+        for name in self._arrays:
+            other[name] = self[name]
+
+    # ----------------------------------------------- used by halfedge.editing
+    def _extend(self, n_old: int, n_new: int, rows) -> None:
+        """Add rows ``n_old:n_new`` to every array: ``rows(current_rows)`` gives them.
+
+        Buffers grow geometrically, so adding one element is amortized O(1).
+        """
+        for name, buffer in self._arrays.items():
+            if buffer.shape[0] < n_new:
+                grown = np.empty((n_new + n_new // 2 + 8,) + buffer.shape[1:], dtype=buffer.dtype)
+                grown[:n_old] = buffer[:n_old]
+                self._arrays[name] = buffer = grown
+            buffer[n_old:n_new] = rows(buffer[:n_old])
+
+    def _assign(self, index: int, n: int, value) -> None:
+        """Set row ``index`` of every array to ``value(current_rows)`` (``n`` current rows)."""
+        for buffer in self._arrays.values():
+            buffer[index] = value(buffer[:n])
+
+    def _compact(self, keep: np.ndarray) -> None:
+        """Keep the rows where ``keep`` (a bool array over the current rows) is True."""
+        for name, buffer in self._arrays.items():
+            self._arrays[name] = buffer[: keep.size][keep]

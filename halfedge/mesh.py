@@ -19,14 +19,34 @@ Conventions (also in docs/conventions.md)
   at the halfedge from the face's first to its second vertex, so
   ``face_vertices(f)`` is the face as given.
 
-Where topology editing goes
----------------------------
-Connectivity lives in a handful of int64 arrays (``next``, ``tail``,
-``face`` per halfedge; one halfedge per vertex and face). Every derived
-array or list is cached under the connectivity ``_version``; an editing
-operation (edge flip, split, collapse) changes the arrays in place and bumps
-``_version``, and the caches then rebuild themselves (see ``_cached``). The
-operations will live in ``halfedge/editing.py`` and act on these arrays.
+Topology editing
+----------------
+Connectivity lives in a handful of int64 arrays (``next``, ``prev``,
+``tail``, ``face`` per halfedge; one halfedge per vertex and face). Every
+derived array or list is cached under the connectivity ``_version``; an
+editing operation (:meth:`SurfaceMesh.flip_edge`, ``split_edge``,
+``split_face``, ``collapse_edge``, implemented in :mod:`halfedge.editing`)
+changes the arrays in place and bumps ``_version``, and the caches then
+rebuild themselves (see ``_cached``).
+
+The arrays are views of buffers with spare capacity, so new elements cost
+amortized O(1). Before the first edit (and after any array was handed out by
+a property such as ``halfedge_next`` or ``positions``) the buffers are copied,
+so an array a caller holds never changes under them.
+
+A collapse *deletes* elements; they keep their ids (and rows in every
+per-element array) until :meth:`SurfaceMesh.garbage_collection` compacts the
+mesh and returns the old-to-new index maps. While deletions are pending:
+
+* ``n_vertices``, ``n_edges``, ``n_faces``, ``n_halfedges`` count the whole
+  index space, deleted elements included (as OpenMesh does), so that every
+  per-element array keeps one row per id; ``euler_characteristic()`` counts
+  live elements only; ``deleted_vertices()`` etc. give the marks;
+* navigation, circulators, ``validate()``, ``boundary_loops()`` and the editing
+  operations work on live elements (the entries of a deleted halfedge are -1);
+* bulk arrays (``fv_indices()``, ``vv_indices()``, ...) raise a
+  :class:`MeshError` asking for ``garbage_collection()`` (as openmesh-python's
+  do), so no computation silently mixes in deleted elements.
 """
 
 from __future__ import annotations
@@ -46,7 +66,7 @@ from ._build import (
     inverse_permutation,
 )
 from .attributes import AttributeStore
-from .errors import IndexOutOfRangeError, InvalidMeshError, MeshError
+from .errors import IndexOutOfRangeError, InvalidMeshError, MeshError, NotATriangleMeshError
 
 __all__ = ["SurfaceMesh"]
 
@@ -114,14 +134,22 @@ class SurfaceMesh:
     def _setup(self, positions, face_list: FaceList, conn) -> None:
         positions.flags.writeable = False
         self._positions = positions
-        self._faces = face_list
+        self._built_faces = face_list
         self._next = conn.next
         self._prev = conn.prev
         self._tail = conn.tail
         self._face = conn.face
         self._vertex_halfedge = conn.vertex_halfedge
         self._face_halfedge = conn.face_halfedge
-        self._corner_halfedge = conn.corner_halfedge
+        self._built_corner_halfedge = conn.corner_halfedge
+        # Editing state (see halfedge/editing.py): private buffers with spare capacity, created at the
+        # first edit; deletion marks; whether the current arrays may be referenced outside this mesh.
+        self._buffers = None
+        self._vdel = self._edel = self._fdel = None
+        self._n_deleted = (0, 0, 0)
+        self._conn_shared = True
+        self._positions_shared = True
+        self._edited = False
         self._version = 0
         self._cache: dict = {}
         self._cache_version = 0
@@ -165,32 +193,34 @@ class SurfaceMesh:
         ----------
         vertices : (V, 3) array_like of float
         """
+        self._require_collected("with_positions")
         positions = as_vertices(vertices)
         if positions.shape[0] != self.n_vertices:
             raise MeshError(f"with_positions needs {self.n_vertices} vertices, got {positions.shape[0]}")
         other = object.__new__(SurfaceMesh)
         other._setup(positions, self._faces, _Conn(self))
+        self._conn_shared = True  # both meshes now hold the same arrays: an edit copies first
         return other
 
     # ------------------------------------------------------------------ counts
     @property
     def n_vertices(self) -> int:
-        """Number of vertices V (isolated ones included)."""
+        """Number of vertices V (isolated ones included; deleted ones too until garbage collection)."""
         return int(self._positions.shape[0])
 
     @property
     def n_faces(self) -> int:
-        """Number of faces F."""
+        """Number of faces F (deleted ones included until garbage collection)."""
         return int(self._face_halfedge.size)
 
     @property
     def n_halfedges(self) -> int:
-        """Number of halfedges H = 2E (boundary halfedges included)."""
+        """Number of halfedges H = 2E (boundary halfedges included; deleted ones until garbage collection)."""
         return int(self._next.size)
 
     @property
     def n_edges(self) -> int:
-        """Number of edges E."""
+        """Number of edges E (deleted ones included until garbage collection)."""
         return self.n_halfedges // 2
 
     @property
@@ -200,24 +230,33 @@ class SurfaceMesh:
 
     @property
     def positions(self) -> np.ndarray:
-        """(V, 3) float64 read-only array of vertex positions."""
-        return self._positions
+        """(V, 3) float64 read-only array of vertex positions.
+
+        Editing operations never change an array already handed out: a split
+        or collapse works on a fresh copy, so take the property again after one.
+        """
+        self._positions_shared = True
+        return _readonly(self._positions)
 
     def __repr__(self) -> str:
         kind = "triangle" if self.is_triangle_mesh() else "polygon"
+        deleted = ""
+        if self.has_garbage():
+            dv, de, df = self._n_deleted
+            deleted = f", deleted {dv} vertices, {de} edges, {df} faces (garbage_collection() pending)"
         return (f"<SurfaceMesh ({kind}): {self.n_vertices} vertices, {self.n_edges} edges, "
-                f"{self.n_faces} faces, {self.n_boundary_loops} boundary loops>")
+                f"{self.n_faces} faces, {self.n_boundary_loops} boundary loops{deleted}>")
 
     # -------------------------------------------------- connectivity arrays
     @property
     def halfedge_next(self) -> np.ndarray:
         """(H,) int64: the next halfedge around the same face (or boundary loop)."""
-        return _readonly(self._next)
+        return self._export(self._next)
 
     @property
     def halfedge_prev(self) -> np.ndarray:
         """(H,) int64: the previous halfedge around the same face (or boundary loop)."""
-        return _readonly(self._prev)
+        return self._export(self._prev)
 
     @property
     def halfedge_twin(self) -> np.ndarray:
@@ -227,7 +266,7 @@ class SurfaceMesh:
     @property
     def halfedge_tail(self) -> np.ndarray:
         """(H,) int64: the vertex each halfedge leaves."""
-        return _readonly(self._tail)
+        return self._export(self._tail)
 
     @property
     def halfedge_tip(self) -> np.ndarray:
@@ -237,7 +276,7 @@ class SurfaceMesh:
     @property
     def halfedge_face(self) -> np.ndarray:
         """(H,) int64: the face to the left of each halfedge, -1 for boundary halfedges."""
-        return _readonly(self._face)
+        return self._export(self._face)
 
     @property
     def halfedge_edge(self) -> np.ndarray:
@@ -251,17 +290,43 @@ class SurfaceMesh:
         For a boundary vertex it is the interior halfedge along a boundary edge
         (its twin is a boundary halfedge).
         """
-        return _readonly(self._vertex_halfedge)
+        return self._export(self._vertex_halfedge)
 
     @property
     def face_halfedge(self) -> np.ndarray:
         """(F,) int64: the halfedge from each face's first vertex to its second."""
-        return _readonly(self._face_halfedge)
+        return self._export(self._face_halfedge)
 
     @property
     def edge_halfedge(self) -> np.ndarray:
         """(E,) int64: the first halfedge ``2e`` of each edge."""
         return self._cached("edge_halfedge", lambda: _readonly(np.arange(0, self.n_halfedges, 2, dtype=INDEX)))
+
+    def _export(self, array: np.ndarray) -> np.ndarray:
+        """A read-only view of a connectivity array; the next edit copies the buffers first."""
+        self._conn_shared = True
+        return _readonly(array)
+
+    @property
+    def _faces(self) -> FaceList:
+        """The faces as a flat corner list (as built, or derived from the halfedges after edits)."""
+        if not self._edited:
+            return self._built_faces
+        self._require_collected("the face list")
+        return self._cached("face_list", lambda: _triangle_face_list(self._tail[self._corner_halfedge]))
+
+    @property
+    def _corner_halfedge(self) -> np.ndarray:
+        """(C,) halfedge leaving each corner, in face-list order."""
+        if not self._edited:
+            return self._built_corner_halfedge
+        self._require_collected("the face list")
+
+        def compute():
+            h0 = self._face_halfedge
+            h1 = self._next[h0]
+            return np.stack([h0, h1, self._next[h1]], axis=1).reshape(-1)
+        return self._cached("corner_halfedge", compute)
 
     def _lists(self) -> _Lists:
         """Python-list copies of the connectivity for the circulators (rebuilt after edits)."""
@@ -346,6 +411,8 @@ class SurfaceMesh:
 
     def degree(self, v: int) -> int:
         """Number of edges at vertex ``v`` (0 if isolated)."""
+        if self.has_garbage():
+            return sum(1 for _ in self.outgoing_halfedges(v))
         return int(self.vertex_degrees()[self._check("vertex", v, self.n_vertices)])
 
     # ------------------------------------------------------------ circulators
@@ -423,6 +490,8 @@ class SurfaceMesh:
         lists = self._lists()
         nxt = lists.next
         start = h = _start(lists.face_halfedge, f, "face")
+        if h < 0:
+            raise MeshError(f"face {f} is deleted (garbage_collection() pending)")
         while True:
             yield h
             h = nxt[h]
@@ -459,7 +528,7 @@ class SurfaceMesh:
             nxt = self._lists().next
             loops = []
             seen = np.zeros(self.n_halfedges, dtype=bool)
-            for b in np.flatnonzero(self._face == -1).tolist():
+            for b in np.flatnonzero(self._boundary_halfedges()).tolist():
                 if seen[b]:
                     continue
                 loop = []
@@ -474,12 +543,26 @@ class SurfaceMesh:
             return loops
         return [list(loop) for loop in self._cached("boundary_loops", compute)]
 
+    def _boundary_halfedges(self) -> np.ndarray:
+        """(H,) bool: live halfedges without a face."""
+        boundary = self._face == -1
+        if self.has_garbage():
+            boundary &= ~np.repeat(self._edel, 2)
+        return boundary
+
     def boundary_loop_vertices(self) -> list[list[int]]:
         """Boundary loops as lists of vertices (the tails of :meth:`boundary_loops`)."""
         tail = self._lists().tail
         return [[tail[h] for h in loop] for loop in self.boundary_loops()]
 
     # ------------------------------------------------------------ bulk arrays
+    def _require_collected(self, what: str) -> None:
+        """Raise if deletions are pending (bulk arrays would mix in deleted elements)."""
+        if self.has_garbage():
+            dv, de, df = self._n_deleted
+            raise MeshError(f"{what} needs a mesh without deleted elements: {dv} vertices, {de} edges and "
+                            f"{df} faces are deleted; call mesh.garbage_collection() first")
+
     def face_sizes(self) -> np.ndarray:
         """(F,) int64: number of vertices of each face."""
         return _readonly(self._faces.size)
@@ -497,10 +580,12 @@ class SurfaceMesh:
 
     def fv_indices(self) -> np.ndarray:
         """(F, kmax) int64: vertices of each face in the given order, padded with -1."""
+        self._require_collected("fv_indices()")
         return self._cached("fv", lambda: _readonly(self._padded(self._faces.corners)))
 
     def fh_indices(self) -> np.ndarray:
         """(F, kmax) int64: halfedge ``i`` of a face goes from its vertex ``i`` to ``i + 1``; padded with -1."""
+        self._require_collected("fh_indices()")
         return self._cached("fh", lambda: _readonly(self._padded(self._corner_halfedge)))
 
     def fe_indices(self) -> np.ndarray:
@@ -512,18 +597,23 @@ class SurfaceMesh:
 
     def ev_indices(self) -> np.ndarray:
         """(E, 2) int64: tail and tip of the halfedge ``2e`` of each edge."""
+        self._require_collected("ev_indices()")
         return self._cached("ev", lambda: _readonly(self._tail.reshape(-1, 2).copy()))
 
     def ef_indices(self) -> np.ndarray:
         """(E, 2) int64: faces of halfedges ``2e`` and ``2e + 1`` (-1 on a boundary side)."""
+        self._require_collected("ef_indices()")
         return self._cached("ef", lambda: _readonly(self._face.reshape(-1, 2).copy()))
 
     def vertex_degrees(self) -> np.ndarray:
         """(V,) int64: number of edges at each vertex."""
+        self._require_collected("vertex_degrees()")
         return self._cached("degrees", lambda: _readonly(np.bincount(self._tail, minlength=self.n_vertices)))
 
     def boundary_vertex_mask(self) -> np.ndarray:
         """(V,) bool: True for vertices on a boundary loop."""
+        self._require_collected("boundary_vertex_mask()")
+
         def compute():
             mask = np.zeros(self.n_vertices, dtype=bool)
             mask[self._tail[self._face == -1]] = True
@@ -532,19 +622,23 @@ class SurfaceMesh:
 
     def boundary_edge_mask(self) -> np.ndarray:
         """(E,) bool: True for edges with a face on one side only."""
+        self._require_collected("boundary_edge_mask()")
         return self._cached("boundary_edges", lambda: _readonly((self._face.reshape(-1, 2) == -1).any(axis=1)))
 
     def boundary_halfedge_mask(self) -> np.ndarray:
         """(H,) bool: True for boundary halfedges (face -1)."""
+        self._require_collected("boundary_halfedge_mask()")
         return self._cached("boundary_halfedges", lambda: _readonly(self._face == -1))
 
     def vh_indices(self) -> np.ndarray:
         """(V, dmax) int64: outgoing halfedges of each vertex in circulator order, padded with -1."""
+        self._require_collected("vh_indices()")
+
         def compute():
             degrees = self.vertex_degrees()
             width = int(degrees.max()) if degrees.size else 0
             out = np.full((self.n_vertices, width), -1, dtype=INDEX)
-            rotate = self.halfedge_prev ^ 1  # twin(prev(h))
+            rotate = self._prev ^ 1  # twin(prev(h))
             active = np.flatnonzero(degrees > 0)
             h = self._vertex_halfedge[active]
             for step in range(width):
@@ -585,23 +679,30 @@ class SurfaceMesh:
 
     # -------------------------------------------------------- global queries
     def euler_characteristic(self) -> int:
-        """V - E + F (isolated vertices count in V)."""
-        return self.n_vertices - self.n_edges + self.n_faces
+        """V - E + F of the live elements (isolated vertices count in V, deleted elements do not)."""
+        dv, de, df = self._n_deleted
+        return (self.n_vertices - dv) - (self.n_edges - de) + (self.n_faces - df)
 
     def is_closed(self) -> bool:
         """True if the mesh has no boundary halfedge."""
-        return not bool((self._face == -1).any())
+        return not bool(self._boundary_halfedges().any())
 
     def is_triangle_mesh(self) -> bool:
         """True if every face is a triangle."""
-        return self._faces.uniform == 3 or (self.n_faces == 0)
+        # editing operations accept triangle meshes only and keep them so
+        return self._edited or self._built_faces.uniform == 3 or (self.n_faces == 0)
 
     def isolated_vertices(self) -> np.ndarray:
-        """(n,) int64: vertices used by no face, in increasing order."""
-        return np.flatnonzero(self._vertex_halfedge < 0)
+        """(n,) int64: live vertices used by no face, in increasing order."""
+        isolated = self._vertex_halfedge < 0
+        if self.has_garbage():
+            isolated &= ~self._vdel
+        return np.flatnonzero(isolated)
 
     def connected_components(self) -> np.ndarray:
         """(V,) int64: component label of each vertex (isolated vertices get their own)."""
+        self._require_collected("connected_components()")
+
         def compute():
             from scipy.sparse import coo_matrix
             from scipy.sparse.csgraph import connected_components
@@ -631,6 +732,7 @@ class SurfaceMesh:
         SurfaceMesh, or (SurfaceMesh, (T,) int64 array)
             A new mesh with the same vertices; this mesh is not changed.
         """
+        self._require_collected("triangulated()")
         faces = self._faces
         fans = faces.size - 2
         parent = np.repeat(np.arange(faces.size.size, dtype=INDEX), fans)
@@ -640,6 +742,118 @@ class SurfaceMesh:
                               faces.corners[first + offset + 2]], axis=1)
         mesh = SurfaceMesh(self._positions, triangles)
         return (mesh, parent) if return_face_index else mesh
+
+    # ------------------------------------------------------------ editing
+    def is_flip_ok(self, e: int) -> bool:
+        """True if edge ``e`` can be flipped (OpenMesh's ``is_flip_ok``).
+
+        The edge must be live and interior, and the two opposite corners must
+        differ and not be joined by an edge already. Triangle meshes only.
+        """
+        from . import editing
+        return editing.is_flip_ok(self, e)
+
+    def flip_edge(self, e: int) -> None:
+        """Flip interior edge ``e`` of a triangle mesh to join the two opposite corners.
+
+        The edge keeps its id (and its ``edge_data`` row); its halfedge ``2e``
+        then runs from the corner opposite in the face of ``2e + 1`` to the
+        corner opposite in the face of ``2e`` (as OpenMesh's ``flip``). The two
+        faces keep their ids. Raises :class:`MeshError` naming the reason
+        when :meth:`is_flip_ok` is False.
+        """
+        from . import editing
+        editing.flip_edge(self, e)
+
+    def split_edge(self, e: int, t: float = 0.5) -> int:
+        """Insert a vertex on edge ``e`` and split the one or two faces at it; return the new vertex.
+
+        The new vertex is at ``(1 - t) p0 + t p1`` for ``(v0, v1) = edge_vertices(e)``,
+        and gets id ``n_vertices``; edges and faces are created and numbered as
+        OpenMesh's ``split(eh, vh)`` does. Boundary edges may be split.
+        See :mod:`halfedge.editing` for how attributes follow.
+        """
+        from . import editing
+        return editing.split_edge(self, e, t)
+
+    def split_face(self, f: int, barycentric=(1 / 3, 1 / 3, 1 / 3)) -> int:
+        """Insert a vertex inside triangle ``f`` and join it to the three corners; return it.
+
+        The vertex is at ``sum(barycentric[i] * p[face_vertices(f)[i]])`` (the
+        weights are normalized to sum 1). Face ``f`` keeps the corner pair
+        starting at its halfedge; two faces are added (as OpenMesh's
+        ``split(fh, vh)``).
+        """
+        from . import editing
+        return editing.split_face(self, f, barycentric)
+
+    def is_collapse_ok(self, e: int) -> bool:
+        """True if edge ``e`` can be collapsed (OpenMesh's link conditions).
+
+        Both endpoints and the edge are live; on each side that has a face,
+        the face's two other edges are not both boundary edges; the two
+        opposite corners differ; the endpoints' one-rings share no vertex but
+        the opposite corners; an edge between two boundary vertices is a
+        boundary edge. Triangle meshes only.
+        """
+        from . import editing
+        return editing.is_collapse_ok(self, e)
+
+    def collapse_edge(self, e: int, t: float = 0.5) -> int:
+        """Collapse edge ``e`` into one vertex at ``(1 - t) p0 + t p1``; return that vertex.
+
+        ``(v0, v1) = edge_vertices(e)``: ``v1`` survives (OpenMesh's
+        ``collapse`` of halfedge ``2e``), ``v0``, the edge, the one or two
+        faces at it and one more edge of each are *deleted*: marked, keeping
+        their ids until :meth:`garbage_collection`. Raises :class:`MeshError`
+        naming the reason when :meth:`is_collapse_ok` is False.
+        """
+        from . import editing
+        return editing.collapse_edge(self, e, t)
+
+    def garbage_collection(self):
+        """Remove deleted elements, compacting every array in order; return the index maps.
+
+        Returns
+        -------
+        GarbageMaps
+            Named tuple ``(vertices, edges, faces, halfedges)`` of int64
+            arrays mapping each old id to its new id (-1 for deleted ones).
+            Attributes (``vertex_data``, ...) are compacted the same way.
+        """
+        from . import editing
+        return editing.garbage_collection(self)
+
+    def has_garbage(self) -> bool:
+        """True if some elements are deleted and :meth:`garbage_collection` has not run since."""
+        return self._n_deleted != (0, 0, 0)
+
+    def deleted_vertices(self) -> np.ndarray:
+        """(V,) bool: True for deleted vertices (a fresh array)."""
+        return np.zeros(self.n_vertices, dtype=bool) if self._vdel is None else self._vdel.copy()
+
+    def deleted_edges(self) -> np.ndarray:
+        """(E,) bool: True for deleted edges (both their halfedges are deleted; a fresh array)."""
+        return np.zeros(self.n_edges, dtype=bool) if self._edel is None else self._edel.copy()
+
+    def deleted_faces(self) -> np.ndarray:
+        """(F,) bool: True for deleted faces (a fresh array)."""
+        return np.zeros(self.n_faces, dtype=bool) if self._fdel is None else self._fdel.copy()
+
+    def is_deleted_vertex(self, v: int) -> bool:
+        """True if vertex ``v`` is deleted."""
+        v = self._check("vertex", v, self.n_vertices)
+        return self._vdel is not None and bool(self._vdel[v])
+
+    def is_deleted_edge(self, e: int) -> bool:
+        """True if edge ``e`` is deleted."""
+        e = self._check("edge", e, self.n_edges)
+        return self._edel is not None and bool(self._edel[e])
+
+    def is_deleted_face(self, f: int) -> bool:
+        """True if face ``f`` is deleted."""
+        f = self._check("face", f, self.n_faces)
+        return self._fdel is not None and bool(self._fdel[f])
 
     # ------------------------------------------------------------- validation
     def validate(self) -> None:
@@ -653,67 +867,22 @@ class SurfaceMesh:
         leaves it (and for a boundary vertex has a boundary twin); every vertex
         has exactly one fan.
 
+        Deleted elements (pending garbage collection) are checked to be
+        unreferenced by live ones, and the live part is checked as above; ids
+        in messages are this mesh's ids.
+
         Raises
         ------
         InvalidMeshError
         """
-        n_h, n_v = self.n_halfedges, self.n_vertices
-        nxt, tail, face = self._next, self._tail, self._face
-        halfedges = np.arange(n_h, dtype=INDEX)
-
-        def fail(mask, what):
-            bad = np.flatnonzero(mask)
-            if bad.size:
-                raise InvalidMeshError(f"halfedge {int(bad[0])}: {what}" +
-                                       (f" ({bad.size} halfedges fail)" if bad.size > 1 else ""))
-
-        if n_h % 2 or tail.size != n_h or face.size != n_h:
-            raise InvalidMeshError("halfedge arrays have inconsistent sizes")
-        if n_h == 0:
-            if (self._vertex_halfedge != -1).any() or self.n_faces:
-                raise InvalidMeshError("a mesh without halfedges has a vertex or face halfedge")
-            return
-        fail((nxt < 0) | (nxt >= n_h), "next is out of range")
-        fail(np.bincount(nxt, minlength=n_h) != 1, "is the next of several halfedges (next is not a permutation)")
-        fail((tail < 0) | (tail >= n_v), "tail is out of range")
-        fail((face < -1) | (face >= self.n_faces), "face is out of range")
-        twin = halfedges ^ 1
-        fail((twin == halfedges) | (twin[twin] != halfedges), "twin is not an involution without fixed points")
-        fail(tail[twin] == tail, "has the same tail as its twin")
-        fail(tail[nxt] != tail[twin], "tail of next(h) is not tip(h)")
-        fail(face[nxt] != face, "next(h) lies in another face")
-        fail((face == -1) & (face[twin] == -1), "both halfedges of its edge are boundary halfedges")
-        # Each face's cycle: walking size[f] steps from its halfedge returns to it, visiting only its own.
-        sizes = self._faces.size
-        h = self._face_halfedge.copy()
-        fail(face[h] != np.arange(self.n_faces), "is a face's halfedge but not in that face")
-        visits = np.zeros(n_h, dtype=INDEX)
-        for step in range(int(sizes.max()) if sizes.size else 0):
-            alive = sizes > step
-            visits[h[alive]] += 1
-            h[alive] = nxt[h[alive]]
-        fail(h != self._face_halfedge, "face cycle length differs from the face size")
-        fail((face >= 0) & (visits != 1), "is not visited exactly once by its face's cycle")
-        vh = self._vertex_halfedge
-        used = vh >= 0
-        vertices = np.flatnonzero(used)
-        if (tail[vh[used]] != vertices).any():
-            v = int(vertices[tail[vh[used]] != vertices][0])
-            raise InvalidMeshError(f"vertex {v}: its halfedge {int(vh[v])} does not leave it")
-        on_boundary = np.zeros(n_v, dtype=bool)
-        on_boundary[tail[face == -1]] = True
-        wrong = on_boundary & used & (face[np.where(used, vh, 0) ^ 1] != -1)
-        if wrong.any():
-            v = int(np.flatnonzero(wrong)[0])
-            raise InvalidMeshError(f"vertex {v}: boundary vertex whose halfedge {int(vh[v])} has no boundary twin")
-        unused = (~used) & (np.bincount(tail, minlength=n_v) > 0)
-        if unused.any():
-            v = int(np.flatnonzero(unused)[0])
-            raise InvalidMeshError(f"vertex {v}: has outgoing halfedges but no vertex halfedge")
-        fans = fans_per_vertex(nxt, tail, n_v)
-        if (fans > 1).any():
-            v = int(np.flatnonzero(fans > 1)[0])
-            raise InvalidMeshError(f"vertex {v}: its halfedges form {int(fans[v])} fans (non-manifold vertex)")
+        if self.has_garbage():
+            from .editing import live_connectivity
+            arrays = live_connectivity(self)
+        else:
+            sizes = np.full(self.n_faces, 3, dtype=INDEX) if self._edited else self._built_faces.size
+            arrays = (self._next, self._tail, self._face, self._vertex_halfedge, self._face_halfedge, sizes,
+                      None, None, self._prev)
+        _check_connectivity(*arrays)
 
     # ------------------------------------------------------------ interop
     @classmethod
@@ -734,6 +903,7 @@ class SurfaceMesh:
             import openmesh
         except ImportError:
             raise ImportError("to_openmesh needs the openmesh package: pip install openmesh") from None
+        self._require_collected("to_openmesh()")
         if self.is_triangle_mesh():
             return openmesh.TriMesh(self._positions.copy(), self.fv_indices().astype(np.int32))
         mesh = openmesh.PolyMesh()
@@ -743,8 +913,89 @@ class SurfaceMesh:
         return mesh
 
 
+def _check_connectivity(nxt, tail, face, vertex_halfedge, face_halfedge, sizes, halfedge_ids, vertex_ids,
+                        prv) -> None:
+    """The checks of :meth:`SurfaceMesh.validate` on bare arrays (``*_ids`` map indices to names, or None)."""
+    n_h, n_v, n_f = nxt.size, vertex_halfedge.size, face_halfedge.size
+
+    def name_h(h):  # this mesh's id of (compacted) halfedge h
+        return int(h) if halfedge_ids is None else int(halfedge_ids[h])
+
+    def name_v(v):
+        return int(v) if vertex_ids is None else int(vertex_ids[v])
+
+    halfedges = np.arange(n_h, dtype=INDEX)
+
+    def fail(mask, what):
+        bad = np.flatnonzero(mask)
+        if bad.size:
+            raise InvalidMeshError(f"halfedge {name_h(bad[0])}: {what}" +
+                                   (f" ({bad.size} halfedges fail)" if bad.size > 1 else ""))
+
+    if n_h % 2 or tail.size != n_h or face.size != n_h:
+        raise InvalidMeshError("halfedge arrays have inconsistent sizes")
+    if n_h == 0:
+        if (vertex_halfedge != -1).any() or n_f:
+            raise InvalidMeshError("a mesh without halfedges has a vertex or face halfedge")
+        return
+    fail((nxt < 0) | (nxt >= n_h), "next is out of range")
+    fail(np.bincount(nxt, minlength=n_h) != 1, "is the next of several halfedges (next is not a permutation)")
+    if prv.size != n_h:
+        raise InvalidMeshError("halfedge arrays have inconsistent sizes")
+    fail((prv < 0) | (prv >= n_h), "prev is out of range")
+    fail(prv[nxt] != halfedges, "prev(next(h)) is not h (prev is not the inverse of next)")
+    fail((tail < 0) | (tail >= n_v), "tail is out of range")
+    fail((face < -1) | (face >= n_f), "face is out of range")
+    twin = halfedges ^ 1
+    fail((twin == halfedges) | (twin[twin] != halfedges), "twin is not an involution without fixed points")
+    fail(tail[twin] == tail, "has the same tail as its twin")
+    fail(tail[nxt] != tail[twin], "tail of next(h) is not tip(h)")
+    fail(face[nxt] != face, "next(h) lies in another face")
+    fail((face == -1) & (face[twin] == -1), "both halfedges of its edge are boundary halfedges")
+    # Each face's cycle: walking size[f] steps from its halfedge returns to it, visiting only its own.
+    h = face_halfedge.copy()
+    fail(face[h] != np.arange(n_f), "is a face's halfedge but not in that face")
+    visits = np.zeros(n_h, dtype=INDEX)
+    for step in range(int(sizes.max()) if sizes.size else 0):
+        alive = sizes > step
+        visits[h[alive]] += 1
+        h[alive] = nxt[h[alive]]
+    fail(h != face_halfedge, "face cycle length differs from the face size")
+    fail((face >= 0) & (visits != 1), "is not visited exactly once by its face's cycle")
+    vh = vertex_halfedge
+    used = vh >= 0
+    vertices = np.flatnonzero(used)
+    if (tail[vh[used]] != vertices).any():
+        v = int(vertices[tail[vh[used]] != vertices][0])
+        raise InvalidMeshError(f"vertex {name_v(v)}: its halfedge {name_h(vh[v])} does not leave it")
+    on_boundary = np.zeros(n_v, dtype=bool)
+    on_boundary[tail[face == -1]] = True
+    wrong = on_boundary & used & (face[np.where(used, vh, 0) ^ 1] != -1)
+    if wrong.any():
+        v = int(np.flatnonzero(wrong)[0])
+        raise InvalidMeshError(f"vertex {name_v(v)}: boundary vertex whose halfedge {name_h(vh[v])} "
+                               "has no boundary twin")
+    unused = (~used) & (np.bincount(tail, minlength=n_v) > 0)
+    if unused.any():
+        v = int(np.flatnonzero(unused)[0])
+        raise InvalidMeshError(f"vertex {name_v(v)}: has outgoing halfedges but no vertex halfedge")
+    fans = fans_per_vertex(nxt, tail, n_v)
+    if (fans > 1).any():
+        v = int(np.flatnonzero(fans > 1)[0])
+        raise InvalidMeshError(f"vertex {name_v(v)}: its halfedges form {int(fans[v])} fans (non-manifold vertex)")
+
+
+def _triangle_face_list(corners: np.ndarray) -> FaceList:
+    """The FaceList of triangles with the given (3F,) corners."""
+    n_faces = corners.size // 3
+    return FaceList(corners, np.arange(n_faces, dtype=INDEX) * 3, np.full(n_faces, 3, dtype=INDEX), 3)
+
+
 def _start(halfedge_of: list, index, kind: str) -> int:
-    """``halfedge_of[index]``, rejecting negative and out-of-range indices with a clear error."""
+    """``halfedge_of[index]``, rejecting negative and out-of-range indices with a clear error.
+
+    -1 for an isolated or deleted vertex and for a deleted face.
+    """
     try:
         if index >= 0:
             return halfedge_of[index]
