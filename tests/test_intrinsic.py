@@ -1,0 +1,145 @@
+"""Intrinsic Delaunay triangulation and the operators built from edge lengths."""
+
+import os
+
+import numpy as np
+import pytest
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
+from hypothesis import HealthCheck, given, settings
+
+from halfedge import DegenerateGeometryError, MeshError, SurfaceMesh, shapes
+from halfedge.intrinsic import (
+    cotan_laplacian_from_lengths,
+    face_edge_lengths,
+    intrinsic_delaunay,
+    mass_matrix_from_lengths,
+)
+from halfedge.testing import delaunay_disks, meshes
+
+SETTINGS = settings(max_examples=int(os.environ.get("HALFEDGE_INTRINSIC_EXAMPLES", 40)), deadline=None, suppress_health_check=[HealthCheck.too_slow])
+
+
+def relative_difference(a, b):
+    return abs(a - b).max() / max(abs(b).max(), 1e-300)
+
+
+def off_diagonal(L):
+    coo = sp.coo_matrix(L)
+    return coo.data[coo.row != coo.col]
+
+
+def triangle_areas(mesh):
+    p = mesh.positions[mesh.fv_indices()]
+    return 0.5 * np.linalg.norm(np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]), axis=1)
+
+
+@SETTINGS
+@given(meshes(kind="any", max_points=60, relabel=True))
+def test_intrinsic_delaunay_weights_are_nonnegative(mesh):
+    idt = intrinsic_delaunay(mesh)
+    L = idt.laplacian()
+    assert L.shape == (mesh.n_vertices, mesh.n_vertices)
+    # every interior edge's cotan weight is >= 0 (boundary edges cannot be flipped)
+    weights = idt.cotan_weights()
+    interior = ~mesh.boundary_edge_mask()
+    assert (weights[interior] >= -1e-12).all()
+    assert weights.sum() == pytest.approx(-off_diagonal(L).sum() / 2, rel=1e-9, abs=1e-12)
+    if mesh.is_closed():
+        assert (off_diagonal(L) <= 1e-12 * abs(L).max()).all()
+    assert abs(L - L.T).max() <= 1e-12 * abs(L).max()
+    assert abs(L @ np.ones(mesh.n_vertices)).max() <= 1e-10 * abs(L).max()
+    # flips keep the metric: the intrinsic area is the surface area
+    assert idt.mass_matrix().sum() == pytest.approx(triangle_areas(mesh).sum(), rel=1e-10)
+    assert idt.mass_matrix("galerkin").sum() == pytest.approx(triangle_areas(mesh).sum(), rel=1e-10)
+    assert idt.faces.shape == (mesh.n_faces, 3) and (idt.lengths > 0).all()
+
+
+@SETTINGS
+@given(meshes(kind="any", max_points=60, relabel=True))
+def test_equals_libigl_intrinsic_delaunay_cotmatrix(mesh):
+    igl = pytest.importorskip("igl")
+    theirs, _, _ = igl.intrinsic_delaunay_cotmatrix(mesh.positions, mesh.fv_indices())
+    ours = intrinsic_delaunay(mesh).laplacian()
+    assert relative_difference(ours, -theirs) <= 1e-10         # libigl's cotmatrix is negative semi-definite
+
+
+@pytest.mark.parametrize("name", ["spot", "bunnyhead"])
+def test_equals_libigl_on_real_meshes(name, request):
+    igl = pytest.importorskip("igl")
+    mesh = request.getfixturevalue(name)
+    theirs, _, _ = igl.intrinsic_delaunay_cotmatrix(mesh.positions, mesh.fv_indices())
+    idt = intrinsic_delaunay(mesh)
+    assert idt.n_flips > 0
+    L = idt.laplacian()
+    assert relative_difference(L, -theirs) <= 1e-10
+    assert (off_diagonal(L) <= 1e-12 * abs(L).max()).all()
+
+
+@SETTINGS
+@given(delaunay_disks(max_points=60))
+def test_delaunay_mesh_needs_no_flip(mesh):
+    idt = intrinsic_delaunay(mesh)
+    assert idt.n_flips == 0
+    assert (idt.faces == mesh.fv_indices()).all()
+    np.testing.assert_allclose(idt.lengths, face_edge_lengths(mesh.positions, mesh.fv_indices()))
+
+
+@pytest.mark.parametrize("make", [lambda: shapes.icosphere(2), shapes.tetrahedron])
+def test_named_delaunay_meshes_need_no_flip(make):
+    assert intrinsic_delaunay(make()).n_flips == 0
+
+
+def test_obtuse_strip_is_flipped_and_fixed():
+    # a long thin rhombus split along its long diagonal: the two opposite angles are near 180 degrees
+    mesh = SurfaceMesh([[0, 0, 0], [1, -0.1, 0], [2, 0, 0], [1, 0.1, 0]], [[0, 1, 2], [0, 2, 3]])
+    L_plain = cotan_laplacian_from_lengths(mesh.fv_indices(), face_edge_lengths(mesh.positions, mesh.fv_indices()))
+    assert (off_diagonal(L_plain) > 0).any()
+    idt = intrinsic_delaunay(mesh)
+    assert idt.n_flips == 1
+    assert sorted(map(sorted, idt.faces.tolist())) == [[0, 1, 3], [1, 2, 3]]
+    # the new diagonal 1-3 is planar here, so its length is the Euclidean distance 0.2
+    assert sorted(idt.lengths.ravel().tolist())[:2] == pytest.approx([0.2, 0.2])
+    assert (off_diagonal(idt.laplacian()) <= 0).all()
+
+
+@SETTINGS
+@given(meshes(kind="boundary", max_points=60, relabel=True))
+def test_harmonic_functions_satisfy_the_maximum_principle(mesh):
+    L = intrinsic_delaunay(mesh).laplacian().tocsr()
+    boundary = mesh.boundary_vertex_mask()
+    interior = np.flatnonzero(~boundary & (mesh.vertex_degrees() > 0))
+    if interior.size == 0:
+        return
+    rng = np.random.default_rng(0)
+    u = np.zeros(mesh.n_vertices)
+    u[boundary] = rng.uniform(-1, 1, boundary.sum())
+    b = np.flatnonzero(boundary)
+    rhs = -L[interior][:, b] @ u[b]
+    u[interior] = spla.spsolve(L[interior][:, interior].tocsc(), rhs)
+    assert u[interior].max() <= u[b].max() + 1e-9
+    assert u[interior].min() >= u[b].min() - 1e-9
+
+
+def test_lengths_operators_match_libigl_extrinsic():
+    igl = pytest.importorskip("igl")
+    mesh = shapes.icosphere(2)
+    F = mesh.fv_indices()
+    lengths = face_edge_lengths(mesh.positions, F)
+    assert relative_difference(cotan_laplacian_from_lengths(F, lengths), -igl.cotmatrix(mesh.positions, F)) < 1e-12
+    np.testing.assert_allclose(lengths, igl.edge_lengths(mesh.positions, F))
+    M = mass_matrix_from_lengths(F, lengths, kind="barycentric")
+    assert relative_difference(M, igl.massmatrix(mesh.positions, F, igl.MASSMATRIX_TYPE_BARYCENTRIC)) < 1e-12
+
+
+def test_errors():
+    with pytest.raises(DegenerateGeometryError, match="face 0"):
+        cotan_laplacian_from_lengths([[0, 1, 2]], [[1.0, 1.0, 2.0]])
+    with pytest.raises(MeshError, match=r"\(F, 3\)"):
+        cotan_laplacian_from_lengths([[0, 1, 2]], [[1.0, 1.0]])
+    with pytest.raises(MeshError, match="kind"):
+        mass_matrix_from_lengths([[0, 1, 2]], [[1.0, 1.0, 1.0]], kind="voronoi")
+    mesh = shapes.icosphere(1)
+    mesh.collapse_edge(0)
+    with pytest.raises(MeshError, match="garbage_collection"):
+        intrinsic_delaunay(mesh)
