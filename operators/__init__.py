@@ -39,10 +39,11 @@ degenerate : {"raise", "clamp"}
 
 Results that depend only on the mesh (geometry arrays, matrices) are cached
 on it with ``mesh.cached``: arrays are returned read-only, sparse matrices as
-fresh copies. Positions are immutable, so a cache is never stale: move
-vertices with ``mesh.with_positions(V)``, which makes a new mesh.
-Triangle meshes only: polygon meshes raise :class:`halfedge.NotATriangleMeshError`
-(triangulate with ``mesh.triangulated()``). Sign conventions and the exact
+new ``csr_matrix`` objects sharing read-only buffers (``.copy()`` before
+writing). Positions are immutable, so a cache is never stale: move vertices
+with ``mesh.with_positions(V)``, which makes a new mesh. Triangle meshes only:
+polygon meshes raise :class:`halfedge.NotATriangleMeshError` (triangulate
+with ``mesh.triangulated()``). Sign conventions and the exact
 identities: docs/conventions.md.
 """
 

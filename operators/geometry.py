@@ -1,0 +1,518 @@
+"""Per-element geometry of triangle meshes: areas, normals, edge vectors, angles, cotangents.
+
+Conventions (docs/conventions.md): halfedge ``fh[f, i]`` goes from ``fv[f, i]``
+to ``fv[f, i+1]`` and is opposite the corner ``fv[f, i+2]`` (indices mod 3);
+its *edge vector* is ``tip - tail``. The *cotangent of a halfedge* is the
+cotangent of the angle opposite it in its face (0 for a boundary halfedge).
+
+Bulk functions (one numpy array per mesh, cached on the mesh with
+``mesh.cached`` and returned read-only):
+
+======================  ========  ===================================================
+function                shape     value
+======================  ========  ===================================================
+:func:`face_areas`      (F,)      triangle areas
+:func:`face_normals`    (F, 3)    unit normals ``(x1 - x0) x (x2 - x0) / |.|``
+:func:`edge_vectors`    (H, 3)    ``x[tip(h)] - x[tail(h)]`` for every halfedge
+:func:`corner_angles`   (F, 3)    angle at ``fv[f, c]``, in [0, pi]
+:func:`cotan_weights`   (H,)      cot of the angle opposite ``h``; 0 on the boundary
+:func:`vertex_normals`  (V, 3)    area- or angle-weighted unit vertex normals
+:func:`degenerate_faces`  (n,)    faces the operators refuse (see below)
+======================  ========  ===================================================
+
+Degenerate faces
+----------------
+A triangle is *degenerate* when ``4 area <= DEGENERACY_TOLERANCE * (l0^2 + l1^2 + l2^2)``
+(``DEGENERACY_TOLERANCE = 1e-12``) or its geometry is not finite. The left
+over the right is ``1 / (cot a0 + cot a1 + cot a2)``, so this flags exactly the
+triangles with a corner angle within about 1e-12 radians of 0 or pi, whose
+cotangents and ``1 / area`` are infinite or meaningless. Every function that
+divides by an area or needs a unit face normal takes ``degenerate=``:
+
+``"raise"`` (default)
+    raise :class:`halfedge.DegenerateGeometryError` naming the faces.
+``"clamp"``
+    replace the doubled area ``|N|`` of each degenerate face by
+    ``max(|N|, DEGENERACY_TOLERANCE / 2 * (l0^2 + l1^2 + l2^2))`` wherever it is
+    divided by (cotangents ``dot / |N|``, normals ``N / |N|``, gradients), so
+    every cotangent is at most ``1 / DEGENERACY_TOLERANCE`` in magnitude; a face
+    whose three vertices coincide (or whose geometry overflows) is dropped:
+    its cotangents, normal and gradients are 0. The normal of a clamped face
+    is shorter than 1. Areas themselves (:func:`face_areas`, mass matrices)
+    are never clamped.
+
+The private ``_halfedge_cotan``, ``_face_frame`` ... below compute the same
+quantities for one element at a time from the circulators; the circulation
+(teaching) paths of the operators are written with them.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import namedtuple
+
+import numpy as np
+
+from halfedge.errors import DegenerateGeometryError
+
+from . import _vec3 as v3
+from ._checks import (
+    CACHE_PREFIX,
+    DEGENERACY_TOLERANCE,
+    cached_array,
+    check_degenerate,
+    few,
+    raise_degenerate_faces,
+    readonly,
+    require_triangles,
+)
+
+__all__ = [
+    "DEGENERACY_TOLERANCE",
+    "face_areas",
+    "face_normals",
+    "edge_vectors",
+    "corner_angles",
+    "cotan_weights",
+    "vertex_normals",
+    "degenerate_faces",
+]
+
+#: Per-face geometry in component-major layout, shared by the vectorized paths.
+#: ``edges[i, d]`` (3, 3, F): component d of the edge vector of ``fh[:, i]`` (fv[i] -> fv[i+1]);
+#: ``cross`` (3, F): ``N = e0 x e1`` (``|N|`` = twice the area, along the outward normal);
+#: ``area`` (F,): true areas ``|N| / 2``;
+#: ``corner_dots`` (3, F): ``a . b`` at the corner opposite ``fh[:, i]`` (corner ``i + 2``), where
+#: ``a``, ``b`` are the edges leaving that corner (``= -e_{i+1} . e_{i+2}``), so that
+#: ``cot[i] = corner_dots[i] / |N|``; ``sq_lengths`` (3, F): ``|e_i|^2``;
+#: ``degenerate`` (F,) bool; ``two_area`` (F,): the doubled area divided by (``|N|``, clamped in
+#: clamp mode, inf for a dropped face); ``inv_two_area`` (F,): ``1 / two_area`` (0 if dropped);
+#: ``cot`` (3, F): cotangent of the angle opposite ``fh[:, i]``.
+FaceGeometry = namedtuple(
+    "FaceGeometry", "edges cross area corner_dots sq_lengths degenerate two_area inv_two_area cot")
+
+#: Faces per block of the vectorized passes: the temporaries of a block stay in cache.
+BLOCK = 1 << 14
+
+
+def blocks(n: int, size: int = BLOCK):
+    """Slices ``[start, stop)`` covering ``range(n)`` in blocks of ``size``."""
+    return [slice(start, min(n, start + size)) for start in range(0, n, size)]
+
+
+# ====================================================== vectorized geometry
+def _raw_face_geometry(mesh) -> FaceGeometry:
+    """Edge vectors, cross products, corner dots and the degeneracy test of every triangle.
+
+    Computed block by block (explicit component arithmetic on (block,) arrays
+    into preallocated outputs, so that the temporaries of one block stay in
+    cache): a few dozen numpy calls per block, no Python loop over faces.
+    """
+    fv = mesh.fv_indices()
+    n_faces = fv.shape[0]
+    points = np.ascontiguousarray(mesh.positions.T)          # (3, V)
+    corners_of = np.ascontiguousarray(fv.T)                  # (3, F)
+    edges = np.empty((3, 3, n_faces))                         # (edge i, component d, F)
+    cross = np.empty((3, n_faces))
+    two_area = np.empty(n_faces)
+    corner_dots = np.empty((3, n_faces))
+    sq_lengths = np.empty((3, n_faces))
+    degenerate = np.empty(n_faces, dtype=bool)
+    scratch = np.empty(BLOCK)
+    with np.errstate(over="ignore", invalid="ignore"):
+        for part in blocks(n_faces, BLOCK):
+            tmp = scratch[:part.stop - part.start]
+            x = points.take(corners_of[:, part], axis=1)      # (component, corner, block)
+            e = edges[:, :, part]                             # (edge, component, block)
+            for i in range(3):
+                np.subtract(x[:, (i + 1) % 3], x[:, i], out=e[i])
+            (ax, ay, az), (bx, by, bz), _ = e                # e0, e1
+            n = cross[:, part]
+            for d, (p, q, r, s) in enumerate(((ay, bz, az, by), (az, bx, ax, bz), (ax, by, ay, bx))):
+                np.multiply(p, q, out=n[d])
+                np.multiply(r, s, out=tmp)
+                n[d] -= tmp                                   # N = e0 x e1
+            w = two_area[part]
+            np.multiply(n[0], n[0], out=w)
+            for d in (1, 2):
+                np.multiply(n[d], n[d], out=tmp)
+                w += tmp
+            np.sqrt(w, out=w)                                 # |N| = 2 area
+            dots = corner_dots[:, part]
+            for i in range(3):                                # -e_{i+1} . e_{i+2}
+                p, q = e[(i + 1) % 3], e[(i + 2) % 3]
+                np.multiply(p[0], q[0], out=dots[i])
+                for d in (1, 2):
+                    np.multiply(p[d], q[d], out=tmp)
+                    dots[i] += tmp
+                np.negative(dots[i], out=dots[i])
+            sq = sq_lengths[:, part]
+            for i in range(3):                                # |e_i|^2 = -e_i . (e_{i+1} + e_{i+2})
+                np.add(dots[(i + 1) % 3], dots[(i + 2) % 3], out=sq[i])
+            # degenerate unless 4 area > tol * (l0^2 + l1^2 + l2^2), i.e. |N| > tol / 2 * sum;
+            # the comparison is False for NaN, so non-finite faces are caught too
+            np.add(sq[0], sq[1], out=tmp)
+            tmp += sq[2]
+            tmp *= 0.5 * DEGENERACY_TOLERANCE
+            np.greater(w, tmp, out=degenerate[part])
+            np.logical_not(degenerate[part], out=degenerate[part])
+    for array in (edges, cross, corner_dots, sq_lengths, two_area, degenerate):
+        array.flags.writeable = False
+    return FaceGeometry(edges, cross, readonly(0.5 * two_area), corner_dots, sq_lengths, degenerate,
+                        two_area, None, None)
+
+
+def _finish(raw: FaceGeometry, clamp: bool) -> FaceGeometry:
+    """Add the divided-by quantities: 1 / |N| and the cotangents (clamped or not)."""
+    two_area = raw.two_area
+    with np.errstate(divide="ignore", over="ignore", invalid="ignore"):
+        if clamp and raw.degenerate.any():
+            total = raw.sq_lengths.sum(axis=0)
+            two_area = np.where(raw.degenerate, np.maximum(two_area, 0.5 * DEGENERACY_TOLERANCE * total),
+                                two_area)
+            dropped = ~(np.isfinite(two_area) & (two_area > 0)) | ~np.isfinite(total)
+            two_area[dropped] = np.inf
+            inv = np.where(dropped, 0.0, 1.0 / two_area)
+            cot = np.where(dropped, 0.0, raw.corner_dots * inv)
+        else:
+            inv = 1.0 / two_area
+            cot = raw.corner_dots * inv
+    return raw._replace(two_area=readonly(two_area), inv_two_area=readonly(inv), cot=readonly(cot))
+
+
+def raw_face_geometry(mesh, caller: str) -> FaceGeometry:
+    """The cached :data:`FaceGeometry` without the divided-by fields (never raises for degeneracy)."""
+    require_triangles(mesh, caller)
+    return mesh.cached((CACHE_PREFIX, "face_geometry", "raw"), lambda: _raw_face_geometry(mesh))
+
+
+def face_geometry(mesh, degenerate: str = "raise", caller: str = "face_geometry") -> FaceGeometry:
+    """The cached :data:`FaceGeometry` of a triangle mesh, after the degeneracy policy.
+
+    Raises NotATriangleMeshError for polygon meshes, and DegenerateGeometryError
+    (naming the faces) if ``degenerate="raise"`` and a face is degenerate.
+    """
+    clamp = check_degenerate(degenerate, caller)
+    raw = raw_face_geometry(mesh, caller)
+    if not clamp and raw.degenerate.any():
+        raise_degenerate_faces(caller, np.flatnonzero(raw.degenerate))
+    return mesh.cached((CACHE_PREFIX, "face_geometry", clamp), lambda: _finish(raw, clamp))
+
+
+def degenerate_faces(mesh) -> np.ndarray:
+    """Faces that the operators reject as degenerate.
+
+    Parameters
+    ----------
+    mesh : SurfaceMesh
+        A triangle mesh.
+
+    Returns
+    -------
+    (n,) int64 array
+        Increasing face indices ``f`` with ``4 area_f <= DEGENERACY_TOLERANCE *
+        (l0^2 + l1^2 + l2^2)`` (a corner angle within ~1e-12 rad of 0 or pi) or
+        non-finite geometry. Empty for a healthy mesh.
+
+    Examples
+    --------
+    >>> import halfedge as he
+    >>> from halfedge.operators import degenerate_faces
+    >>> mesh = he.SurfaceMesh([[0, 0, 0], [1, 0, 0], [2, 0, 0], [1, 1, 0]], [[0, 1, 3], [1, 2, 3], [0, 2, 1]])
+    >>> degenerate_faces(mesh)   # face 2 is the flat triangle 0, 2, 1
+    array([2])
+    """
+    return np.flatnonzero(raw_face_geometry(mesh, "degenerate_faces").degenerate)
+
+
+def face_areas(mesh) -> np.ndarray:
+    """Area of every triangle.
+
+    Parameters
+    ----------
+    mesh : SurfaceMesh
+        A triangle mesh (degenerate faces are fine: their area is 0 or tiny).
+
+    Returns
+    -------
+    (F,) float64 read-only array
+        ``|(x1 - x0) x (x2 - x0)| / 2`` for face ``(x0, x1, x2)``. Cached.
+
+    Raises
+    ------
+    NotATriangleMeshError
+        A face is not a triangle (use ``mesh.triangulated()``).
+
+    Examples
+    --------
+    >>> from halfedge import shapes
+    >>> from halfedge.operators import face_areas
+    >>> face_areas(shapes.grid(1, 1)).tolist()
+    [0.5, 0.5]
+    """
+    return raw_face_geometry(mesh, "face_areas").area
+
+
+def face_normals(mesh, degenerate: str = "raise") -> np.ndarray:
+    """Unit outward normal of every triangle.
+
+    Parameters
+    ----------
+    mesh : SurfaceMesh
+        A triangle mesh; faces counter-clockwise around the outward normal.
+    degenerate : {"raise", "clamp"}
+        What to do with degenerate faces (module docstring); with ``"clamp"``
+        their normal is ``N / max(|N|, eps)``, shorter than 1 (0 if N = 0).
+
+    Returns
+    -------
+    (F, 3) float64 read-only array
+        ``n_f = N_f / |N_f|`` with ``N_f = (x1 - x0) x (x2 - x0)``. Cached.
+
+    Raises
+    ------
+    NotATriangleMeshError, DegenerateGeometryError
+
+    Examples
+    --------
+    >>> from halfedge import shapes
+    >>> from halfedge.operators import face_normals
+    >>> face_normals(shapes.grid(1, 1))[0].tolist()   # flat grids face +z
+    [0.0, 0.0, 1.0]
+    """
+    geo = face_geometry(mesh, degenerate, "face_normals")
+    return cached_array(mesh, ("face_normals", degenerate), lambda: (geo.cross * geo.inv_two_area).T)
+
+
+def edge_vectors(mesh) -> np.ndarray:
+    """The vector of every halfedge, tip minus tail.
+
+    Parameters
+    ----------
+    mesh : SurfaceMesh
+        Any mesh (polygons too).
+
+    Returns
+    -------
+    (H, 3) float64 read-only array
+        ``x[tip(h)] - x[tail(h)]``; boundary halfedges included, and
+        ``edge_vectors(mesh)[h ^ 1] == -edge_vectors(mesh)[h]``. For a
+        triangle, ``fh[f, i]`` gives the practical's ``e_jk`` of the corner
+        ``fv[f, i - 1]``. Cached.
+
+    Examples
+    --------
+    >>> from halfedge import shapes
+    >>> from halfedge.operators import edge_vectors
+    >>> mesh = shapes.grid(1, 1)
+    >>> h = mesh.halfedge_of_face(0)
+    >>> (mesh.tail(h), mesh.tip(h)), edge_vectors(mesh)[h].tolist()
+    ((0, 1), [1.0, 0.0, 0.0])
+    """
+    def compute():
+        positions = mesh.positions
+        return positions[mesh.halfedge_tip] - positions[mesh.halfedge_tail]
+    return cached_array(mesh, ("edge_vectors",), compute)
+
+
+def corner_angles(mesh) -> np.ndarray:
+    """Interior angle of every triangle corner.
+
+    Parameters
+    ----------
+    mesh : SurfaceMesh
+        A triangle mesh. Never raises for degenerate faces: a flat triangle
+        has angles (0, 0, pi); a corner at a zero-length edge gets angle 0.
+
+    Returns
+    -------
+    (F, 3) float64 read-only array
+        ``angles[f, c]`` is the angle at vertex ``fv[f, c]`` between the edges
+        to ``fv[f, c+1]`` and ``fv[f, c+2]``, computed as
+        ``atan2(|a x b|, a . b)`` (accurate for tiny and near-pi angles); the
+        rows sum to pi. Cached.
+
+    Raises
+    ------
+    NotATriangleMeshError
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from halfedge import shapes
+    >>> from halfedge.operators import corner_angles
+    >>> np.degrees(corner_angles(shapes.grid(1, 1))[0]).round(6).tolist()
+    [45.0, 90.0, 45.0]
+    """
+    geo = raw_face_geometry(mesh, "corner_angles")
+
+    def compute():
+        raw_two_area = 2.0 * geo.area
+        # corner c is opposite fh[:, c + 1]; |a x b| = |N| at every corner
+        return np.stack([np.arctan2(raw_two_area, geo.corner_dots[(c + 1) % 3]) for c in range(3)], axis=1)
+    return cached_array(mesh, ("corner_angles",), compute)
+
+
+def cotan_weights(mesh, degenerate: str = "raise") -> np.ndarray:
+    """Cotangent of the angle opposite every halfedge.
+
+    Parameters
+    ----------
+    mesh : SurfaceMesh
+        A triangle mesh.
+    degenerate : {"raise", "clamp"}
+        What to do with degenerate faces (module docstring).
+
+    Returns
+    -------
+    (H,) float64 read-only array
+        ``cot[h]`` is the cotangent of the angle at ``tip(next(h))`` (the
+        corner of ``face(h)`` opposite ``h``), ``a . b / |a x b|`` with ``a``,
+        ``b`` the edges from that corner to ``tail(h)`` and ``tip(h)``; 0 for
+        boundary halfedges. Negative opposite an obtuse angle. The cotan
+        weight of edge ``e`` is ``w_e = (cot[2e] + cot[2e + 1]) / 2``. Cached.
+
+    Raises
+    ------
+    NotATriangleMeshError, DegenerateGeometryError
+
+    Examples
+    --------
+    >>> from halfedge import shapes
+    >>> from halfedge.operators import cotan_weights
+    >>> mesh = shapes.grid(1, 1)      # face 0 has angles 45, 90, 45 degrees at its corners 0, 1, 2
+    >>> (cotan_weights(mesh)[mesh.fh_indices()[0]] + 0.0).round(12).tolist()   # fh[0, i] is opposite corner i+2
+    [1.0, 1.0, 0.0]
+    """
+    geo = face_geometry(mesh, degenerate, "cotan_weights")
+
+    def compute():
+        fh = mesh.fh_indices()
+        cot = np.zeros(mesh.n_halfedges)
+        for i in range(3):
+            cot[fh[:, i]] = geo.cot[i]
+        return cot
+    return cached_array(mesh, ("cotan_weights", degenerate), compute)
+
+
+def vertex_normals(mesh, weighting: str = "area", degenerate: str = "raise") -> np.ndarray:
+    """Unit vertex normals: a weighted sum of the adjacent face normals, normalized.
+
+    Parameters
+    ----------
+    mesh : SurfaceMesh
+        A triangle mesh.
+    weighting : {"area", "angle"}
+        ``"area"`` (default): ``sum_t area_t n_t`` (the sum of the cross
+        products ``N_t``, libigl's ``PER_VERTEX_NORMALS_WEIGHTING_TYPE_AREA``);
+        ``"angle"``: ``sum_t theta_t n_t`` with ``theta_t`` the corner angle of
+        ``t`` at the vertex (Thuermer and Wuethrich 1998; libigl's ``ANGLE``).
+    degenerate : {"raise", "clamp"}
+        What to do with degenerate faces (module docstring); with ``"clamp"``
+        a vertex whose weighted sum vanishes gets the zero vector.
+
+    Returns
+    -------
+    (V, 3) float64 read-only array
+        Unit normals; isolated vertices get the zero vector. Cached.
+
+    Raises
+    ------
+    NotATriangleMeshError
+    DegenerateGeometryError
+        A face is degenerate, or the weighted sum at a vertex is zero (faces
+        folded onto each other), with ``degenerate="raise"``.
+
+    Examples
+    --------
+    >>> from halfedge import shapes
+    >>> from halfedge.operators import vertex_normals
+    >>> vertex_normals(shapes.grid(2, 2))[4].tolist()
+    [0.0, 0.0, 1.0]
+    """
+    if weighting not in ("area", "angle"):
+        raise ValueError(f"vertex_normals: weighting must be 'area' or 'angle', got {weighting!r}")
+    geo = face_geometry(mesh, degenerate, "vertex_normals")
+
+    def compute():
+        fv = mesh.fv_indices()
+        n_v = mesh.n_vertices
+        if weighting == "area":
+            weighted = [np.repeat(geo.cross[d], 3) for d in range(3)]     # N_t at each corner
+            corners = fv.ravel()
+        else:
+            unit = geo.cross * geo.inv_two_area
+            angles = corner_angles(mesh).T                                 # (3 corners, F)
+            weighted = [(angles * unit[d]).ravel() for d in range(3)]
+            corners = fv.T.ravel()
+        total = np.stack([np.bincount(corners, weights=w, minlength=n_v) for w in weighted], axis=1)
+        length = np.sqrt((total * total).sum(axis=1))
+        used = mesh.vertex_halfedge >= 0
+        bad = used & ~(length > 0)
+        if bad.any() and degenerate == "raise":
+            raise DegenerateGeometryError(
+                f"vertex_normals: the weighted normal sum vanishes at vertex {few(np.flatnonzero(bad))} "
+                f"(faces folded onto each other); pass degenerate='clamp' to get zero vectors there")
+        with np.errstate(invalid="ignore", divide="ignore"):
+            return np.where((length > 0)[:, None], total / length[:, None], 0.0)
+    return cached_array(mesh, ("vertex_normals", weighting, degenerate), compute)
+
+
+# ================================================ per-element (circulation)
+def _points(mesh) -> list:
+    """Vertex positions as a list of (x, y, z) tuples (cached), for the per-element helpers."""
+    return mesh.cached((CACHE_PREFIX, "points"), lambda: [tuple(p) for p in mesh.positions.tolist()])
+
+
+def _halfedge_vector(mesh, h: int) -> tuple:
+    """The edge vector ``x[tip(h)] - x[tail(h)]`` of one halfedge."""
+    x = _points(mesh)
+    return v3.sub(x[mesh.tip(h)], x[mesh.tail(h)])
+
+
+def _doubled_area(a: tuple, b: tuple, clamp: bool) -> float:
+    """``|a x b|`` for two edges ``a``, ``b`` of a triangle leaving the same corner.
+
+    With ``clamp`` a degenerate triangle gets ``max(|a x b|, tol / 2 * sum of squared
+    edge lengths)``, and ``inf`` (so that everything divided by it is 0) when its
+    vertices coincide or its geometry is not finite.
+    """
+    two_area = v3.norm(v3.cross(a, b))
+    if clamp:
+        c = v3.sub(b, a)
+        total = v3.dot(a, a) + v3.dot(b, b) + v3.dot(c, c)
+        if not (2.0 * two_area > DEGENERACY_TOLERANCE * total) or not math.isfinite(total):
+            two_area = max(two_area, 0.5 * DEGENERACY_TOLERANCE * total)
+            if not (math.isfinite(two_area) and math.isfinite(total) and two_area > 0):
+                two_area = math.inf
+    return two_area
+
+
+def _face_frame(mesh, t: int, clamp: bool = False) -> tuple:
+    """``(n, 2 a)``: unit normal and doubled area of triangle ``t`` (see :func:`_doubled_area`)."""
+    x = _points(mesh)
+    i, j, k = mesh.face_vertices(t)
+    a, b = v3.sub(x[j], x[i]), v3.sub(x[k], x[i])
+    two_area = _doubled_area(a, b, clamp)
+    return v3.scale(1.0 / two_area, v3.cross(a, b)), two_area
+
+
+def _face_area(mesh, t: int) -> float:
+    """True (never clamped) area of triangle ``t``."""
+    x = _points(mesh)
+    i, j, k = mesh.face_vertices(t)
+    return 0.5 * v3.norm(v3.cross(v3.sub(x[j], x[i]), v3.sub(x[k], x[i])))
+
+
+def _halfedge_cotan(mesh, h: int, clamp: bool = False) -> float:
+    """Cotangent of the angle opposite halfedge ``h`` in its face (0 for a boundary halfedge).
+
+    The corner opposite ``h`` is ``o = tip(next(h))``; with ``a = x[tail(h)] - x[o]``
+    and ``b = x[tip(h)] - x[o]``, ``cot = a . b / |a x b|``.
+    """
+    if mesh.face(h) == -1:
+        return 0.0
+    x = _points(mesh)
+    o = x[mesh.tip(mesh.next(h))]
+    a, b = v3.sub(x[mesh.tail(h)], o), v3.sub(x[mesh.tip(h)], o)
+    return v3.dot(a, b) / _doubled_area(a, b, clamp)

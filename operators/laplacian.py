@@ -1,0 +1,361 @@
+"""The cotan Laplace-Beltrami operator and mass matrices (practical Q6).
+
+* :func:`cotan_laplacian` -- the weak (integrated) cotan Laplacian ``L``,
+  (V, V), symmetric positive semi-definite:
+  ``L_ij = -w_ij`` on edges, ``L_ii = sum_k w_ik``,
+  ``w_ij = (cot alpha_ij + cot beta_ij) / 2``, a single cotangent on boundary edges.
+  It is the P1 finite-element stiffness matrix ``L = G^T A G``, and ``-L``
+  is libigl's ``igl.cotmatrix`` (negative semi-definite).
+* :func:`mass_matrix` -- diagonal vertex areas ``M``: ``"barycentric"``
+  (a third of the adjacent triangle areas, the practical's choice) or
+  ``"voronoi"`` (mixed Voronoi areas, Meyer et al. 2003, as libigl's
+  ``MASSMATRIX_TYPE_VORONOI``).
+* :func:`laplace_beltrami` -- the pointwise operator ``Delta_cotan f = M^-1 L f``.
+
+Sign convention: ``L`` and ``M^-1 L`` are *positive* semi-definite; they
+discretize ``-Delta`` (minus the analyst's Laplacian), which is the
+practical's ``Delta f := -div(grad f)``: with the practical's (unnormalized)
+divergence, ``-div(grad f) = 2 L f`` exactly. On the unit sphere
+``M^-1 L z ~ 2 z``. See docs/conventions.md for the derivation.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import scipy.sparse as sp
+
+from . import _vec3 as v3
+from ._checks import (
+    cached_matrix,
+    check_degenerate,
+    check_method,
+    csr_from_coo,
+    csr_from_triplets,
+    require_triangles,
+    vertex_function,
+)
+from .geometry import (
+    DEGENERACY_TOLERANCE,
+    _face_area,
+    _halfedge_cotan,
+    _points,
+    cotan_weights,
+    face_geometry,
+    raw_face_geometry,
+)
+
+__all__ = ["cotan_laplacian", "mass_matrix", "laplace_beltrami", "MASS_KINDS"]
+
+#: Vertex-area definitions accepted by :func:`mass_matrix`.
+MASS_KINDS = ("barycentric", "voronoi")
+
+
+# ======================================================== cotan Laplacian
+def cotan_laplacian(mesh, method: str = "vectorized", degenerate: str = "raise") -> sp.csr_matrix:
+    """The weak cotan Laplace-Beltrami operator of the practical.
+
+    Parameters
+    ----------
+    mesh : SurfaceMesh
+        A triangle mesh (boundaries, several components and isolated vertices
+        are fine; an isolated vertex has an all-zero row).
+    method : {"vectorized", "circulation"}
+        ``"vectorized"`` builds L from the (H,) halfedge cotangents of
+        :func:`cotan_weights` in numpy; ``"circulation"`` walks each vertex's
+        one ring with ``mesh.outgoing_halfedges`` (the specification).
+    degenerate : {"raise", "clamp"}
+        What to do with degenerate faces (see :mod:`halfedge.operators.geometry`).
+
+    Returns
+    -------
+    (V, V) scipy.sparse.csr_matrix
+        ``L_ij = -w_ij`` for every edge ``ij``, ``L_ii = sum_k w_ik``, 0
+        elsewhere, with ``w_ij = (cot alpha_ij + cot beta_ij) / 2`` where
+        ``alpha_ij``, ``beta_ij`` are the angles opposite the edge in its two
+        triangles (one cotangent for a boundary edge). Symmetric, positive
+        semi-definite, rows and columns sum to 0; its kernel is the functions
+        constant on each connected component. ``L f`` is 0 at interior
+        vertices for linear ``f`` on a flat mesh. Equals ``G^T A G`` and
+        ``-igl.cotmatrix(V, F)``. One stored entry per halfedge plus the
+        diagonal (canonical format). Cached: see *Notes*.
+
+    Raises
+    ------
+    NotATriangleMeshError
+        A face is not a triangle (use ``mesh.triangulated()``).
+    DegenerateGeometryError
+        A face is degenerate and ``degenerate="raise"``.
+
+    Notes
+    -----
+    Computed once per mesh (``mesh.cached``). Every call returns a new
+    ``csr_matrix`` sharing the cached read-only ``data``, ``indices`` and
+    ``indptr``: use it freely in products, sums, slicing and solvers, but
+    call ``.copy()`` before writing into it.
+
+    Examples
+    --------
+    >>> from halfedge import shapes
+    >>> from halfedge.operators import cotan_laplacian
+    >>> mesh = shapes.vertex_onering(6)      # six equilateral triangles
+    >>> L = cotan_laplacian(mesh, method="circulation")
+    >>> round(float(L[0, 1]), 6), round(float(L[0, 0]), 6)   # -w with w = cot(60 deg); 6 w
+    (-0.57735, 3.464102)
+
+    The circulation path is, for each vertex ``i``::
+
+        for h in mesh.outgoing_halfedges(i):          # counter-clockwise, h = i -> j
+            j = mesh.tip(h)
+            w = (cotan(h) + cotan(mesh.twin(h))) / 2  # cotan(h) = 0 on the boundary
+            L[i, j] = -w
+            L[i, i] += w
+    """
+    check_method(method, "cotan_laplacian")
+    clamp = check_degenerate(degenerate, "cotan_laplacian")
+    face_geometry(mesh, degenerate, "cotan_laplacian")
+    compute = _laplacian_circulation if method == "circulation" else _laplacian_vectorized
+    return cached_matrix(mesh, ("cotan_laplacian", method, degenerate), lambda: compute(mesh, clamp))
+
+
+def _laplacian_vectorized(mesh, clamp: bool) -> sp.csr_matrix:
+    """One COO triplet per halfedge (``tail, tip, -w``) plus the diagonal, then CSR."""
+    cot = cotan_weights(mesh, "clamp" if clamp else "raise")
+    n_v, n_h = mesh.n_vertices, mesh.n_halfedges
+    index = np.int32 if n_h + n_v < 2**31 else np.int64
+    values = np.empty(n_h + n_v)
+    off = values[:n_h].reshape(-1, 2)              # the two halfedges 2e, 2e + 1 of edge e
+    pair = cot.reshape(-1, 2)
+    np.add(pair[:, 0], pair[:, 1], out=off[:, 0])
+    off[:, 0] *= -0.5                              # L_ij = -w_ij = -(cot alpha + cot beta) / 2
+    off[:, 1] = off[:, 0]
+    np.negative(np.bincount(mesh.halfedge_tail, weights=values[:n_h], minlength=n_v), out=values[n_h:])
+    rows = np.empty(n_h + n_v, dtype=index)        # L_ii = sum_k w_ik
+    cols = np.empty(n_h + n_v, dtype=index)
+    rows[:n_h], cols[:n_h] = mesh.halfedge_tail, mesh.halfedge_tip
+    rows[n_h:] = cols[n_h:] = np.arange(n_v)
+    return csr_from_coo(values, rows, cols, (n_v, n_v))
+
+
+def _laplacian_circulation(mesh, clamp: bool) -> sp.csr_matrix:
+    entries = []                                                   # (row, column, value)
+    for i in range(mesh.n_vertices):
+        diagonal = 0.0
+        for h in mesh.outgoing_halfedges(i):                       # h = i -> j, counter-clockwise
+            j = mesh.tip(h)
+            w = 0.5 * (_halfedge_cotan(mesh, h, clamp) + _halfedge_cotan(mesh, mesh.twin(h), clamp))
+            entries.append((i, j, -w))                             # L_ij = -w_ij
+            diagonal += w                                          # L_ii = sum_k w_ik
+        entries.append((i, i, diagonal))
+    return csr_from_triplets(entries, (mesh.n_vertices, mesh.n_vertices))
+
+
+# ============================================================ mass matrix
+def mass_matrix(mesh, kind: str = "barycentric", method: str = "vectorized",
+                degenerate: str = "raise") -> sp.csr_matrix:
+    """Diagonal matrix of vertex areas.
+
+    Parameters
+    ----------
+    mesh : SurfaceMesh
+        A triangle mesh.
+    kind : {"barycentric", "voronoi"}
+        ``"barycentric"`` (default, the practical's choice): ``M_ii`` is one
+        third of the total area of the triangles around ``i``.
+        ``"voronoi"``: the mixed Voronoi area of Meyer, Desbrun, Schroeder and
+        Barr (2003): in a triangle without obtuse angle, vertex ``i`` of
+        ``(i, j, k)`` gets ``(|x_j - x_i|^2 cot k + |x_k - x_i|^2 cot j) / 8``
+        (its Voronoi cell); in an obtuse triangle it gets ``area / 2`` if the
+        obtuse angle is at ``i`` and ``area / 4`` otherwise. Equals libigl's
+        ``igl.massmatrix(V, F, igl.MASSMATRIX_TYPE_VORONOI)``.
+    method : {"vectorized", "circulation"}
+        numpy over the faces, or a loop over each vertex's adjacent faces.
+    degenerate : {"raise", "clamp"}
+        Only used by ``"voronoi"`` (cotangents): with ``"clamp"`` a degenerate
+        face gives a third of its area to each vertex. ``"barycentric"`` never
+        raises (areas are always defined).
+
+    Returns
+    -------
+    (V, V) scipy.sparse.csr_matrix
+        Diagonal, non-negative (0 for isolated vertices); the diagonal sums to
+        the surface area for both kinds, and the kinds agree on meshes of
+        equilateral triangles. Cached: see *Notes*.
+
+    Raises
+    ------
+    ValueError
+        Unknown ``kind``.
+    NotATriangleMeshError, DegenerateGeometryError
+
+    Notes
+    -----
+    Computed once per mesh (``mesh.cached``). Every call returns a new
+    ``csr_matrix`` sharing the cached read-only ``data``, ``indices`` and
+    ``indptr``: use it freely in products, sums, slicing and solvers, but
+    call ``.copy()`` before writing into it.
+
+    Examples
+    --------
+    >>> from halfedge import shapes
+    >>> from halfedge.operators import mass_matrix
+    >>> mesh = shapes.grid(1, 1)             # two right triangles of area 1/2
+    >>> mass_matrix(mesh, method="circulation").diagonal().round(6).tolist()
+    [0.333333, 0.166667, 0.166667, 0.333333]
+    >>> mass_matrix(mesh, "voronoi").diagonal().tolist()
+    [0.25, 0.25, 0.25, 0.25]
+
+    The circulation path is, for each vertex ``i``::
+
+        for t in mesh.adjacent_faces(i):
+            M[i, i] += area(t) / 3             # barycentric
+    """
+    if kind not in MASS_KINDS:
+        raise ValueError(f"mass_matrix: kind must be one of {MASS_KINDS}, got {kind!r}")
+    check_method(method, "mass_matrix")
+    clamp = check_degenerate(degenerate, "mass_matrix")
+    if kind == "voronoi":
+        face_geometry(mesh, degenerate, "mass_matrix")
+        degenerate_key = degenerate
+    else:
+        require_triangles(mesh, "mass_matrix")
+        degenerate_key = None
+
+    def compute():
+        if method == "circulation":
+            areas = _mass_circulation(mesh, kind, clamp)
+        else:
+            areas = _mass_vectorized(mesh, kind)
+        n_v = mesh.n_vertices
+        return sp.csr_matrix((areas, np.arange(n_v), np.arange(n_v + 1)), shape=(n_v, n_v))
+    return cached_matrix(mesh, ("mass_matrix", kind, method, degenerate_key), compute)
+
+
+def _mass_vectorized(mesh, kind: str) -> np.ndarray:
+    raw = raw_face_geometry(mesh, "mass_matrix")
+    fv = mesh.fv_indices()
+    area = raw.area
+    third = area / 3.0
+    if kind == "barycentric":
+        shares = (third, third, third)
+    else:
+        # Cotangents without the clamp: degenerate faces (present only with degenerate="clamp")
+        # get thirds below, so their values do not matter.
+        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+            dots, sq = raw.corner_dots, raw.sq_lengths
+            cot = dots * (1.0 / raw.two_area)        # cot[i]: opposite fh[:, i], at corner i + 2
+            obtuse = [dots[(c + 1) % 3] < 0 for c in range(3)]   # corner c is opposite fh[:, c + 1]
+            any_obtuse = obtuse[0] | obtuse[1] | obtuse[2]
+            half, quarter = 0.5 * area, 0.25 * area
+            shares = []
+            for c in range(3):
+                # Voronoi cell of corner c: (|e_c|^2 cot(opposite e_c) + |e_{c+2}|^2 cot(opposite e_{c+2})) / 8
+                voronoi = sq[c] * cot[c]
+                voronoi += sq[(c + 2) % 3] * cot[(c + 2) % 3]
+                voronoi *= 0.125
+                share = np.where(any_obtuse, np.where(obtuse[c], half, quarter), voronoi)
+                if raw.degenerate.any():
+                    share[raw.degenerate] = third[raw.degenerate]
+                shares.append(share)
+    n_v = mesh.n_vertices
+    total = np.bincount(fv[:, 0], weights=shares[0], minlength=n_v)
+    total += np.bincount(fv[:, 1], weights=shares[1], minlength=n_v)
+    total += np.bincount(fv[:, 2], weights=shares[2], minlength=n_v)
+    return total
+
+
+def _mass_circulation(mesh, kind: str, clamp: bool) -> np.ndarray:
+    if kind == "barycentric":
+        return np.array([_barycentric_area(mesh, i) for i in range(mesh.n_vertices)], dtype=np.float64)
+    return np.array([_voronoi_area(mesh, i, clamp) for i in range(mesh.n_vertices)], dtype=np.float64)
+
+
+def _barycentric_area(mesh, i: int) -> float:
+    """One third of the area of the triangles around vertex ``i``."""
+    return sum(_face_area(mesh, t) for t in mesh.adjacent_faces(i)) / 3.0
+
+
+def _voronoi_area(mesh, i: int, clamp: bool) -> float:
+    """Mixed Voronoi area of vertex ``i`` (Meyer et al. 2003), face by face around ``i``."""
+    x = _points(mesh)
+    total = 0.0
+    for h in mesh.outgoing_halfedges(i):         # h = i -> j in face t = (i, j, k)
+        t = mesh.face(h)
+        if t == -1:
+            continue
+        j, k = mesh.tip(h), mesh.tip(mesh.next(h))
+        area = _face_area(mesh, t)
+        ij, ik, jk = v3.sub(x[j], x[i]), v3.sub(x[k], x[i]), v3.sub(x[k], x[j])
+        dot_i, dot_j, dot_k = v3.dot(ij, ik), -v3.dot(ij, jk), v3.dot(ik, jk)   # cosines' signs
+        if clamp and _is_degenerate(ij, ik):
+            total += area / 3.0
+        elif dot_i < 0:                          # obtuse at i
+            total += area / 2.0
+        elif dot_j < 0 or dot_k < 0:             # obtuse elsewhere
+            total += area / 4.0
+        else:                                    # Voronoi cell: (|ij|^2 cot k + |ik|^2 cot j) / 8
+            cot_j, cot_k = dot_j / (2.0 * area), dot_k / (2.0 * area)
+            total += (v3.dot(ij, ij) * cot_k + v3.dot(ik, ik) * cot_j) / 8.0
+    return total
+
+
+def _is_degenerate(a: tuple, b: tuple) -> bool:
+    """The degeneracy test of :func:`halfedge.operators.degenerate_faces` for one triangle."""
+    c = v3.sub(b, a)
+    total = v3.dot(a, a) + v3.dot(b, b) + v3.dot(c, c)
+    return not (2.0 * v3.norm(v3.cross(a, b)) > DEGENERACY_TOLERANCE * total) or not np.isfinite(total)
+
+
+# ======================================================== Laplace-Beltrami
+def laplace_beltrami(mesh, f, kind: str = "barycentric", method: str = "vectorized",
+                     degenerate: str = "raise") -> np.ndarray:
+    """The cotan Laplace-Beltrami operator applied to vertex values: ``M^-1 L f`` (practical Q6).
+
+    Parameters
+    ----------
+    mesh : SurfaceMesh
+        A triangle mesh.
+    f : (V,) or (V, k) array_like of float
+        One value per vertex, or ``k`` functions (columns).
+    kind : {"barycentric", "voronoi"}
+        The mass matrix (see :func:`mass_matrix`); the practical uses barycentric.
+    method : {"vectorized", "circulation"}
+        Passed to :func:`cotan_laplacian` and :func:`mass_matrix`.
+    degenerate : {"raise", "clamp"}
+
+    Returns
+    -------
+    (V,) float64 array, or (V, k)
+        ``(Delta_cotan f)_i = (L f)_i / M_ii = sum_j w_ij (f_i - f_j) / M_ii``;
+        0 at isolated vertices (no area). **Sign**: positive semi-definite,
+        i.e. it approximates ``-Delta f`` (the analyst's Laplacian with the
+        opposite sign), the practical's ``Delta f := -div(grad f)``: pointwise
+        ``-div(grad f)_i / (2 M_ii)``. Positive at a strict local minimum
+        (when the weights are positive); on the unit sphere ``z`` gives about
+        ``2 z``; zero at interior vertices for linear ``f`` on a flat mesh.
+
+    Raises
+    ------
+    MeshError
+        ``f`` has the wrong shape.
+    NotATriangleMeshError, DegenerateGeometryError
+
+    Examples
+    --------
+    >>> from halfedge import shapes
+    >>> from halfedge.operators import laplace_beltrami
+    >>> mesh = shapes.icosphere(3)
+    >>> z = mesh.positions[:, 2]
+    >>> v = int(z.argmax())                       # the north pole, z = 1
+    >>> round(float(laplace_beltrami(mesh, z)[v]), 1)   # -Delta z = 2 z on the unit sphere
+    2.0
+    >>> bool(abs(laplace_beltrami(mesh, z, method="circulation") - laplace_beltrami(mesh, z)).max() < 1e-12)
+    True
+    """
+    check_method(method, "laplace_beltrami")
+    require_triangles(mesh, "laplace_beltrami")
+    values, squeeze = vertex_function(mesh, f, "laplace_beltrami")
+    L = cotan_laplacian(mesh, method=method, degenerate=degenerate)
+    area = mass_matrix(mesh, kind=kind, method=method, degenerate=degenerate).diagonal()
+    with np.errstate(divide="ignore", invalid="ignore"):
+        out = np.where((area > 0)[:, None], (L @ values) / area[:, None], 0.0)
+    return out[:, 0] if squeeze else out
