@@ -1,0 +1,991 @@
+"""Sparse symmetric positive definite linear solvers behind one interface.
+
+``halfedge.solvers.linear`` factors a sparse symmetric positive definite
+matrix once and then solves for one or many right-hand sides.  Several
+backends are supported; only ``"scipy"`` is always available:
+
+========== ============================================================== =====================
+name       what it is                                                     install
+========== ============================================================== =====================
+scipy      SuperLU (``scipy.sparse.linalg.splu``) without pivoting on a    always (scipy)
+           symmetric fill-reducing ordering: SuperLU's MMD on A + A^T up
+           to 50k unknowns, nested dissection computed here beyond (see
+           :func:`nested_dissection_ordering`)
+cholespy   CHOLMOD-based Cholesky of ``cholespy.CholeskySolverD`` (its     ``pip install cholespy``
+           wheel bundles reference BLAS: fast solves, slow factor)
+pardiso    Intel MKL PARDISO, real SPD mode (``mtype=2``), via pypardiso   ``pip install pypardiso``
+           (x86_64 / AMD64 only; pulls MKL, about 730 MB installed)
+cholmod    SuiteSparse CHOLMOD via ``sksparse.cholmod.cholesky``           ``pip install scikit-sparse``
+                                                                          (builds against the system
+                                                                          SuiteSparse, e.g. Debian
+                                                                          libsuitesparse-dev; 0.5 needs
+                                                                          SuiteSparse 7, older ones
+                                                                          scikit-sparse<0.5)
+amg        iterative: conjugate gradients (``scipy.sparse.linalg.cg``)     ``pip install pyamg``
+           preconditioned by a pyamg smoothed-aggregation V-cycle, to
+           relative residual ``rtol=1e-12`` (default); good for
+           ``M + t L`` on huge meshes, slow for a Laplacian with one
+           pinned vertex (ill-conditioned)
+========== ============================================================== =====================
+
+``backend="auto"`` picks the first installed backend of :data:`AUTO_ORDER`
+(``pardiso``, ``cholespy``, ``cholmod``, ``scipy``; direct backends only,
+never ``"amg"``).  That order comes from ``benchmarks/bench_linear.py`` on
+the development machine (2 cores, x86_64, Python 3.11, cotan Laplacians of
+icospheres, ``A = M + t L``): see :func:`factorize` for the numbers.
+
+Main entry points
+-----------------
+factorize(A, backend="auto") -> Factorization
+    ``.solve(b)`` for ``b`` of shape ``(n,)`` or ``(n, k)``.
+DirichletSolver(A, fixed, backend="auto")
+    Factors the free block once; ``.solve(b, values)`` imposes ``x[fixed] = values``.
+solve_dirichlet(A, b, fixed, values, backend="auto")
+    One-shot version of :class:`DirichletSolver`.
+
+Preconditions
+-------------
+``A`` must be symmetric positive definite (after elimination of the fixed
+rows and columns for the Dirichlet solvers).  A cotan Laplacian ``L`` of a
+closed mesh is only positive *semi*-definite (constants are in its kernel):
+factor ``M + t L`` (``t > 0``), pin at least one vertex per connected
+component with :class:`DirichletSolver`, or regularise (``L + eps M``).
+Factoring a singular or indefinite matrix raises
+:class:`numpy.linalg.LinAlgError` (``"amg"`` cannot detect it up front; its
+CG then fails to converge and raises the same error).
+"""
+
+from __future__ import annotations
+
+import importlib
+import os
+import time
+import warnings
+
+import numpy as np
+import scipy.sparse as sp
+import scipy.sparse.linalg as sla
+from scipy.sparse.csgraph import breadth_first_order, connected_components
+
+__all__ = [
+    "BACKENDS",
+    "AUTO_ORDER",
+    "available_backends",
+    "factorize",
+    "Factorization",
+    "DirichletSolver",
+    "solve_dirichlet",
+    "nested_dissection_ordering",
+]
+
+#: Every backend name understood by :func:`factorize` (besides ``"auto"``).
+BACKENDS = ("scipy", "cholespy", "pardiso", "cholmod", "amg")
+
+#: Preference order of ``backend="auto"`` (first installed one wins); see :func:`factorize`.
+AUTO_ORDER = ("pardiso", "cholespy", "cholmod", "scipy")
+
+_PIP_NAMES = {
+    "cholespy": "cholespy",
+    "pardiso": "pypardiso",
+    "cholmod": "scikit-sparse",
+    "amg": "pyamg",
+}
+
+_MODULES = {}  # backend name -> imported module, or None if not importable
+
+
+def _import_backend(name):
+    """Import and cache the module behind a backend; None if unavailable."""
+    if name in _MODULES:
+        return _MODULES[name]
+    mod = None
+    try:
+        if name == "scipy":
+            mod = sla
+        elif name == "cholespy":
+            mod = importlib.import_module("cholespy")
+            mod.CholeskySolverD  # noqa: B018  (AttributeError -> unavailable)
+        elif name == "pardiso":
+            mod = importlib.import_module("pypardiso")
+            mod.PyPardisoSolver  # noqa: B018
+        elif name == "cholmod":
+            mod = importlib.import_module("sksparse.cholmod")
+            mod.cholesky  # noqa: B018
+        elif name == "amg":
+            mod = importlib.import_module("pyamg")
+    except Exception:  # ImportError, OSError (missing MKL), AttributeError ...
+        mod = None
+    _MODULES[name] = mod
+    return mod
+
+
+def available_backends():
+    """Names of the backends that can be used on this installation.
+
+    Returns
+    -------
+    tuple of str
+        Subset of :data:`BACKENDS`, in that order; always contains ``"scipy"``.
+    """
+    return tuple(name for name in BACKENDS if _import_backend(name) is not None)
+
+
+def _resolve_backend(backend):
+    if not isinstance(backend, str):
+        raise ValueError(f"backend must be a string, got {backend!r}")
+    name = backend.lower()
+    if name == "auto":
+        for cand in AUTO_ORDER:
+            if _import_backend(cand) is not None:
+                return cand
+        return "scipy"  # unreachable: scipy is always there
+    if name not in BACKENDS:
+        raise ValueError(
+            f"unknown linear solver backend {backend!r}; known backends: "
+            f"'auto', {', '.join(repr(b) for b in BACKENDS)}; "
+            f"installed: {', '.join(available_backends())}"
+        )
+    if _import_backend(name) is None:
+        raise ValueError(
+            f"linear solver backend {name!r} is not installed (pip install {_PIP_NAMES[name]}); "
+            f"installed backends: {', '.join(available_backends())}"
+        )
+    return name
+
+
+# ----------------------------------------------------------------------------------------------
+# input checking
+# ----------------------------------------------------------------------------------------------
+
+def _as_square_csr(A, check_symmetric=True, what="A"):
+    """Validated float64 CSR copy-or-view of A (never modified afterwards)."""
+    if sp.issparse(A):
+        if A.ndim != 2:
+            raise ValueError(f"{what} must be a 2-D matrix, got shape {A.shape}")
+        M = A.tocsr()  # view-safe: we never write into M's buffers
+    else:
+        arr = np.asarray(A)
+        if arr.ndim != 2:
+            raise ValueError(f"{what} must be a 2-D (sparse) matrix, got an array of shape {arr.shape}")
+        M = sp.csr_matrix(arr)
+    if M.shape[0] != M.shape[1]:
+        raise ValueError(f"{what} must be square, got shape {M.shape}")
+    if np.iscomplexobj(M.data):
+        raise ValueError(f"{what} must be real (complex matrices are not supported)")
+    if M.dtype != np.float64:
+        if not (np.issubdtype(M.dtype, np.floating) or np.issubdtype(M.dtype, np.integer)
+                or M.dtype == np.bool_):
+            raise ValueError(f"{what} must have a real numeric dtype, got {M.dtype}")
+        M = M.astype(np.float64)
+    if not np.isfinite(M.data).all():
+        bad = np.flatnonzero(~np.isfinite(M.data))[0]
+        row = np.searchsorted(M.indptr, bad, side="right") - 1
+        raise ValueError(
+            f"{what} has non-finite entries (first at row {row}, column {M.indices[bad]}: {M.data[bad]})"
+        )
+    if not M.has_canonical_format:
+        M = M.copy()
+        M.sum_duplicates()  # sorts indices too; on our own copy
+    if check_symmetric and M.nnz:
+        D = M - M.T
+        scale = np.abs(M.data).max()
+        asym = np.abs(D.data).max() if D.nnz else 0.0
+        if asym > 1e-10 * scale:
+            raise ValueError(
+                f"{what} is not symmetric: max |A - A^T| = {asym:.3g} (max |A| = {scale:.3g}); "
+                "these solvers need a symmetric positive definite matrix"
+            )
+    return M
+
+
+def _check_rhs(b, n, what="b"):
+    """b as a float array of shape (n,) or (n, k); complex allowed (solved per part)."""
+    if sp.issparse(b):
+        b = b.toarray()
+    arr = np.asarray(b)
+    if arr.ndim not in (1, 2) or arr.shape[0] != n:
+        raise ValueError(f"{what} must have shape ({n},) or ({n}, k), got {arr.shape}")
+    if not (np.issubdtype(arr.dtype, np.number) or arr.dtype == np.bool_):
+        raise ValueError(f"{what} must be numeric, got dtype {arr.dtype}")
+    if not np.isfinite(arr).all():
+        raise ValueError(f"{what} has non-finite entries")
+    if np.iscomplexobj(arr):
+        return arr.astype(np.complex128, copy=False)
+    return arr.astype(np.float64, copy=False)
+
+
+# ----------------------------------------------------------------------------------------------
+# fill-reducing ordering (for the scipy backend)
+# ----------------------------------------------------------------------------------------------
+
+def _group_rank(lab, ngroups):
+    """Rank of each element inside its group, group sizes, grouping order, group starts."""
+    order = np.argsort(lab, kind="stable")
+    counts = np.bincount(lab, minlength=ngroups)
+    first = np.cumsum(counts) - counts
+    rank = np.empty(lab.size, np.int64)
+    rank[order] = np.arange(lab.size) - first[lab[order]]
+    return rank, counts, order, first
+
+
+def _bfs_levels(indptr, indices, src):
+    """BFS distance to the nearest source; every vertex must be reachable from ``src``."""
+    m = indptr.size - 1
+    # one C-level BFS from a virtual super-source linked to all sources
+    ip = np.empty(m + 2, np.int32)
+    ip[: m + 1] = indptr
+    ip[m + 1] = indptr[-1] + src.size
+    ix = np.concatenate([indices, src.astype(np.int32)])
+    Ha = sp.csr_matrix((np.ones(ix.size), ix, ip), shape=(m + 1, m + 1))  # float64: no conversion inside
+    order, pred = breadth_first_order(Ha, m, directed=True, return_predecessors=True)
+    pos = np.empty(m + 1, np.int64)
+    pos[order] = np.arange(m + 1)
+    ppos = pos[pred[order[1:]]]  # positions of the parents: non-decreasing in BFS order
+    sizes = []
+    lo, hi = 0, src.size  # level k occupies order[1 + lo: 1 + hi]
+    while lo < m:
+        sizes.append(hi - lo)
+        lo, hi = hi, int(np.searchsorted(ppos, hi + 1, side="left"))
+    depth = np.empty(m, np.int64)
+    depth[order[1:]] = np.repeat(np.arange(len(sizes)), sizes)
+    return depth
+
+
+def _subgraph(indptr, indices, keep_mask, rows):
+    """CSR pattern of the subgraph induced by ``keep_mask`` (renumbered); rows = row of each entry."""
+    m = indptr.size - 1
+    newid = np.cumsum(keep_mask) - 1
+    ok = keep_mask[rows] & keep_mask[indices]
+    cnt = np.bincount(rows[ok], minlength=m)[keep_mask]
+    ip = np.zeros(cnt.size + 1, np.int32)
+    np.cumsum(cnt, out=ip[1:])
+    return ip, newid[indices[ok]].astype(np.int32)
+
+
+_ND_SWEEPS = 1  # BFS sweeps towards a pseudo-peripheral start (2 gave the same fill)
+
+
+def nested_dissection_ordering(A, leaf_size=16):
+    """Fill-reducing symmetric ordering of a sparse matrix by nested dissection.
+
+    Each connected piece of the graph of ``A`` is split by a level set of a
+    breadth-first search from a pseudo-peripheral vertex (the level near the
+    median with the fewest vertices, thinned to the vertices that touch the
+    next level); the two halves are numbered first, the separator last, and
+    the halves are dissected again, all pieces of one depth at once with
+    vectorised numpy / scipy.csgraph calls.  Pieces of at most ``leaf_size``
+    vertices keep their original order.
+
+    On cotan Laplacians of icospheres it gives less fill than SuperLU's MMD
+    on ``A + A^T`` (L+U entries: 4.45M vs 4.97M at 47k, 20.6M vs 23.7M at
+    187k), costs O(nnz log n) (0.16 s at 47k, 1.0 s at 187k), and does not
+    depend on the input numbering (MMD took 2.3x longer at 47k after a
+    random renumbering, and was reported to take minutes at 187k).
+
+    Parameters
+    ----------
+    A : sparse matrix, shape (n, n)
+        Only the sparsity pattern of ``A + A^T`` is used (diagonal ignored).
+    leaf_size : int
+        Pieces at most this large are not dissected further.
+
+    Returns
+    -------
+    perm : ndarray of int64, shape (n,)
+        A permutation: ``A[perm][:, perm]`` is the reordered matrix.
+    """
+    A = sp.csr_matrix(A)
+    n = A.shape[0]
+    if A.shape != (n, n):
+        raise ValueError(f"A must be square, got shape {A.shape}")
+    G = sp.csr_matrix((np.ones(A.nnz, np.int8), A.indices, A.indptr), shape=(n, n))
+    G = (G + G.T).tocsr()
+    G.setdiag(0)
+    G.eliminate_zeros()
+    G.sort_indices()
+    indptr, indices = G.indptr.astype(np.int32), G.indices.astype(np.int32)
+    perm = np.full(n, -1, np.int64)
+    active = np.arange(n)            # global ids of the vertices still to be placed
+    lo = np.zeros(n, np.int64)       # first position of the region each active vertex belongs to
+    leaf_size = max(int(leaf_size), 1)
+    while active.size:
+        m = active.size
+        H = sp.csr_matrix((np.ones(indices.size), indices, indptr), shape=(m, m))
+        # H is symmetric: its strong components are its components (and need no transpose)
+        ncomp, lab = connected_components(H, directed=True, connection="strong")
+        rank, size, corder, cfirst = _group_rank(lab, ncomp)
+        # the components of one region get consecutive sub-intervals of the region's interval
+        clo = np.zeros(ncomp, np.int64)
+        clo[lab] = lo
+        co = np.lexsort((np.arange(ncomp), clo))
+        cs = size[co]
+        cum = np.cumsum(cs) - cs
+        rstart = clo[co]
+        newreg = np.r_[True, rstart[1:] != rstart[:-1]]
+        base = np.maximum.accumulate(np.where(newreg, cum, 0))
+        start = np.empty(ncomp, np.int64)
+        start[co] = rstart + cum - base
+        leaf = size[lab] <= leaf_size
+        perm[start[lab[leaf]] + rank[leaf]] = active[leaf]
+        if leaf.all():
+            break
+        # Split every component (the small ones too: cheaper than extracting the big ones first;
+        # the results for the small ones are discarded).
+        deg = np.diff(indptr)
+        # pseudo-peripheral sources: sweeps of "farthest vertex from the last source"
+        src = corder[cfirst]
+        for sweep in range(_ND_SWEEPS + 1):
+            d = _bfs_levels(indptr, indices, src)
+            maxd = np.maximum.reduceat(d[corder], cfirst)
+            if sweep < _ND_SWEEPS:
+                far = np.flatnonzero(d == maxd[lab])
+                _, fi = np.unique(lab[far], return_index=True)
+                src = far[fi]
+        # histogram of levels per component; pick the smallest level within 35-65 % of the vertices
+        off = np.cumsum(maxd + 1) - (maxd + 1)
+        cnt = np.bincount(off[lab] + d, minlength=int(off[-1] + maxd[-1] + 1))
+        kcomp = np.repeat(np.arange(ncomp), maxd + 1)
+        ccum = np.cumsum(cnt) - cnt
+        before = ccum - ccum[off][kcomp]
+        lvl = np.arange(cnt.size) - off[kcomp]
+        half = size[kcomp] // 2
+        frac = (before + 0.5 * cnt) / size[kcomp]
+        ok = (np.abs(frac - 0.5) <= 0.15) & (lvl > 0)
+        med = (before <= half) & (before + cnt > half)
+        has = np.bincount(kcomp, ok, minlength=ncomp) > 0
+        ok |= med & ~has[kcomp]
+        cand = np.flatnonzero(ok)
+        cand = cand[np.lexsort((cnt[cand], kcomp[cand]))]
+        sel = cand[np.r_[True, kcomp[cand][1:] != kcomp[cand][:-1]]]
+        sv = lvl[sel][lab]  # separator level of each vertex's component
+        inS = d == sv
+        # thin the separator: a level-s vertex without a level-(s+1) neighbour can join A
+        sidx = np.flatnonzero(inS)
+        sdeg = deg[sidx]
+        ent = np.repeat(indptr[sidx] - (np.cumsum(sdeg) - sdeg), sdeg) + np.arange(sdeg.sum())
+        srow = np.repeat(sidx, sdeg)
+        thin = np.zeros(m, bool)
+        thin[srow[d[indices[ent]] == sv[srow] + 1]] = True
+        emptyS = np.bincount(lab, thin, minlength=ncomp) == 0
+        inS = (thin | (emptyS[lab] & inS)) & ~leaf
+        inA = (d <= sv) & ~inS
+        nA = np.bincount(lab, inA, minlength=ncomp).astype(np.int64)
+        nS = np.bincount(lab, inS, minlength=ncomp).astype(np.int64)
+        sl = lab[inS]
+        srank, _, _, _ = _group_rank(sl, ncomp)
+        perm[start[sl] + size[sl] - nS[sl] + srank] = active[inS]
+        keep = ~inS & ~leaf
+        lo = np.where(inA, start[lab], start[lab] + nA[lab])[keep]
+        active = active[keep]
+        indptr, indices = _subgraph(indptr, indices, keep, np.repeat(np.arange(m), deg))
+    return perm
+
+
+# Up to this size the scipy backend lets SuperLU order (MMD on A + A^T): on icosphere
+# Laplacians it beat nested dissection + NATURAL there (CPU s, ordering included:
+# 10k 0.031 vs 0.059, 47k 0.28 vs 0.36).  Beyond it nested dissection is used: its cost
+# is predictable (MMD's depends on the input numbering: 0.46-0.66 s at 47k for a random
+# vertex numbering, and it was reported to take minutes at 187k) and its fill is lower
+# (20.6M vs 23.7M entries of L+U at 187k).
+_SCIPY_MMD_MAX_N = 50_000
+
+
+# ----------------------------------------------------------------------------------------------
+# factorizations
+# ----------------------------------------------------------------------------------------------
+
+def _check_constant_kernel(M, diag):
+    """Raise if a connected block of M has zero row sums (a Laplacian without Dirichlet data).
+
+    Not every backend exposes its pivots, and a singular matrix can factor with a
+    pivot that is merely tiny, so this common mistake is caught here for all of them.
+    """
+    if M.shape[0] == 0:
+        return
+    rowsum = np.asarray(M.sum(axis=1)).ravel()
+    zero = np.abs(rowsum) <= 1e-10 * diag
+    if not zero.any():
+        return
+    ncomp, lab = connected_components(M, directed=False)
+    allzero = np.bincount(lab, ~zero, minlength=ncomp) == 0
+    if allzero.any():
+        c = int(np.flatnonzero(allzero)[0])
+        verts = np.flatnonzero(lab == c)
+        raise np.linalg.LinAlgError(
+            f"matrix is singular: its rows {verts[:5].tolist()}{'...' if verts.size > 5 else ''} "
+            f"({verts.size} rows, a connected block) sum to zero, so constants are in the kernel; "
+            "a Laplacian needs Dirichlet data (DirichletSolver with at least one fixed vertex per "
+            "connected component) or regularisation (e.g. L + eps M)")
+
+
+class Factorization:
+    """A factored symmetric positive definite matrix (returned by :func:`factorize`).
+
+    Attributes
+    ----------
+    backend : str
+        Name of the backend actually used (``"scipy"``, ``"cholespy"``, ...).
+    n : int
+        Size of the matrix.
+    shape : tuple of int
+        ``(n, n)``.
+    factor_seconds : float
+        Wall-clock time spent in the factorization (ordering included).
+    """
+
+    backend = None
+
+    def __init__(self, A):
+        self.n = A.shape[0]
+        self.shape = (self.n, self.n)
+        self.factor_seconds = float("nan")
+
+    def solve(self, b):
+        """Solve ``A x = b``.
+
+        Parameters
+        ----------
+        b : array_like, shape (n,) or (n, k)
+            Right-hand side(s), finite.  Complex ``b`` is solved as real and
+            imaginary parts.
+
+        Returns
+        -------
+        x : ndarray, same shape as ``b``
+            float64 (complex128 for complex ``b``).
+        """
+        b = _check_rhs(b, self.n)
+        if np.iscomplexobj(b):
+            return self._solve_real(np.ascontiguousarray(b.real)) + 1j * self._solve_real(
+                np.ascontiguousarray(b.imag))
+        if b.size == 0:
+            return np.zeros(b.shape)
+        return self._solve_real(b)
+
+    __call__ = solve
+
+    def _solve_real(self, b):  # pragma: no cover - abstract
+        raise NotImplementedError
+
+    def __repr__(self):
+        return f"<Factorization backend={self.backend!r} n={self.n} factor_seconds={self.factor_seconds:.3g}>"
+
+
+class _ScipyFactorization(Factorization):
+    backend = "scipy"
+
+    def __init__(self, A):
+        super().__init__(A)
+        n = self.n
+        opts = dict(diag_pivot_thresh=0.0, options={"SymmetricMode": True})
+        if n <= _SCIPY_MMD_MAX_N:
+            self._perm = None
+            lu = sla.splu(A.tocsc(), permc_spec="MMD_AT_PLUS_A", **opts)
+        else:
+            p = nested_dissection_ordering(A)
+            self._perm = p
+            lu = sla.splu(A[p][:, p].tocsc(), permc_spec="NATURAL", **opts)
+        # no pivoting on a symmetric ordering: U's diagonal is D of A = L D L^T,
+        # all positive iff A is positive definite
+        piv = lu.U.diagonal()
+        big = np.abs(piv).max() if piv.size else 1.0
+        if piv.size and (not np.all(np.isfinite(piv)) or piv.min() <= 1e-13 * big):
+            raise np.linalg.LinAlgError(
+                f"matrix is not positive definite (smallest pivot {piv.min():.3g}, largest {big:.3g}); "
+                "a Laplacian needs Dirichlet data (DirichletSolver) or regularisation"
+            )
+        self._lu = lu
+
+    def _solve_real(self, b):
+        p = self._perm
+        if p is None:
+            return self._lu.solve(b)
+        x = np.empty_like(b)
+        x[p] = self._lu.solve(b[p])
+        return x
+
+
+class _CholespyFactorization(Factorization):
+    backend = "cholespy"
+
+    def __init__(self, A):
+        super().__init__(A)
+        cholespy = _MODULES["cholespy"]
+        C = A.tocsc()
+        try:
+            self._solver = cholespy.CholeskySolverD(
+                self.n,
+                C.indptr.astype(np.int32),           # fresh copies: A is never handed over
+                C.indices.astype(np.int32),
+                np.array(C.data, dtype=np.float64),
+                cholespy.MatrixType.CSC,
+            )
+        except ValueError as exc:  # "Matrix is not positive definite!"
+            raise np.linalg.LinAlgError(f"cholespy: {exc}") from exc
+
+    def _solve_real(self, b):
+        b = np.ascontiguousarray(b, dtype=np.float64)
+        if b.ndim == 2 and b.shape[1] == 1:
+            x = np.empty(self.n)
+            self._solver.solve(b[:, 0].copy(), x)
+            return x[:, None]
+        x = np.empty_like(b)
+        self._solver.solve(b, x)
+        return x
+
+
+def _pardiso_threads():
+    """Threads for PARDISO: honour MKL's own variables, else the CPUs this process may use."""
+    if any(v in os.environ for v in ("MKL_NUM_THREADS", "MKL_DOMAIN_NUM_THREADS", "OMP_NUM_THREADS")):
+        return None
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except (AttributeError, OSError):  # pragma: no cover - not Linux
+        return max(1, os.cpu_count() or 1)
+
+
+_PARDISO_SERIAL_MAX_N = 20_000
+
+
+class _PardisoFactorization(Factorization):
+    backend = "pardiso"
+
+    def __init__(self, A):
+        super().__init__(A)
+        pypardiso = _MODULES["pardiso"]
+        solver = pypardiso.PyPardisoSolver(mtype=2)   # real symmetric positive definite
+        if "PYPARDISO_MKL_RT" not in os.environ:
+            # pypardiso searches the whole of sys.prefix for mkl_rt on every new solver when
+            # ctypes cannot find it (0.3-0.5 s each): tell it where the first search found it
+            path = getattr(solver.libmkl, "_name", None)
+            if path and os.path.isabs(path):
+                os.environ["PYPARDISO_MKL_RT"] = path
+        # Threads (PARDISO domain only, set per call; MKL_NUM_THREADS, MKL_DOMAIN_NUM_THREADS or
+        # OMP_NUM_THREADS in the environment take precedence).  Measured on 2 cores:
+        # * factorization: one thread below ~20k unknowns (10k: 0.032 vs 0.040 s), all usable
+        #   CPUs above (47k: 0.145 vs 0.168 s; 187k: 0.63 s);
+        # * solves: one thread.  Two were faster on an idle machine (47k: 2.5 vs 4.6 ms) but
+        #   20x slower (52 ms) when other processes kept the cores busy: the triangular solves
+        #   synchronise threads at every level of the elimination tree.
+        nt = _pardiso_threads()
+        self._threads = None if nt is None else (1 if self.n < _PARDISO_SERIAL_MAX_N else nt)
+        self._solve_threads = None if nt is None else 1
+        # PARDISO's SPD mode reads the upper triangle, CSR, sorted, with the full diagonal
+        # (factorize() checked that the diagonal is positive, so every row has its diagonal entry)
+        U = sp.triu(A, format="csr")
+        U.sort_indices()
+        self._solver = solver
+        # Call MKL's pardiso() directly with pypardiso's handle: its public solve() compares the
+        # whole matrix with a stored copy and rebuilds the 1-based index arrays on every call
+        # (about 25 % of a solve at 47k unknowns).  Fall back to the public API if pypardiso's
+        # internals ever change.
+        self._direct = all(hasattr(solver, a) for a in ("_mkl_pardiso", "pt", "iparm", "_pt_type"))
+        if self._direct:
+            self._a = np.ascontiguousarray(U.data, dtype=np.float64)
+            self._ia = (U.indptr + 1).astype(np.int32)   # PARDISO's default: 1-based indices
+            self._ja = (U.indices + 1).astype(np.int32)
+            self._perm = np.zeros(1, np.int32)
+            # Explicit parameters (iparm[0] = 1): with MKL's defaults (iparm[0] = 0) solves were
+            # 2.5x slower (47k unknowns: 0.014 s vs 0.0054 s; 100 RHS 0.69 s vs 0.19 s), same factor.
+            ip = solver.iparm
+            ip[:] = 0
+            ip[0] = 1     # use the values below; 0 for everything else
+            ip[1] = 2     # fill-reducing ordering: METIS nested dissection
+            ip[9] = 8     # pivot perturbation 1e-8 (not used for SPD)
+            ip[17] = -1   # report nnz(L) in iparm[17]
+            dummy = np.zeros(self.n)
+            err = self._call(12, dummy, dummy.copy(), 1)  # analysis + numerical factorization
+        else:  # pragma: no cover - other pypardiso versions
+            err = 0
+            self._U = U
+            try:
+                solver.factorize(U)
+            except pypardiso.pardiso_wrapper.PyPardisoError as exc:
+                err = exc.value
+        if err != 0:
+            self._release()
+            raise np.linalg.LinAlgError(
+                f"PARDISO could not factor the matrix (error {err}; -4 means a zero or negative "
+                "pivot: the matrix is not positive definite)")
+
+    def _call(self, phase, b, x, nrhs, solver=None):
+        import ctypes
+
+        s = self._solver if solver is None else solver
+        nt = self._solve_threads if phase == 33 else self._threads
+        if nt is not None:
+            try:
+                s.libmkl.MKL_Domain_Set_Num_Threads(ctypes.c_int(nt), ctypes.c_int(4))  # 4: PARDISO
+            except AttributeError:  # pragma: no cover - MKL without the domain API
+                self._threads = self._solve_threads = None
+        i32 = ctypes.c_int32
+        p32 = ctypes.POINTER(i32)
+        pdbl = ctypes.POINTER(ctypes.c_double)
+        err = i32(0)
+        s._mkl_pardiso(
+            s.pt.ctypes.data_as(ctypes.POINTER(s._pt_type[0])),
+            ctypes.byref(i32(1)), ctypes.byref(i32(1)),           # maxfct, mnum
+            ctypes.byref(i32(2)),                                  # mtype: real SPD
+            ctypes.byref(i32(phase)), ctypes.byref(i32(self.n)),
+            self._a.ctypes.data_as(pdbl), self._ia.ctypes.data_as(p32), self._ja.ctypes.data_as(p32),
+            self._perm.ctypes.data_as(p32), ctypes.byref(i32(nrhs)),
+            s.iparm.ctypes.data_as(p32), ctypes.byref(i32(0)),     # msglvl
+            b.ctypes.data_as(pdbl), x.ctypes.data_as(pdbl), ctypes.byref(err))
+        return err.value
+
+    def _solve_real(self, b):
+        if not self._direct:  # pragma: no cover
+            return self._solver.solve(self._U, np.asfortranarray(b))
+        b = np.asfortranarray(b, dtype=np.float64)
+        x = np.empty_like(b, order="F")
+        err = self._call(33, b, x, 1 if b.ndim == 1 else b.shape[1])
+        if err != 0:
+            raise np.linalg.LinAlgError(f"PARDISO solve failed with error {err}")
+        return x
+
+    def _release(self):
+        s = getattr(self, "_solver", None)
+        if s is None:
+            return
+        self._solver = None
+        try:
+            if getattr(self, "_direct", False):
+                dummy = np.zeros(1)
+                self._call(-1, dummy, dummy, 1, solver=s)   # release all memory of this handle
+            else:  # pragma: no cover
+                s.free_memory(everything=True)
+        except Exception:
+            pass
+
+    def __del__(self):
+        self._release()
+
+
+class _CholmodFactorization(Factorization):
+    backend = "cholmod"
+
+    def __init__(self, A):
+        super().__init__(A)
+        cholmod = _MODULES["cholmod"]
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            try:
+                self._factor = cholmod.cholesky(A.tocsc(copy=True))
+            except cholmod.CholmodNotPositiveDefiniteError as exc:
+                raise np.linalg.LinAlgError(f"cholmod: matrix is not positive definite ({exc})") from exc
+
+    def _solve_real(self, b):
+        return np.asarray(self._factor(b)).reshape(b.shape)
+
+
+def _cg_rtol_name():
+    import inspect
+
+    try:
+        return "rtol" if "rtol" in inspect.signature(sla.cg).parameters else "tol"  # scipy < 1.12: tol
+    except (TypeError, ValueError):  # pragma: no cover
+        return "rtol"
+
+
+_CG_RTOL = _cg_rtol_name()
+
+
+class _AmgFactorization(Factorization):
+    """Not a factorization: a smoothed-aggregation AMG hierarchy used as a CG preconditioner."""
+
+    backend = "amg"
+
+    def __init__(self, A, rtol=1e-12, maxiter=None):
+        super().__init__(A)
+        pyamg = _MODULES["amg"]
+        self._A = A.tocsr(copy=True)
+        self.rtol = float(rtol)
+        self.maxiter = maxiter
+        self._ml = pyamg.smoothed_aggregation_solver(self._A, symmetry="hermitian")
+        self._M = self._ml.aspreconditioner(cycle="V")
+        self.iterations = []
+
+    def _solve_real(self, b):
+        cols = b[:, None] if b.ndim == 1 else b
+        out = np.empty(cols.shape)
+        self.iterations = []
+        for j in range(cols.shape[1]):
+            rhs = np.ascontiguousarray(cols[:, j])
+            if not rhs.any():
+                out[:, j] = 0.0
+                self.iterations.append(0)
+                continue
+            it = [0]
+
+            def cb(_xk, it=it):
+                it[0] += 1
+
+            x, info = sla.cg(self._A, rhs, atol=0.0, M=self._M, callback=cb,
+                             maxiter=self.maxiter if self.maxiter is not None else max(1000, self.n),
+                             **{_CG_RTOL: self.rtol})
+            if info != 0 or not np.all(np.isfinite(x)):
+                res = np.linalg.norm(self._A @ x - rhs) / np.linalg.norm(rhs)
+                raise np.linalg.LinAlgError(
+                    f"AMG-preconditioned CG did not reach rtol={self.rtol:g} (info={info}, relative "
+                    f"residual {res:.3g}); is the matrix positive definite?")
+            out[:, j] = x
+            self.iterations.append(it[0])
+        return out[:, 0] if b.ndim == 1 else out
+
+
+_CLASSES = {
+    "scipy": _ScipyFactorization,
+    "cholespy": _CholespyFactorization,
+    "pardiso": _PardisoFactorization,
+    "cholmod": _CholmodFactorization,
+    "amg": _AmgFactorization,
+}
+
+
+def factorize(A, backend="auto", *, check_symmetric=True, rtol=1e-12, maxiter=None):
+    """Factor a sparse symmetric positive definite matrix for repeated solves.
+
+    Parameters
+    ----------
+    A : sparse matrix or array_like, shape (n, n)
+        Symmetric positive definite, finite, real.  Any scipy sparse format
+        (or a dense array).  It is never modified; backends that need another
+        format or index type work on a copy.  Positive *semi*-definite
+        matrices such as a closed mesh's cotan Laplacian are singular: add
+        Dirichlet data (:class:`DirichletSolver`) or regularise first.
+    backend : {"auto", "scipy", "cholespy", "pardiso", "cholmod", "amg"}
+        ``"auto"`` takes the first installed backend of :data:`AUTO_ORDER`
+        (``pardiso``, ``cholespy``, ``cholmod``, ``scipy``); ``.backend`` of
+        the result tells which.  Measured with ``benchmarks/bench_linear.py``
+        on the development machine (2 cores, x86_64, shared, so +-30 %;
+        ``A = M + t L`` for icosphere cotan Laplacians; wall seconds, median
+        of 5; factor / one solve / 100 right-hand sides at once)::
+
+            n      pardiso             cholespy            cholmod             scipy
+            10k    0.031/0.0008/0.036  0.055/0.0006/0.029  0.049/0.0009/0.077  0.039/0.0009/0.055
+            47k    0.13 /0.0051/0.21   0.51 /0.0082/0.35   0.37 /0.0097/0.46   0.39 /0.012 /0.63
+            187k   0.89 /0.025 /0.81   2.48 /0.031 /1.19   1.55 /0.045 /2.06   2.10 /0.041 /1.52
+            750k   6.5  /0.15  /4.9    40.1 /0.14  /6.5    29.8 /0.17  /9.9    21.2 /0.17  /9.5
+
+        Heat-method precompute (factor ``M + t L`` and ``L`` with one
+        vertex pinned) relative to potpourri3d's
+        ``MeshHeatMethodDistanceSolver(V, F)`` at 47k: pardiso 0.38,
+        cholmod 0.94, scipy 1.04, cholespy 1.11 (0.8-1.35 over runs);
+        the two solves per source: 0.43, 0.94, 0.95, 0.42 of its
+        ``compute_distance``.  PARDISO is fastest to factor at every size
+        and about as fast as cholespy to solve, hence first; cholespy's
+        solves are the fastest of the rest.
+        ``"amg"`` is iterative and never chosen by ``"auto"``.
+    check_symmetric : bool
+        Raise ``ValueError`` if ``max|A - A^T| > 1e-10 max|A|`` (costs one
+        transpose; the Cholesky backends read only one triangle).
+    rtol, maxiter :
+        Only for ``backend="amg"``: CG stops at relative residual
+        ``||b - A x|| <= rtol ||b||`` (default 1e-12) or after ``maxiter``
+        iterations (default ``max(1000, n)``), raising ``LinAlgError`` then.
+
+    Returns
+    -------
+    Factorization
+        ``.solve(b)`` for ``b`` of shape ``(n,)`` or ``(n, k)`` (same shape
+        returned), ``.backend``, ``.n``, ``.factor_seconds``.
+
+    Raises
+    ------
+    ValueError
+        Unknown or uninstalled backend (the message lists the installed
+        ones), non-square, non-finite, complex or non-symmetric ``A``.
+    numpy.linalg.LinAlgError
+        ``A`` is not (numerically) positive definite.
+    """
+    name = _resolve_backend(backend)
+    M = _as_square_csr(A, check_symmetric=check_symmetric)
+    diag = M.diagonal()
+    if diag.size and not np.all(diag > 0):
+        i = int(np.flatnonzero(~(diag > 0))[0])
+        raise np.linalg.LinAlgError(
+            f"matrix is not positive definite: diagonal entry A[{i}, {i}] = {diag[i]:.3g} <= 0")
+    _check_constant_kernel(M, diag)
+    t0 = time.perf_counter()
+    if M.shape[0] == 0:
+        fac = _EmptyFactorization(M, name)
+    elif name == "amg":
+        fac = _AmgFactorization(M, rtol=rtol, maxiter=maxiter)
+    else:
+        fac = _CLASSES[name](M)
+    fac.factor_seconds = time.perf_counter() - t0
+    return fac
+
+
+class _EmptyFactorization(Factorization):
+    def __init__(self, A, name):
+        super().__init__(A)
+        self.backend = name
+
+    def _solve_real(self, b):
+        return np.zeros(b.shape)
+
+
+# ----------------------------------------------------------------------------------------------
+# Dirichlet problems
+# ----------------------------------------------------------------------------------------------
+
+def _fixed_indices(fixed, n):
+    arr = np.asarray(fixed)
+    if arr.dtype == np.bool_:
+        if arr.shape != (n,):
+            raise ValueError(f"boolean mask 'fixed' must have shape ({n},), got {arr.shape}")
+        return np.flatnonzero(arr)
+    if arr.ndim == 0:
+        arr = arr.reshape(1)
+    if arr.ndim != 1:
+        raise ValueError(f"'fixed' must be a boolean mask or a 1-D index array, got shape {arr.shape}")
+    if arr.size == 0:
+        return np.zeros(0, np.int64)
+    if not np.issubdtype(arr.dtype, np.integer):
+        if np.issubdtype(arr.dtype, np.floating) and np.all(np.isfinite(arr)) and np.all(arr == np.round(arr)):
+            arr = arr.astype(np.int64)
+        else:
+            raise ValueError(f"'fixed' indices must be integers, got dtype {arr.dtype}")
+    arr = arr.astype(np.int64)
+    bad = (arr < 0) | (arr >= n)
+    if bad.any():
+        raise ValueError(f"fixed index {arr[bad][0]} is out of range for a system of size {n}")
+    srt = np.sort(arr)
+    dup = srt[1:] == srt[:-1]
+    if dup.any():
+        raise ValueError(f"fixed index {srt[1:][dup][0]} is given more than once")
+    return arr
+
+
+class DirichletSolver:
+    """Solve ``A x = b`` with prescribed values ``x[fixed] = values``, factoring once.
+
+    The fixed rows and columns are eliminated: the free block ``A_ff`` is
+    factored at construction and each :meth:`solve` computes
+    ``A_ff x_f = b_f - A_fc values``.
+
+    Parameters
+    ----------
+    A : sparse matrix, shape (n, n)
+        Symmetric; ``A_ff`` (the rows and columns not fixed) must be positive
+        definite.  For a cotan Laplacian that means at least one fixed vertex
+        in every connected component.  Not modified.
+    fixed : array_like
+        Boolean mask of shape (n,) or integer indices (no duplicates, each in
+        ``0 <= i < n``; negative indices are rejected).  The order of indices
+        is the order of ``values`` in :meth:`solve`.
+    backend : str
+        As for :func:`factorize`.
+    **kwargs :
+        Passed to :func:`factorize` (``check_symmetric``, ``rtol``, ``maxiter``).
+
+    Attributes
+    ----------
+    n : int
+    fixed : ndarray of int64, shape (n_fixed,)
+    free : ndarray of int64, shape (n - n_fixed,)
+    factorization : Factorization
+        Of ``A_ff``.
+    backend : str
+    factor_seconds : float
+    """
+
+    def __init__(self, A, fixed, backend="auto", **kwargs):
+        M = _as_square_csr(A, check_symmetric=kwargs.pop("check_symmetric", True))
+        n = M.shape[0]
+        self.n = n
+        self.fixed = _fixed_indices(fixed, n)
+        mask = np.zeros(n, bool)
+        mask[self.fixed] = True
+        self.free = np.flatnonzero(~mask)
+        t0 = time.perf_counter()
+        rows = M[self.free]
+        self._A_ff = rows[:, self.free]
+        self._A_fc = rows[:, self.fixed].tocsr()
+        self.factorization = factorize(self._A_ff, backend, check_symmetric=False, **kwargs)
+        self.factor_seconds = time.perf_counter() - t0
+        self.backend = self.factorization.backend
+
+    def solve(self, b=None, values=0.0):
+        """Solve with Dirichlet values.
+
+        Parameters
+        ----------
+        b : array_like, shape (n,) or (n, k), optional
+            Right-hand side; its entries at fixed rows are ignored.  ``None``
+            means zero.
+        values : scalar or array_like, shape (n_fixed,) or (n_fixed, k)
+            Values at ``fixed`` (in its order).  A scalar or a 1-D array is
+            used for every column.
+
+        Returns
+        -------
+        x : ndarray, shape (n,) or (n, k)
+            ``x[fixed] == values`` exactly and the free rows of ``A x = b``
+            hold.  Two-dimensional if ``b`` or ``values`` is.
+        """
+        n, nc = self.n, self.fixed.size
+        vals = np.asarray(values)
+        if not (np.issubdtype(vals.dtype, np.number) or vals.dtype == np.bool_):
+            raise ValueError(f"values must be numeric, got dtype {vals.dtype}")
+        if vals.ndim == 0:
+            vals = np.full(nc, vals.item())
+        elif vals.ndim > 2 or vals.shape[0] != nc:
+            raise ValueError(f"values must be a scalar or have shape ({nc},) or ({nc}, k), got {vals.shape}")
+        if not np.all(np.isfinite(vals)):
+            raise ValueError("values has non-finite entries")
+        if b is None:
+            b = np.zeros((n, vals.shape[1]) if vals.ndim == 2 else n)
+        b = _check_rhs(b, n)
+        k = None
+        if b.ndim == 2:
+            k = b.shape[1]
+        if vals.ndim == 2:
+            if k is not None and vals.shape[1] != k:
+                raise ValueError(f"values has {vals.shape[1]} columns but b has {k}")
+            k = vals.shape[1]
+        if k is not None:
+            if b.ndim == 1:
+                b = np.repeat(b[:, None], k, axis=1)
+            if vals.ndim == 1:
+                vals = np.repeat(vals[:, None], k, axis=1)
+        dtype = np.result_type(b.dtype, vals.dtype, np.float64)
+        rhs = b[self.free] - self._A_fc @ vals if nc else b[self.free]
+        x = np.empty(b.shape, dtype=dtype)
+        x[self.free] = self.factorization.solve(rhs)
+        x[self.fixed] = vals
+        return x
+
+    __call__ = solve
+
+    def __repr__(self):
+        return (f"<DirichletSolver backend={self.backend!r} n={self.n} n_fixed={self.fixed.size} "
+                f"factor_seconds={self.factor_seconds:.3g}>")
+
+
+def solve_dirichlet(A, b, fixed, values, backend="auto", **kwargs):
+    """Solve ``A x = b`` subject to ``x[fixed] = values`` (one shot).
+
+    Eliminates the fixed rows and columns, solves
+    ``A_ff x_f = b_f - A_fc values`` and returns the full vector.  For many
+    solves with the same ``A`` and ``fixed`` use :class:`DirichletSolver`.
+
+    Parameters
+    ----------
+    A : sparse matrix, shape (n, n)
+        Symmetric, with ``A_ff`` positive definite (see :class:`DirichletSolver`).
+    b : array_like, shape (n,) or (n, k), or None
+        Right-hand side; entries at fixed rows are ignored.
+    fixed : array_like
+        Boolean mask (n,) or integer indices without duplicates.
+    values : scalar or array_like, shape (n_fixed,) or (n_fixed, k)
+    backend : str
+        As for :func:`factorize`.
+
+    Returns
+    -------
+    x : ndarray, shape (n,) or (n, k)
+        With ``x[fixed] == values``.
+    """
+    return DirichletSolver(A, fixed, backend=backend, **kwargs).solve(b, values)
