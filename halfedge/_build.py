@@ -377,37 +377,46 @@ def _raise_inconsistent(faces, pair_first, pair_second, tips):
     )
 
 
+def fan_walk(vertex_halfedge: np.ndarray, prev: np.ndarray, degree: np.ndarray):
+    """Walk ``h = twin(prev(h))`` around every vertex at once.
+
+    Returns ``(by_degree, steps)``: the non-isolated vertices in decreasing
+    degree, and an iterator that yields, for step ``s = 0, 1, ...``, the
+    current halfedges of the vertices with more than ``s`` edges (a prefix
+    of ``by_degree``, so no step compresses arrays).
+    """
+    top = int(degree.max()) if degree.size else 0
+    # A 16-bit key lets numpy use its linear-time radix sort.
+    key = (top - degree).astype(np.uint16 if top < 2**16 else np.int64)
+    by_degree = np.argsort(key, kind="stable")[: np.count_nonzero(degree)]
+    at_least = np.bincount(degree, minlength=top + 1)[::-1].cumsum()[::-1]  # vertices with >= d edges
+
+    def steps():
+        h = vertex_halfedge[by_degree]
+        for n in at_least[1:].tolist():
+            yield h[:n]
+            step = prev[h[:n]]
+            step ^= 1  # twin(prev(h))
+            h[:n] = step
+    return by_degree, steps()
+
+
 def single_fan(conn: Connectivity, n_vertices: int) -> np.ndarray:
     """(V,) bool: True where the outgoing halfedges of a vertex form one fan (isolated: True).
 
-    Walks ``h = twin(prev(h))`` from every vertex's halfedge at once, for as
-    many steps as the vertex has edges, marking the halfedges it meets: every
-    vertex has one fan exactly when every halfedge is met. Vertices are
-    taken in decreasing degree so that each step works on a prefix.
+    Walks around every vertex for as many steps as it has edges, marking the
+    halfedges met: every vertex has one fan exactly when every halfedge is met.
     """
     tail = conn.tail
-    degree = np.bincount(tail, minlength=n_vertices)
     ok = np.ones(n_vertices, dtype=bool)
     if tail.size == 0:
         return ok
-    top = int(degree.max())
-    # Decreasing degree; a 16-bit key lets numpy use its linear-time radix sort.
-    key = (top - degree).astype(np.uint16 if top < 2**16 else np.int64)
-    by_degree = np.argsort(key, kind="stable")[: np.count_nonzero(degree)]
-    prev = conn.prev
     seen = np.zeros(tail.size, dtype=bool)
-    h = conn.vertex_halfedge[by_degree]
-    at_least = np.bincount(degree, minlength=top + 1)[::-1].cumsum()[::-1]  # vertices with >= d edges
-    alive = at_least[1:]  # step s works on the vertices with more than s edges
-    for n in alive.tolist():
-        seen[h[:n]] = True
-        step = prev[h[:n]]
-        step ^= 1  # twin(prev(h))
-        h[:n] = step
-    if seen.all():
-        return ok
-    unseen_tails = np.unique(tail[~seen])
-    ok[unseen_tails] = False
+    _, steps = fan_walk(conn.vertex_halfedge, conn.prev, np.bincount(tail, minlength=n_vertices))
+    for h in steps:
+        seen[h] = True
+    if not seen.all():
+        ok[np.unique(tail[~seen])] = False
     return ok
 
 

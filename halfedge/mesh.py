@@ -62,6 +62,7 @@ from ._build import (
     as_face_list,
     as_vertices,
     build_connectivity,
+    fan_walk,
     fans_per_vertex,
     inverse_permutation,
 )
@@ -637,15 +638,12 @@ class SurfaceMesh:
         def compute():
             degrees = self.vertex_degrees()
             width = int(degrees.max()) if degrees.size else 0
+            by_degree, steps = fan_walk(self._vertex_halfedge, self._prev, degrees)
+            rows = np.full((by_degree.size, width), -1, dtype=INDEX)  # in by_degree order
+            for step, h in enumerate(steps):
+                rows[: h.size, step] = h
             out = np.full((self.n_vertices, width), -1, dtype=INDEX)
-            rotate = self._prev ^ 1  # twin(prev(h))
-            active = np.flatnonzero(degrees > 0)
-            h = self._vertex_halfedge[active]
-            for step in range(width):
-                out[active, step] = h
-                h = rotate[h]
-                more = degrees[active] > step + 1
-                active, h = active[more], h[more]
+            out[by_degree] = rows
             return _readonly(out)
         return self._cached("vh", compute)
 
