@@ -65,8 +65,8 @@ def as_vertices(vertices) -> np.ndarray:
         raise MeshError(f"vertices must be a (V, 3) array of numbers: {exc}") from None
     if array.ndim != 2 or array.shape[1] != 3:
         raise MeshError(f"vertices must have shape (V, 3), got {array.shape}")
-    finite = np.isfinite(array).all(axis=1)
-    if not finite.all():
+    if not np.isfinite(array).all():
+        finite = np.isfinite(array).all(axis=1)
         bad = np.flatnonzero(~finite)
         raise NonFiniteCoordinatesError(
             f"vertex {bad[0]} has non-finite coordinates {array[bad[0]].tolist()}"
@@ -286,11 +286,11 @@ def build_connectivity(faces: FaceList, n_vertices: int) -> Connectivity:
     # Edges are numbered in order of first appearance: rank the first corner of every edge.
     is_first = np.ones(n_corners, dtype=bool)
     is_first[pair_second] = False
-    rank = np.cumsum(is_first, dtype=INDEX)
-    rank -= 1
-    n_edges = int(rank[-1]) + 1 if n_corners else 0
-    corner_halfedge = 2 * rank
-    corner_halfedge[pair_second] = 2 * rank[pair_first] + 1
+    first_corners = np.flatnonzero(is_first)  # in corner order, so edge e is first_corners[e]
+    n_edges = first_corners.size
+    corner_halfedge = np.empty(n_corners, dtype=INDEX)
+    corner_halfedge[first_corners] = np.arange(0, 2 * n_edges, 2, dtype=INDEX)
+    corner_halfedge[pair_second] = corner_halfedge[pair_first] + 1
 
     n_halfedges = 2 * n_edges
     halfedge_corner = np.full(n_halfedges, -1, dtype=INDEX)

@@ -18,7 +18,7 @@ Conventions: ``L`` is the weak cotan Laplacian (positive semi-definite),
 
 from .linear import DirichletSolver, Factorization, available_backends, factorize, solve_dirichlet
 from .laplace import heat_diffusion, solve_laplace, solve_poisson
-from .heat import BOUNDARY_CONDITIONS, HeatGeodesics, HeatUnderflowError, geodesic_distance
+from .heat import BOUNDARY_CONDITIONS, HeatGeodesics, HeatUnderflowError, HeatUnderflowWarning, geodesic_distance
 
 __all__ = [
     "factorize",
@@ -31,6 +31,7 @@ __all__ = [
     "heat_diffusion",
     "HeatGeodesics",
     "HeatUnderflowError",
+    "HeatUnderflowWarning",
     "BOUNDARY_CONDITIONS",
     "geodesic_distance",
 ]
