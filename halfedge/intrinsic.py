@@ -39,6 +39,8 @@ __all__ = [
     "cotangents_from_lengths",
     "cotan_laplacian_from_lengths",
     "mass_matrix_from_lengths",
+    "face_layouts_from_lengths",
+    "gradient_matrix_from_lengths",
 ]
 
 #: An edge is flipped when its cotan weight ``cot(alpha) + cot(beta)`` is below ``-DELAUNAY_TOLERANCE``.
@@ -203,6 +205,63 @@ def mass_matrix_from_lengths(faces, lengths, n_vertices: int | None = None,
         vals = np.where(rows == cols, 1.0 / 6.0, 1.0 / 12.0) * np.repeat(area, 9)
         return sp.coo_matrix((vals, (rows, cols)), shape=(n, n)).tocsr()
     raise MeshError(f"unknown mass matrix kind {kind!r}: choose 'barycentric' or 'galerkin'")
+
+
+def face_layouts_from_lengths(lengths) -> np.ndarray:
+    """(F, 3, 2) float64: each triangle laid out in its own plane, counter-clockwise.
+
+    Corner 0 at the origin, corner 1 on the positive x axis, corner 2 above
+    it (y > 0), with the given edge lengths (``lengths[f, i]`` opposite
+    corner ``i``). This is the per-face 2D frame of intrinsic operators.
+    """
+    lengths = np.asarray(lengths, dtype=np.float64)
+    l_jk, l_ki, l_ij = lengths[:, 0], lengths[:, 1], lengths[:, 2]
+    x = (l_ij ** 2 + l_ki ** 2 - l_jk ** 2) / (2.0 * l_ij)
+    y = np.sqrt(np.maximum(l_ki ** 2 - x ** 2, 0.0))
+    layout = np.zeros((lengths.shape[0], 3, 2))
+    layout[:, 1, 0] = l_ij
+    layout[:, 2, 0] = x
+    layout[:, 2, 1] = y
+    return layout
+
+
+def gradient_matrix_from_lengths(faces, lengths, n_vertices: int | None = None) -> sp.csr_matrix:
+    """(2F, V) gradient of piecewise-linear vertex functions, in per-face 2D frames.
+
+    Row ``a * F + f`` is component ``a`` (0: x, 1: y) of the gradient on face
+    ``f`` in the frame of :func:`face_layouts_from_lengths` (component-major,
+    like libigl's ``grad``). On face ``(i, j, k)``, ``grad phi_i = J e_jk /
+    (2 A)`` with ``e_jk`` the laid-out edge from ``j`` to ``k`` and ``J`` the
+    rotation by +90 degrees: the practical's ``n x e_jk / (2 A)`` with ``n`` the
+    frame's +z. Hence ``G^T diag(A, A) G`` is :func:`cotan_laplacian_from_lengths`
+    and the practical's (unnormalized) divergence is ``-2 G^T diag(A, A)``.
+
+    Parameters
+    ----------
+    faces : (F, 3) int array
+    lengths : (F, 3) float array
+        ``lengths[f, i]``: length of the edge opposite corner ``i``.
+    n_vertices : int, optional
+        Number of columns V (default ``faces.max() + 1``).
+
+    Returns
+    -------
+    (2F, V) scipy.sparse.csr_matrix
+    """
+    faces, lengths = _check_faces_lengths(faces, lengths)
+    n = int(faces.max()) + 1 if n_vertices is None else int(n_vertices)
+    n_faces = faces.shape[0]
+    layout = face_layouts_from_lengths(lengths)
+    double_area = layout[:, 1, 0] * layout[:, 2, 1]  # base times height
+    rows, cols, vals = [], [], []
+    for i in range(3):
+        edge = layout[:, (i + 2) % 3] - layout[:, (i + 1) % 3]  # e_jk, opposite corner i
+        for a, component in enumerate((-edge[:, 1], edge[:, 0])):  # J e = (-e_y, e_x)
+            rows.append(a * n_faces + np.arange(n_faces))
+            cols.append(faces[:, i])
+            vals.append(component / double_area)
+    return sp.coo_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
+                         shape=(2 * n_faces, n)).tocsr()
 
 
 # ================================================================= flips

@@ -143,3 +143,38 @@ def test_errors():
     mesh.collapse_edge(0)
     with pytest.raises(MeshError, match="garbage_collection"):
         intrinsic_delaunay(mesh)
+
+
+# ---------------------------------------------------------------- gradient from lengths (2D frames)
+@settings(max_examples=25, deadline=None)
+@given(meshes(kind="any", max_points=50, min_angle=5))
+def test_gradient_from_lengths_matches_extrinsic_gradient_and_laplacian(mesh):
+    from halfedge import operators
+    from halfedge.intrinsic import face_edge_lengths, face_layouts_from_lengths, gradient_matrix_from_lengths
+
+    faces = np.asarray(mesh.fv_indices())
+    lengths = face_edge_lengths(mesh.positions, faces)
+    G = gradient_matrix_from_lengths(faces, lengths, mesh.n_vertices)
+    f = np.random.default_rng(1).standard_normal(mesh.n_vertices)
+    in_plane = (G @ f).reshape(2, -1)
+    extrinsic = np.asarray(operators.gradient(mesh, f))
+    scale = np.abs(extrinsic).max()
+    # the 2D frame is an isometry of each face's plane: same gradient lengths, same dot products
+    assert np.allclose(np.linalg.norm(in_plane, axis=0), np.linalg.norm(extrinsic, axis=1), atol=1e-10 * scale)
+    layout = face_layouts_from_lengths(lengths)
+    area = np.tile(0.5 * layout[:, 1, 0] * layout[:, 2, 1], 2)
+    stiffness = (G.T @ sp.diags(area) @ G).toarray()
+    L = operators.cotan_laplacian(mesh).toarray()
+    assert np.allclose(stiffness, L, atol=1e-10 * np.abs(L).max())
+
+
+def test_gradient_from_lengths_on_intrinsic_delaunay_reproduces_its_laplacian(bunnyhead):
+    from halfedge.intrinsic import face_layouts_from_lengths, gradient_matrix_from_lengths, intrinsic_delaunay
+
+    idt = intrinsic_delaunay(bunnyhead)
+    assert idt.n_flips > 0
+    G = gradient_matrix_from_lengths(idt.faces, idt.lengths, idt.n_vertices)
+    layout = face_layouts_from_lengths(idt.lengths)
+    area = np.tile(0.5 * layout[:, 1, 0] * layout[:, 2, 1], 2)
+    L = idt.laplacian()
+    assert abs(G.T @ sp.diags(area) @ G - L).max() <= 1e-10 * abs(L).max()
