@@ -1,0 +1,779 @@
+"""One benchmark and accuracy report: every stage of pyhalfedge against its peers.
+
+Run from the repository root::
+
+    python -m benchmarks                          # --sizes small (a few minutes)
+    python -m benchmarks --sizes medium --out docs   # the committed docs/benchmarks.md (~10-15 min)
+    python -m benchmarks --sizes large            # adds 1.3M-face circulation and timed 750k heat rows
+    python -m benchmarks --quick                  # smoke test, well under two minutes
+
+Meshes are generated here: icospheres (``shapes.icosphere(level)``, 20 * 4^level
+faces: 1.3k .. 1.3M) for the core and operator stages, and spot subdivided
+1-to-4 (``shapes.subdivide``: 2.9k, 11.7k, 46.8k, 187k, 750k vertices) for the
+heat-method and Laplace stages, plus ../shared/data/spot.obj and bunnyhead.obj
+(next to the repository) when present.  For every mesh the stages run in this
+process with ours and every installed peer timed *alternately*, round after
+round, so that load from other jobs on the machine hits both sides alike.
+Each time is the median of the rounds after one warm-up run (runs slower than
+``--slow`` seconds are not warmed up: the first run counts, and the number of
+runs is capped by ``--budget`` seconds per implementation and stage).
+
+Output (``--out DIR``, default ``benchmark-report``): ``DIR/benchmarks.md``
+(tables with ratios, goals met / missed, accuracy tables), and
+``DIR/benchmarks/`` with ``results.json`` (every raw time) and the PNG plots.
+Peers that are not installed are skipped with a line saying so.
+"""
+
+from __future__ import annotations
+
+import argparse
+import datetime
+import gc
+import importlib
+import importlib.metadata
+import itertools
+import os
+import platform
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+import warnings
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Callable
+
+import numpy as np
+
+import halfedge as he
+from halfedge import operators as ops
+from halfedge import shapes
+from halfedge.solvers import HeatGeodesics, available_backends, solve_laplace
+
+REPO = Path(__file__).resolve().parents[1]
+DATA = REPO.parent / "shared" / "data"
+
+#: peer module -> (label in the report, distribution name for its version)
+PEERS = {
+    "openmesh": ("openmesh", "openmesh"),
+    "igl": ("libigl", "libigl"),
+    "potpourri3d": ("potpourri3d", "potpourri3d"),
+    "gpytoolbox": ("gpytoolbox", "gpytoolbox"),
+    "pygeodesic": ("pygeodesic", "pygeodesic"),
+}
+
+#: stage key -> (title, size axis, what is timed)
+STAGES = {
+    "obj_read": ("OBJ read", "faces",
+                 "ours: `halfedge.read_obj(path)` (parse + build the SurfaceMesh); ours (arrays): "
+                 "`halfedge.io.read_obj_arrays` (parse only); openmesh `read_trimesh`; libigl "
+                 "`read_triangle_mesh`; gpytoolbox `read_mesh`. The files are written by `write_obj` "
+                 "(full `repr` precision)."),
+    "build": ("Mesh build from (V, F)", "faces",
+              "ours: `SurfaceMesh(V, F)`; openmesh: `TriMesh(V, F)`."),
+    "loop": ("Python loop over all vertex one-rings", "faces",
+             "ours: `for v in range(n): for w in mesh.adjacent_vertices(v)`; openmesh: "
+             "`for vh in m.vertices(): for wh in m.vv(vh)`. Same mesh object every round "
+             "(the warm-up builds our circulators' per-mesh lists once)."),
+    "bulk": ("Bulk neighbourhood arrays (vv + vf)", "faces",
+             "ours: `vv_indices()` + `vf_indices()` on `mesh.with_positions(V)` (same connectivity, "
+             "empty cache); openmesh: `vv_indices()` + `vf_indices()`."),
+    "lm_voronoi": ("L + M (Voronoi mass), vectorized", "faces",
+                   "ours: `cotan_laplacian(m)` + `mass_matrix(m, 'voronoi')` on a fresh mesh (nothing "
+                   "cached); libigl: `cotmatrix` + `massmatrix(VORONOI)`; gpytoolbox: "
+                   "`cotangent_laplacian` + `massmatrix(type='voronoi')`."),
+    "lm_barycentric": ("L + M (barycentric mass), vectorized", "faces",
+                       "as above with the barycentric lumped mass (libigl `MASSMATRIX_TYPE_BARYCENTRIC`, "
+                       "gpytoolbox `type='barycentric'`)."),
+    "lm_circulation": ("L + M (Voronoi mass) by circulation", "faces",
+                       "ours: `cotan_laplacian(m, method='circulation')` + `mass_matrix(m, 'voronoi', "
+                       "method='circulation')` (Python loops over the half-edges) against libigl's C++ "
+                       "(small sizes only)."),
+    "gradient": ("Gradient matrix", "faces",
+                 "ours: `gradient_matrix(m)` on a fresh mesh; libigl: `grad(V, F)`; gpytoolbox: `grad(V, F)`."),
+    "heat_precompute": ("Heat method: precompute", "vertices",
+                        "ours: `HeatGeodesics(fresh_mesh, backend=b).precompute()` (operator assembly from "
+                        "positions + every factorization) per installed direct backend; potpourri3d: "
+                        "`MeshHeatMethodDistanceSolver(V, F)` (its defaults, `use_robust=True`); libigl: "
+                        "`heat_geodesics_precompute(V, F, t)` with the same t = h^2."),
+    "heat_source": ("Heat method: per-source solve", "vertices",
+                    "ours: `solver.distance(s)`; potpourri3d: `compute_distance(s)`; libigl: "
+                    "`heat_geodesics_solve(data, [s])`; one sample per source, several random sources."),
+    "heat_100": ("Heat method: 100 sources", "vertices",
+                 "ours: `solver.distances(sources)` (many-right-hand-side solves); potpourri3d and "
+                 "libigl: 100 separate single-source calls."),
+    "laplace": ("Laplace Dirichlet solve", "vertices",
+                "ours: `solve_laplace(fresh_mesh, fixed, values)` (assembly + elimination + factor + solve); "
+                "libigl: `harmonic(V, F, b, bc, 1)`. Fixed: the 2% lowest (value 0) and 2% highest "
+                "(value 1) vertices along the longest bounding-box axis."),
+}
+
+NOTES: list = []   # notes raised while running the stages (shown in the report)
+
+CORE = ("obj_read", "build", "loop", "bulk", "lm_voronoi", "lm_barycentric", "lm_circulation", "gradient")
+CHEAP = ("obj_read", "build", "bulk", "lm_voronoi", "lm_barycentric", "gradient")
+HEAT = ("heat_precompute", "heat_source", "heat_100", "laplace")
+
+
+# ---------------------------------------------------------------------------------------------
+# configuration
+# ---------------------------------------------------------------------------------------------
+
+@dataclass
+class Config:
+    sizes: str
+    ico_all: tuple            # icosphere levels with every core stage
+    ico_cheap: tuple          # icosphere levels with the cheap core stages only
+    spot_heat: tuple          # spot subdivision levels with the heat / Laplace stages
+    bunnyhead: bool
+    repeat: int
+    slow: float
+    budget: float
+    n_sources: int
+    n_batch: int = 100
+    loop_max_faces: int = 400_000
+    circulation_max_faces: int = 25_000
+    check_750k: bool = False
+    accuracy: str = "full"    # "full", "quick" or "none"
+    profile: bool = True
+    plots: bool = True
+    stages: tuple = ()        # restrict to these stages (empty: all)
+
+
+PRESETS = {
+    "quick": dict(ico_all=(2, 3), ico_cheap=(), spot_heat=(0,), bunnyhead=False, repeat=2, slow=1.0,
+                  budget=1.5, n_sources=2, accuracy="quick", profile=False),
+    "small": dict(ico_all=(3, 4, 5, 6), ico_cheap=(), spot_heat=(0, 1, 2), bunnyhead=True, repeat=5,
+                  slow=3.0, budget=8.0, n_sources=5),
+    "medium": dict(ico_all=(3, 4, 5, 6, 7), ico_cheap=(8,), spot_heat=(0, 1, 2, 3), bunnyhead=True, repeat=5,
+                   slow=3.0, budget=12.0, n_sources=5, check_750k=True),
+    "large": dict(ico_all=(3, 4, 5, 6, 7, 8), ico_cheap=(), spot_heat=(0, 1, 2, 3, 4), bunnyhead=True,
+                  repeat=5, slow=3.0, budget=30.0, n_sources=5, check_750k=True, loop_max_faces=10 ** 9),
+}
+
+
+@dataclass
+class Case:
+    name: str
+    family: str               # "icosphere", "spot" (subdivided spot), "bunnyhead"
+    level: int
+    build: Callable[[], Any]
+    stages: tuple
+    path: Path | None = None  # an OBJ file on disk (real meshes); generated meshes are written to a temp dir
+
+
+def make_cases(cfg: Config) -> tuple[list[Case], list[str]]:
+    """The meshes of a run, smallest first within each family, and notes about missing data."""
+    notes = []
+    cases = []
+    for level in sorted(set(cfg.ico_all) | set(cfg.ico_cheap)):
+        stages = CORE if level in cfg.ico_all else CHEAP
+        cases.append(Case(f"icosphere({level})", "icosphere", level,
+                          lambda level=level: shapes.icosphere(level), stages))
+    spot = DATA / "spot.obj"
+    bunny = DATA / "bunnyhead.obj"
+    if spot.exists():
+        for level in cfg.spot_heat:
+            name = "spot" if level == 0 else f"spot x{level}"
+            stages = CORE + HEAT if level == 0 else HEAT
+            cases.append(Case(name, "spot", level,
+                              (lambda: he.read_mesh(spot)) if level == 0 else
+                              (lambda level=level: shapes.subdivide(he.read_mesh(spot), level)),
+                              stages, path=spot if level == 0 else None))
+    else:
+        notes.append(f"{spot} not found: the heat-method stages run on icospheres instead of subdivided spot, "
+                     "and the spot accuracy rows are skipped.")
+        for level in cfg.spot_heat:
+            cases.append(Case(f"icosphere({level + 4}) [heat]", "icosphere-heat", level + 4,
+                              lambda level=level: shapes.icosphere(level + 4), HEAT))
+    if cfg.bunnyhead:
+        if bunny.exists():
+            cases.append(Case("bunnyhead", "bunnyhead", 0, lambda: he.read_mesh(bunny), CORE + HEAT, path=bunny))
+        else:
+            notes.append(f"{bunny} not found: bunnyhead rows skipped.")
+    if cfg.stages:
+        for case in cases:
+            case.stages = tuple(s for s in case.stages if s in cfg.stages)
+        cases = [c for c in cases if c.stages]
+    return cases, notes
+
+
+# ---------------------------------------------------------------------------------------------
+# peers and machine
+# ---------------------------------------------------------------------------------------------
+
+def load_peers(skip=()):
+    """(modules, missing): installed peer modules by name, and a reason for each missing one."""
+    peers, missing = {}, {}
+    for name in PEERS:
+        if name in skip or "all" in skip:
+            missing[name] = "skipped (--skip-peers)"
+            continue
+        try:
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")
+                module = importlib.import_module("pygeodesic.geodesic" if name == "pygeodesic" else name)
+        except Exception as exc:  # ImportError, OSError from a broken wheel, ...
+            missing[name] = f"not installed ({type(exc).__name__}: {exc})"
+        else:
+            peers[name] = module
+    return peers, missing
+
+
+def _version(dist):
+    try:
+        return importlib.metadata.version(dist)
+    except importlib.metadata.PackageNotFoundError:
+        return None
+
+
+def machine_info() -> dict:
+    cpu = platform.processor() or platform.machine()
+    try:
+        with open("/proc/cpuinfo") as fh:
+            for line in fh:
+                if line.startswith("model name"):
+                    cpu = line.split(":", 1)[1].strip()
+                    break
+    except OSError:
+        pass
+    try:
+        nproc = len(os.sched_getaffinity(0))
+    except AttributeError:
+        nproc = os.cpu_count()
+    mem = None
+    try:
+        with open("/proc/meminfo") as fh:
+            for line in fh:
+                if line.startswith("MemTotal"):
+                    mem = round(int(line.split()[1]) / 2 ** 20, 1)
+                    break
+    except OSError:
+        pass
+    commit = None
+    try:
+        commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=REPO, capture_output=True,
+                                text=True, timeout=10).stdout.strip() or None
+        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"], cwd=REPO,
+                               capture_output=True, text=True, timeout=10).stdout.strip()
+        if commit and dirty:
+            commit += " (with uncommitted changes)"
+    except Exception:
+        pass
+    from halfedge.solvers import linear
+    import scipy.sparse as sp
+    versions = {"python": platform.python_version()}
+    for dist in ("numpy", "scipy", "pyhalfedge", "openmesh", "libigl", "potpourri3d", "gpytoolbox",
+                 "pygeodesic", "pypardiso", "mkl", "cholespy", "scikit-sparse", "pyamg", "matplotlib"):
+        versions[dist] = _version(dist)
+    return {
+        "date": datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d %H:%M UTC"),
+        "cpu": cpu,
+        "nproc": nproc,
+        "machine": platform.machine(),
+        "system": f"{platform.system()} {platform.release()}",
+        "memory_gb": mem,
+        "load_average_start": os.getloadavg()[0] if hasattr(os, "getloadavg") else None,
+        "git": commit,
+        "versions": versions,
+        "backends": list(available_backends()),
+        "auto_backend": linear.factorize(sp.identity(2, format="csr")).backend,
+        "command": "python -m benchmarks " + " ".join(sys.argv[1:]),
+    }
+
+
+# ---------------------------------------------------------------------------------------------
+# timing
+# ---------------------------------------------------------------------------------------------
+
+@dataclass
+class Contestant:
+    name: str
+    run: Callable[[Any], Any]
+    prepare: Callable[[], Any] | None = None   # untimed, before every run (e.g. a fresh mesh)
+    keep: bool = False                         # keep the last result (e.g. a prefactored solver)
+    peer: bool = False
+
+
+def _timed(contestant):
+    arg = contestant.prepare() if contestant.prepare is not None else None
+    gc.collect()
+    c0, t0 = time.process_time(), time.perf_counter()
+    out = contestant.run(arg)
+    wall, cpu = time.perf_counter() - t0, time.process_time() - c0
+    return wall, cpu, out
+
+
+def interleave(contestants, repeat, slow, budget):
+    """Time the contestants alternately; returns ({name: record}, {name: kept result}).
+
+    One warm-up run each; then rounds in which every contestant runs once,
+    until each has ``repeat`` timed runs.  A contestant whose warm-up took at
+    least ``slow`` seconds keeps the warm-up as its first sample and gets at
+    most ``budget / warm-up`` runs (at least one).  An exception is recorded
+    and the contestant dropped, never raised.
+    """
+    records = {c.name: {"wall": [], "cpu": [], "warmup": None, "warmup_counted": False, "error": None}
+               for c in contestants}
+    kept, target, active = {}, {}, []
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        for c in contestants:
+            rec = records[c.name]
+            try:
+                wall, cpu, out = _timed(c)
+            except Exception as exc:
+                rec["error"] = f"{type(exc).__name__}: {exc}"[:400]
+                continue
+            rec["warmup"] = wall
+            if wall >= slow:
+                rec["wall"].append(wall)
+                rec["cpu"].append(cpu)
+                rec["warmup_counted"] = True
+            target[c.name] = max(1, min(repeat, int(budget // max(wall, 1e-9)))) if wall >= slow else repeat
+            if c.keep:
+                kept[c.name] = out
+            del out
+            active.append(c)
+        while True:
+            todo = [c for c in active if len(records[c.name]["wall"]) < target[c.name]
+                    and records[c.name]["error"] is None]
+            if not todo:
+                break
+            for c in todo:
+                rec = records[c.name]
+                if c.keep:
+                    kept.pop(c.name, None)          # free the previous solver before building the next
+                try:
+                    wall, cpu, out = _timed(c)
+                except Exception as exc:
+                    rec["error"] = f"{type(exc).__name__}: {exc}"[:400]
+                    continue
+                rec["wall"].append(wall)
+                rec["cpu"].append(cpu)
+                if c.keep:
+                    kept[c.name] = out
+                del out
+    for rec in records.values():
+        rec["median"] = statistics.median(rec["wall"]) if rec["wall"] else None
+        rec["cpu_median"] = statistics.median(rec["cpu"]) if rec["cpu"] else None
+        rec["runs"] = len(rec["wall"])
+    return records, kept
+
+
+# ---------------------------------------------------------------------------------------------
+# stages
+# ---------------------------------------------------------------------------------------------
+
+class Context:
+    """One mesh and everything the stages share for it."""
+
+    def __init__(self, case: Case, tmpdir: str, cfg: Config, peers: dict):
+        self.case, self.cfg, self.peers, self.tmpdir = case, cfg, peers, tmpdir
+        self.mesh = case.build()
+        self.V = np.ascontiguousarray(self.mesh.positions, dtype=np.float64)
+        self.F = np.ascontiguousarray(self.mesh.fv_indices(), dtype=np.int64)
+        self._path = case.path
+        self._om = None
+        self.solvers = {}
+        rng = np.random.default_rng(0)
+        n = self.mesh.n_vertices
+        self.singles = rng.choice(n, min(cfg.n_sources, n), replace=False).tolist()
+        self.batch = rng.choice(n, min(cfg.n_batch, n), replace=False).tolist()
+        backends = [b for b in available_backends() if b != "amg"]
+        self.auto = machine_auto_backend()
+        self.backends = [self.auto] + [b for b in backends if b != self.auto]
+        self.default_name = f"ours[{self.auto}]"
+        self.t = HeatGeodesics(self.mesh).t
+
+    @property
+    def path(self) -> Path:
+        if self._path is None:
+            slug = "".join(ch if ch.isalnum() else "_" for ch in self.case.name)
+            self._path = Path(self.tmpdir) / f"{slug}.obj"
+            he.write_obj(self._path, self.mesh)
+        return self._path
+
+    def om_mesh(self):
+        if self._om is None:
+            self._om = self.peers["openmesh"].TriMesh(self.V, self.F)
+        return self._om
+
+    def fresh(self):
+        """A mesh with this connectivity and positions but an empty cache."""
+        return self.mesh.with_positions(self.mesh.positions)
+
+    def close(self):
+        if self.case.path is None and self._path is not None:
+            try:
+                self._path.unlink()
+            except OSError:
+                pass
+        self.solvers.clear()
+
+
+_AUTO = None
+
+
+def machine_auto_backend():
+    global _AUTO
+    if _AUTO is None:
+        from halfedge.solvers import linear
+        import scipy.sparse as sp
+        _AUTO = linear.factorize(sp.identity(2, format="csr")).backend
+    return _AUTO
+
+
+def stage_obj_read(ctx):
+    path = ctx.path
+    out = [Contestant("ours", lambda _: he.read_obj(path)),
+           Contestant("ours (arrays)", lambda _: he.io.read_obj_arrays(path))]
+    p = ctx.peers
+    if "openmesh" in p:
+        out.append(Contestant("openmesh", lambda _: p["openmesh"].read_trimesh(str(path)), peer=True))
+    if "igl" in p:
+        out.append(Contestant("libigl", lambda _: p["igl"].read_triangle_mesh(str(path)), peer=True))
+    if "gpytoolbox" in p and _gpytoolbox_reader_works(p["gpytoolbox"], path):
+        out.append(Contestant("gpytoolbox", lambda _: p["gpytoolbox"].read_mesh(str(path)), peer=True))
+    return out
+
+
+_GPY_READER = {}
+
+
+def _gpytoolbox_reader_works(gpy, path):
+    """gpytoolbox's C++ OBJ reader can fail on a locale problem of the machine: test it once."""
+    if "ok" not in _GPY_READER:
+        try:
+            gpy.read_mesh(str(path))
+            _GPY_READER["ok"] = True
+        except Exception as exc:
+            _GPY_READER["ok"] = False
+            NOTES.append(f"gpytoolbox's OBJ reader fails on this machine ({type(exc).__name__}: {exc}): "
+                         "no gpytoolbox column for OBJ read.")
+    return _GPY_READER["ok"]
+
+
+def stage_build(ctx):
+    V, F = ctx.V, ctx.F
+    out = [Contestant("ours", lambda _: he.SurfaceMesh(V, F))]
+    if "openmesh" in ctx.peers:
+        om = ctx.peers["openmesh"]
+        out.append(Contestant("openmesh", lambda _: om.TriMesh(V, F), peer=True))
+    return out
+
+
+def stage_loop(ctx):
+    if ctx.mesh.n_faces > ctx.cfg.loop_max_faces:
+        return []
+    mesh = ctx.mesh
+
+    def ours(_):
+        count = 0
+        for v in range(mesh.n_vertices):
+            for _w in mesh.adjacent_vertices(v):
+                count += 1
+        return count
+    out = [Contestant("ours", ours)]
+    if "openmesh" in ctx.peers:
+        m = ctx.om_mesh()
+
+        def theirs(_):
+            count = 0
+            for vh in m.vertices():
+                for _w in m.vv(vh):
+                    count += 1
+            return count
+        out.append(Contestant("openmesh", theirs, peer=True))
+    return out
+
+
+def stage_bulk(ctx):
+    out = [Contestant("ours", lambda m: (m.vv_indices(), m.vf_indices()), prepare=lambda: ctx.mesh.with_positions(ctx.V))]
+    if "openmesh" in ctx.peers:
+        m = ctx.om_mesh()
+        out.append(Contestant("openmesh", lambda _: (m.vv_indices(), m.vf_indices()), peer=True))
+    return out
+
+
+def _stage_lm(ctx, kind, method="vectorized"):
+    V, F, p = ctx.V, ctx.F, ctx.peers
+    out = [Contestant("ours", lambda m: (ops.cotan_laplacian(m, method=method), ops.mass_matrix(m, kind, method=method)),
+                      prepare=ctx.fresh)]
+    if "igl" in p:
+        igl = p["igl"]
+        mtype = igl.MASSMATRIX_TYPE_VORONOI if kind == "voronoi" else igl.MASSMATRIX_TYPE_BARYCENTRIC
+        out.append(Contestant("libigl", lambda _: (igl.cotmatrix(V, F), igl.massmatrix(V, F, mtype)), peer=True))
+    if "gpytoolbox" in p and method == "vectorized":
+        gpy = p["gpytoolbox"]
+        out.append(Contestant("gpytoolbox", lambda _: (gpy.cotangent_laplacian(V, F), gpy.massmatrix(V, F, type=kind)),
+                              peer=True))
+    return out
+
+
+def stage_lm_voronoi(ctx):
+    return _stage_lm(ctx, "voronoi")
+
+
+def stage_lm_barycentric(ctx):
+    return _stage_lm(ctx, "barycentric")
+
+
+def stage_lm_circulation(ctx):
+    if ctx.mesh.n_faces > ctx.cfg.circulation_max_faces:
+        return []
+    return _stage_lm(ctx, "voronoi", method="circulation")
+
+
+def stage_gradient(ctx):
+    V, F, p = ctx.V, ctx.F, ctx.peers
+    out = [Contestant("ours", lambda m: ops.gradient_matrix(m), prepare=ctx.fresh)]
+    if "igl" in p:
+        out.append(Contestant("libigl", lambda _: p["igl"].grad(V, F), peer=True))
+    if "gpytoolbox" in p:
+        out.append(Contestant("gpytoolbox", lambda _: p["gpytoolbox"].grad(V, F), peer=True))
+    return out
+
+
+def stage_heat_precompute(ctx, backends=None):
+    V, F, p, t = ctx.V, ctx.F, ctx.peers, ctx.t
+    out = [Contestant(f"ours[{b}]", lambda m, b=b: HeatGeodesics(m, backend=b).precompute(), prepare=ctx.fresh,
+                      keep=True) for b in (backends or ctx.backends)]
+    if "potpourri3d" in p:
+        pp3d = p["potpourri3d"]
+        out.append(Contestant("potpourri3d", lambda _: pp3d.MeshHeatMethodDistanceSolver(V, F), keep=True, peer=True))
+    if "igl" in p:
+        igl = p["igl"]
+
+        def igl_pre(_):
+            data = igl.HeatGeodesicsData()
+            igl.heat_geodesics_precompute(V, F, t, data)
+            return data
+        out.append(Contestant("libigl", igl_pre, keep=True, peer=True))
+    return out
+
+
+def _query(ctx, name, solver):
+    """Single-source query function of a kept solver."""
+    if name.startswith("ours"):
+        return solver.distance
+    if name == "potpourri3d":
+        return solver.compute_distance
+    igl = ctx.peers["igl"]
+    return lambda s: igl.heat_geodesics_solve(solver, np.array([s], dtype=np.int64))
+
+
+def stage_heat_source(ctx):
+    out = []
+    for name, solver in ctx.solvers.items():
+        query = _query(ctx, name, solver)
+        sources = itertools.cycle(ctx.singles)
+        out.append(Contestant(name, lambda s, q=query: q(s), prepare=lambda it=sources: next(it),
+                              peer=not name.startswith("ours")))
+    return out
+
+
+def stage_heat_100(ctx):
+    out = []
+    batch = ctx.batch
+    for name, solver in ctx.solvers.items():
+        if name.startswith("ours"):
+            out.append(Contestant(name, lambda _, s=solver: s.distances(batch)))
+        else:
+            query = _query(ctx, name, solver)
+            out.append(Contestant(name, lambda _, q=query: [q(s) for s in batch], peer=True))
+    return out
+
+
+def laplace_problem(V):
+    axis = int(np.argmax(V.max(axis=0) - V.min(axis=0)))
+    order = np.argsort(V[:, axis], kind="stable")
+    k = max(1, len(V) // 50)
+    fixed = np.concatenate([order[:k], order[-k:]]).astype(np.int64)
+    values = np.concatenate([np.zeros(k), np.ones(k)])
+    return fixed, values
+
+
+def stage_laplace(ctx):
+    V, F, p = ctx.V, ctx.F, ctx.peers
+    fixed, values = laplace_problem(V)
+    out = [Contestant("ours", lambda m: solve_laplace(m, fixed, values), prepare=ctx.fresh)]
+    if "igl" in p:
+        bc = values[:, None].copy()
+        out.append(Contestant("libigl", lambda _: p["igl"].harmonic(V, F, fixed, bc, 1), peer=True))
+    return out
+
+
+STAGE_FUNCS = {
+    "obj_read": stage_obj_read, "build": stage_build, "loop": stage_loop, "bulk": stage_bulk,
+    "lm_voronoi": stage_lm_voronoi, "lm_barycentric": stage_lm_barycentric,
+    "lm_circulation": stage_lm_circulation, "gradient": stage_gradient,
+    "heat_precompute": stage_heat_precompute, "heat_source": stage_heat_source,
+    "heat_100": stage_heat_100, "laplace": stage_laplace,
+}
+
+
+def primary_name(stage, ctx):
+    return ctx.default_name if stage.startswith("heat") else "ours"
+
+
+def run_case(case, cfg, peers, tmpdir, log):
+    """Every stage of one mesh; returns the result rows."""
+    ctx = Context(case, tmpdir, cfg, peers)
+    rows = []
+    log(f"{case.name}: V = {ctx.mesh.n_vertices}, F = {ctx.mesh.n_faces}")
+    try:
+        for stage in case.stages:
+            contestants = STAGE_FUNCS[stage](ctx)
+            if not contestants:
+                continue
+            repeat = cfg.repeat
+            if stage == "heat_source":
+                repeat = max(cfg.repeat, 2 * len(ctx.singles))
+            t0 = time.perf_counter()
+            records, kept = interleave(contestants, repeat, cfg.slow, cfg.budget)
+            if stage == "heat_precompute":
+                ctx.solvers = kept
+            row = {"case": case.name, "family": case.family, "level": case.level, "stage": stage,
+                   "n_vertices": ctx.mesh.n_vertices, "n_faces": ctx.mesh.n_faces,
+                   "primary": primary_name(stage, ctx),
+                   "peers": [c.name for c in contestants if c.peer],
+                   "ours": [c.name for c in contestants if not c.peer],
+                   "contestants": records}
+            rows.append(row)
+            summary = ", ".join(f"{k} {fmt_time(r['median'])}" if r["median"] is not None else f"{k} failed"
+                                for k, r in records.items())
+            log(f"  {stage:16s} {summary}  [{time.perf_counter() - t0:.1f} s]")
+    finally:
+        ctx.close()
+    return rows
+
+
+def fmt_time(x):
+    if x is None or not np.isfinite(x):
+        return "-"
+    if x >= 100:
+        return f"{x:.0f} s"
+    if x >= 10:
+        return f"{x:.1f} s"
+    if x >= 1:
+        return f"{x:.2f} s"
+    if x >= 0.01:
+        return f"{x * 1e3:.0f} ms"
+    if x >= 0.001:
+        return f"{x * 1e3:.1f} ms"
+    return f"{x * 1e3:.2f} ms"
+
+
+# ---------------------------------------------------------------------------------------------
+# main
+# ---------------------------------------------------------------------------------------------
+
+def parse_args(argv=None):
+    ap = argparse.ArgumentParser(prog="python -m benchmarks", description=__doc__.split("\n\n")[0],
+                                 epilog="\n\n".join(__doc__.split("\n\n")[1:]),
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--sizes", choices=["small", "medium", "large"], default="small",
+                    help="mesh-size preset (default small; the committed report uses medium)")
+    ap.add_argument("--quick", action="store_true", help="smoke test: tiny meshes, 2 rounds, < 2 minutes")
+    ap.add_argument("--out", default="benchmark-report",
+                    help="output folder: DIR/benchmarks.md and DIR/benchmarks/ (plots, results.json)")
+    ap.add_argument("--repeat", type=int, help="timed rounds per stage after the warm-up")
+    ap.add_argument("--budget", type=float, help="seconds per implementation and stage for slow runs")
+    ap.add_argument("--stages", help="comma list of stages to run (default all): " + ", ".join(STAGES))
+    ap.add_argument("--skip-peers", default="", help="comma list of peers to leave out (or 'all'): "
+                    + ", ".join(PEERS))
+    ap.add_argument("--no-accuracy", action="store_true", help="skip the accuracy tables")
+    ap.add_argument("--no-750k", action="store_true", help="skip the 750k-vertex correctness check")
+    ap.add_argument("--no-profile", action="store_true", help="do not profile the stages of missed goals")
+    ap.add_argument("--no-plots", action="store_true", help="skip the matplotlib plots")
+    ap.add_argument("--render-only", action="store_true",
+                    help="no measurement: re-render DIR/benchmarks.md and the plots from DIR/benchmarks/results.json")
+    return ap.parse_args(argv)
+
+
+def make_config(args) -> Config:
+    name = "quick" if args.quick else args.sizes
+    cfg = Config(sizes=name, **PRESETS[name])
+    if args.repeat:
+        cfg.repeat = args.repeat
+    if args.budget:
+        cfg.budget = args.budget
+    if args.stages:
+        unknown = set(args.stages.split(",")) - set(STAGES)
+        if unknown:
+            raise SystemExit(f"unknown stage(s) {sorted(unknown)}; choose from {', '.join(STAGES)}")
+        cfg.stages = tuple(args.stages.split(","))
+    if args.no_accuracy:
+        cfg.accuracy = "none"
+    if args.no_750k:
+        cfg.check_750k = False
+    if args.no_profile:
+        cfg.profile = False
+    if args.no_plots:
+        cfg.plots = False
+    return cfg
+
+
+def main(argv=None):
+    from . import accuracy as acc
+    from . import report
+
+    args = parse_args(argv)
+    if args.render_only:
+        return render_only(Path(args.out))
+    cfg = make_config(args)
+    start = time.perf_counter()
+
+    def log(msg):
+        print(f"[{time.perf_counter() - start:7.1f} s] {msg}", flush=True)
+
+    peers, missing = load_peers(tuple(s for s in args.skip_peers.split(",") if s))
+    meta = machine_info()
+    meta["preset"] = cfg.sizes
+    meta["config"] = {k: v for k, v in cfg.__dict__.items()}
+    meta["missing_peers"] = {PEERS[k][0]: v for k, v in missing.items()}
+    log(f"pyhalfedge benchmarks, preset {cfg.sizes}: {meta['cpu']}, {meta['nproc']} cpus, "
+        f"peers {', '.join(PEERS[k][0] for k in peers) or 'none'}")
+    for name, why in missing.items():
+        log(f"peer {PEERS[name][0]} {why}: its columns are skipped")
+    cases, notes = make_cases(cfg)
+    for note in notes:
+        log(note)
+    rows = []
+    with tempfile.TemporaryDirectory(prefix="halfedge-bench-") as tmpdir:
+        for case in cases:
+            rows += run_case(case, cfg, peers, tmpdir, log)
+    for note in NOTES:
+        log(note)
+    meta["notes"] = notes + NOTES
+    accuracy = acc.run_accuracy(cfg, peers, log) if cfg.accuracy != "none" else None
+    check = acc.check_750k(cfg, peers, log) if (cfg.check_750k and not cfg.stages) else None
+    meta["load_average_end"] = os.getloadavg()[0] if hasattr(os, "getloadavg") else None
+    goals = report.evaluate_goals(rows, accuracy, check, meta)
+    profiles = report.profile_missed(goals, cases, cfg, peers, log) if cfg.profile else {}
+    meta["elapsed_s"] = round(time.perf_counter() - start, 1)
+    md = report.write_report(Path(args.out), meta, cfg, rows, accuracy, check, goals, profiles, log)
+    log(f"report written to {md}")
+    return md
+
+
+def render_only(out: Path):
+    """Rebuild the report (goals re-evaluated, plots redrawn) from a previous run's results.json."""
+    import json
+
+    from . import report
+
+    data = json.loads((out / "benchmarks" / "results.json").read_text())
+    meta = data["meta"]
+    cfg = Config(**meta["config"])
+    goals = report.evaluate_goals(data["rows"], data["accuracy"], data["check_750k"], meta)
+    md = report.write_report(out, meta, cfg, data["rows"], data["accuracy"], data["check_750k"], goals,
+                             data.get("profiles") or {}, print)
+    print(f"report re-rendered: {md}")
+    return md
+
+
+if __name__ == "__main__":
+    main()

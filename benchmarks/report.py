@@ -1,0 +1,835 @@
+"""Goals, profiles of the missed ones, and the Markdown / JSON / PNG output of ``python -m benchmarks``."""
+
+from __future__ import annotations
+
+import cProfile
+import gc
+import json
+import linecache
+import math
+import pstats
+import sys
+import time
+import types
+import warnings
+from pathlib import Path
+
+import numpy as np
+
+from . import harness as H
+from .accuracy import PP_DEFAULT, PP_PLAIN, tc_key
+
+# ---------------------------------------------------------------------------------------------
+# goals
+# ---------------------------------------------------------------------------------------------
+
+BIG_FACES = 100_000
+
+
+def _pick(row, which):
+    """(name, median) of our implementation: the primary one, or the fastest of ours."""
+    c = row["contestants"]
+    if which == "best":
+        best = [(c[n]["median"], n) for n in row["ours"] if c.get(n, {}).get("median")]
+        if not best:
+            return None, None
+        t, n = min(best)
+        return n, t
+    n = row["primary"]
+    return n, c.get(n, {}).get("median")
+
+
+def ratio_rows(rows, stages, peer, which="primary", cond=lambda r: True):
+    out = []
+    for r in rows:
+        if r["stage"] not in stages or not cond(r):
+            continue
+        name, ours = _pick(r, which)
+        theirs = r["contestants"].get(peer, {}).get("median")
+        if ours and theirs:
+            out.append({"case": r["case"], "stage": r["stage"], "n_vertices": r["n_vertices"],
+                        "n_faces": r["n_faces"], "ours_name": name, "ours": ours, "peer": theirs,
+                        "ratio": ours / theirs})
+    return out
+
+
+TIMING_GOALS = [
+    dict(id="build", title="Mesh build from (V, F) vs openmesh-python, at 100k faces and above", target=0.5,
+         stages=("build",), peer="openmesh", which="primary", cond=lambda r: r["n_faces"] >= BIG_FACES,
+         scope="rows with >= 100k faces"),
+    dict(id="obj_read", title="OBJ read vs openmesh-python, at 100k faces and above", target=1.0,
+         stages=("obj_read",), peer="openmesh", which="primary", cond=lambda r: r["n_faces"] >= BIG_FACES,
+         scope="rows with >= 100k faces"),
+    dict(id="loop", title="Python circulation over all one-rings vs openmesh-python", target=0.3,
+         stages=("loop",), peer="openmesh", which="primary", cond=lambda r: True, scope="every size measured"),
+    # Step 2's definition of this goal (benchmarks/bench_operators.py): at 100k faces and above
+    dict(id="lm", title="L + M (vectorized, Voronoi and barycentric mass) vs libigl, at 100k faces and above",
+         target=0.8, stages=("lm_voronoi", "lm_barycentric"), peer="libigl", which="primary",
+         cond=lambda r: r["n_faces"] >= BIG_FACES, scope="rows with >= 100k faces", report_outside=True),
+    dict(id="heat_pre_47k", title="Heat precompute vs potpourri3d at 47k vertices, default install", target=1.0,
+         stages=("heat_precompute",), peer="potpourri3d", which="primary",
+         cond=lambda r: 40_000 <= r["n_vertices"] < 60_000, scope="the 47k-vertex row (spot x2)"),
+    dict(id="heat_pre_187k", title="Heat precompute vs potpourri3d at 187k vertices and above, best installed backend",
+         target=0.5, stages=("heat_precompute",), peer="potpourri3d", which="best",
+         cond=lambda r: r["n_vertices"] >= 150_000, scope="rows with >= 187k vertices"),
+    dict(id="heat_source", title="Per-source solve vs potpourri3d, default install", target=1.0,
+         stages=("heat_source",), peer="potpourri3d", which="primary", cond=lambda r: True,
+         scope="every size measured"),
+    dict(id="heat_100", title="100 sources vs 100 potpourri3d calls, default install", target=0.3,
+         stages=("heat_100",), peer="potpourri3d", which="primary", cond=lambda r: True,
+         scope="every size measured"),
+]
+
+
+def _fmt_ratio(r, target):
+    """Two decimals, more when two would round onto the target (0.5003 is a miss of 0.5)."""
+    for digits in (2, 3, 4):
+        if round(r, digits) != target:
+            return f"{r:.{digits}f}"
+    return f"{r:.4f}"
+
+
+def evaluate_goals(rows, accuracy, check, meta):
+    goals = []
+    missing = meta.get("missing_peers", {})
+    for g in TIMING_GOALS:
+        found = ratio_rows(rows, g["stages"], g["peer"], g["which"], g["cond"])
+        goal = {"id": g["id"], "title": g["title"], "target": f"<= {g['target']:g}x", "scope": g["scope"],
+                "rows": found}
+        if not found:
+            goal["status"] = "not measured"
+            goal["measured"] = (f"{g['peer']} not installed" if g["peer"] in missing else
+                                f"no row in {g['scope']} with this preset (use --sizes medium or large)")
+        else:
+            worst = max(found, key=lambda x: x["ratio"])
+            goal["worst"] = worst
+            goal["status"] = "met" if worst["ratio"] <= g["target"] else "missed"
+            lo = min(x["ratio"] for x in found)
+            spread = f"{lo:.2f} .. {worst['ratio']:.2f} over {len(found)} rows" if len(found) > 1 else "1 row"
+            goal["measured"] = (f"worst {_fmt_ratio(worst['ratio'], g['target'])}x ({worst['case']}"
+                                f"{', ' + worst['ours_name'] if worst['ours_name'] != 'ours' else ''}"
+                                f"{', ' + worst['stage'] if len(g['stages']) > 1 else ''}); {spread}")
+            misses = [x for x in found if x["ratio"] > g["target"]]
+            if misses and len(misses) < len(found):
+                goal["measured"] += "; missed at " + ", ".join(f"{x['case']} ({_fmt_ratio(x['ratio'], g['target'])})"
+                                                               for x in misses)
+        if g.get("report_outside"):
+            outside = [x for x in ratio_rows(rows, g["stages"], g["peer"], g["which"]) if not g["cond"](x)]
+            if outside:
+                w = max(outside, key=lambda x: x["ratio"])
+                goal["measured"] += (f"; outside that scope (smaller meshes) up to {w['ratio']:.2f}x "
+                                     f"({w['case']}, {w['n_faces']:,} faces)")
+        goals.append(goal)
+    goals.insert(7, _goal_750k(check, missing))
+    goals.append(_goal_accuracy(accuracy, missing))
+    return goals
+
+
+def _goal_750k(check, missing):
+    goal = {"id": "correct_750k", "title": "Correct distances at 750k vertices (where potpourri3d's are wrong)",
+            "target": f"mean error <= {100 * 0.03:g}% and max d within 3% of exact, every source", "scope": "spot x4"}
+    if not check or "skipped" in check:
+        goal["status"] = "not measured"
+        goal["measured"] = (check or {}).get("skipped", "the 750k check runs with --sizes medium or large")
+        return goal
+    impl = check["implementations"]
+    ours = impl.get("ours (t_coef=1)", {})
+    per = ours.get("per_source", {})
+    n = len(check["sources"])
+    ok = sum(1 for v in per.values() if v.get("correct"))
+    raised = sum(1 for v in per.values() if "raised" in v)
+    parts = [f"ours (default t_coef=1): correct on {ok}/{n} sources"]
+    if raised:
+        parts.append(f"raised HeatUnderflowError on {raised}")
+    worst = [v["mean"] for v in per.values() if "mean" in v]
+    if worst:
+        parts.append(f"worst mean error {100 * max(worst):.2f}%")
+    alt = impl.get("ours (t_coef=4)")
+    if alt:
+        ok4 = sum(1 for v in alt["per_source"].values() if v.get("correct"))
+        parts.append(f"t_coef=4: correct on {ok4}/{n}")
+    pp = impl.get("potpourri3d")
+    if pp and "per_source" in pp:
+        okp = sum(1 for v in pp["per_source"].values() if v.get("correct"))
+        means = [v["mean"] for v in pp["per_source"].values() if "mean" in v]
+        parts.append(f"potpourri3d correct on {okp}/{n}" + (f" (worst mean error {100 * max(means):.1f}%)" if means else ""))
+    goal["measured"] = "; ".join(parts)
+    goal["status"] = "met" if ok == n else "missed"
+    return goal
+
+
+def default_label(entry):
+    return "ours" if entry["closed"] else "ours (neumann)"
+
+
+def _goal_accuracy(accuracy, missing):
+    goal = {"id": "accuracy", "title": "Accuracy at or better than potpourri3d on spot and bunnyhead",
+            "target": "mean error <= potpourri3d's (defaults, t_coef=1)", "scope": "spot, bunnyhead"}
+    if not accuracy:
+        goal["status"] = "not measured"
+        goal["measured"] = "accuracy skipped (--no-accuracy)"
+        return goal
+    if "potpourri3d" in missing:
+        goal["status"] = "not measured"
+        goal["measured"] = "potpourri3d not installed"
+        return goal
+    parts, ok, seen = [], True, 0
+    for name in ("spot", "bunnyhead"):
+        e = accuracy["cases"].get(name)
+        if not e:
+            continue
+        seen += 1
+        ours = e["methods"].get(default_label(e), {}).get("1", {})
+        pp = e["methods"].get(PP_DEFAULT, {}).get("1", {})
+        plain = e["methods"].get(PP_PLAIN, {}).get("1", {})
+        a, b = ours.get("mean_of_mean"), pp.get("mean_of_mean")
+        if a is None or b is None:
+            ok = False
+            parts.append(f"{name}: no value")
+            continue
+        ok &= a <= b
+        parts.append(f"{name}: ours {100 * a:.2f}% vs {100 * b:.2f}% (use_robust=False "
+                     f"{100 * plain.get('mean_of_mean', float('nan')):.2f}%), max {100 * ours['max_of_max']:.1f}% "
+                     f"vs {100 * pp['max_of_max']:.1f}%")
+    if not seen:
+        goal["status"] = "not measured"
+        goal["measured"] = "spot / bunnyhead or pygeodesic missing"
+        return goal
+    goal["status"] = "met" if ok and seen == 2 else ("missed" if not ok else "partly measured")
+    goal["measured"] = "; ".join(parts)
+    return goal
+
+
+# ---------------------------------------------------------------------------------------------
+# profiles of missed goals
+# ---------------------------------------------------------------------------------------------
+
+OWN_DIRS = tuple(str(H.REPO / d) for d in ("halfedge", "operators", "solvers"))
+
+# The source lines of our modules as imported: profiles quote lines from this snapshot, so that an
+# edit of a file during a long run does not make them quote the wrong line.
+_SOURCES = {}
+
+
+def snapshot_sources():
+    for module in list(sys.modules.values()):
+        f = getattr(module, "__file__", None)
+        if f and f.startswith(OWN_DIRS) and f.endswith(".py") and f not in _SOURCES:
+            try:
+                _SOURCES[f] = Path(f).read_text().splitlines()
+            except OSError:
+                pass
+
+
+def _source_line(filename, line):
+    lines = _SOURCES.get(filename)
+    if lines is not None and 0 < line <= len(lines):
+        return lines[line - 1].strip()
+    return linecache.getline(filename, line).strip()
+
+
+snapshot_sources()
+
+
+def _code_object(key):
+    filename, line, name = key
+    for obj in gc.get_objects():
+        if isinstance(obj, types.FunctionType):
+            code = obj.__code__
+            if code.co_filename == filename and code.co_firstlineno == line and code.co_name == name:
+                return code
+    return None
+
+
+def _line_times(code, run, arg):
+    """Seconds spent on each line of ``code`` (callees included) during ``run(arg)``."""
+    times = {}
+    state = {"line": None, "t": 0.0}
+
+    def local(frame, event, _arg):
+        now = time.perf_counter()
+        if state["line"] is not None:
+            times[state["line"]] = times.get(state["line"], 0.0) + now - state["t"]
+        state["line"] = frame.f_lineno if event == "line" else None
+        state["t"] = time.perf_counter()
+        return local
+
+    def tracer(frame, event, _arg):
+        if frame.f_code is code:
+            state["line"], state["t"] = None, time.perf_counter()
+            return local
+        return None
+
+    sys.settrace(tracer)
+    try:
+        run(arg)
+    finally:
+        sys.settrace(None)
+    return times
+
+
+def profile_contestant(contestant):
+    """cProfile one run: top functions by own time, and the line of ours that dominates."""
+    arg = contestant.prepare() if contestant.prepare else None
+    prof = cProfile.Profile()
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        t0 = time.perf_counter()
+        prof.enable()
+        contestant.run(arg)
+        prof.disable()
+        total = time.perf_counter() - t0
+    stats = pstats.Stats(prof).stats      # (file, line, name) -> (cc, nc, tottime, cumtime, callers)
+    top = sorted(stats.items(), key=lambda kv: -kv[1][2])[:5]
+
+    def label(key):
+        f, line, name = key
+        if f == "~":
+            return name
+        for d in OWN_DIRS:
+            if f.startswith(d):
+                f = str(Path(f).relative_to(H.REPO))
+                break
+        else:
+            f = Path(f).name
+        return f"{f}:{line}({name})"
+
+    out = {"total_s": total,
+           "top_own_time": [{"function": label(k), "own_s": v[2], "cum_s": v[3], "calls": v[1]} for k, v in top]}
+    own = {k: v for k, v in stats.items() if k[0].startswith(OWN_DIRS)}
+    chain = [k for k, v in own.items() if v[3] >= 0.5 * total]
+    target = min(chain, key=lambda k: own[k][3]) if chain else (max(own, key=lambda k: own[k][2]) if own else None)
+    if target is not None:
+        out["dominant_function"] = {"function": label(target), "cum_s": own[target][3],
+                                    "share": own[target][3] / total if total else None}
+        code = _code_object(target)
+        if code is not None:
+            arg = contestant.prepare() if contestant.prepare else None
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")
+                lines = _line_times(code, contestant.run, arg)
+            if lines:
+                line, secs = max(lines.items(), key=lambda kv: kv[1])
+                whole = sum(lines.values())
+                out["dominant_line"] = {
+                    "where": f"{label((target[0], line, target[2])).rsplit('(', 1)[0].rsplit(':', 1)[0]}:{line}",
+                    "code": _source_line(target[0], line),
+                    "share_of_function": secs / whole if whole else None}
+    return out
+
+
+def profile_missed(goals, cases, cfg, peers, log):
+    profiles = {}
+    by_name = {c.name: c for c in cases}
+    for goal in goals:
+        if goal.get("status") != "missed" or not goal.get("rows"):
+            continue
+        spec = next(g for g in TIMING_GOALS if g["id"] == goal["id"])
+        misses = [x for x in goal["rows"] if x["ratio"] > spec["target"]]
+        # the largest mesh where the goal is missed: what limits it at scale
+        size = "n_vertices" if spec["stages"][0].startswith("heat") else "n_faces"
+        worst = max(misses, key=lambda x: (x[size], x["ratio"]))
+        case = by_name.get(worst["case"])
+        if case is None:
+            continue
+        log(f"profiling goal {goal['id']}: {worst['stage']} on {case.name} ({worst['ours_name']})")
+        with __import__("tempfile").TemporaryDirectory(prefix="halfedge-prof-") as tmp:
+            ctx = H.Context(case, tmp, cfg, peers)
+            try:
+                name = worst["ours_name"]
+                if worst["stage"] in ("heat_source", "heat_100"):
+                    backend = name[len("ours["):-1]
+                    pre = H.stage_heat_precompute(ctx, backends=[backend])[0]
+                    ctx.solvers = {name: pre.run(pre.prepare())}
+                contestants = {c.name: c for c in H.STAGE_FUNCS[worst["stage"]](ctx)}
+                contestant = contestants[name]
+                contestant.run(contestant.prepare() if contestant.prepare else None)   # warm-up
+                prof = profile_contestant(contestant)
+                prof.update(case=case.name, stage=worst["stage"], implementation=name)
+                profiles[goal["id"]] = prof
+            except Exception as exc:   # a profile is a bonus, never a failure
+                profiles[goal["id"]] = {"error": f"{type(exc).__name__}: {exc}"[:300]}
+            finally:
+                ctx.close()
+    return profiles
+
+
+# What limits each goal and what would close it (shown only when the goal is missed, after the
+# automatic profile).  Facts from the code and the profiles of the development runs; numbers that vary
+# from run to run are filled in from the run itself.
+
+def _row(rows, case, stage):
+    return next((r for r in rows if r["case"] == case and r["stage"] == stage), None)
+
+
+def closing_text(goal, rows, accuracy):
+    gid = goal["id"]
+    worst = goal.get("worst")
+    if gid == "build":
+        return ("`build_connectivity` (halfedge/_build.py) is a chain of whole-array numpy passes over the 3F "
+                "corners (an argsort of the undirected edge keys to pair twins, gathers and scatters for "
+                "next / prev / tail / face, then the separate manifold-fan check `single_fan`), each streaming "
+                "int64 arrays through memory, where OpenMesh makes one C++ pass. Fusing passes (e.g. deriving "
+                "the fan check from the sorted keys, one gather for next and prev) would narrow the gap; 0.5x "
+                "probably needs a compiled kernel.")
+    if gid == "obj_read":
+        return ("Reading is bound by converting the coordinate text to floats and building the mesh; a "
+                "compiled tokenizer would close it.")
+    if gid == "loop":
+        return ("The work per neighbour is two Python list lookups and a `yield` in `adjacent_vertices` "
+                "(halfedge/mesh.py). The ratio grows with the mesh (see the table) although that work is "
+                "constant: the lookups `tip[h]` and `ccw_outgoing[h]` jump around lists of millions of Python "
+                "ints, so the large loops probably wait on memory. Ordering the circulators' lists so that each "
+                "vertex's fan is contiguous (half-edges renumbered by tail vertex), or yielding the rows of a "
+                "cached `vv_indices()`, should close it.")
+    if gid == "lm":
+        return ("At 1.3M faces most of the time is the per-face geometry `_raw_face_geometry` "
+                "(operators/geometry.py): the gather of the corner positions (`points.take`) and a few dozen "
+                "block-wise numpy passes; libigl does the same arithmetic in one compiled pass. The goal is "
+                "missed by a small margin: fusing the cotangent and mass computations into the geometry block "
+                "loop (fewer trips through memory for the (3, F) arrays) would close it.")
+    if gid in ("heat_pre_47k", "heat_pre_187k") and worst:
+        r = _row(rows, worst["case"], "heat_precompute")
+        best = ""
+        if r:
+            name, t = _pick(r, "best")
+            pp = r["contestants"].get("potpourri3d", {}).get("median")
+            if name and pp:
+                best = f" The fastest installed backend on this row is `{name[5:-1]}` ({t / pp:.2f}x)."
+        text = ("The two sparse Cholesky factorizations (`M + tL`, and `L` with one pinned vertex per "
+                "component) are most of the precompute, the operator assembly the rest; with PARDISO the time "
+                "is inside the `s._mkl_pardiso(...)` call of `_PardisoFactorization._call` (phase 12: "
+                "analysis + factorization, two threads above 20k unknowns). On this shared 2-core machine a "
+                "threaded factorization varies by up to 2x from run to run when the other core is busy")
+        if gid == "heat_pre_47k":
+            text += ", so at 47k vertices the ratio hovers around 1."
+        else:
+            text += f", and the goal is missed by {100 * (worst['ratio'] / 0.5 - 1):.1f}%."
+        return (text + best + " Closing it: analyse the sparsity pattern once for both matrices (they share "
+                "it up to the pinned row: PARDISO phase 11 once, phase 22 twice), and choose the backend by size.")
+    if gid == "heat_source":
+        misses = [x for x in goal["rows"] if x["ratio"] > 1.0]
+        if misses and max(x["n_vertices"] for x in misses) < 10_000:
+            return ("Missed only on the small meshes (below 10k vertices), where a query takes about a "
+                    "millisecond: the fixed Python cost of a call (parsing the source set, the underflow and "
+                    "result checks, two ctypes PARDISO calls that also set the thread count) is then "
+                    "comparable to potpourri3d's whole C++ query; met on every larger mesh of the run. A lean path for "
+                    "a single vertex source would close it.")
+        return ("A query is two triangular solve pairs plus a gradient and a divergence product; closing it "
+                "needs faster solves (see the profile).")
+    if gid == "heat_100":
+        return ("The batch is two many-right-hand-side solves (PARDISO phase 33, one thread for solves), "
+                "the per-face normalisation of the 100 gradient fields and the gradient (2F x V) and "
+                "divergence (V x 2F) products with 100 columns (see the profile for the split). 100 "
+                "potpourri3d calls are 100 single solves, so 0.3x asks for a batched query about 3x cheaper "
+                "per column than a single one. Closing it needs a faster many-right-hand-side triangular "
+                "solve (blocked or threaded) and fewer passes over the (2F, 100) blocks in the normalisation.")
+    if gid == "correct_750k":
+        return ("See the 750k table: a source that raised HeatUnderflowError needs a larger t_coef at this "
+                "size (the heat of one backward Euler step decays like exp(-d / sqrt(t))).")
+    if gid == "accuracy" and accuracy:
+        e = accuracy["cases"].get("bunnyhead")
+        if e:
+            m = e["methods"]
+            ours = m.get(default_label(e), {}).get("1", {})
+            pp = m.get(PP_DEFAULT, {}).get("1", {})
+            plain = m.get(PP_PLAIN, {}).get("1", {})
+            if ours.get("mean_of_mean") is not None and pp.get("mean_of_mean") is not None:
+                return (f"On bunnyhead potpourri3d's default `use_robust=True` (an intrinsic Delaunay "
+                        f"triangulation, mollified) gives {100 * pp['mean_of_mean']:.2f}%; with "
+                        f"`use_robust=False` it gives {100 * plain.get('mean_of_mean', float('nan')):.2f}%, "
+                        f"like ours ({100 * ours['mean_of_mean']:.2f}%): the difference is the triangulation, "
+                        "not the solver. bunnyhead has obtuse triangles with negative cotan weights, where the "
+                        "heat step of the extrinsic Laplacian breaks down at some sources (ours: max error "
+                        f"{100 * ours['max_of_max']:.0f}% of max d; HeatGeodesics warns there). On spot the "
+                        "methods agree to a few hundredths of a percent. Closing it: run HeatGeodesics on the "
+                        "intrinsic Delaunay triangulation (`halfedge.intrinsic.intrinsic_delaunay` already gives "
+                        "L and M from edge lengths; gradient and divergence from edge lengths are missing).")
+    return ""
+
+
+# ---------------------------------------------------------------------------------------------
+# output
+# ---------------------------------------------------------------------------------------------
+
+def _json_default(o):
+    if isinstance(o, (np.integer,)):
+        return int(o)
+    if isinstance(o, (np.floating,)):
+        return float(o)
+    if isinstance(o, np.ndarray):
+        return o.tolist()
+    if isinstance(o, (tuple, set)):
+        return list(o)
+    return str(o)
+
+
+def _fit_exponent(points):
+    pts = [(x, y) for x, y in points if x > 0 and y and y > 0]
+    big = [p for p in pts if p[0] >= 10_000]
+    use = big if len(big) >= 2 else pts
+    if len(use) < 2:
+        return None
+    x = np.log([p[0] for p in use])
+    y = np.log([p[1] for p in use])
+    return float(np.polyfit(x, y, 1)[0])
+
+
+def stage_family(rows, stage):
+    fams = [r["family"] for r in rows if r["stage"] == stage]
+    for f in ("icosphere", "spot", "icosphere-heat"):
+        if f in fams:
+            return f
+    return fams[0] if fams else None
+
+
+def make_plots(outdir, rows, accuracy, log):
+    try:
+        import matplotlib
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+        from matplotlib.ticker import FuncFormatter, NullLocator
+    except Exception as exc:
+        log(f"matplotlib not available ({exc}): no plots (pip install matplotlib)")
+        return {}, {}, None
+    files, exponents = {}, {}
+    for stage, (title, axis, _what) in H.STAGES.items():
+        srows = [r for r in rows if r["stage"] == stage]
+        fam = stage_family(rows, stage)
+        srows = [r for r in srows if r["family"] == fam]
+        if len({r["case"] for r in srows}) < 2:
+            continue
+        names = []
+        for r in srows:
+            names += [n for n in r["ours"] + r["peers"] if n not in names]
+        fig, ax = plt.subplots(figsize=(5.6, 3.8), dpi=80)
+        exponents[stage] = {}
+        for i, name in enumerate(names):
+            key = "n_faces" if axis == "faces" else "n_vertices"
+            pts = sorted((r[key], r["contestants"].get(name, {}).get("median")) for r in srows)
+            pts = [(x, y) for x, y in pts if y]
+            if not pts:
+                continue
+            k = _fit_exponent(pts)
+            exponents[stage][name] = k
+            ours = name.startswith("ours")
+            ax.plot([p[0] for p in pts], [p[1] for p in pts], marker="o" if ours else "s",
+                    linestyle="-" if ours else "--", linewidth=1.4 if ours else 1.0, markersize=4,
+                    label=f"{name} (n^{k:.2f})" if k is not None else name)
+        ax.set_xscale("log")
+        ax.set_yscale("log")
+        ax.set_xlabel(f"{axis} ({fam})")
+        ax.set_ylabel("seconds (median)")
+        ax.set_title(title, fontsize=10)
+        ax.grid(True, which="major", alpha=0.3)
+        ax.legend(fontsize=7, loc="upper left")
+        fig.tight_layout()
+        path = outdir / f"time_{stage}.png"
+        fig.savefig(path)
+        plt.close(fig)
+        files[stage] = path.name
+    acc_file = None
+    if accuracy and accuracy["cases"]:
+        cases = list(accuracy["cases"].items())
+        ncol = min(4, len(cases))
+        nrow = math.ceil(len(cases) / ncol)
+        fig, axes = plt.subplots(nrow, ncol, figsize=(3.4 * ncol, 2.9 * nrow), dpi=80, squeeze=False)
+        sweep = accuracy["sweep"]
+        for ax, (name, e) in zip(axes.ravel(), cases):
+            for label, per_tc in e["methods"].items():
+                ys = [per_tc.get(tc_key(tc), {}).get("mean_of_mean") for tc in sweep]
+                xs = [tc for tc, y in zip(sweep, ys) if y is not None]
+                ys = [100 * y for y in ys if y is not None]
+                ours = label.startswith("ours")
+                ax.plot(xs, ys, marker="o" if ours else "s", linestyle="-" if ours else "--", markersize=3,
+                        linewidth=1.3 if ours else 1.0, label=label)
+            ax.set_xscale("log")
+            ax.set_yscale("log")
+            ax.xaxis.set_minor_locator(NullLocator())
+            ax.set_xticks(sweep)
+            ax.set_xticklabels([f"{t:g}" for t in sweep], fontsize=7)
+            ax.yaxis.set_major_formatter(FuncFormatter(lambda v, _pos: f"{v:g}"))
+            lo, hi = ax.get_ylim()
+            narrow = hi / lo < 10                      # less than a decade: label every minor tick
+            ax.yaxis.set_minor_formatter(FuncFormatter(
+                lambda v, _pos, narrow=narrow: f"{v:g}" if narrow or f"{v:.1g}"[0] in "25" else ""))
+            ax.tick_params(labelsize=7)
+            ax.set_title(f"{name} (V={e['n_vertices']})", fontsize=9)
+            ax.set_xlabel("t_coef", fontsize=8)
+            ax.set_ylabel("mean error, % of max d", fontsize=8)
+            ax.grid(True, alpha=0.3)
+            ax.legend(fontsize=5.5, loc="best")
+        for ax in axes.ravel()[len(cases):]:
+            ax.axis("off")
+        fig.tight_layout()
+        path = outdir / "accuracy_t_coef.png"
+        fig.savefig(path)
+        plt.close(fig)
+        acc_file = path.name
+    return files, exponents, acc_file
+
+
+def _cell(rec):
+    if not rec:
+        return "-"
+    if rec.get("median") is None:
+        return "failed" if rec.get("error") else "-"
+    s = H.fmt_time(rec["median"])
+    if rec.get("runs") == 1:
+        s += "¹"
+    return s
+
+
+def _ratio_columns(stage, peers, ours):
+    cols = []
+    multi = len(ours) > 1 and stage.startswith("heat")
+    for p in peers:
+        cols.append(("primary", p))
+        if multi and p == "potpourri3d":
+            cols.append(("best", p))
+    return cols
+
+
+def timing_table(stage, srows):
+    ours, peers = [], []
+    for r in srows:
+        ours += [n for n in r["ours"] if n not in ours]
+        peers += [n for n in r["peers"] if n not in peers]
+    rcols = _ratio_columns(stage, peers, ours)
+    head = ["mesh", "V", "F"] + ours + peers + [
+        (f"{'best ours' if w == 'best' else ('default' if stage.startswith('heat') else 'ours')} / {p}")
+        for w, p in rcols]
+    lines = ["| " + " | ".join(head) + " |", "|---|---:|---:|" + "---:|" * (len(head) - 3)]
+    errors = []
+    for r in srows:
+        c = r["contestants"]
+        cells = [r["case"], f"{r['n_vertices']:,}", f"{r['n_faces']:,}"]
+        cells += [_cell(c.get(n)) for n in ours + peers]
+        for w, p in rcols:
+            name, t = _pick(r, w)
+            theirs = c.get(p, {}).get("median")
+            if t and theirs:
+                cells.append(f"**{t / theirs:.2f}**" + (f" ({name[5:-1]})" if w == "best" else ""))
+            else:
+                cells.append("-")
+        lines.append("| " + " | ".join(cells) + " |")
+        for n, rec in c.items():
+            if rec.get("error"):
+                errors.append(f"{r['case']}, {n}: `{rec['error'][:160]}`")
+    if errors:
+        lines.append("")
+        lines += [f"- failed: {e}" for e in errors]
+    return lines
+
+
+def _pct(x):
+    return "-" if x is None or not np.isfinite(x) else f"{100 * x:.2f}"
+
+
+def accuracy_section(accuracy):
+    out = ["## Accuracy of the heat method", ""]
+    out.append("Error per source: mean and maximum of |d - d_exact| / max d_exact over the vertices; a cell "
+               "gives the mean over the sources of the first and the maximum over the sources of the second, "
+               "in percent (\"mean / max\"). Sources: random vertices away from the boundary (the same for every "
+               "method). Ours with each boundary condition (closed meshes have none: one row); potpourri3d with "
+               "its default `use_robust=True` (intrinsic Delaunay, mollified) and with `use_robust=False`; libigl "
+               "with t = t_coef h^2 (h the mean edge length, the same t as ours).")
+    out.append("")
+    for note in accuracy.get("notes", []):
+        out.append(f"- {note}")
+    if accuracy.get("notes"):
+        out.append("")
+    cases = accuracy["cases"]
+    if not cases:
+        return out
+    out += ["### Defaults (t_coef = 1)", ""]
+    peer_cols = []
+    for e in cases.values():
+        peer_cols += [k for k in e["methods"] if not k.startswith("ours") and k not in peer_cols]
+    ours_cols = ["ours (default)", "ours (best boundary condition)"]
+    out.append("| mesh | V | reference | sources | " + " | ".join(ours_cols + peer_cols) + " |")
+    out.append("|---|---:|---|---:|" + "---:|" * (len(ours_cols) + len(peer_cols)))
+    for name, e in cases.items():
+        m = e["methods"]
+        d = m.get(default_label(e), {}).get("1", {})
+        ours_variants = {k: v.get("1", {}) for k, v in m.items() if k.startswith("ours")}
+        best_k = min(ours_variants, key=lambda k: ours_variants[k].get("mean_of_mean") or np.inf)
+        b = ours_variants[best_k]
+        cells = [name, f"{e['n_vertices']:,}", e["reference"], str(len(e["sources"])),
+                 f"{_pct(d.get('mean_of_mean'))} / {_pct(d.get('max_of_max'))}",
+                 f"{_pct(b.get('mean_of_mean'))} / {_pct(b.get('max_of_max'))}"
+                 + ("" if e["closed"] else f" ({best_k[6:-1]})")]
+        for k in peer_cols:
+            r = m.get(k, {}).get("1")
+            cells.append(f"{_pct(r.get('mean_of_mean'))} / {_pct(r.get('max_of_max'))}" if r else "-")
+        out.append("| " + " | ".join(cells) + " |")
+    out += ["", "### t_coef sweep", ""]
+    sweep = accuracy["sweep"]
+    for name, e in cases.items():
+        out.append(f"**{name}** (V = {e['n_vertices']:,}, {e['reference']}), mean / max in %:")
+        out.append("")
+        out.append("| method | " + " | ".join(f"t_coef = {t:g}" for t in sweep) + " |")
+        out.append("|---|" + "---:|" * len(sweep))
+        for label, per in e["methods"].items():
+            cells = []
+            for t in sweep:
+                r = per.get(tc_key(t))
+                if not r:
+                    cells.append("-")
+                    continue
+                s = f"{_pct(r.get('mean_of_mean'))} / {_pct(r.get('max_of_max'))}"
+                if r.get("failed_sources"):
+                    s += f" ({r['failed_sources']} failed)"
+                cells.append(s)
+            out.append(f"| {label} | " + " | ".join(cells) + " |")
+        out.append("")
+        errs = {label: {t: r["error"] for t, r in per.items() if r.get("error")} for label, per in e["methods"].items()}
+        for label, per in errs.items():
+            for t, msg in per.items():
+                out.append(f"- {label}, t_coef={t}: `{msg[:200]}`")
+        if any(errs.values()):
+            out.append("")
+    return out
+
+
+def check_section(check):
+    out = ["## Heat method at 750k vertices: correctness", ""]
+    if not check or "skipped" in check:
+        out.append(f"Not run: {(check or {}).get('skipped', 'runs with --sizes medium or large')}.")
+        return out + [""]
+    out.append(f"{check['mesh']} ({check['n_vertices']:,} vertices, {check['n_faces']:,} faces). Midpoint "
+               f"subdivision keeps the surface and the vertex ids of spot, so the exact polyhedral distances "
+               f"(pygeodesic on spot) are known at the {check['compared_on']:,} original vertices; errors are "
+               f"measured there, for sources {', '.join(map(str, check['sources']))}. A field counts as correct "
+               f"when its mean error is at most {100 * check['criterion']['mean']:g}% of max d_exact and its "
+               f"maximum is within {100 * check['criterion']['max_d']:g}% of the exact maximum. Single cold runs.")
+    out.append("")
+    out.append("| implementation | precompute | source | mean error | max error | max d / exact max | correct |")
+    out.append("|---|---:|---:|---:|---:|---:|---|")
+    for label, rec in check["implementations"].items():
+        if rec.get("error"):
+            out.append(f"| {label} | failed: `{rec['error'][:120]}` | | | | | no |")
+            continue
+        first = True
+        for s, v in rec["per_source"].items():
+            pre = H.fmt_time(rec["precompute_s"]) if first else ""
+            first = False
+            if "raised" in v:
+                out.append(f"| {label} | {pre} | {s} | raised `{v['raised'][:90]}...` | | | no (refused) |")
+            elif "mean" in v:
+                out.append(f"| {label} | {pre} | {s} | {100 * v['mean']:.2f}% | {100 * v['max']:.2f}% | "
+                           f"{v['max_d']:.4f} / {v['max_d_exact']:.4f} | {'yes' if v['correct'] else '**no**'} |")
+            else:
+                out.append(f"| {label} | {pre} | {s} | {v.get('nonfinite')} non-finite values | | | **no** |")
+    return out + [""]
+
+
+def goals_section(goals, profiles, meta, rows, accuracy):
+    out = ["## Goals", "",
+           "Ratios are ours / peer in the same run (below 1: pyhalfedge is faster). \"Default install\" is "
+           f"`backend=\"auto\"`, which resolves to `{meta['auto_backend']}` here (pyhalfedge depends on "
+           "pypardiso on x86_64 / AMD64 outside macOS); \"best installed backend\" is the fastest of "
+           f"{', '.join(f'`{b}`' for b in meta['backends'] if b != 'amg')} in the same row.", "",
+           "| goal | target | measured | status |", "|---|---|---|---|"]
+    for g in goals:
+        status = {"met": "**met**", "missed": "**MISSED**"}.get(g["status"], g["status"])
+        out.append(f"| {g['title']} | {g['target']} | {g['measured']} | {status} |")
+    out.append("")
+    missed = [g for g in goals if g["status"] == "missed"]
+    n_met = sum(g["status"] == "met" for g in goals)
+    out.append(f"{n_met} of {len(goals)} goals met, {len(missed)} missed, "
+               f"{sum(g['status'] not in ('met', 'missed') for g in goals)} not measured in this run.")
+    out.append("")
+    if missed:
+        out += ["### What limits the missed goals", ""]
+        for g in missed:
+            text = f"- **{g['title']}** ({g['measured']})."
+            prof = profiles.get(g["id"])
+            if prof and "error" not in prof:
+                top = ", ".join(f"`{t['function']}` {t['own_s']:.3g} s" for t in prof["top_own_time"][:3])
+                text += (f" Profile of {prof['implementation']} / {prof['stage']} on {prof['case']} "
+                         f"({prof['total_s']:.3g} s under cProfile): most own time in {top}.")
+                dom = prof.get("dominant_function")
+                if dom:
+                    text += f" Our dominant function: `{dom['function']}` ({100 * (dom['share'] or 0):.0f}% of the run)"
+                    line = prof.get("dominant_line")
+                    if line:
+                        text += (f", dominated by the line `{line['where']}`: `{line['code']}` "
+                                 f"({100 * (line['share_of_function'] or 0):.0f}% of that function)")
+                    text += "."
+            elif prof:
+                text += f" (profiling failed: {prof['error']})"
+            closing = closing_text(g, rows, accuracy)
+            if closing:
+                text += " " + closing
+            out.append(text)
+        out.append("")
+    return out
+
+
+def write_report(out_dir: Path, meta, cfg, rows, accuracy, check, goals, profiles, log):
+    out_dir = Path(out_dir)
+    assets = out_dir / "benchmarks"
+    assets.mkdir(parents=True, exist_ok=True)
+    plots, exponents, acc_plot = make_plots(assets, rows, accuracy, log) if cfg.plots else ({}, {}, None)
+    data = {"meta": meta, "rows": rows, "accuracy": accuracy, "check_750k": check, "goals": goals,
+            "profiles": profiles, "growth_exponents": exponents}
+    for g in data["goals"]:
+        g.pop("rows_full", None)
+    (assets / "results.json").write_text(json.dumps(data, indent=1, default=_json_default))
+    v = meta["versions"]
+    lines = ["# Benchmarks and accuracy report", "",
+             f"Generated by `{meta['command'].strip()}` (preset `{meta['preset']}`) on **{meta['date']}** "
+             f"in {meta['elapsed_s'] / 60:.1f} minutes. Raw numbers: [benchmarks/results.json](benchmarks/results.json).",
+             "",
+             f"**Machine:** {meta['cpu']}, {meta['nproc']} cpus ({meta['machine']}, {meta['system']}"
+             + (f", {meta['memory_gb']} GB" if meta.get("memory_gb") else "") + "), shared with other jobs "
+             f"(load average {meta['load_average_start']:.2f} at the start, {meta['load_average_end']:.2f} at the end): "
+             "compare ratios within this run, not absolute times across runs.",
+             "",
+             f"**Software:** Python {v['python']}, numpy {v['numpy']}, scipy {v['scipy']}, pyhalfedge {v['pyhalfedge']}"
+             + (f" (git {meta['git']})" if meta.get("git") else "") + "; peers: "
+             + ", ".join(f"{k} {v[k]}" for k in ("openmesh", "libigl", "potpourri3d", "gpytoolbox", "pygeodesic")
+                         if v.get(k) and k not in meta["missing_peers"])
+             + "; linear-solver backends: " + ", ".join(f"{k} {v[k]}" for k in ("pypardiso", "cholespy",
+                                                                                 "scikit-sparse", "pyamg")
+                                                         if v.get(k))
+             + f" (`auto` -> `{meta['auto_backend']}`).", ""]
+    for name, why in meta["missing_peers"].items():
+        lines.append(f"- {name}: {why}; its columns are skipped.")
+    for note in meta.get("notes", []):
+        lines.append(f"- {note}")
+    if meta["missing_peers"] or meta.get("notes"):
+        lines.append("")
+    lines.append("Reproduce: `python -m benchmarks --sizes medium --out docs` from the repository root "
+                 "(`--sizes large` adds the Python loop at 1.3M faces and timed heat rows at 750k vertices, "
+                 "`--quick` is a two-minute smoke test; `python -m benchmarks --help` for the options).")
+    lines.append("")
+    lines += goals_section(goals, profiles, meta, rows, accuracy)
+    lines += ["## Timings", "",
+              f"Median wall-clock time of {cfg.repeat} runs after one warm-up, ours and the peers alternating "
+              f"round by round in one process. Runs slower than {cfg.slow:g} s are not repeated beyond a "
+              f"{cfg.budget:g} s budget per implementation and stage and their first run counts "
+              "(¹: a single run). Every run of ours that could reuse a cache gets a fresh mesh "
+              "(`mesh.with_positions`, made outside the timed region). The plots show the mesh family of each "
+              "stage (icospheres for the core stages, subdivided spot for the heat method) on log-log axes; the "
+              "legend gives the growth exponent k of time ~ n^k fitted over the sizes from 10k up.", ""]
+    for stage, (title, _axis, what) in H.STAGES.items():
+        srows = [r for r in rows if r["stage"] == stage]
+        if not srows:
+            continue
+        lines += [f"### {title}", "", what, ""]
+        lines += timing_table(stage, srows)
+        lines.append("")
+        if stage in plots:
+            lines += [f"![{title}](benchmarks/{plots[stage]})", ""]
+    lines += check_section(check)
+    if accuracy:
+        lines += accuracy_section(accuracy)
+        if acc_plot:
+            lines += [f"![accuracy against t_coef](benchmarks/{acc_plot})", ""]
+    md = out_dir / "benchmarks.md"
+    md.write_text("\n".join(lines).rstrip() + "\n")
+    total = sum(p.stat().st_size for p in assets.iterdir()) + md.stat().st_size
+    log(f"output: {md} and {assets}/ ({total / 1e6:.2f} MB)")
+    return md
