@@ -1,0 +1,274 @@
+"""Plumbing shared by the ``halfedge`` commands: messages, timed stages, progress,
+default meshes, the example functions of the practical and saving results.
+
+Nothing here is geometry processing: the commands load a mesh, call
+:mod:`halfedge.operators` / :mod:`halfedge.solvers`, and use these helpers to
+tell the user what happened and to write files.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+import halfedge as he
+from halfedge import shapes
+
+__all__ = [
+    "Log",
+    "load_mesh",
+    "DEFAULT_CLOSED",
+    "DEFAULT_OPEN",
+    "DEFAULT_SMALL",
+    "example_function",
+    "FUNCTIONS",
+    "save_fields",
+    "check_vertex",
+    "check_face",
+    "fmt_count",
+    "fmt_seconds",
+]
+
+
+# --------------------------------------------------------------- messages
+def fmt_count(n: int) -> str:
+    """``187394`` -> ``'187,394'``."""
+    return f"{int(n):,}"
+
+
+def fmt_seconds(seconds: float) -> str:
+    """A duration in the unit that reads best (``'12 ms'``, ``'2.1 s'``)."""
+    if seconds < 1e-3:
+        return f"{seconds * 1e6:.0f} us"
+    if seconds < 1.0:
+        return f"{seconds * 1e3:.1f} ms"
+    return f"{seconds:.2f} s"
+
+
+class Log:
+    """Messages of one command run.
+
+    ``verbosity`` 0 is ``-q`` (only errors and the final file names are
+    silenced too), 1 the default, 2 ``-v`` (details and tracebacks).
+    Results go to ``out`` (stdout), progress bars to stderr.
+    """
+
+    def __init__(self, verbosity: int = 1, out=None, err=None):
+        self.verbosity = verbosity
+        self.out = out if out is not None else sys.stdout
+        self.err = err if err is not None else sys.stderr
+        self.timings: dict[str, float] = {}
+
+    def info(self, message: str = "") -> None:
+        """A normal line of output (hidden by ``-q``)."""
+        if self.verbosity >= 1:
+            print(message, file=self.out, flush=True)
+
+    def detail(self, message: str) -> None:
+        """A line shown with ``-v`` only."""
+        if self.verbosity >= 2:
+            print(message, file=self.out, flush=True)
+
+    def warn(self, message: str) -> None:
+        """A warning on stderr (shown unless ``-q``)."""
+        if self.verbosity >= 1:
+            print(f"halfedge: note: {message}", file=self.err, flush=True)
+
+    @contextlib.contextmanager
+    def stage(self, label: str, key: str | None = None):
+        """Time a block and print ``label ... 2.1 s`` when it ends.
+
+        The duration is also stored in ``self.timings[key or label]`` so a
+        report can quote it.
+        """
+        start = time.perf_counter()
+        yield
+        elapsed = time.perf_counter() - start
+        self.timings[key or label] = elapsed
+        self.info(f"{label} ... {fmt_seconds(elapsed)}")
+
+    def progress(self, iterable, total: int | None = None, desc: str = ""):
+        """Iterate with a progress bar on stderr (tqdm if installed, else plain lines)."""
+        if self.verbosity < 1:
+            yield from iterable
+            return
+        if total is None:
+            try:
+                total = len(iterable)
+            except TypeError:
+                total = None
+        try:
+            from tqdm import tqdm
+        except ImportError:  # pragma: no cover - depends on the environment
+            tqdm = None
+        if tqdm is not None:
+            yield from tqdm(iterable, total=total, desc=desc, file=self.err, leave=False,
+                            dynamic_ncols=True, disable=None)
+            return
+        for i, item in enumerate(iterable):  # pragma: no cover - fallback without tqdm
+            print(f"{desc}: {i + 1}/{total if total is not None else '?'}", file=self.err, flush=True)
+            yield item
+
+
+# --------------------------------------------------------------- meshes
+#: Generated meshes used when no MESH is given: (description, builder, up axis).
+DEFAULT_CLOSED = ("a torus (shapes.torus(96, 48), closed, genus 1)",
+                  lambda: shapes.torus(96, 48, 1.0, 0.4), "z")
+DEFAULT_OPEN = ("a disk (shapes.disk(20), flat, one boundary loop)",
+                lambda: shapes.disk(20), "z")
+DEFAULT_SMALL = ("a small disk (shapes.disk(2), one boundary loop)",
+                 lambda: shapes.disk(2), "z")
+
+
+def load_mesh(path, default, log: Log):
+    """Read ``path``, or build the ``default`` shape when ``path`` is None.
+
+    Returns ``(mesh, name, up)``: the mesh, a short name for titles and file
+    names, and the up axis for the camera ("y" for files, as spot and the
+    bunny are modelled, the shape's own axis for generated meshes).
+    """
+    if path is None:
+        description, build, up = default
+        with log.stage(f"no MESH given, generating {description}", key="load"):
+            mesh = build()
+        name = description.split(" (")[0].replace("a ", "").replace(" ", "-")
+    else:
+        with log.stage(f"reading {path}", key="load"):
+            mesh = he.read_mesh(path)
+        name = Path(path).stem
+        up = "y"
+    log.info(f"  {fmt_count(mesh.n_vertices)} vertices, {fmt_count(mesh.n_faces)} faces, "
+             f"{mesh.n_boundary_loops} boundary loop(s)")
+    return mesh, name, up
+
+
+def check_vertex(mesh, v: int, what: str = "source vertex") -> int:
+    """``v`` as a vertex index, or an IndexOutOfRangeError naming the valid range."""
+    v = int(v)
+    if not 0 <= v < mesh.n_vertices:
+        raise he.IndexOutOfRangeError(
+            f"{what} {v} is out of range: the mesh has {fmt_count(mesh.n_vertices)} "
+            f"vertices (0..{mesh.n_vertices - 1})")
+    return v
+
+
+def check_face(mesh, f: int, what: str = "face") -> int:
+    """``f`` as a face index, or an IndexOutOfRangeError naming the valid range."""
+    f = int(f)
+    if not 0 <= f < mesh.n_faces:
+        raise he.IndexOutOfRangeError(
+            f"{what} {f} is out of range: the mesh has {fmt_count(mesh.n_faces)} "
+            f"faces (0..{mesh.n_faces - 1})")
+    return f
+
+
+# --------------------------------------------------------------- inputs
+def _normalized_positions(mesh) -> np.ndarray:
+    """Positions moved to the bounding-box centre and scaled to a unit diagonal,
+    so the example functions look the same on any mesh."""
+    x = mesh.positions
+    lo, hi = x.min(axis=0), x.max(axis=0)
+    scale = float(np.linalg.norm(hi - lo)) or 1.0
+    return (x - 0.5 * (lo + hi)) / scale
+
+
+def example_function(mesh, kind: str = "linear") -> np.ndarray:
+    """The vertex function ``{f_i}`` of question 1: ``(V,)`` float array.
+
+    ``"linear"``: ``f = x + 2 y + 3 z`` of the normalized positions (a linear
+    function: its cotan Laplacian vanishes inside flat meshes);
+    ``"sin"``: ``f = sin(4 pi x) cos(3 pi y) + sin(2 pi z)``, smooth with a few
+    bumps, so the gradient has sources and sinks.
+    """
+    p = _normalized_positions(mesh)
+    if kind == "linear":
+        return p @ np.array([1.0, 2.0, 3.0])
+    if kind == "sin":
+        return np.sin(4 * np.pi * p[:, 0]) * np.cos(3 * np.pi * p[:, 1]) + np.sin(2 * np.pi * p[:, 2])
+    raise ValueError(f"unknown function {kind!r} (choose from {', '.join(FUNCTIONS)})")
+
+
+FUNCTIONS = ("linear", "sin")
+
+
+# --------------------------------------------------------------- output
+def _write_ply_with_properties(path: Path, mesh, vertex: dict, face: dict) -> None:
+    """A binary PLY with the mesh and one float property per scalar field
+    (vector fields become ``name_x``, ``name_y``, ``name_z``)."""
+    def columns(fields, count):
+        cols = []
+        for name, value in fields.items():
+            a = np.asarray(value, dtype=np.float64)
+            if a.shape[0] != count:
+                raise ValueError(f"field {name!r} has {a.shape[0]} rows, expected {count}")
+            safe = "".join(c if c.isalnum() or c == "_" else "_" for c in name)
+            if a.ndim == 1:
+                cols.append((safe, a))
+            else:
+                for k in range(a.shape[1]):
+                    cols.append((f"{safe}_{'xyz'[k] if a.shape[1] <= 3 else k}", a[:, k]))
+        return cols
+
+    vcols = [("x", mesh.positions[:, 0]), ("y", mesh.positions[:, 1]), ("z", mesh.positions[:, 2])]
+    vcols += columns(vertex, mesh.n_vertices)
+    fcols = columns(face, mesh.n_faces)
+    fv = mesh.fv_indices()
+    sizes = mesh.face_sizes()
+    header = ["ply", "format binary_little_endian 1.0", "comment written by halfedge (pyhalfedge)",
+              f"element vertex {mesh.n_vertices}"]
+    header += [f"property double {name}" for name, _ in vcols]
+    header += [f"element face {mesh.n_faces}", "property list uchar int vertex_indices"]
+    header += [f"property double {name}" for name, _ in fcols]
+    header += ["end_header", ""]
+    vdtype = np.dtype([(name, "<f8") for name, _ in vcols])
+    vrows = np.empty(mesh.n_vertices, dtype=vdtype)
+    for name, col in vcols:
+        vrows[name] = col
+    chunks = [("\n".join(header)).encode("ascii"), vrows.tobytes()]
+    if (sizes == sizes[0]).all() if sizes.size else True:
+        k = int(sizes[0]) if sizes.size else 3
+        fdtype = np.dtype([("n", "u1"), ("i", "<i4", (k,))] + [(name, "<f8") for name, _ in fcols])
+        frows = np.empty(mesh.n_faces, dtype=fdtype)
+        frows["n"] = k
+        frows["i"] = fv[:, :k]
+        for name, col in fcols:
+            frows[name] = col
+        chunks.append(frows.tobytes())
+    else:
+        for f in range(mesh.n_faces):
+            k = int(sizes[f])
+            chunks.append(np.uint8(k).tobytes() + fv[f, :k].astype("<i4").tobytes()
+                          + np.array([col[f] for _, col in fcols], dtype="<f8").tobytes())
+    path.write_bytes(b"".join(chunks))
+
+
+def save_fields(path, mesh, log: Log, vertex: dict | None = None, face: dict | None = None,
+                extra: dict | None = None) -> Path:
+    """Write computed fields so they can be used elsewhere.
+
+    ``.npz``: the arrays under ``vertex/<name>``, ``face/<name>`` and
+    ``<name>`` (``extra``), plus ``positions`` and ``faces``.
+    ``.ply``: the mesh with the vertex and face fields as float properties
+    (``extra`` is not written). Returns the path written.
+    """
+    path = Path(path)
+    vertex, face, extra = dict(vertex or {}), dict(face or {}), dict(extra or {})
+    suffix = path.suffix.lower()
+    if suffix == ".npz":
+        arrays = {"positions": mesh.positions, "faces": mesh.fv_indices()}
+        arrays.update({f"vertex/{k}": np.asarray(v) for k, v in vertex.items()})
+        arrays.update({f"face/{k}": np.asarray(v) for k, v in face.items()})
+        arrays.update({k: np.asarray(v) for k, v in extra.items()})
+        with open(path, "wb") as fh:
+            np.savez_compressed(fh, **arrays)
+    elif suffix == ".ply":
+        _write_ply_with_properties(path, mesh, vertex, face)
+    else:
+        raise ValueError(f"--save {path}: unknown suffix {path.suffix or 'none'!r} (use .npz or .ply)")
+    names = ", ".join(list(vertex) + list(face) + list(extra if suffix == ".npz" else {}))
+    log.info(f"wrote {path} ({names})")
+    return path

@@ -1,0 +1,71 @@
+"""Helpers shared by the PDE solvers (private)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from halfedge.errors import IndexOutOfRangeError, NotATriangleMeshError
+
+MASS_KINDS = ("barycentric", "voronoi")
+
+
+def operators():
+    """The operators package, imported on first use (it imports scipy.sparse)."""
+    import halfedge.operators as ops
+    return ops
+
+
+def check_triangle_mesh(mesh, what):
+    """Raise NotATriangleMeshError naming the first polygon face."""
+    if not mesh.is_triangle_mesh():
+        sizes = mesh.face_sizes()
+        bad = int(np.flatnonzero(sizes != 3)[0])
+        raise NotATriangleMeshError(
+            f"{what} needs a triangle mesh; face {bad} has {int(sizes[bad])} vertices "
+            "(use mesh.triangulated() first)")
+
+
+def check_mass_kind(mass):
+    if mass not in MASS_KINDS:
+        raise ValueError(f"mass must be one of {MASS_KINDS}, got {mass!r}")
+    return mass
+
+
+def vertex_index_array(fixed, n, what="fixed"):
+    """Boolean mask (n,) or integer indices -> sorted-as-given int64 indices, validated."""
+    arr = np.asarray(fixed)
+    if arr.dtype == np.bool_:
+        if arr.shape != (n,):
+            raise ValueError(f"boolean mask {what!r} must have shape ({n},), got {arr.shape}")
+        return np.flatnonzero(arr)
+    if arr.ndim == 0:
+        arr = arr.reshape(1)
+    if arr.ndim != 1:
+        raise ValueError(f"{what!r} must be a boolean mask or a 1-D array of vertex ids, got shape {arr.shape}")
+    if arr.size == 0:
+        return np.zeros(0, np.int64)
+    if not np.issubdtype(arr.dtype, np.integer):
+        raise ValueError(f"{what!r} vertex ids must be integers, got dtype {arr.dtype}")
+    arr = arr.astype(np.int64)
+    bad = (arr < 0) | (arr >= n)
+    if bad.any():
+        raise IndexOutOfRangeError(f"{what}: vertex {int(arr[bad][0])} is out of range (mesh has {n} vertices)")
+    srt = np.sort(arr)
+    dup = srt[1:] == srt[:-1]
+    if dup.any():
+        raise ValueError(f"{what}: vertex {int(srt[1:][dup][0])} is given more than once")
+    return arr
+
+
+def component_first_vertices(labels):
+    """(C,) int64: the smallest vertex id of every connected component."""
+    _, first = np.unique(labels, return_index=True)
+    return first.astype(np.int64)
+
+
+def describe_component(labels, c, mesh):
+    verts = np.flatnonzero(labels == c)
+    if verts.size == 1 and mesh.vertex_halfedge[verts[0]] < 0:
+        return f"vertex {int(verts[0])} is isolated (in no face)"
+    shown = ", ".join(str(int(v)) for v in verts[:5])
+    return f"component {int(c)} ({verts.size} vertices: {shown}{', ...' if verts.size > 5 else ''})"

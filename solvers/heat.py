@@ -1,0 +1,801 @@
+"""Geodesic distance by the heat method (Crane, Weischedel, Wardetzky 2013; practical Q8-Q12).
+
+Three steps, for a source set ``gamma`` and a short time ``t``:
+
+1. heat:      ``(M + t L) u = delta_gamma``                (one backward Euler step)
+2. direction: ``X = -grad u / |grad u|``                    (per face)
+3. Poisson:   ``L phi = -div(X) / 2``                       (least-squares ``grad phi ~ X``)
+
+with ``L`` the positive semi-definite weak cotan Laplacian, ``M`` the lumped
+mass matrix and ``div`` the practical's unnormalised vertex divergence
+``div(U)_i = -sum_t u_t . (n_t x e_jk)``, for which ``-div(grad f) = 2 L f``.
+Then ``phi`` is shifted so that it is ~0 on the sources (see
+:class:`HeatGeodesics` for the rule) and reported as the distance.
+
+Everything that does not depend on the sources is built once per
+:class:`HeatGeodesics` object, lazily: the factorization of ``M + t L`` (and
+of its Dirichlet block if the boundary condition needs it), the
+factorization of ``L`` with one vertex per connected component pinned, the
+sparse gradient ``G`` (2F, V) in an orthonormal frame of each face's plane
+and the matrix ``-D / 2 = G^T diag(area)`` (V, 2F).  Changing the source
+changes only right-hand sides (practical Q12), and
+:meth:`HeatGeodesics.distances` solves many source sets at once with
+many-right-hand-side solves.  ``docs/heat-method.md`` has the measurements
+behind the defaults.
+"""
+
+from __future__ import annotations
+
+import numbers
+import warnings
+
+import numpy as np
+import scipy.sparse as sp
+
+from halfedge.errors import IndexOutOfRangeError
+
+from . import linear
+from ._common import check_mass_kind, check_triangle_mesh, component_first_vertices, operators
+
+__all__ = ["HeatGeodesics", "geodesic_distance", "HeatUnderflowError", "HeatUnderflowWarning",
+           "BOUNDARY_CONDITIONS"]
+
+#: Boundary conditions for the heat step on meshes with boundary.
+BOUNDARY_CONDITIONS = ("neumann", "dirichlet", "average")
+
+# right-hand-side columns per batch in .distances(): bounds the (2F, k) work arrays to ~_BATCH_BYTES
+_BATCH_BYTES = 256 * 2**20
+# ... but at least _BATCH_MIN columns (multi-right-hand-side solves are 2-3x cheaper per column from
+# about 16 columns on: 44 vs 111 ms per column at 750k vertices with PARDISO) and at most _BATCH_MAX
+_BATCH_MIN, _BATCH_MAX = 16, 64
+
+# |grad u|^2 below this is computed after rescaling (see _normalized_gradient)
+_SMALL_SQUARED_NORM = 1e-200
+# elements (faces x columns) per block of the normalisation
+_NORMALIZE_BLOCK = 65536
+
+# |u| below this has fewer than ~16 significant bits (subnormal): treated as lost to underflow
+_LOST_HEAT = 1e-318
+# the underflow fallback tries the heat at 2t, 4t, ..., 2**_MAX_DOUBLINGS t
+_MAX_DOUBLINGS = 10
+
+# warn when min(d) < -_NEGATIVE_TOLERANCE * max(d) (the method's own error is ~1-2% of max(d))
+_NEGATIVE_TOLERANCE = 0.05
+
+
+def _decouple(A, fixed):
+    """A with the rows and columns of ``fixed`` replaced by (scaled) identity rows.
+
+    For a right-hand side that is 0 on ``fixed`` the solution is 0 there and
+    the free rows solve ``A_ff x_f = b_f``: the same as eliminating the
+    fixed rows and columns (Dirichlet value 0), without gathering the free
+    rows at every solve.  The identity entries get the mean diagonal of the
+    free block, so that pivot-based checks see no scale change.
+    """
+    A = sp.csr_matrix(A)
+    if not fixed.any():
+        return A
+    n = A.shape[0]
+    rows = np.repeat(np.arange(n), np.diff(A.indptr))
+    keep = ~(fixed[rows] | fixed[A.indices])
+    d = A.diagonal()
+    scale = float(d[~fixed].mean()) if (~fixed).any() else 1.0
+    counts = np.bincount(rows[keep], minlength=n)
+    # a fixed row keeps no entry: insert its diagonal where the row starts
+    fixed_rows = np.flatnonzero(fixed)
+    at = (np.cumsum(counts) - counts)[fixed_rows]
+    data = np.insert(A.data[keep], at, scale)
+    indices = np.insert(A.indices[keep], at, fixed_rows)
+    counts[fixed_rows] += 1
+    indptr = np.zeros(n + 1, dtype=A.indptr.dtype)
+    np.cumsum(counts, out=indptr[1:])
+    return sp.csr_matrix((data, indices, indptr), shape=A.shape)
+
+
+def _face_frames(P, fv, normals):
+    """(2, F, 3): orthonormal in-plane axes e1 = unit(p1 - p0), e2 = n x e1 of every face."""
+    e1 = P[fv[:, 1]] - P[fv[:, 0]]
+    e1 /= np.linalg.norm(e1, axis=1, keepdims=True)
+    e2 = np.cross(normals, e1)
+    e2 /= np.linalg.norm(e2, axis=1, keepdims=True)
+    return np.stack([e1, e2])
+
+
+def _in_plane_gradient(G3, frame):
+    """(2F, V) in-plane gradient from the (3F, V) one (rows 3 f + c): row a F + f = e_a(f) . grad."""
+    nf = frame.shape[1]
+    if G3.nnz == 9 * nf and np.array_equal(G3.indptr, np.arange(0, 9 * nf + 1, 3)):
+        data = G3.data.reshape(nf, 3, 3)             # (face, component c, corner)
+        idx = G3.indices.reshape(nf, 3, 3)
+        if (idx[:, 1] == idx[:, 0]).all() and (idx[:, 2] == idx[:, 0]).all():
+            data2 = (frame[:, :, 0, None] * data[None, :, 0, :] + frame[:, :, 1, None] * data[None, :, 1, :]
+                     + frame[:, :, 2, None] * data[None, :, 2, :])
+            indices = np.broadcast_to(idx[:, 0], (2, nf, 3))
+            return sp.csr_matrix((data2.ravel(), indices.ravel(), np.arange(0, 6 * nf + 1, 3)),
+                                 shape=(2 * nf, G3.shape[1]))
+    rows = np.repeat(np.arange(2 * nf), 3)
+    cols = (3 * np.arange(nf)[None, :, None] + np.arange(3)[None, None, :]).repeat(2, axis=0).ravel()
+    B = sp.csr_matrix((frame.ravel(), (rows, cols)), shape=(2 * nf, 3 * nf))
+    return (B @ G3).tocsr()
+
+
+def _unit_rescaled(g):
+    """-g / |g| for a (d, n) array of tiny or huge vectors: divide by the largest component first."""
+    ma = np.abs(g).max(axis=0)
+    ma[ma == 0] = 1.0
+    g = g / ma
+    nrm = np.sqrt((g * g).sum(axis=0))
+    nrm[nrm == 0] = 1.0          # grad u == 0 exactly: X = 0 there
+    return g / -nrm
+
+
+class HeatUnderflowWarning(RuntimeWarning):
+    """The heat ``u`` underflowed to 0 far from the sources; the fallback was used.
+
+    The heat of one backward Euler step decays exponentially with the
+    distance (like ``exp(-d / sqrt(t))``), so on a large mesh with a small
+    ``t`` it falls below the smallest double and its gradient is lost
+    there.  On those faces the direction field is then taken from the heat
+    at time 2t (4t, ... if needed); the distance stays accurate (see
+    ``HeatGeodesics`` notes), but a larger ``t_coef`` avoids the extra
+    factorization.
+    """
+
+
+class HeatUnderflowError(ArithmeticError):
+    """The heat underflowed even at time ``2**10 t``: ``t_coef`` is far too small."""
+
+
+class _Report:
+    """Problems met while computing distance fields, reported once per public call as warnings."""
+
+    def __init__(self, solver):
+        self.solver = solver
+        self.underflow = []     # (vertices lost, source text)
+        self.negative = []      # (min d, max d, source text)
+        self.scale = 1
+
+    def emit(self, total, stacklevel=3):
+        s = self.solver
+        if self.underflow:
+            n, text = max(self.underflow)
+            many = f"{len(self.underflow)} of {total} source sets, e.g. " if total > 1 else ""
+            warnings.warn(
+                f"heat method: u underflowed to 0 far from the sources ({many}{n} vertices for source {text}; "
+                f"t = {s.t:.3g}, t_coef={s.t_coef:g}); there the direction field was taken from the heat at "
+                f"time up to {self.scale} t. A larger t_coef avoids it.", HeatUnderflowWarning, stacklevel=stacklevel)
+        if self.negative:
+            lo, hi, text = min(self.negative)
+            many = f"{len(self.negative)} of {total} source sets, e.g. " if total > 1 else ""
+            warnings.warn(
+                f"heat method: the distance goes far below 0 ({many}down to {lo:.3g} with maximum {hi:.3g} "
+                f"from source {text}); the heat step is unreliable there, typically because of negative "
+                f"cotan weights (obtuse triangles) next to the source. Use a larger t_coef "
+                f"(e.g. t_coef={2 * s.t_coef:g}) or a better triangulation.", RuntimeWarning, stacklevel=stacklevel)
+
+
+class _Sources:
+    """Parsed source set: corner vertices with weights, and expected distances for the shift."""
+
+    __slots__ = ("verts", "weights", "expected", "text")
+
+    def __init__(self, verts, weights, expected, text):
+        self.verts = verts          # (n,) int64 vertex ids (three per point source)
+        self.weights = weights      # (n,) float heat injected at each (barycentric coordinates)
+        self.expected = expected    # (n,) exact distance from the source point to that vertex
+        self.text = text
+
+
+def _is_int(x):
+    return isinstance(x, (numbers.Integral, np.integer)) and not isinstance(x, (bool, np.bool_))
+
+
+def _is_point(x):
+    """A (face, barycentric) pair: a 2-sequence whose second item is a 3-sequence."""
+    if isinstance(x, (tuple, list)) and len(x) == 2 and _is_int(x[0]):
+        b = x[1]
+        return isinstance(b, (tuple, list, np.ndarray)) and np.ndim(b) == 1 and len(b) == 3
+    return False
+
+
+class HeatGeodesics:
+    """Geodesic distances by the heat method, prefactored for many queries.
+
+    Parameters
+    ----------
+    mesh : SurfaceMesh
+        Triangle mesh; positive cotan weights are not required.  Several
+        connected components are fine (each is solved separately; those
+        without a source get distance ``inf``).
+    t_coef : float
+        Time step ``t = t_coef * h^2``, h the mean edge length (the paper's
+        and libigl's / geometry-central's choice is ``t_coef = 1``).  Larger
+        ``t`` smooths the distance (more robust on bad meshes, but less
+        accurate near the source and around sharp features); smaller ``t``
+        is sharper but the heat underflows on large meshes
+        (:class:`HeatUnderflowWarning`).
+    boundary : {"neumann", "average", "dirichlet"}
+        Boundary condition of the heat step on meshes with boundary:
+        ``"neumann"`` (insulated, ``du/dn = 0``), ``"dirichlet"``
+        (``u = 0`` on the boundary, which bends the distance isolines
+        towards the boundary) or ``"average"``, the mean of the two heat
+        solutions (the paper's section 3.2.2, libigl's choice).  Default
+        ``"neumann"``: at ``t_coef=1`` it is the most accurate against
+        exact distances on bunnyhead (2.87% mean error over 300 sources vs
+        2.89% average, 3.47% Dirichlet) and on flat grids (0.46% vs 0.70% and
+        1.52% on an 80x80 grid); ``"average"`` wins at ``t_coef=2`` and on
+        round disks (docs/heat-method.md).  Irrelevant on closed meshes.
+        The Poisson step always has natural boundary conditions.
+    backend : str
+        Linear solver backend of :func:`halfedge.solvers.linear.factorize`
+        (``"auto"``, ``"scipy"``, ``"cholespy"``, ``"pardiso"``,
+        ``"cholmod"``, ``"amg"``).  With the iterative ``"amg"`` only the
+        Poisson step is iterative and the heat step uses the ``"auto"``
+        direct backend: the heat decays exponentially (u ~ 1e-54 of its
+        maximum at 47k vertices), and an iterative solution is accurate only
+        to ``rtol * max(u)``, so its gradient far from the source is noise
+        (measured: mean distance error 42% of the maximum at 47k vertices
+        with an iterative heat step), while a direct (Cholesky) solve keeps
+        the tiny entries accurate (all direct backends agree to 1e-8).
+    mass : {"barycentric", "voronoi"}
+        Lumped mass matrix (barycentric: the practical's, and
+        geometry-central's / potpourri3d's).
+
+    Attributes
+    ----------
+    mesh : SurfaceMesh
+    t : float
+        The time step actually used.
+    mean_edge_length : float
+    boundary : str
+    backend, heat_backend : str
+        Backend requested for the Poisson step and for the heat step (the
+        same, except ``"auto"`` for the heat step when ``backend="amg"``).
+    factorizations : dict
+        The factorizations made so far (keys ``"heat_neumann"``,
+        ``"heat_dirichlet"``, ``"poisson"``); each is made once, on first use.
+
+    Notes
+    -----
+    **Sources.** A source set is a vertex id, a sequence of vertex ids, or
+    points inside faces given as ``(face, (b0, b1, b2))`` pairs with
+    barycentric coordinates relative to ``mesh.fv_indices()[face]`` (each
+    in [0, 1], summing to 1); a sequence may mix vertex ids and points.
+    The heat step's right-hand side is the integrated Dirac delta of the
+    source set: 1 at each source vertex, the barycentric coordinates at a
+    point's three corners.  For one vertex source this is the practical's
+    ``M U0`` up to the factor ``M_ss`` (irrelevant: only the direction of
+    ``grad u`` is used).
+
+    **Normalisation.** Where ``|grad u|^2`` is outside [1e-200, 1e200]
+    ``grad u`` is divided by its largest absolute component before taking
+    the norm (as libigl does): far from the source ``|grad u|^2`` underflows
+    (u ~ 1e-290 at 750k vertices) although ``grad u`` itself is
+    representable.  Faces where ``grad u`` is exactly 0 get ``X = 0``.
+    Where ``u`` itself underflows (|u| < 1e-318: 0, or subnormal with fewer
+    than 16 bits; measured at 750k vertices, subnormal u down to 5e-315
+    still gives distances equal to libigl's to 3e-9), X is taken from the
+    heat at time 2t (4t, ...) on the affected faces and a
+    :class:`HeatUnderflowWarning` says so; :class:`HeatUnderflowError` is
+    raised only if even ``1024 t`` underflows.  If the result goes below
+    ``-0.05 max(d)`` (the heat step broke down, typically at a source next
+    to strongly negative cotan weights), a ``RuntimeWarning`` suggests a
+    larger ``t_coef``.
+
+    **Regularisation.** ``L`` is singular (constants per component).
+    Rather than factoring ``L + eps I`` (potpourri3d's choice, which biases
+    the solution and costs accuracy on fine meshes), one vertex per
+    component is pinned to 0: its row and column are replaced by an
+    identity row, which is Dirichlet elimination without re-indexing.  The
+    right-hand side ``-div(X) / 2`` sums to zero over every component (each
+    face's contributions cancel), so this is an exact solution, defined up
+    to the constant that the shift below fixes (the same solution as
+    libigl's mean-zero constraint: with libigl's settings,
+    ``boundary="average", mass="voronoi"``, the distances agree with
+    ``igl.heat_geodesics_solve`` to about 1e-13).  Dirichlet rows of the
+    heat step are handled the same way.
+
+    **Shift.** On every component with sources, ``phi`` is shifted by one
+    constant so that the weighted mean of ``phi - d_expected`` over the
+    source corners is 0: for vertex sources that is the mean of ``phi``
+    over the source vertices; for a point source the corners count with
+    their barycentric weights and ``d_expected`` is the straight-line
+    distance from the point to the corner (as in geometry-central).  With
+    several sources ``phi`` is not exactly equal on all of them (the
+    normalised field is not exactly integrable), so the shifted distance is
+    slightly negative at some sources and slightly positive at others; a
+    single constant shift keeps the shape of ``phi``.  (CGAL instead
+    reports ``min_s |phi - phi(s)|``, which folds the values between the
+    smallest and largest source value towards 0 and about halves
+    distances near a boundary used as the source set, cgal#9565.)
+
+    Examples
+    --------
+    >>> import halfedge as he
+    >>> from halfedge.solvers import HeatGeodesics
+    >>> mesh = he.shapes.icosphere(3)
+    >>> solver = HeatGeodesics(mesh)
+    >>> d = solver.distance(0)                  # factors on first use
+    >>> d2 = solver.distance([0, 5])            # reuses the factorizations
+    >>> D = solver.distances([0, 1, 2])         # (3, V), many right-hand sides at once
+    >>> bool(abs(d.max() - 3.1416) < 0.1)       # the antipode on the unit sphere: ~pi
+    True
+    """
+
+    def __init__(self, mesh, t_coef=1.0, boundary="neumann", backend="auto", *, mass="barycentric"):
+        check_triangle_mesh(mesh, "HeatGeodesics")
+        t_coef = float(t_coef)
+        if not (np.isfinite(t_coef) and t_coef > 0):
+            raise ValueError(f"t_coef must be positive and finite, got {t_coef}")
+        if boundary not in BOUNDARY_CONDITIONS:
+            raise ValueError(f"boundary must be one of {BOUNDARY_CONDITIONS}, got {boundary!r}")
+        if backend != "auto" and backend not in linear.available_backends():
+            linear.factorize(sp.eye(1, format="csr"), backend)  # raises the solver module's clear error
+        self.mesh = mesh
+        self.t_coef = t_coef
+        self.boundary = boundary
+        self.backend = backend
+        self.heat_backend = "auto" if backend == "amg" else backend
+        self.mass = check_mass_kind(mass)
+        V = np.asarray(mesh.positions)
+        ev = mesh.ev_indices()
+        if ev.shape[0] == 0:
+            raise ValueError("HeatGeodesics needs a mesh with at least one face")
+        self.mean_edge_length = float(np.linalg.norm(V[ev[:, 1]] - V[ev[:, 0]], axis=1).mean())
+        if not self.mean_edge_length > 0:
+            raise ValueError("HeatGeodesics: the mean edge length is 0 (all vertices coincide)")
+        self.t = t_coef * self.mean_edge_length ** 2
+        self.factorizations = {}
+        self._labels = np.asarray(mesh.connected_components())
+        self._n_components = int(self._labels.max()) + 1
+        self._isolated = np.asarray(mesh.vertex_halfedge) < 0
+        self._boundary_mask = np.asarray(mesh.boundary_vertex_mask())
+        self._has_boundary = bool(self._boundary_mask.any())
+        self._ops = None
+        # Poisson regularisation: one pinned vertex (phi = 0) per component
+        self._pins = np.zeros(mesh.n_vertices, bool)
+        self._pins[component_first_vertices(self._labels)] = True
+
+    # ------------------------------------------------------------------ precomputed pieces
+    def _operators(self):
+        """L, M, the in-plane gradient G (2F, V) and Dh = -div / 2 = G^T diag(area) (V, 2F)."""
+        if self._ops is None:
+            ops = operators()
+            mesh = self.mesh
+            nf = mesh.n_faces
+            L = sp.csr_matrix(ops.cotan_laplacian(mesh))
+            M = sp.csr_matrix(ops.mass_matrix(mesh, kind=self.mass))
+            # component-major rows: row c * F + f of G is component c of the gradient on face f
+            # (the operators' row 3 f + c), so that the normalisation reads contiguous arrays
+            # gradients in an orthonormal frame (e1, e2) of each face's plane: grad u is tangent, so
+            # its two in-plane components carry it exactly, and the gradient, the normalisation and
+            # the divergence cost 2/3 of the work in 3-D.  Row a * F + f of G is component a on f.
+            frame = _face_frames(np.asarray(mesh.positions), mesh.fv_indices(),
+                                 np.asarray(ops.face_normals(mesh), dtype=float))
+            G = _in_plane_gradient(sp.csr_matrix(ops.gradient_matrix(mesh)), frame)
+            # the practical's divergence is D = -2 G3^T diag(area) (grad phi_i = n x e_jk / (2 area)),
+            # so the Poisson right-hand side -div(X) / 2 is G^T diag(area) X: a transpose of G,
+            # cheaper than assembling divergence_matrix (the tests check that it equals -D / 2)
+            area = np.tile(np.asarray(ops.face_areas(mesh), dtype=float), 2)
+            Dh = G.T.tocsr()
+            Dh.data *= area[Dh.indices]
+            self._frame = frame
+            self._ops = {"L": L, "M": M, "G": G, "Dh": Dh}
+        return self._ops
+
+    def _factor(self, name, scale=1):
+        """The factorization ``name`` ("heat_neumann", "heat_dirichlet", "poisson"), made once.
+
+        ``scale > 1`` (heat only) is the heat matrix at time ``scale * t``, made
+        only when the heat underflows (see ``_patch_underflow``).
+        """
+        key = name if scale == 1 else f"{name}@{scale}t"
+        fac = self.factorizations.get(key)
+        if fac is not None:
+            return fac
+        ops = self._operators()
+        if name == "poisson":
+            A, fixed, backend = ops["L"], self._pins, self.backend
+        else:
+            A = ops["M"] + (scale * self.t) * ops["L"]
+            fixed, backend = self._heat_fixed(name), self.heat_backend
+        fac = linear.factorize(_decouple(A, fixed), backend, check_symmetric=False)
+        self.factorizations[key] = fac
+        return fac
+
+    def _heat_fixed(self, name):
+        """(V,) bool: rows decoupled in the heat system (isolated vertices; boundary for Dirichlet)."""
+        if name == "heat_dirichlet":
+            return self._isolated | self._boundary_mask
+        return self._isolated
+
+    def precompute(self):
+        """Build the operators and every factorization now (else done on first use).
+
+        Returns
+        -------
+        self
+        """
+        for name in self._heat_factor_names():
+            self._factor(name)
+        self._factor("poisson")
+        return self
+
+    def _heat_factor_names(self):
+        if not self._has_boundary or self.boundary == "neumann":
+            return ("heat_neumann",)
+        if self.boundary == "dirichlet":
+            return ("heat_dirichlet",)
+        return ("heat_neumann", "heat_dirichlet")
+
+    # ------------------------------------------------------------------ sources
+    def _parse(self, sources):
+        mesh = self.mesh
+        nv, nf = mesh.n_vertices, mesh.n_faces
+        if _is_int(sources) or _is_point(sources):
+            items = [sources]
+        elif isinstance(sources, np.ndarray):
+            if sources.ndim != 1 or not np.issubdtype(sources.dtype, np.integer):
+                raise ValueError("a source array must be a 1-D array of vertex ids, got "
+                                 f"shape {sources.shape} dtype {sources.dtype}")
+            items = sources.tolist()
+        elif isinstance(sources, (list, tuple)):
+            items = list(sources)
+        else:
+            raise ValueError(f"sources must be a vertex id, a sequence of vertex ids or (face, barycentric) "
+                             f"pairs, got {type(sources).__name__}")
+        if len(items) == 0:
+            raise ValueError("empty source set: give at least one source vertex or point")
+        verts, weights, expected = [], [], []
+        fv = None
+        P = np.asarray(mesh.positions)
+        for item in items:
+            if _is_int(item):
+                v = int(item)
+                if not 0 <= v < nv:
+                    raise IndexOutOfRangeError(f"source vertex {v} is out of range (mesh has {nv} vertices)")
+                verts.append(v)
+                weights.append(1.0)
+                expected.append(0.0)
+            elif _is_point(item):
+                f = int(item[0])
+                if not 0 <= f < nf:
+                    raise IndexOutOfRangeError(f"source face {f} is out of range (mesh has {nf} faces)")
+                b = np.asarray(item[1], dtype=float)
+                if not np.isfinite(b).all() or (b < -1e-12).any() or abs(b.sum() - 1.0) > 1e-9:
+                    raise ValueError(f"barycentric coordinates {b.tolist()} of the source in face {f} must "
+                                     "be in [0, 1] and sum to 1")
+                b = np.clip(b, 0.0, None)
+                b = b / b.sum()
+                if fv is None:
+                    fv = mesh.fv_indices()
+                corners = fv[f, :3]
+                point = b @ P[corners]
+                verts.extend(int(c) for c in corners)
+                weights.extend(b.tolist())
+                expected.extend(np.linalg.norm(P[corners] - point, axis=1).tolist())
+            else:
+                raise ValueError(f"invalid source {item!r}: expected a vertex id or a (face, (b0, b1, b2)) pair")
+        return _Sources(np.array(verts, np.int64), np.array(weights), np.array(expected), repr(sources))
+
+    def _rhs(self, parsed):
+        """(V, k) heat right-hand sides (integrated Dirac deltas)."""
+        B = np.zeros((self.mesh.n_vertices, len(parsed)))
+        for j, s in enumerate(parsed):
+            np.add.at(B[:, j], s.verts, s.weights)
+        return B
+
+    # ------------------------------------------------------------------ the three steps
+    def _sourced_components(self, parsed):
+        """(C, k) bool: component c holds a source of field j."""
+        S = np.zeros((self._n_components, len(parsed)), bool)
+        for j, s in enumerate(parsed):
+            S[self._labels[s.verts[s.weights > 0]], j] = True
+        return S
+
+    def _heat(self, parsed, scale=1):
+        """(V, k) heat at time ``scale * t`` for each source set."""
+        B = self._rhs(parsed)
+        names = self._heat_factor_names()
+        if "heat_dirichlet" in names and self.boundary == "dirichlet":
+            for s in parsed:
+                on = self._boundary_mask[s.verts] | (s.weights <= 0)
+                if on.all():
+                    raise ValueError(
+                        f"source {s.text} lies on the boundary, where boundary='dirichlet' fixes u = 0; "
+                        "use boundary='average' or 'neumann'")
+        U = None
+        for name in names:
+            fac = self._factor(name, scale)
+            fixed = self._heat_fixed(name)
+            Bi = B
+            if fixed.any():
+                Bi = B.copy()
+                Bi[fixed] = 0.0
+            Ui = fac.solve(Bi)
+            if U is None:
+                U = Ui
+            else:
+                U += Ui
+                U *= 0.5
+        return U
+
+    def _lost(self, U, parsed):
+        """(V, k) bool: heat lost to underflow (|u| < 1e-318) where a source should reach."""
+        if U.min() >= _LOST_HEAT:                      # the usual case (positive weights), no temporary
+            return None
+        sourced = self._sourced_components(parsed)
+        exempt = self._isolated | (self._boundary_mask if self.boundary == "dirichlet" else False)
+        lost = (np.abs(U) < _LOST_HEAT) & sourced[self._labels] & ~exempt[:, None]
+        return lost if lost.any() else None
+
+    def _directions(self, parsed, report):
+        """Steps 1-2 with the underflow fallback: X (2, F, k)."""
+        U = self._heat(parsed)
+        X = self._normalized_gradient(U)
+        lost = self._lost(U, parsed)
+        if lost is not None:
+            self._patch_underflow(X, lost, parsed, report)
+        return X
+
+    def _patch_underflow(self, X, lost, parsed, report):
+        """Replace X on faces whose heat underflowed by X from the heat at 2t, 4t, ... (in place).
+
+        Far from the source the heat of one backward Euler step falls below
+        the smallest double (1e-308; subnormal values down to 1e-318 still
+        carry 16 or more bits and are used as they are).  On the faces with a
+        corner lost to underflow, ``grad u`` has no information, and setting
+        X = 0 there (as libigl does) makes the distance wrong by up to 8e-3 of
+        its maximum even when only 0.1% of the vertices underflow (measured:
+        47k-vertex spot with u flushed to 0 below a threshold).  The heat at a
+        longer time decays more slowly: X is taken from the heat at 2t on
+        those faces (4t, 8t, ... where that underflows too), which changed the
+        distance by at most 6e-3 of its maximum with 20% of the vertices
+        flushed (mean error 0.776% instead of 0.757%).  Each longer time
+        costs one more factorization, made once.
+        """
+        fv = self.mesh.fv_indices()
+        cols = np.flatnonzero(lost.any(axis=0))
+        sub = [parsed[j] for j in cols]
+        faces = lost[:, cols][fv].any(axis=1)              # (F, kc): faces still to fix
+        n_lost = lost.sum(axis=0)[cols]
+        scale = 1
+        while faces.any():
+            scale *= 2
+            if scale > 2 ** _MAX_DOUBLINGS:
+                j = int(np.flatnonzero(faces.any(axis=0))[0])
+                raise HeatUnderflowError(
+                    f"heat method: u underflowed to 0 at {int(n_lost[j])} vertices for source {sub[j].text}, "
+                    f"even at time {scale // 2} t (t = {self.t:.3g}, t_coef={self.t_coef:g}): "
+                    f"use a larger t_coef (e.g. t_coef={scale * self.t_coef:g})")
+            U2 = self._heat(sub, scale)
+            X2 = self._normalized_gradient(U2)
+            lost2 = self._lost(U2, sub)
+            faces2 = lost2[fv].any(axis=1) if lost2 is not None else np.zeros_like(faces)
+            fix = faces & ~faces2
+            f_idx, c_idx = np.nonzero(fix)
+            X[:, f_idx, cols[c_idx]] = X2[:, f_idx, c_idx]
+            faces &= faces2
+        report.underflow += [(int(n), p.text) for n, p in zip(n_lost, sub)]
+        report.scale = max(report.scale, scale)
+
+    def _normalized_gradient(self, U):
+        """X = -grad u / |grad u| per face, in the faces' in-plane frames: (2, F, k).
+
+        Stable: where ``|grad u|^2`` would lose precision, underflow or
+        overflow (outside [1e-200, 1e200], e.g. grad u ~ 1e-160 far from the
+        source on a large mesh), the gradient is first divided by its largest
+        absolute component, as libigl does.  The normalisation runs in
+        blocks of faces so that its temporaries stay small and in cache.
+        """
+        nf, k = self.mesh.n_faces, U.shape[1]
+        g = (self._operators()["G"] @ U).reshape(2, nf, k)
+        block = max(1024, _NORMALIZE_BLOCK // k)
+        n2_buf = np.empty((min(block, nf), k))
+        tmp_buf = np.empty_like(n2_buf)
+        # (entries flagged small are overwritten below: their inf / nan products are harmless)
+        with np.errstate(over="ignore", under="ignore", invalid="ignore"):
+            for a in range(0, nf, block):
+                gb = g[:, a:a + block]
+                n2, tmp = n2_buf[:gb.shape[1]], tmp_buf[:gb.shape[1]]
+                np.multiply(gb[0], gb[0], out=n2)
+                np.multiply(gb[1], gb[1], out=tmp)
+                n2 += tmp
+                # outside [1e-200, 1e200] (or NaN) the squares lose precision or under/overflow
+                small = ~((n2 >= _SMALL_SQUARED_NORM) & (n2 <= 1.0 / _SMALL_SQUARED_NORM))
+                np.sqrt(n2, out=n2)
+                np.divide(-1.0, n2, out=n2, where=~small)
+                if small.any():
+                    i, j = np.nonzero(small)
+                    gb[:, i, j] = _unit_rescaled(gb[:, i, j])   # already -g / |g|
+                    n2[i, j] = 1.0
+                np.multiply(gb, n2, out=gb)
+        return g
+
+    def _to_3d(self, X):
+        """(F, 3) vectors from (2, F) in-plane components."""
+        return X[0][:, None] * self._frame[0] + X[1][:, None] * self._frame[1]
+
+    def _poisson(self, X, parsed):
+        """Solve L phi = -div(X)/2 per column, shift, inf on components without a source: (V, k)."""
+        k = X.shape[2]
+        b = self._operators()["Dh"] @ X.reshape(-1, k)
+        b[self._pins] = 0.0
+        phi = self._factor("poisson").solve(b)
+        # shift: one constant per (component, field) so that the mean of phi - expected over the
+        # weighted source corners is 0
+        labels = self._labels
+        shift = np.zeros((self._n_components, k))
+        wsum = np.zeros((self._n_components, k))
+        for j, s in enumerate(parsed):
+            c = labels[s.verts]
+            np.add.at(shift[:, j], c, s.weights * (phi[s.verts, j] - s.expected))
+            np.add.at(wsum[:, j], c, s.weights)
+        sourced = wsum > 0
+        shift = np.where(sourced, shift / np.where(sourced, wsum, 1.0), 0.0)
+        if self._n_components == 1:
+            phi -= shift[0]
+            return phi
+        return np.where(sourced[labels], phi - shift[labels], np.inf)
+
+    def _fields(self, parsed, report):
+        X = self._directions(parsed, report)
+        D = self._poisson(X, parsed)
+        self._check_result(D, parsed, report)
+        return D
+
+    def _check_result(self, D, parsed, report):
+        """Warn when the distance goes far below 0: the heat step broke down (negative weights)."""
+        if self._n_components == 1:
+            lo, hi = D.min(axis=0), D.max(axis=0)
+        else:
+            finite = np.isfinite(D)
+            lo = np.where(finite, D, np.inf).min(axis=0)
+            hi = np.where(finite, D, -np.inf).max(axis=0)
+        bad = np.flatnonzero(lo < -_NEGATIVE_TOLERANCE * np.maximum(hi, 0.0))
+        report.negative += [(float(lo[j]), float(hi[j]), parsed[j].text) for j in bad]
+
+    # ------------------------------------------------------------------ public queries
+    def distance(self, sources):
+        """Geodesic distance from a source set to every vertex.
+
+        Parameters
+        ----------
+        sources : int, sequence, or (face, barycentric) pair
+            A vertex id, a sequence of vertex ids and/or ``(face, (b0, b1, b2))``
+            points (see the class notes).  Several sources give the distance
+            to the nearest one.
+
+        Returns
+        -------
+        d : ndarray, shape (V,)
+            Approximate geodesic distance, ~0 at the sources (exactly 0 for
+            one vertex source), ``inf`` on components without a source.
+
+        Raises
+        ------
+        IndexOutOfRangeError
+            A source vertex or face id is out of range.
+        ValueError
+            Empty source set, bad barycentric coordinates, a source on the
+            boundary with ``boundary="dirichlet"``.
+        HeatUnderflowError
+            ``u`` underflowed even at time ``1024 t``: use a larger ``t_coef``.
+
+        Warns
+        -----
+        HeatUnderflowWarning
+            ``u`` underflowed far from the sources and the longer-time
+            fallback was used there.
+        RuntimeWarning
+            The distance goes far below 0 (the heat step broke down).
+        """
+        report = _Report(self)
+        d = self._fields([self._parse(sources)], report)[:, 0]
+        report.emit(1)
+        return d
+
+    def distances(self, list_of_sources):
+        """Distance fields of many independent source sets at once.
+
+        The heat and Poisson steps are solved for all source sets with one
+        many-right-hand-side solve each (in batches of 16 to 64 source sets,
+        bounding the work arrays to about 256 MB where possible), which is
+        much faster than separate calls.
+
+        Parameters
+        ----------
+        list_of_sources : sequence
+            Each item is a source set as accepted by :meth:`distance`; e.g.
+            ``[0, 5, [7, 9]]`` gives the fields of vertex 0, of vertex 5 and of
+            the set {7, 9}.
+
+        Returns
+        -------
+        D : ndarray, shape (k, V)
+            ``D[j] == distance(list_of_sources[j])`` up to rounding.
+        """
+        if isinstance(list_of_sources, np.ndarray):
+            list_of_sources = list_of_sources.tolist()
+        if not isinstance(list_of_sources, (list, tuple)) or len(list_of_sources) == 0:
+            raise ValueError("distances() needs a non-empty sequence of source sets")
+        parsed = [self._parse(s) for s in list_of_sources]
+        nv, nf = self.mesh.n_vertices, self.mesh.n_faces
+        batch = int(np.clip(_BATCH_BYTES // (8 * (3 * nf + 5 * nv)), _BATCH_MIN, _BATCH_MAX))
+        out = np.empty((len(parsed), nv))
+        report = _Report(self)
+        for start in range(0, len(parsed), batch):
+            chunk = parsed[start:start + batch]
+            out[start:start + len(chunk)] = self._fields(chunk, report).T
+        report.emit(len(parsed))
+        return out
+
+    def heat(self, sources):
+        """The heat ``u`` of step 1, ``(M + t L) u = delta_sources`` (practical Q8/Q9).
+
+        Returns
+        -------
+        u : ndarray, shape (V,)
+            Positive on the components of the sources when the cotan weights
+            are positive, 0 elsewhere; averaged over the Neumann and
+            Dirichlet solutions for ``boundary="average"``.
+        """
+        return self._heat([self._parse(sources)])[:, 0]
+
+    def normalized_gradient(self, sources):
+        """The unit field ``X = -grad u / |grad u|`` of step 2 (practical Q9).
+
+        Returns
+        -------
+        X : ndarray, shape (F, 3)
+            Unit vectors tangent to the faces, pointing away from the
+            sources; 0 on faces where ``grad u`` is exactly 0.
+        """
+        report = _Report(self)
+        X = self._directions([self._parse(sources)], report)
+        report.emit(1)
+        return self._to_3d(X[:, :, 0])
+
+    def divergence_of_x(self, sources):
+        """The practical's divergence ``div(X)_i = -sum_t X_t . (n_t x e_jk)`` (practical Q9).
+
+        Returns
+        -------
+        div : ndarray, shape (V,)
+            Positive at the sources (X diverges there), negative where
+            fronts meet (the cut locus); sums to 0 over every component.
+            Step 3 solves ``L phi = -div / 2``.
+        """
+        report = _Report(self)
+        X = self._directions([self._parse(sources)], report)
+        report.emit(1)
+        return -2.0 * (self._operators()["Dh"] @ X.reshape(-1, 1))[:, 0]
+
+    def __repr__(self):
+        made = ", ".join(f"{k}:{getattr(v, 'backend', '?')}" for k, v in self.factorizations.items()) or "none yet"
+        return (f"<HeatGeodesics V={self.mesh.n_vertices} t={self.t:.3g} (t_coef={self.t_coef:g}) "
+                f"boundary={self.boundary!r} factorizations: {made}>")
+
+
+def geodesic_distance(mesh, sources, **kwargs):
+    """Heat-method geodesic distance from ``sources`` (one shot).
+
+    Parameters
+    ----------
+    mesh : SurfaceMesh
+        Triangle mesh.
+    sources :
+        As for :meth:`HeatGeodesics.distance`.
+    **kwargs :
+        ``t_coef``, ``boundary``, ``backend``, ``mass`` of :class:`HeatGeodesics`.
+
+    Returns
+    -------
+    d : ndarray, shape (V,)
+
+    Notes
+    -----
+    Factors two or three sparse matrices each call: for several queries on
+    the same mesh keep a :class:`HeatGeodesics` object.
+    """
+    return HeatGeodesics(mesh, **kwargs).distance(sources)

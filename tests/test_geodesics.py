@@ -1,0 +1,383 @@
+"""Tests of the heat method (halfedge.solvers.HeatGeodesics) against independent truth.
+
+Truth: Euclidean distance on flat convex meshes, great-circle distance on
+spheres, exact polyhedral geodesics (MMP, pygeodesic) on spot and bunnyhead,
+and the reference implementations potpourri3d and libigl run with the same t.
+Errors are reported as mean |d - d_exact| / max d_exact (the issue's measure).
+"""
+
+import warnings
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+
+import halfedge as he
+from halfedge import operators as ops
+from halfedge.solvers import (HeatGeodesics, HeatUnderflowError, HeatUnderflowWarning, available_backends,
+                              geodesic_distance, linear)
+from halfedge.testing import convex_hull_spheres
+
+SOURCE = 0  # the fixed source vertex of the accuracy tests
+
+
+def rel_error(d, exact):
+    return np.abs(d - exact).mean() / exact.max()
+
+
+def arrays(mesh):
+    return np.asarray(mesh.positions, dtype=np.float64), np.asarray(mesh.fv_indices(), dtype=np.int64)
+
+
+def exact_distance(mesh, sources):
+    pygeodesic = pytest.importorskip("pygeodesic.geodesic")
+    V, F = arrays(mesh)
+    d, _ = pygeodesic.PyGeodesicAlgorithmExact(V, F).geodesicDistances(np.atleast_1d(sources))
+    return d
+
+
+@pytest.fixture(scope="module")
+def spot_exact(spot):
+    return exact_distance(spot, SOURCE)
+
+
+@pytest.fixture(scope="module")
+def bunnyhead_exact(bunnyhead):
+    return exact_distance(bunnyhead, SOURCE)
+
+
+def two_components():
+    a = he.shapes.icosphere(2)
+    V = np.vstack([a.positions, np.asarray(a.positions) + [5.0, 0, 0]])
+    return he.SurfaceMesh(V, np.vstack([a.fv_indices(), a.fv_indices() + a.n_vertices])), a
+
+
+# ---------------------------------------------------------------------------------------------
+# accuracy against exact geodesics and reference implementations
+# ---------------------------------------------------------------------------------------------
+
+def test_spot_against_exact_geodesics(spot, spot_exact):
+    d = HeatGeodesics(spot).distance(SOURCE)
+    assert d[SOURCE] == 0.0
+    assert rel_error(d, spot_exact) <= 0.010
+
+
+def test_bunnyhead_against_exact_geodesics(bunnyhead, bunnyhead_exact):
+    d = HeatGeodesics(bunnyhead).distance(SOURCE)
+    assert rel_error(d, bunnyhead_exact) <= 0.016
+
+
+@pytest.mark.parametrize("name", ["spot", "bunnyhead"])
+def test_agrees_with_potpourri3d_at_the_same_t(name, request):
+    pp3d = pytest.importorskip("potpourri3d")
+    mesh = request.getfixturevalue(name)
+    V, F = arrays(mesh)
+    ours = HeatGeodesics(mesh, t_coef=1.0, boundary="neumann")
+    ref = pp3d.MeshHeatMethodDistanceSolver(V, F, t_coef=1.0, use_robust=False)
+    for s in (SOURCE, mesh.n_vertices // 2):
+        d, dp = ours.distance(s), ref.compute_distance(s)
+        # the remaining difference is potpourri3d's L + 1e-6 I in the Poisson step (we pin a vertex)
+        assert np.abs(d - dp).max() <= 1e-3 * dp.max()
+
+
+def test_average_boundary_with_voronoi_mass_equals_libigl(bunnyhead):
+    igl = pytest.importorskip("igl")
+    V, F = arrays(bunnyhead)
+    ours = HeatGeodesics(bunnyhead, boundary="average", mass="voronoi")
+    data = igl.HeatGeodesicsData()
+    igl.heat_geodesics_precompute(V, F, ours.t, data)
+    for s in (SOURCE, 700):
+        ref = igl.heat_geodesics_solve(data, np.array([s], dtype=np.int64))
+        # same discretisation (Neumann/Dirichlet average, Voronoi mass, unbiased Poisson step)
+        assert np.abs(ours.distance(s) - ref).max() <= 1e-10 * ref.max()
+
+
+def test_icosphere_error_decreases_with_refinement():
+    errors = []
+    for level in range(1, 6):
+        mesh = he.shapes.icosphere(level)
+        P = np.asarray(mesh.positions)
+        great_circle = np.arccos(np.clip(P @ P[0], -1.0, 1.0))
+        errors.append(np.abs(HeatGeodesics(mesh).distance(0) - great_circle).mean() / np.pi)
+    assert all(b < a for a, b in zip(errors, errors[1:])), errors
+    assert errors[-1] < 0.004
+
+
+def test_flat_grid_approaches_euclidean_distance():
+    errors = []
+    for n in (10, 20, 40, 80):
+        mesh = he.shapes.grid(n, n)
+        P = np.asarray(mesh.positions)
+        s = (n // 2) * (n + 1) + n // 2               # the centre
+        errors.append(rel_error(HeatGeodesics(mesh).distance(s), np.linalg.norm(P - P[s], axis=1)))
+    assert all(b < a for a, b in zip(errors, errors[1:])), errors
+    assert errors[-1] < 0.008
+
+
+def test_multi_source_is_pointwise_minimum(spot):
+    solver = HeatGeodesics(spot)
+    S = [0, 1000, 2000]
+    single = solver.distances(S)
+    multi = solver.distance(S)
+    scale = multi.max()
+    assert np.abs(multi - single.min(axis=0)).mean() <= 0.015 * scale
+    assert np.abs(multi[S]).max() <= 0.015 * scale        # every source ~0, none favoured
+    exact = exact_distance(spot, np.array(S))
+    assert rel_error(multi, exact) <= 0.015
+
+
+def test_distance_from_the_boundary_is_not_halved():
+    # cgal#9565: a min |phi - phi(s)| rule halves distances near a boundary used as the source set
+    mesh = he.shapes.disk(16)
+    r = np.linalg.norm(np.asarray(mesh.positions)[:, :2], axis=1)
+    boundary = np.flatnonzero(mesh.boundary_vertex_mask())
+    d = HeatGeodesics(mesh).distance(boundary)
+    exact = 1.0 - r
+    near = (exact > 0.05) & (exact < 0.2)
+    assert rel_error(d, exact) < 0.005
+    assert (d[near] / exact[near]).min() > 0.9
+    assert np.abs(d[boundary]).max() < 0.01
+
+
+@settings(max_examples=10, deadline=None)
+@given(convex_hull_spheres(min_points=200, max_points=400, min_angle=20))
+def test_at_least_euclidean_distance_up_to_the_method_error(mesh):
+    P = np.asarray(mesh.positions)
+    d = HeatGeodesics(mesh).distance(0)
+    chord = np.linalg.norm(P - P[0], axis=1)
+    assert (d >= chord - 0.05 * d.max()).all()
+
+
+# ---------------------------------------------------------------------------------------------
+# prefactorization: changing the source changes only right-hand sides (Q12)
+# ---------------------------------------------------------------------------------------------
+
+def test_second_distance_call_does_no_new_factorization(spot, monkeypatch):
+    calls = []
+    real = linear.factorize
+
+    def counting(*args, **kwargs):
+        calls.append(args[0].shape)
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(linear, "factorize", counting)
+    solver = HeatGeodesics(spot)
+    assert calls == [] and solver.factorizations == {}      # lazy: nothing before the first query
+    d0 = solver.distance(0)
+    assert len(calls) == 2                                   # M + tL and the pinned L
+    made = dict(solver.factorizations)
+    d1 = solver.distance(17)
+    solver.distances([3, [4, 5]])
+    solver.heat(9), solver.normalized_gradient(9), solver.divergence_of_x(9)
+    assert len(calls) == 2
+    assert all(solver.factorizations[k] is v for k, v in made.items())
+    assert not np.array_equal(d0, d1)
+
+
+def test_lazy_precompute_and_repr():
+    mesh = he.shapes.grid(6, 6)
+    solver = HeatGeodesics(mesh, boundary="average")
+    assert "none yet" in repr(solver)
+    solver.precompute()
+    assert set(solver.factorizations) == {"heat_neumann", "heat_dirichlet", "poisson"}
+    assert np.isclose(solver.t, solver.mean_edge_length ** 2)
+    assert np.isclose(HeatGeodesics(mesh, t_coef=3.0).t, 3.0 * solver.t)
+    # on a closed mesh the boundary condition does not matter: one heat factorization
+    closed = HeatGeodesics(he.shapes.icosphere(1), boundary="average").precompute()
+    assert set(closed.factorizations) == {"heat_neumann", "poisson"}
+
+
+def test_distances_equal_separate_calls(spot):
+    solver = HeatGeodesics(spot)
+    sources = [0, [10, 20], (5, (0.2, 0.3, 0.5)), 2929]
+    D = solver.distances(sources)
+    assert D.shape == (4, spot.n_vertices)
+    for row, s in zip(D, sources):
+        assert np.abs(row - solver.distance(s)).max() < 1e-12
+
+
+def test_distances_batches_agree(monkeypatch):
+    from halfedge.solvers import heat
+    mesh = he.shapes.icosphere(2)
+    solver = HeatGeodesics(mesh)
+    full = solver.distances(list(range(7)))
+    monkeypatch.setattr(heat, "_BATCH_BYTES", 1)             # one column per batch
+    monkeypatch.setattr(heat, "_BATCH_MIN", 1)
+    assert np.abs(solver.distances(list(range(7))) - full).max() < 1e-12
+
+
+@pytest.mark.parametrize("backend", linear.BACKENDS)
+def test_every_backend_gives_the_same_distance(bunnyhead, backend):
+    if backend not in available_backends():
+        pytest.skip(f"backend {backend} not installed")
+    ref = HeatGeodesics(bunnyhead, boundary="average", backend="scipy").distances([SOURCE, 700])
+    d = HeatGeodesics(bunnyhead, boundary="average", backend=backend).distances([SOURCE, 700])
+    assert np.abs(d - ref).max() <= 1e-8 * ref.max()
+
+
+# ---------------------------------------------------------------------------------------------
+# sources, boundary conditions, intermediate fields
+# ---------------------------------------------------------------------------------------------
+
+def test_point_sources():
+    mesh = he.shapes.grid(30, 30)
+    solver = HeatGeodesics(mesh)
+    F = mesh.fv_indices()
+    f = 2 * (15 * 30 + 15)
+    assert np.abs(solver.distance((f, [0.0, 1.0, 0.0])) - solver.distance(int(F[f, 1]))).max() < 1e-12
+    b = np.array([0.2, 0.3, 0.5])
+    P = np.asarray(mesh.positions)
+    point = b @ P[F[f]]
+    d = solver.distance((f, b))
+    assert rel_error(d, np.linalg.norm(P - point, axis=1)) < 0.015
+    # the shift makes the corners' distances right on average (weighted by the coordinates)
+    corner_error = d[F[f]] - np.linalg.norm(P[F[f]] - point, axis=1)
+    assert abs(b @ corner_error) < 1e-12
+
+
+def test_component_without_source_is_inf():
+    mesh, one = two_components()
+    d = HeatGeodesics(mesh).distance(3)
+    n = one.n_vertices
+    assert np.isinf(d[n:]).all() and np.isfinite(d[:n]).all()
+    assert np.abs(d[:n] - HeatGeodesics(one).distance(3)).max() < 1e-10
+    both = HeatGeodesics(mesh).distance([3, n + 3])      # one source on each: each shifted on its own
+    assert np.isfinite(both).all() and both[3] == 0.0 and both[n + 3] == 0.0
+    assert np.abs(both[n:] - both[:n]).max() < 1e-10
+
+
+def test_isolated_vertex():
+    g = he.shapes.grid(8, 8)
+    mesh = he.SurfaceMesh(np.vstack([g.positions, [[3.0, 3, 3]]]), g.fv_indices())
+    solver = HeatGeodesics(mesh)
+    d = solver.distance(0)
+    assert np.isinf(d[-1]) and np.isfinite(d[:-1]).all()
+    assert np.abs(d[:-1] - HeatGeodesics(g).distance(0)).max() < 1e-10
+    d2 = solver.distance([0, mesh.n_vertices - 1])
+    assert d2[-1] == 0.0
+
+
+@pytest.mark.parametrize("boundary", ["neumann", "dirichlet", "average"])
+def test_boundary_conditions_on_a_flat_grid(boundary):
+    mesh = he.shapes.grid(40, 40)
+    P = np.asarray(mesh.positions)
+    s = 20 * 41 + 13
+    solver = HeatGeodesics(mesh, boundary=boundary)
+    u = solver.heat(s)
+    on_boundary = mesh.boundary_vertex_mask()
+    if boundary == "dirichlet":
+        assert (u[on_boundary] == 0).all()
+    else:
+        assert (u[on_boundary] > 0).all()
+    limit = {"neumann": 0.008, "average": 0.010, "dirichlet": 0.03}[boundary]
+    assert rel_error(solver.distance(s), np.linalg.norm(P - P[s], axis=1)) < limit
+
+
+def test_dirichlet_rejects_a_boundary_source():
+    mesh = he.shapes.grid(5, 5)
+    with pytest.raises(ValueError, match="lies on the boundary"):
+        HeatGeodesics(mesh, boundary="dirichlet").distance(0)
+    assert np.isfinite(HeatGeodesics(mesh, boundary="average").distance(0)).all()
+
+
+def test_intermediate_fields(spot):
+    solver = HeatGeodesics(spot)
+    u = solver.heat(SOURCE)
+    assert u.argmax() == SOURCE and u.shape == (spot.n_vertices,)
+    X = solver.normalized_gradient(SOURCE)
+    assert X.shape == (spot.n_faces, 3)
+    assert np.allclose(np.linalg.norm(X, axis=1), 1.0)
+    assert np.allclose(X, -ops.gradient(spot, u) / np.linalg.norm(ops.gradient(spot, u), axis=1)[:, None])
+    assert np.abs((X * ops.face_normals(spot)).sum(1)).max() < 1e-12    # tangent
+    div = solver.divergence_of_x(SOURCE)
+    assert np.allclose(div, ops.divergence(spot, X))
+    assert abs(div.sum()) < 1e-10 and div[SOURCE] > 0                   # a source: X diverges
+    # the distance solves the Poisson step L phi = -div(X) / 2 (up to the pinned vertex)
+    d = solver.distance(SOURCE)
+    r = ops.cotan_laplacian(spot) @ d + div / 2
+    assert np.abs(r[1:]).max() < 1e-10 * np.abs(div).max()
+
+
+def test_stable_normalisation_on_a_tiny_scale():
+    # scaling the mesh by s scales u by s^-2 and grad u by s^-3: at s = 1e60 |grad u|^2 ~ 1e-360
+    # underflows, at s = 1e-70 it overflows (1e420); the distance must simply scale with the mesh
+    mesh = he.shapes.icosphere(3)
+    ref = HeatGeodesics(mesh).distance(0)
+    for scale in (1e60, 1e-70):
+        d = HeatGeodesics(mesh.with_positions(np.asarray(mesh.positions) * scale)).distance(0)
+        assert np.abs(d / scale - ref).max() < 1e-9 * ref.max()
+
+
+def test_underflow_falls_back_to_longer_times():
+    mesh = he.shapes.grid(40, 40)
+    solver = HeatGeodesics(mesh, t_coef=1e-5)
+    assert (solver.heat(0) == 0).any()                        # u underflows far from the corner
+    with pytest.warns(HeatUnderflowWarning, match="underflowed to 0"):
+        d = solver.distance(0)
+    assert np.isfinite(d).all() and d[0] == 0.0
+    assert "heat_neumann@2t" in solver.factorizations
+    with pytest.raises(HeatUnderflowError, match="larger t_coef"):
+        HeatGeodesics(mesh, t_coef=1e-9).distance(0)          # even 1024 t underflows
+
+
+def test_underflow_fallback_is_accurate(spot, spot_exact, monkeypatch):
+    # pretend that u < 1e-11 underflowed (16% of spot's vertices): X there comes from the heat at 2t.
+    # On this coarse mesh the distances at t and 2t differ by 2.5% of the maximum; the patched field
+    # stays closer to the one at t.
+    from halfedge.solvers import heat
+    ref = HeatGeodesics(spot).distance(SOURCE)
+    at_2t = HeatGeodesics(spot, t_coef=2.0).distance(SOURCE)
+    solver = HeatGeodesics(spot)
+    monkeypatch.setattr(heat, "_LOST_HEAT", 1e-11)
+    lost = (solver.heat(SOURCE) < 1e-11).mean()
+    assert 0.1 < lost < 0.3
+    with pytest.warns(HeatUnderflowWarning):
+        d = solver.distance(SOURCE)
+    assert np.abs(d - ref).max() < 0.6 * np.abs(at_2t - ref).max()
+    assert rel_error(d, spot_exact) <= 0.011
+
+
+def test_warns_when_the_heat_step_breaks_down(bunnyhead):
+    # vertex 1231 of bunnyhead has a neighbour across a strongly negative cotan weight: at
+    # t_coef=1 the heat step oscillates and the result is unusable; t_coef=2 is fine
+    exact = exact_distance(bunnyhead, 1231)
+    with pytest.warns(RuntimeWarning, match="larger t_coef"):
+        assert rel_error(HeatGeodesics(bunnyhead).distance(1231), exact) > 0.5
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        assert rel_error(HeatGeodesics(bunnyhead, t_coef=2.0).distance(1231), exact) < 0.03
+
+
+def test_one_shot_function():
+    mesh = he.shapes.icosphere(2)
+    assert np.array_equal(geodesic_distance(mesh, [1, 2], t_coef=2.0),
+                          HeatGeodesics(mesh, t_coef=2.0).distance([1, 2]))
+
+
+def test_bad_input():
+    mesh = he.shapes.icosphere(1)
+    solver = HeatGeodesics(mesh)
+    with pytest.raises(he.IndexOutOfRangeError, match="source vertex 42"):
+        solver.distance(42)
+    with pytest.raises(he.IndexOutOfRangeError, match="source vertex -1"):
+        solver.distance([0, -1])
+    with pytest.raises(ValueError, match="empty source set"):
+        solver.distance([])
+    with pytest.raises(ValueError, match="sum to 1"):
+        solver.distance((0, (0.5, 0.5, 0.5)))
+    with pytest.raises(ValueError, match="in \\[0, 1\\]"):
+        solver.distance((0, (1.5, -0.5, 0.0)))
+    with pytest.raises(he.IndexOutOfRangeError, match="source face 80"):
+        solver.distance((80, (1.0, 0.0, 0.0)))
+    with pytest.raises(ValueError, match="invalid source"):
+        solver.distance([0, "a"])
+    with pytest.raises(ValueError, match="non-empty sequence"):
+        solver.distances([])
+    with pytest.raises(he.NotATriangleMeshError, match="face 0 has 4 vertices"):
+        HeatGeodesics(he.shapes.grid(3, 3, quads=True))
+    with pytest.raises(ValueError, match="boundary must be"):
+        HeatGeodesics(mesh, boundary="robin")
+    with pytest.raises(ValueError, match="t_coef"):
+        HeatGeodesics(mesh, t_coef=0.0)
+    with pytest.raises(ValueError, match="backend"):
+        HeatGeodesics(mesh, backend="magic")
