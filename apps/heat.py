@@ -38,8 +38,8 @@ def add_heat_arguments(p) -> None:
                    help="source vertex id(s) (default 0); several give the distance to the nearest")
     p.add_argument("--t-coef", type=float, default=1.0, metavar="C",
                    help="time step t = C * h^2, h the mean edge length (default 1)")
-    p.add_argument("--boundary", choices=solvers.BOUNDARY_CONDITIONS, default="average",
-                   help="heat boundary condition on meshes with boundary (default average)")
+    p.add_argument("--boundary", choices=solvers.BOUNDARY_CONDITIONS, default="neumann",
+                   help="heat boundary condition on meshes with boundary (default neumann, as the library)")
     p.add_argument("--solver", default="auto",
                    help="linear solver backend: auto, scipy, cholespy, pardiso, cholmod, amg (default auto)")
 

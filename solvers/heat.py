@@ -240,6 +240,14 @@ class HeatGeodesics:
     mass : {"barycentric", "voronoi"}
         Lumped mass matrix (barycentric: the practical's, and
         geometry-central's / potpourri3d's).
+    intrinsic_delaunay : bool
+        Run the three steps on the intrinsic Delaunay triangulation of the
+        mesh (:func:`halfedge.intrinsic.intrinsic_delaunay`: same vertices and
+        metric, edges flipped until every interior cotan weight is >= 0)
+        instead of the mesh's own triangles. Default False; see
+        docs/heat-method.md for the accuracy measured with and without it.
+        ``normalized_gradient`` is then unavailable (X lives on the intrinsic
+        triangles); ``divergence_of_x`` and distances are per vertex as usual.
 
     Attributes
     ----------
@@ -322,7 +330,8 @@ class HeatGeodesics:
     True
     """
 
-    def __init__(self, mesh, t_coef=1.0, boundary="neumann", backend="auto", *, mass="barycentric"):
+    def __init__(self, mesh, t_coef=1.0, boundary="neumann", backend="auto", *, mass="barycentric",
+                 intrinsic_delaunay=False):
         check_triangle_mesh(mesh, "HeatGeodesics")
         t_coef = float(t_coef)
         if not (np.isfinite(t_coef) and t_coef > 0):
@@ -337,6 +346,10 @@ class HeatGeodesics:
         self.backend = backend
         self.heat_backend = "auto" if backend == "amg" else backend
         self.mass = check_mass_kind(mass)
+        self.intrinsic_delaunay = bool(intrinsic_delaunay)
+        if self.intrinsic_delaunay and self.mass != "barycentric":
+            raise ValueError("intrinsic_delaunay=True supports mass='barycentric' only")
+        self.intrinsic = None  # the IntrinsicTriangulation, once built
         V = np.asarray(mesh.positions)
         ev = mesh.ev_indices()
         if ev.shape[0] == 0:
@@ -359,14 +372,13 @@ class HeatGeodesics:
     # ------------------------------------------------------------------ precomputed pieces
     def _operators(self):
         """L, M, the in-plane gradient G (2F, V) and Dh = -div / 2 = G^T diag(area) (V, 2F)."""
+        if self._ops is None and self.intrinsic_delaunay:
+            self._ops = self._intrinsic_operators()
         if self._ops is None:
             ops = operators()
             mesh = self.mesh
-            nf = mesh.n_faces
             L = sp.csr_matrix(ops.cotan_laplacian(mesh))
             M = sp.csr_matrix(ops.mass_matrix(mesh, kind=self.mass))
-            # component-major rows: row c * F + f of G is component c of the gradient on face f
-            # (the operators' row 3 f + c), so that the normalisation reads contiguous arrays
             # gradients in an orthonormal frame (e1, e2) of each face's plane: grad u is tangent, so
             # its two in-plane components carry it exactly, and the gradient, the normalisation and
             # the divergence cost 2/3 of the work in 3-D.  Row a * F + f of G is component a on f.
@@ -380,8 +392,25 @@ class HeatGeodesics:
             Dh = G.T.tocsr()
             Dh.data *= area[Dh.indices]
             self._frame = frame
-            self._ops = {"L": L, "M": M, "G": G, "Dh": Dh}
+            self._ops = {"L": L, "M": M, "G": G, "Dh": Dh, "faces": np.asarray(mesh.fv_indices())}
         return self._ops
+
+    def _intrinsic_operators(self):
+        """The same operators on the intrinsic Delaunay triangulation, from edge lengths only.
+
+        Its faces are not the mesh's, so the gradient lives in the 2D frame of
+        each intrinsic triangle (:func:`halfedge.intrinsic.face_layouts_from_lengths`).
+        """
+        from ..intrinsic import face_layouts_from_lengths, gradient_matrix_from_lengths, intrinsic_delaunay
+        idt = self.intrinsic = intrinsic_delaunay(self.mesh)
+        layout = face_layouts_from_lengths(idt.lengths)
+        area = np.tile(0.5 * layout[:, 1, 0] * layout[:, 2, 1], 2)
+        G = gradient_matrix_from_lengths(idt.faces, idt.lengths, idt.n_vertices)
+        Dh = G.T.tocsr()
+        Dh.data *= area[Dh.indices]
+        self._frame = None
+        return {"L": idt.laplacian(), "M": idt.mass_matrix("barycentric"), "G": G, "Dh": Dh,
+                "faces": idt.faces}
 
     def _factor(self, name, scale=1):
         """The factorization ``name`` ("heat_neumann", "heat_dirichlet", "poisson"), made once.
@@ -554,7 +583,7 @@ class HeatGeodesics:
         flushed (mean error 0.776% instead of 0.757%).  Each longer time
         costs one more factorization, made once.
         """
-        fv = self.mesh.fv_indices()
+        fv = self._operators()["faces"]
         cols = np.flatnonzero(lost.any(axis=0))
         sub = [parsed[j] for j in cols]
         faces = lost[:, cols][fv].any(axis=1)              # (F, kc): faces still to fix
@@ -614,6 +643,9 @@ class HeatGeodesics:
 
     def _to_3d(self, X):
         """(F, 3) vectors from (2, F) in-plane components."""
+        if self._frame is None:
+            raise ValueError("with intrinsic_delaunay=True, X lives on the intrinsic triangles, not on the "
+                             "mesh's faces: use intrinsic_delaunay=False to get it per mesh face")
         return X[0][:, None] * self._frame[0] + X[1][:, None] * self._frame[1]
 
     def _poisson(self, X, parsed):

@@ -65,7 +65,7 @@ def _fixed_vertices(mesh, fixed):
     return vertex_index_array(fixed, mesh.n_vertices, "fixed")
 
 
-def solve_laplace(mesh, fixed=None, values=None, *, backend="auto"):
+def solve_laplace(mesh, fixed=None, values=None, *, backend="auto", intrinsic_delaunay=False):
     """Harmonic interpolation: solve ``L u = 0`` with ``u[fixed] = values`` (practical Q7).
 
     The fixed rows and columns of ``L`` are eliminated and the free block
@@ -91,6 +91,11 @@ def solve_laplace(mesh, fixed=None, values=None, *, backend="auto"):
         array, e.g. ``lambda p: p[:, 0] ** 2``.  Required.
     backend : str
         Linear solver backend, see :func:`halfedge.solvers.linear.factorize`.
+    intrinsic_delaunay : bool
+        Use the cotan Laplacian of the intrinsic Delaunay triangulation
+        (:func:`halfedge.intrinsic.intrinsic_delaunay`), whose interior
+        weights are all >= 0, so that ``u`` obeys the maximum principle on
+        any mesh. Default False: the mesh's own cotan Laplacian (the practical's).
 
     Returns
     -------
@@ -134,7 +139,11 @@ def solve_laplace(mesh, fixed=None, values=None, *, backend="auto"):
             f"solve_laplace: {describe_component(labels, c, mesh)} has no fixed vertex, so the "
             "harmonic function is only defined up to a constant there; fix at least one vertex "
             "per connected component")
-    L = operators().cotan_laplacian(mesh)
+    if intrinsic_delaunay:
+        from ..intrinsic import intrinsic_delaunay as build_intrinsic
+        L = build_intrinsic(mesh).laplacian()
+    else:
+        L = operators().cotan_laplacian(mesh)
     return linear.DirichletSolver(L, fixed, backend=backend, check_symmetric=False).solve(None, vals)
 
 

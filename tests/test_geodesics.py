@@ -381,3 +381,44 @@ def test_bad_input():
         HeatGeodesics(mesh, t_coef=0.0)
     with pytest.raises(ValueError, match="backend"):
         HeatGeodesics(mesh, backend="magic")
+
+
+# ---------------------------------------------------------------- intrinsic Delaunay (Step 6)
+def test_intrinsic_delaunay_is_more_accurate_on_bunnyhead(bunnyhead, bunnyhead_exact):
+    """Measured: 1.56% -> 1.29% from the test source; vertex 1231 (a breakdown of the extrinsic
+    heat step next to negative cotan weights) 68% -> 1.2%."""
+    extrinsic = rel_error(HeatGeodesics(bunnyhead).distance(SOURCE), bunnyhead_exact)
+    intrinsic = rel_error(HeatGeodesics(bunnyhead, intrinsic_delaunay=True).distance(SOURCE), bunnyhead_exact)
+    assert intrinsic <= 0.0135 and intrinsic < extrinsic
+    exact = exact_distance(bunnyhead, 1231)
+    with pytest.warns(RuntimeWarning):
+        assert rel_error(HeatGeodesics(bunnyhead).distance(1231), exact) > 0.5
+    assert rel_error(HeatGeodesics(bunnyhead, intrinsic_delaunay=True).distance(1231), exact) < 0.02
+
+
+def test_intrinsic_delaunay_not_worse_on_spot(spot, spot_exact):
+    extrinsic = rel_error(HeatGeodesics(spot).distance(SOURCE), spot_exact)
+    intrinsic = rel_error(HeatGeodesics(spot, intrinsic_delaunay=True).distance(SOURCE), spot_exact)
+    assert intrinsic <= extrinsic + 1e-4
+
+
+def test_intrinsic_solver_reuses_factorizations_and_keeps_x_on_its_triangles():
+    mesh = he.shapes.icosphere(3)
+    solver = HeatGeodesics(mesh, intrinsic_delaunay=True)
+    d = solver.distance(0)
+    first = dict(solver.factorizations)
+    solver.distance(7)
+    assert solver.factorizations == first and solver.intrinsic.n_flips == 0
+    # an icosphere is already Delaunay: the intrinsic result equals the extrinsic one
+    assert np.allclose(d, HeatGeodesics(mesh).distance(0), atol=1e-10)
+    with pytest.raises(ValueError, match="intrinsic triangles"):
+        solver.normalized_gradient(0)
+
+
+def test_solve_laplace_on_intrinsic_delaunay_obeys_the_maximum_principle(bunnyhead):
+    from halfedge.solvers import solve_laplace
+    g = lambda p: np.sin(7 * p[:, 0]) + p[:, 1]  # noqa: E731
+    u = solve_laplace(bunnyhead, values=g, intrinsic_delaunay=True)
+    boundary = np.asarray(bunnyhead.boundary_vertex_mask())
+    gb = g(np.asarray(bunnyhead.positions)[boundary])
+    assert u.min() >= gb.min() - 1e-12 and u.max() <= gb.max() + 1e-12
