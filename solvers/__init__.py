@@ -13,7 +13,9 @@
 ================================  ==========================================================
 
 Conventions: ``L`` is the weak cotan Laplacian (positive semi-definite),
-``M`` the lumped mass matrix, ``Delta = -M^{-1} L``.
+``M`` the lumped mass matrix; the smooth (negative semi-definite) Laplace-Beltrami
+operator is discretised by ``-M^{-1} L``, the practical's ``Delta_cotan = M^{-1} L``
+being its negative (docs/conventions.md).
 """
 
 from .linear import DirichletSolver, Factorization, available_backends, factorize, solve_dirichlet

@@ -3,8 +3,10 @@
 All three use the weak cotan Laplacian ``L`` of :func:`halfedge.operators.cotan_laplacian`
 (symmetric positive semi-definite: ``L_ii = sum_j w_ij``, ``L_ij = -w_ij``,
 ``w_ij = (cot a_ij + cot b_ij) / 2``) and a lumped mass matrix ``M``
-(:func:`halfedge.operators.mass_matrix`), so that ``Delta_cotan = -M^{-1} L``
-(the Laplace-Beltrami operator, negative semi-definite like the smooth one):
+(:func:`halfedge.operators.mass_matrix`). The smooth (analyst's) Laplace-Beltrami
+operator ``Delta`` below, negative semi-definite, is discretised by ``-M^{-1} L``;
+the practical's ``Delta_cotan = M^{-1} L`` (:func:`halfedge.operators.laplace_beltrami`)
+is its negative, see docs/conventions.md:
 
 ========================  ==========================  ====================================
 problem                   smooth                      discrete (solved here)
