@@ -124,6 +124,10 @@ def main(argv=None) -> int:
     except KeyboardInterrupt:
         print(f"halfedge {args.command}: interrupted", file=sys.stderr)
         return 130
+    except BrokenPipeError:  # output piped into e.g. `head`, which closed early: not an error
+        import os
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 0
     except (he.MeshError, OSError, ValueError, ArithmeticError, RuntimeError, ImportError,
             np.linalg.LinAlgError, MemoryError) as exc:
         if args.verbose:
