@@ -32,7 +32,11 @@ def check_mass_kind(mass):
 
 
 def vertex_index_array(fixed, n, what="fixed"):
-    """Boolean mask (n,) or integer indices -> sorted-as-given int64 indices, validated."""
+    """Boolean mask (n,) or integer indices -> int64 indices in the order given, validated.
+
+    Integral floats are accepted; out-of-range ids raise IndexOutOfRangeError
+    (a ValueError), duplicates and other types a ValueError naming ``what``.
+    """
     arr = np.asarray(fixed)
     if arr.dtype == np.bool_:
         if arr.shape != (n,):
@@ -44,7 +48,9 @@ def vertex_index_array(fixed, n, what="fixed"):
         raise ValueError(f"{what!r} must be a boolean mask or a 1-D array of vertex ids, got shape {arr.shape}")
     if arr.size == 0:
         return np.zeros(0, np.int64)
-    if not np.issubdtype(arr.dtype, np.integer):
+    integral_floats = (np.issubdtype(arr.dtype, np.floating) and np.all(np.isfinite(arr))
+                       and np.all(arr == np.round(arr)))
+    if not (np.issubdtype(arr.dtype, np.integer) or integral_floats):
         raise ValueError(f"{what!r} vertex ids must be integers, got dtype {arr.dtype}")
     arr = arr.astype(np.int64)
     bad = (arr < 0) | (arr >= n)

@@ -67,6 +67,8 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as sla
 from scipy.sparse.csgraph import breadth_first_order, connected_components
 
+from ._common import vertex_index_array
+
 __all__ = [
     "BACKENDS",
     "AUTO_ORDER",
@@ -830,34 +832,6 @@ class _EmptyFactorization(Factorization):
 # Dirichlet problems
 # ----------------------------------------------------------------------------------------------
 
-def _fixed_indices(fixed, n):
-    arr = np.asarray(fixed)
-    if arr.dtype == np.bool_:
-        if arr.shape != (n,):
-            raise ValueError(f"boolean mask 'fixed' must have shape ({n},), got {arr.shape}")
-        return np.flatnonzero(arr)
-    if arr.ndim == 0:
-        arr = arr.reshape(1)
-    if arr.ndim != 1:
-        raise ValueError(f"'fixed' must be a boolean mask or a 1-D index array, got shape {arr.shape}")
-    if arr.size == 0:
-        return np.zeros(0, np.int64)
-    if not np.issubdtype(arr.dtype, np.integer):
-        if np.issubdtype(arr.dtype, np.floating) and np.all(np.isfinite(arr)) and np.all(arr == np.round(arr)):
-            arr = arr.astype(np.int64)
-        else:
-            raise ValueError(f"'fixed' indices must be integers, got dtype {arr.dtype}")
-    arr = arr.astype(np.int64)
-    bad = (arr < 0) | (arr >= n)
-    if bad.any():
-        raise ValueError(f"fixed index {arr[bad][0]} is out of range for a system of size {n}")
-    srt = np.sort(arr)
-    dup = srt[1:] == srt[:-1]
-    if dup.any():
-        raise ValueError(f"fixed index {srt[1:][dup][0]} is given more than once")
-    return arr
-
-
 class DirichletSolver:
     """Solve ``A x = b`` with prescribed values ``x[fixed] = values``, factoring once.
 
@@ -895,7 +869,7 @@ class DirichletSolver:
         M = _as_square_csr(A, check_symmetric=kwargs.pop("check_symmetric", True))
         n = M.shape[0]
         self.n = n
-        self.fixed = _fixed_indices(fixed, n)
+        self.fixed = vertex_index_array(fixed, n, "fixed")
         mask = np.zeros(n, bool)
         mask[self.fixed] = True
         self.free = np.flatnonzero(~mask)
