@@ -52,6 +52,7 @@ mesh and returns the old-to-new index maps. While deletions are pending:
 from __future__ import annotations
 
 from collections import namedtuple
+import weakref
 from typing import Iterator
 
 import numpy as np
@@ -156,10 +157,13 @@ class SurfaceMesh:
         self._cache_version = 0
         self._list_cache = None
         self._list_version = 0
-        self.vertex_data = AttributeStore("vertex", lambda: self.n_vertices)
-        self.face_data = AttributeStore("face", lambda: self.n_faces)
-        self.edge_data = AttributeStore("edge", lambda: self.n_edges)
-        self.halfedge_data = AttributeStore("halfedge", lambda: self.n_halfedges)
+        # The stores read the counts through a weak reference: a closure over self would make a
+        # reference cycle, so a large mesh would wait for the cyclic garbage collector to be freed.
+        mesh = weakref.ref(self)
+        self.vertex_data = AttributeStore("vertex", lambda: mesh().n_vertices)
+        self.face_data = AttributeStore("face", lambda: mesh().n_faces)
+        self.edge_data = AttributeStore("edge", lambda: mesh().n_edges)
+        self.halfedge_data = AttributeStore("halfedge", lambda: mesh().n_halfedges)
 
     def _cached(self, name: str, compute):
         """Return the derived value ``name``, recomputing it if connectivity changed."""

@@ -249,3 +249,23 @@ def _assert_same_numbering(ours, theirs):
     assert ours.halfedge_tail.tolist() == [theirs.from_vertex_handle(h).idx() for h in hh]
     assert ours.halfedge_face.tolist() == [theirs.face_handle(h).idx() for h in hh]
     assert ours.ev_indices().tolist() == theirs.ev_indices().tolist()
+
+
+def test_a_mesh_is_freed_without_the_cyclic_garbage_collector():
+    """No reference cycle keeps a (possibly huge) mesh and its caches alive after its last use."""
+    import gc
+    import weakref
+    from halfedge import operators
+    was_enabled = gc.isenabled()
+    gc.disable()
+    try:
+        mesh = shapes.icosphere(2)
+        mesh.vertex_data["t"] = np.zeros(mesh.n_vertices)
+        operators.cotan_laplacian(mesh)
+        list(mesh.adjacent_vertices(0))
+        ref = weakref.ref(mesh)
+        del mesh
+        assert ref() is None
+    finally:
+        if was_enabled:
+            gc.enable()
