@@ -22,7 +22,7 @@ import halfedge as he
 from halfedge import shapes
 from halfedge.solvers import BOUNDARY_CONDITIONS, HeatGeodesics, HeatUnderflowError
 
-from .harness import DATA
+from .harness import DATA, sheared_grid
 
 SWEEP = {"full": (0.25, 0.5, 1.0, 2.0, 4.0), "quick": (0.5, 1.0, 2.0)}
 PP_DEFAULT = "potpourri3d"
@@ -82,6 +82,11 @@ def accuracy_cases(cfg, peers, notes):
         P = np.asarray(mesh.positions)
         out.append((f"grid {n}x{n}", mesh, lambda s, P=P: np.linalg.norm(P - P[s], axis=1),
                     "Euclidean (flat)", sources(mesh)))
+    for n in ((20,) if quick else (30, 60)):   # obtuse triangles; a convex parallelogram, so still Euclidean
+        mesh = sheared_grid(n)
+        P = np.asarray(mesh.positions)
+        out.append((f"sheared grid {n}x{n}", mesh, lambda s, P=P: np.linalg.norm(P - P[s], axis=1),
+                    "Euclidean (flat)", sources(mesh)))
     return out
 
 
@@ -89,9 +94,12 @@ def _methods(mesh, tc, peers):
     """{label: single-source distance function} at t_coef = tc (t = tc h^2 for libigl)."""
     closed = mesh.is_closed()
     fns = {}
-    for bc in (("neumann",) if closed else BOUNDARY_CONDITIONS):
-        solver = HeatGeodesics(mesh, t_coef=tc, boundary=bc)
-        fns["ours" if closed else f"ours ({bc})"] = solver.distance
+    for intrinsic in (True, False):              # the default (intrinsic Delaunay), then the mesh's own cotan L
+        for bc in (("neumann",) if closed else BOUNDARY_CONDITIONS):
+            solver = HeatGeodesics(mesh, t_coef=tc, boundary=bc, intrinsic_delaunay=intrinsic)
+            variant = [] if closed else [bc]
+            variant += [] if intrinsic else ["cotan"]
+            fns["ours" + (f" ({', '.join(variant)})" if variant else "")] = solver.distance
     V, F = _arrays(mesh)
     if "potpourri3d" in peers:
         pp3d = peers["potpourri3d"]

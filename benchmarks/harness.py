@@ -61,6 +61,7 @@ PEERS = {
     "potpourri3d": ("potpourri3d", "potpourri3d"),
     "gpytoolbox": ("gpytoolbox", "gpytoolbox"),
     "pygeodesic": ("pygeodesic", "pygeodesic"),
+    "robust_laplacian": ("robust_laplacian", "robust-laplacian"),
 }
 
 #: stage key -> (title, size axis, what is timed)
@@ -92,6 +93,11 @@ STAGES = {
                        "(small sizes only)."),
     "gradient": ("Gradient matrix", "faces",
                  "ours: `gradient_matrix(m)` on a fresh mesh; libigl: `grad(V, F)`; gpytoolbox: `grad(V, F)`."),
+    "intrinsic": ("Intrinsic Delaunay cotan Laplacian", "faces",
+                  "ours: `intrinsic_delaunay(m).laplacian()` on a fresh mesh (edge lengths, the Delaunay test "
+                  "and the flips, assembly); libigl: `intrinsic_delaunay_cotmatrix(V, F)`; robust_laplacian: "
+                  "`mesh_laplacian(V, F)` (geometry-central: mollified intrinsic Delaunay, L and M). The flip "
+                  "counts are in the notes."),
     "heat_precompute": ("Heat method: precompute", "vertices",
                         "ours: `HeatGeodesics(fresh_mesh, backend=b).precompute()` (operator assembly from "
                         "positions + every factorization) per installed direct backend; potpourri3d: "
@@ -111,8 +117,9 @@ STAGES = {
 
 NOTES: list = []   # notes raised while running the stages (shown in the report)
 
-CORE = ("obj_read", "build", "loop", "bulk", "lm_voronoi", "lm_barycentric", "lm_circulation", "gradient")
-CHEAP = ("obj_read", "build", "bulk", "lm_voronoi", "lm_barycentric", "gradient")
+CORE = ("obj_read", "build", "loop", "bulk", "lm_voronoi", "lm_barycentric", "lm_circulation", "gradient",
+        "intrinsic")
+CHEAP = ("obj_read", "build", "bulk", "lm_voronoi", "lm_barycentric", "gradient", "intrinsic")
 HEAT = ("heat_precompute", "heat_source", "heat_100", "laplace")
 
 
@@ -132,6 +139,7 @@ class Config:
     budget: float
     n_sources: int
     n_batch: int = 100
+    sheared: tuple = ()       # sheared grids (side n: 2 n^2 faces, many obtuse triangles) for "intrinsic"
     loop_max_faces: int = 400_000
     circulation_max_faces: int = 25_000
     check_750k: bool = False
@@ -143,24 +151,38 @@ class Config:
 
 PRESETS = {
     "quick": dict(ico_all=(2, 3), ico_cheap=(), spot_heat=(0,), bunnyhead=False, repeat=2, slow=1.0,
-                  budget=1.5, n_sources=2, accuracy="quick", profile=False),
+                  budget=1.5, n_sources=2, accuracy="quick", profile=False, sheared=(20,)),
     "small": dict(ico_all=(3, 4, 5, 6), ico_cheap=(), spot_heat=(0, 1, 2), bunnyhead=True, repeat=5,
-                  slow=3.0, budget=8.0, n_sources=5),
+                  slow=3.0, budget=8.0, n_sources=5, sheared=(50, 100, 224)),
     "medium": dict(ico_all=(3, 4, 5, 6, 7), ico_cheap=(8,), spot_heat=(0, 1, 2, 3), bunnyhead=True, repeat=5,
-                   slow=3.0, budget=12.0, n_sources=5, check_750k=True),
+                   slow=3.0, budget=12.0, n_sources=5, check_750k=True, sheared=(50, 100, 224, 448, 708)),
     "large": dict(ico_all=(3, 4, 5, 6, 7, 8), ico_cheap=(), spot_heat=(0, 1, 2, 3, 4), bunnyhead=True,
-                  repeat=5, slow=3.0, budget=30.0, n_sources=5, check_750k=True, loop_max_faces=10 ** 9),
+                  repeat=5, slow=3.0, budget=30.0, n_sources=5, check_750k=True, loop_max_faces=10 ** 9,
+                  sheared=(50, 100, 224, 448, 708, 1000)),
 }
 
 
 @dataclass
 class Case:
     name: str
-    family: str               # "icosphere", "spot" (subdivided spot), "bunnyhead"
+    family: str               # "icosphere", "spot" (subdivided spot), "bunnyhead", "sheared grid"
     level: int
     build: Callable[[], Any]
     stages: tuple
     path: Path | None = None  # an OBJ file on disk (real meshes); generated meshes are written to a temp dir
+
+
+#: x += SHEAR * y on a unit grid: a parallelogram of triangles with 116-degree angles, half of
+#: whose diagonals are not Delaunay (the obtuse mesh of the intrinsic stage and the accuracy set)
+SHEAR = 2.0
+
+
+def sheared_grid(n: int, shear: float = SHEAR):
+    """``shapes.grid(n, n)`` with ``x += shear * y``: flat, convex, obtuse triangles."""
+    grid = shapes.grid(n, n)
+    V = np.array(grid.positions)
+    V[:, 0] += shear * V[:, 1]
+    return he.SurfaceMesh(V, grid.fv_indices())
 
 
 def make_cases(cfg: Config) -> tuple[list[Case], list[str]]:
@@ -192,6 +214,8 @@ def make_cases(cfg: Config) -> tuple[list[Case], list[str]]:
             cases.append(Case("bunnyhead", "bunnyhead", 0, lambda: he.read_mesh(bunny), CORE + HEAT, path=bunny))
         else:
             notes.append(f"{bunny} not found: bunnyhead rows skipped.")
+    for n in cfg.sheared:
+        cases.append(Case(f"sheared grid {n}x{n}", "sheared grid", n, lambda n=n: sheared_grid(n), ("intrinsic",)))
     if cfg.stages:
         for case in cases:
             case.stages = tuple(s for s in case.stages if s in cfg.stages)
@@ -605,12 +629,26 @@ def stage_laplace(ctx):
     return out
 
 
+def stage_intrinsic(ctx):
+    from halfedge.intrinsic import intrinsic_delaunay
+    V, F, p = ctx.V, ctx.F, ctx.peers
+    n_flips = intrinsic_delaunay(ctx.mesh).n_flips
+    NOTES.append(f"{ctx.case.name} ({ctx.mesh.n_faces} faces): the intrinsic Delaunay triangulation takes "
+                 f"{n_flips} flips")
+    out = [Contestant("ours", lambda m: intrinsic_delaunay(m).laplacian(), prepare=ctx.fresh)]
+    if "igl" in p:
+        out.append(Contestant("libigl", lambda _: p["igl"].intrinsic_delaunay_cotmatrix(V, F), peer=True))
+    if "robust_laplacian" in p:
+        out.append(Contestant("robust_laplacian", lambda _: p["robust_laplacian"].mesh_laplacian(V, F), peer=True))
+    return out
+
+
 STAGE_FUNCS = {
     "obj_read": stage_obj_read, "build": stage_build, "loop": stage_loop, "bulk": stage_bulk,
     "lm_voronoi": stage_lm_voronoi, "lm_barycentric": stage_lm_barycentric,
     "lm_circulation": stage_lm_circulation, "gradient": stage_gradient,
     "heat_precompute": stage_heat_precompute, "heat_source": stage_heat_source,
-    "heat_100": stage_heat_100, "laplace": stage_laplace,
+    "heat_100": stage_heat_100, "laplace": stage_laplace, "intrinsic": stage_intrinsic,
 }
 
 

@@ -66,6 +66,9 @@ TIMING_GOALS = [
     dict(id="lm", title="L + M (vectorized, Voronoi and barycentric mass) vs libigl, at 100k faces and above",
          target=0.8, stages=("lm_voronoi", "lm_barycentric"), peer="libigl", which="primary",
          cond=lambda r: r["n_faces"] >= BIG_FACES, scope="rows with >= 100k faces", report_outside=True),
+    dict(id="intrinsic", title="Intrinsic Delaunay Laplacian vs libigl, at 100k faces and above", target=1.0,
+         stages=("intrinsic",), peer="libigl", which="primary", cond=lambda r: r["n_faces"] >= BIG_FACES,
+         scope="rows with >= 100k faces", report_outside=True),
     dict(id="heat_pre_47k", title="Heat precompute vs potpourri3d at 47k vertices, default install", target=1.0,
          stages=("heat_precompute",), peer="potpourri3d", which="primary",
          cond=lambda r: 40_000 <= r["n_vertices"] < 60_000, scope="the 47k-vertex row (spot x2)"),
@@ -120,7 +123,7 @@ def evaluate_goals(rows, accuracy, check, meta):
                 goal["measured"] += (f"; outside that scope (smaller meshes) up to {w['ratio']:.2f}x "
                                      f"({w['case']}, {w['n_faces']:,} faces)")
         goals.append(goal)
-    goals.insert(7, _goal_750k(check, missing))
+    goals.insert(8, _goal_750k(check, missing))
     goals.append(_goal_accuracy(accuracy, missing))
     return goals
 
@@ -155,6 +158,50 @@ def _goal_750k(check, missing):
         parts.append(f"potpourri3d correct on {okp}/{n}" + (f" (worst mean error {100 * max(means):.1f}%)" if means else ""))
     goal["measured"] = "; ".join(parts)
     goal["status"] = "met" if ok == n else "missed"
+    return goal
+
+
+def default_label(entry):
+    return "ours" if entry["closed"] else "ours (neumann)"
+
+
+#: "at or better": ours <= peer * (1 + ACCURACY_SLACK) (ties on Delaunay meshes differ in the 4th digit)
+ACCURACY_SLACK = 0.01
+
+
+def _goal_accuracy(accuracy, missing):
+    goal = {"id": "accuracy", "title": "Accuracy at or better than libigl and potpourri3d's robust mode on every mesh",
+            "target": f"mean error <= the peer's (defaults, t_coef=1), within {100 * ACCURACY_SLACK:g}% of it",
+            "scope": "every mesh of the accuracy set"}
+    if not accuracy:
+        goal["status"] = "not measured"
+        goal["measured"] = "accuracy skipped (--no-accuracy)"
+        return goal
+    peers = [p for p in ("libigl", PP_DEFAULT) if p not in missing]    # labels, as in meta["missing_peers"]
+    if not peers:
+        goal["status"] = "not measured"
+        goal["measured"] = "neither libigl nor potpourri3d installed"
+        return goal
+    parts, misses, seen = [], [], 0
+    for name, e in accuracy["cases"].items():
+        ours = e["methods"].get(default_label(e), {}).get("1", {}).get("mean_of_mean")
+        cells = []
+        for peer in peers:
+            theirs = e["methods"].get(peer, {}).get("1", {}).get("mean_of_mean")
+            if ours is None or theirs is None:
+                continue
+            seen += 1
+            cells.append(f"{peer} {100 * theirs:.3f}%")
+            if ours > theirs * (1 + ACCURACY_SLACK):
+                misses.append(f"{name} vs {peer}")
+        if cells and ours is not None:
+            parts.append(f"{name}: ours {100 * ours:.3f}% vs " + ", ".join(cells))
+    if not seen:
+        goal["status"] = "not measured"
+        goal["measured"] = "no accuracy case with both values"
+        return goal
+    goal["status"] = "missed" if misses else "met"
+    goal["measured"] = ("; ".join(parts) + (f". Missed: {', '.join(misses)}" if misses else ""))
     return goal
 
 

@@ -35,6 +35,7 @@ from .errors import DegenerateGeometryError, MeshError, NotATriangleMeshError
 __all__ = [
     "IntrinsicTriangulation",
     "intrinsic_delaunay",
+    "mollification_epsilon",
     "face_edge_lengths",
     "cotangents_from_lengths",
     "cotan_laplacian_from_lengths",
@@ -67,6 +68,15 @@ class IntrinsicTriangulation:
     n_vertices : int
     n_flips : int
         Number of edge flips performed (0 for a mesh that is already Delaunay).
+    mollify_epsilon : float
+        The constant added to every edge length by intrinsic mollification
+        (0 unless ``mollify_factor`` was given and some triangle needed it).
+    cover_vertex_of : (V',) int64 array or None
+        For a triangulation of the tufted cover (``tufted=True`` on a mesh
+        with boundary): the mesh vertex of every cover vertex (``faces`` and
+        ``face_halfedges`` then refer to the cover). None otherwise.
+        :meth:`laplacian`, :meth:`mass_matrix` and :meth:`gradient_matrix`
+        always act on the mesh's V vertices.
     """
 
     faces: np.ndarray
@@ -75,6 +85,8 @@ class IntrinsicTriangulation:
     edge_lengths: np.ndarray
     n_vertices: int
     n_flips: int
+    mollify_epsilon: float = 0.0
+    cover_vertex_of: np.ndarray | None = None
 
     def cotan_weights(self) -> np.ndarray:
         """(E,) ``(cot(alpha) + cot(beta)) / 2`` per edge (one angle on a boundary edge).
@@ -87,12 +99,63 @@ class IntrinsicTriangulation:
         return 0.5 * np.bincount(opposite // 2, weights=cot.reshape(-1), minlength=self.edge_lengths.size)
 
     def laplacian(self) -> sp.csr_matrix:
-        """(V, V) cotan Laplacian of the intrinsic triangulation (see :func:`cotan_laplacian_from_lengths`)."""
-        return cotan_laplacian_from_lengths(self.faces, self.lengths, self.n_vertices)
+        """(V, V) cotan Laplacian of the intrinsic triangulation (see :func:`cotan_laplacian_from_lengths`).
+
+        Assembled per edge (one entry per halfedge plus the diagonal), so
+        an edge shared by two triangles is summed once, not twice. On a
+        tufted cover it is folded onto the mesh's vertices:
+        ``P^T L_cover P / 2`` (Sharp and Crane 2020), ``P`` the (V', V)
+        0/1 matrix of :attr:`cover_vertex_of`.
+        """
+        n = self.n_cover_vertices
+        weight = self.cotan_weights()
+        halfedges = self.face_halfedges.reshape(-1)
+        tails = self.faces.reshape(-1)
+        tips = self.faces[:, [1, 2, 0]].reshape(-1)
+        alone = np.bincount(halfedges // 2, minlength=weight.size)[halfedges // 2] == 1   # twin has no face
+        rows = np.concatenate([tails, tips[alone]])
+        cols = np.concatenate([tips, tails[alone]])
+        off = -weight[np.concatenate([halfedges, halfedges[alone]]) // 2]
+        diagonal = -np.bincount(rows, weights=off, minlength=n)
+        rows = np.concatenate([rows, np.arange(n)])
+        cols = np.concatenate([cols, np.arange(n)])
+        values = np.concatenate([off, diagonal])
+        return self._fold(values, rows, cols)
 
     def mass_matrix(self, kind: str = "barycentric") -> sp.csr_matrix:
-        """(V, V) mass matrix of the intrinsic triangulation (see :func:`mass_matrix_from_lengths`)."""
-        return mass_matrix_from_lengths(self.faces, self.lengths, self.n_vertices, kind)
+        """(V, V) mass matrix of the intrinsic triangulation (see :func:`mass_matrix_from_lengths`).
+
+        On a tufted cover, folded like :meth:`laplacian` (it still sums to the surface area).
+        """
+        matrix = mass_matrix_from_lengths(self.faces, self.lengths, self.n_cover_vertices, kind).tocoo()
+        return self._fold(matrix.data, matrix.row, matrix.col)
+
+    def gradient_matrix(self) -> sp.csr_matrix:
+        """(2F, V) gradient in the 2D frame of each intrinsic triangle (see :func:`gradient_matrix_from_lengths`).
+
+        On a tufted cover the columns are the mesh's vertices (``G_cover P``),
+        so ``G^T diag(A, A) G / 2`` is :meth:`laplacian` there (``G^T diag(A, A) G`` otherwise).
+        """
+        G = gradient_matrix_from_lengths(self.faces, self.lengths, self.n_cover_vertices).tocoo()
+        if self.cover_vertex_of is None:
+            return G.tocsr()
+        return sp.csr_matrix((G.data, (G.row, self.cover_vertex_of[G.col])), shape=(G.shape[0], self.n_vertices))
+
+    @property
+    def n_cover_vertices(self) -> int:
+        """V' (the tufted cover's vertex count), or V without a cover."""
+        return self.n_vertices if self.cover_vertex_of is None else int(self.cover_vertex_of.size)
+
+    def _fold(self, values, rows, cols) -> sp.csr_matrix:
+        """Canonical (V, V) CSR from COO entries on the (cover) vertices, folded as ``P^T A P / 2``."""
+        n = self.n_vertices
+        if self.cover_vertex_of is not None:
+            rows, cols, values = self.cover_vertex_of[rows], self.cover_vertex_of[cols], 0.5 * values
+        index = np.int32 if len(rows) + n < 2**31 else np.int64
+        matrix = sp.coo_matrix((values, (np.asarray(rows).astype(index, copy=False),
+                                         np.asarray(cols).astype(index, copy=False))), shape=(n, n)).tocsr()
+        matrix.sum_duplicates()
+        return matrix
 
 
 def face_edge_lengths(vertices, faces) -> np.ndarray:
@@ -103,12 +166,23 @@ def face_edge_lengths(vertices, faces) -> np.ndarray:
     return np.stack([np.linalg.norm(p[:, (i + 2) % 3] - p[:, (i + 1) % 3], axis=1) for i in range(3)], axis=1)
 
 
+def _sorted3(a, b, c):
+    """Elementwise ``(x, y, z)`` with ``x >= y >= z``, the three arrays sorted (a min/max network)."""
+    low, high = np.minimum(a, b), np.maximum(a, b)
+    z, middle = np.minimum(low, c), np.maximum(low, c)
+    return np.maximum(high, middle), np.minimum(high, middle), z
+
+
+def _four_areas(a, b, c):
+    """Four times the areas of triangles with sides ``a, b, c`` (Heron, in Kahan's stable ordering)."""
+    x, y, z = _sorted3(a, b, c)
+    product = (x + (y + z)) * (z - (x - y)) * (z + (x - y)) * (x + (y - z))
+    return np.sqrt(np.maximum(product, 0.0))
+
+
 def _double_areas(lengths: np.ndarray) -> np.ndarray:
     """(F,) twice the triangle areas from side lengths (Heron, in Kahan's stable ordering)."""
-    s = -np.sort(-lengths, axis=1)          # a >= b >= c
-    a, b, c = s[:, 0], s[:, 1], s[:, 2]
-    product = (a + (b + c)) * (c - (a - b)) * (c + (a - b)) * (a + (b - c))
-    return 0.5 * np.sqrt(np.maximum(product, 0.0))
+    return 0.5 * _four_areas(lengths[:, 0], lengths[:, 1], lengths[:, 2])
 
 
 def cotangents_from_lengths(lengths) -> np.ndarray:
@@ -280,78 +354,243 @@ def _cot_opposite(a: float, b: float, c: float) -> float:
     return (b * b + c * c - a * a) / four_area
 
 
-def intrinsic_delaunay(mesh, tolerance: float = DELAUNAY_TOLERANCE) -> IntrinsicTriangulation:
+def intrinsic_delaunay(mesh, tolerance: float = DELAUNAY_TOLERANCE, *,
+                       mollify_factor: float = 0.0, tufted: bool = False) -> IntrinsicTriangulation:
     """Flip non-Delaunay interior edges, by edge lengths, until every edge is Delaunay.
 
     Starts from the mesh's edge lengths; an interior edge is flipped when
     ``cot(alpha) + cot(beta) < -tolerance`` (alpha, beta the angles opposite it).
-    The test is evaluated for all edges at once to seed a worklist; each flip
-    pushes the four edges of its quad back. The mesh is not changed.
+    The flips run in vectorized rounds: each round tests every edge that may
+    have changed, picks non-Delaunay edges no two of which share a triangle
+    (so their flips are independent) and flips them all at once; the edges of
+    the flipped quads are tested again in the next round. The last few flips
+    of long chains run one by one from a worklist. The mesh is not changed.
 
     Parameters
     ----------
     mesh : SurfaceMesh
         A triangle mesh without pending deletions.
     tolerance : float, optional
+        An edge counts as Delaunay when ``cot(alpha) + cot(beta) >= -tolerance``.
+    mollify_factor : float, optional
+        Intrinsic mollification (Sharp and Crane 2020, section 4.5): before
+        flipping, add the smallest constant ``epsilon >= 0`` to every edge
+        length such that every triangle satisfies the triangle inequality with
+        margin ``delta = mollify_factor * mean edge length``. 0 (default)
+        leaves the lengths exact (as libigl's ``intrinsic_delaunay_cotmatrix``);
+        geometry-central's robust heat method uses ``1e-5``. Use it for meshes
+        with zero-area or needle triangles, which otherwise raise
+        :class:`~halfedge.DegenerateGeometryError`.
+    tufted : bool, optional
+        Triangulate the *tufted cover* instead (Sharp and Crane 2020): the
+        mesh glued to a mirrored copy of itself along its boundary, a closed
+        surface on which boundary edges are interior and can be flipped too.
+        Its Laplacian, folded back onto the mesh's vertices, has
+        non-negative weights on *every* edge (a plain intrinsic Delaunay
+        triangulation keeps the negative weight of a boundary edge opposite
+        an obtuse angle). Equal to ``robust_laplacian.mesh_laplacian``. No
+        effect on a closed mesh.
 
     Returns
     -------
     IntrinsicTriangulation
+        ``mollify_epsilon`` says what was added to the lengths;
+        ``cover_vertex_of`` is set for a tufted cover.
+
+    Raises
+    ------
+    NotATriangleMeshError
+        The mesh has a face with more than three sides.
+    DegenerateGeometryError
+        A triangle has zero area (with ``mollify_factor=0``).
     """
     if not mesh.is_triangle_mesh():
         raise NotATriangleMeshError("intrinsic_delaunay needs a triangle mesh (mesh.triangulated() makes one)")
+    if not (mollify_factor >= 0 and math.isfinite(mollify_factor)):
+        raise MeshError(f"mollify_factor must be a finite number >= 0, got {mollify_factor!r}")
     fh = mesh.fh_indices()                         # also refuses a mesh with pending deletions
     n_faces = fh.shape[0]
-    nxt_array = np.asarray(mesh.halfedge_next)
-    face_array = np.asarray(mesh.halfedge_face)
-    tail_array = np.asarray(mesh.halfedge_tail)
+    nxt = np.array(mesh.halfedge_next, dtype=INDEX)
+    face = np.array(mesh.halfedge_face, dtype=INDEX)
+    tail = np.array(mesh.halfedge_tail, dtype=INDEX)
+    face_halfedge = np.array(fh[:, 0], dtype=INDEX)
     positions = np.asarray(mesh.positions)
-    ev = tail_array.reshape(-1, 2)
-    length_array = np.linalg.norm(positions[ev[:, 1]] - positions[ev[:, 0]], axis=1)
+    cover_vertex_of = None
+    if tufted and n_faces and (face < 0).any():
+        nxt, face, tail, face_halfedge, cover_vertex_of = _tufted_cover(mesh, nxt, face, tail, face_halfedge)
+        positions = positions[cover_vertex_of]
+        n_faces *= 2
+    ev = tail.reshape(-1, 2)
+    length = np.linalg.norm(positions[ev[:, 1]] - positions[ev[:, 0]], axis=1)
+    epsilon = 0.0
+    if n_faces and mollify_factor > 0:
+        h1 = nxt[face_halfedge]
+        used = np.stack([face_halfedge, h1, nxt[h1]], axis=1) // 2
+        epsilon = mollification_epsilon(length[used], mollify_factor * length[np.unique(used)].mean())
+        length += epsilon
     n_flips = 0
     if n_faces:
-        # vectorized Delaunay test: cotangent opposite every interior halfedge
-        corner_lengths = length_array[fh[:, [1, 2, 0]] // 2]   # opposite corner i is halfedge fh[:, i+1]
-        cot = cotangents_from_lengths(corner_lengths)
-        opposite = np.zeros(mesh.n_halfedges)
-        opposite[fh[:, [1, 2, 0]].reshape(-1)] = cot.reshape(-1)
-        weight = opposite[0::2] + opposite[1::2]
-        interior = (face_array[0::2] >= 0) & (face_array[1::2] >= 0)
-        worklist = np.flatnonzero(interior & (weight < -tolerance)).tolist()
-    else:
-        worklist = []
-    if worklist:
-        n_flips, nxt, tail, lengths, face_halfedge = _flip_to_delaunay(
-            worklist, nxt_array.tolist(), face_array.tolist(), tail_array.tolist(), length_array.tolist(),
-            fh[:, 0].tolist(), tolerance)
-        h0 = np.asarray(face_halfedge, dtype=INDEX)
-        nxt = np.asarray(nxt, dtype=INDEX)
-        h1 = nxt[h0]
-        h2 = nxt[h1]
-        tail = np.asarray(tail, dtype=INDEX)
-        faces = np.stack([tail[h0], tail[h1], tail[h2]], axis=1)
-        face_halfedges = np.stack([h0, h1, h2], axis=1)
-        length_array = np.asarray(lengths)
-    else:
-        faces = np.asarray(mesh.fv_indices(), dtype=INDEX).copy()
-        face_halfedges = np.asarray(fh, dtype=INDEX).copy()
-    face_lengths = length_array[face_halfedges[:, [1, 2, 0]] // 2]
-    return IntrinsicTriangulation(faces, face_lengths, face_halfedges, length_array, mesh.n_vertices, n_flips)
+        interior = (face[0::2] >= 0) & (face[1::2] >= 0)
+        n_flips, left = _flip_rounds(np.flatnonzero(interior), nxt, tail, face, length, face_halfedge, tolerance)
+        if left.size:   # memoryviews: Python-int indexing of the same buffers, no copies
+            n_flips += _flip_to_delaunay(left.tolist(), memoryview(nxt), memoryview(face), memoryview(tail),
+                                         memoryview(length), memoryview(face_halfedge), tolerance)
+    h1 = nxt[face_halfedge]
+    face_halfedges = np.stack([face_halfedge, h1, nxt[h1]], axis=1)
+    faces = tail[face_halfedges]
+    face_lengths = length[face_halfedges[:, [1, 2, 0]] // 2]
+    if n_faces:
+        cotangents_from_lengths(face_lengths)     # names a zero-area face, if any
+    return IntrinsicTriangulation(faces, face_lengths, face_halfedges, length, mesh.n_vertices, n_flips,
+                                  epsilon, cover_vertex_of)
 
 
-def _flip_to_delaunay(worklist, nxt, face, tail, length, face_halfedge, tolerance):
-    """The flip loop on Python lists (integer handles, as in :func:`halfedge.editing.flip_edge`).
+def _tufted_cover(mesh, nxt, face, tail, face_halfedge):
+    """Half-edge arrays of the tufted cover of a manifold mesh with boundary.
 
-    Returns ``(n_flips, next, tail, length, face_halfedge)``, the lists changed in place.
+    Copy 1 is the mesh; copy 2 is the mesh with every face reversed, its
+    interior vertices duplicated (ids ``V, V + 1, ...``) and its boundary
+    vertices shared. Halfedge ``h`` of a face keeps id ``h``; its mirror in
+    copy 2 (from ``tip(h)`` to ``tail(h)``, face ``F + face(h)``) gets id
+    ``H + h``, except on a boundary edge, where it takes the slot of the
+    boundary halfedge ``h ^ 1``: it *is* the twin of ``h`` on the cover. The
+    slots ``H + 2e, H + 2e + 1`` of boundary edges stay unused (face -1).
+
+    Returns ``(next, face, tail, face_halfedge, cover_vertex_of)``.
     """
-    queued = [False] * len(length)
+    n_v, n_f, n_h = mesh.n_vertices, mesh.n_faces, nxt.size
+    prev = np.asarray(mesh.halfedge_prev)
+    boundary_edge = (face[0::2] < 0) | (face[1::2] < 0)
+    inner = np.flatnonzero(face >= 0)
+    mirror = n_h + np.arange(n_h, dtype=INDEX)
+    on_boundary = boundary_edge[np.arange(n_h) >> 1]
+    mirror[on_boundary] = np.arange(n_h, dtype=INDEX)[on_boundary] ^ 1
+    duplicated = ~np.asarray(mesh.boundary_vertex_mask()) & (np.asarray(mesh.vertex_halfedge) >= 0)
+    copy_of = np.arange(n_v, dtype=INDEX)
+    copy_of[duplicated] = n_v + np.arange(int(duplicated.sum()), dtype=INDEX)
+    cover_next = np.full(2 * n_h, -1, dtype=INDEX)
+    cover_face = np.full(2 * n_h, -1, dtype=INDEX)
+    cover_tail = np.zeros(2 * n_h, dtype=INDEX)
+    cover_next[inner], cover_face[inner], cover_tail[inner] = nxt[inner], face[inner], tail[inner]
+    m = mirror[inner]
+    cover_next[m] = mirror[prev[inner]]                  # the reversed face runs backwards
+    cover_face[m] = n_f + face[inner]
+    cover_tail[m] = copy_of[tail[inner ^ 1]]              # from tip(h) to tail(h)
+    cover_vertex_of = np.concatenate([np.arange(n_v, dtype=INDEX), np.flatnonzero(duplicated).astype(INDEX)])
+    return cover_next, cover_face, cover_tail, np.concatenate([face_halfedge, mirror[face_halfedge]]), cover_vertex_of
+
+
+def mollification_epsilon(face_edge_lengths, delta: float) -> float:
+    """Smallest ``epsilon >= 0`` making every triangle ``delta``-strictly valid after ``l += epsilon``.
+
+    Sharp and Crane 2020 (section 4.5): ``l_ij + l_jk - l_ki >= delta`` for
+    every triangle and every corner; adding ``epsilon`` to all three lengths
+    adds ``epsilon`` to each such sum.
+
+    Parameters
+    ----------
+    face_edge_lengths : (F, 3) float array
+        The three edge lengths of every triangle (in any order).
+    delta : float
+        The margin, ``>= 0``.
+
+    Returns
+    -------
+    float
+    """
+    lengths = np.asarray(face_edge_lengths, dtype=np.float64)
+    slack = lengths.sum(axis=1, keepdims=True) - 2.0 * lengths     # l_j + l_k - l_i per corner
+    return float(max(0.0, (delta - slack).max()))
+
+
+def _cot_opposite_array(a, b, c):
+    """Vectorized :func:`_cot_opposite`: cot of the angle opposite ``a`` in triangles (a, b, c)."""
+    four_area = _four_areas(a, b, c)
+    numerator = b * b + c * c - a * a
+    with np.errstate(divide="ignore", invalid="ignore"):
+        cot = numerator / four_area
+    flat = four_area == 0.0
+    if flat.any():
+        cot[flat] = np.where(numerator[flat] < 0, -np.inf, np.inf)
+    return cot
+
+
+#: Below this many non-Delaunay edges a vectorized round costs more than flipping them one by one.
+_MIN_ROUND = 64
+
+
+def _flip_rounds(active, nxt, tail, face, length, face_halfedge, tolerance):
+    """Vectorized flip rounds over the arrays (changed in place).
+
+    Returns ``(n_flips, left)``: the flips done, and the non-Delaunay edges
+    left when a round would have fewer than ``_MIN_ROUND`` of them.
+    """
+    n_flips = 0
+    owner = np.full(face_halfedge.size, np.iinfo(INDEX).max, dtype=INDEX)
+    interior = (face[0::2] >= 0) & (face[1::2] >= 0)       # flips never change it
+    slot = np.empty(length.size, dtype=INDEX)
+    while active.size:
+        a0 = 2 * active
+        b0 = a0 + 1
+        a1 = nxt[a0]; a2 = nxt[a1]; b1 = nxt[b0]; b2 = nxt[b1]
+        l0 = length[active]
+        la1, la2, lb1, lb2 = (length[g >> 1] for g in (a1, a2, b1, b2))
+        weight = _cot_opposite_array(l0, la1, la2) + _cot_opposite_array(l0, lb1, lb2)
+        bad = np.flatnonzero(weight < -tolerance)
+        if bad.size < _MIN_ROUND:
+            return n_flips, active[bad]
+        edges = active[bad]
+        a0, b0, a1, a2, b1, b2 = a0[bad], b0[bad], a1[bad], a2[bad], b1[bad], b2[bad]
+        l0, la1, la2, lb1, lb2 = l0[bad], la1[bad], la2[bad], lb1[bad], lb2[bad]
+        fa, fb = face[a0], face[b0]
+        # independent set: an edge is flipped when it is the lowest-numbered candidate of both its triangles
+        np.minimum.at(owner, fa, edges)
+        np.minimum.at(owner, fb, edges)
+        chosen = (owner[fa] == edges) & (owner[fb] == edges)
+        owner[fa] = owner[fb] = np.iinfo(INDEX).max
+        waiting = edges[~chosen]
+        edges = edges[chosen]
+        a0, b0, a1, a2, b1, b2 = a0[chosen], b0[chosen], a1[chosen], a2[chosen], b1[chosen], b2[chosen]
+        l0, la1, la2, lb1, lb2 = l0[chosen], la1[chosen], la2[chosen], lb1[chosen], lb2[chosen]
+        fa, fb = fa[chosen], fb[chosen]
+        # the quad laid out with tail(a0) at the origin and tip(a0) at (l0, 0)
+        xk = (l0 * l0 + la2 * la2 - la1 * la1) / (2.0 * l0)
+        yk = np.sqrt(np.maximum(la2 * la2 - xk * xk, 0.0))
+        xm = (l0 * l0 + lb1 * lb1 - lb2 * lb2) / (2.0 * l0)
+        ym = -np.sqrt(np.maximum(lb1 * lb1 - xm * xm, 0.0))
+        length[edges] = np.hypot(xk - xm, yk - ym)
+        va1, vb1 = tail[a2], tail[b2]
+        tail[a0] = vb1
+        tail[b0] = va1
+        nxt[a0] = a2; nxt[a2] = b1; nxt[b1] = a0
+        nxt[b0] = b2; nxt[b2] = a1; nxt[a1] = b0
+        face[a1] = fb
+        face[b1] = fa
+        face_halfedge[fa] = a2
+        face_halfedge[fb] = b2
+        n_flips += edges.size
+        touched = np.concatenate([a1, a2, b1, b2]) >> 1
+        active = np.concatenate([waiting, touched[interior[touched]]])
+        slot[active] = np.arange(active.size)           # dedupe in O(size): keep each edge's last copy
+        active = active[slot[active] == np.arange(active.size)]
+    return n_flips, active[:0]
+
+
+def _flip_to_delaunay(worklist, nxt, face, tail, length, face_halfedge, tolerance) -> int:
+    """The flip loop, one edge at a time (integer handles, as in :func:`halfedge.editing.flip_edge`).
+
+    ``worklist`` holds edge ids to test; the other arguments are indexable
+    sequences (lists or memoryviews), changed in place. Each flip pushes the
+    four edges of its quad back. Returns the number of flips.
+    """
+    queued = bytearray(len(length))
     for e in worklist:
-        queued[e] = True
+        queued[e] = 1
     n_flips = 0
     cot_sum = _cot_sum
     while worklist:
         e = worklist.pop()
-        queued[e] = False
+        queued[e] = 0
         a0 = 2 * e
         b0 = a0 + 1
         fa, fb = face[a0], face[b0]
@@ -365,9 +604,7 @@ def _flip_to_delaunay(worklist, nxt, face, tail, length, face_halfedge, toleranc
         la1, la2, lb1, lb2 = length[a1 >> 1], length[a2 >> 1], length[b1 >> 1], length[b2 >> 1]
         if cot_sum(l0, la1, la2, lb1, lb2) >= -tolerance:
             continue
-        va1, vb1 = tail[a2], tail[b2]
-        if va1 == vb1:
-            continue                      # both triangles share their third vertex too: nothing to flip to
+        va1, vb1 = tail[a2], tail[b2]     # may be one vertex: the new edge is then a loop (a Delta-complex)
         # lay the quad out with tail(a0) at the origin and tip(a0) at (l0, 0)
         xk = (l0 * l0 + la2 * la2 - la1 * la1) / (2.0 * l0)
         yk = math.sqrt(max(la2 * la2 - xk * xk, 0.0))
@@ -390,6 +627,6 @@ def _flip_to_delaunay(worklist, nxt, face, tail, length, face_halfedge, toleranc
         for g in (a1, a2, b1, b2):
             k = g >> 1
             if not queued[k]:
-                queued[k] = True
+                queued[k] = 1
                 worklist.append(k)
-    return n_flips, nxt, tail, length, face_halfedge
+    return n_flips

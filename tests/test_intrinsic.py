@@ -178,3 +178,131 @@ def test_gradient_from_lengths_on_intrinsic_delaunay_reproduces_its_laplacian(bu
     area = np.tile(0.5 * layout[:, 1, 0] * layout[:, 2, 1], 2)
     L = idt.laplacian()
     assert abs(G.T @ sp.diags(area) @ G - L).max() <= 1e-10 * abs(L).max()
+
+
+# ================================================================ tufted cover, mollification
+def sheared_grid(n, shear=2.0):
+    """A flat parallelogram of obtuse triangles (116 degrees at shear 2); boundary, convex."""
+    grid = shapes.grid(n, n)
+    V = np.array(grid.positions)
+    V[:, 0] += shear * V[:, 1]
+    return SurfaceMesh(V, grid.fv_indices())
+
+
+def robust_laplacian_or_skip():
+    return pytest.importorskip("robust_laplacian", reason="robust-laplacian is the independent tufted reference")
+
+
+@pytest.mark.parametrize("make", [lambda: sheared_grid(12), lambda: sheared_grid(20, 5.0),
+                                  lambda: shapes.disk(6), lambda: shapes.cylinder()])
+def test_tufted_cover_equals_robust_laplacian(make):
+    rl = robust_laplacian_or_skip()
+    mesh = make()
+    idt = intrinsic_delaunay(mesh, tufted=True)
+    L_ref, M_ref = rl.mesh_laplacian(np.asarray(mesh.positions), np.asarray(mesh.fv_indices()), mollify_factor=0.0)
+    assert relative_difference(idt.laplacian(), L_ref) <= 1e-10
+    assert relative_difference(idt.mass_matrix(), M_ref) <= 1e-10
+
+
+@pytest.mark.parametrize("name", ["bunnyhead", "spot"])
+def test_tufted_cover_equals_robust_laplacian_on_real_meshes(name, request):
+    rl = robust_laplacian_or_skip()
+    mesh = request.getfixturevalue(name)
+    idt = intrinsic_delaunay(mesh, tufted=True)
+    L_ref, M_ref = rl.mesh_laplacian(np.asarray(mesh.positions), np.asarray(mesh.fv_indices()), mollify_factor=0.0)
+    assert relative_difference(idt.laplacian(), L_ref) <= 1e-10
+    assert relative_difference(idt.mass_matrix(), M_ref) <= 1e-10
+    if mesh.is_closed():      # the cover of a closed mesh is the mesh itself
+        assert idt.cover_vertex_of is None
+        assert relative_difference(idt.laplacian(), intrinsic_delaunay(mesh).laplacian()) == 0
+
+
+@SETTINGS
+@given(meshes(kind="boundary", max_points=60, relabel=True))
+def test_tufted_weights_are_nonnegative_on_every_edge(mesh):
+    idt = intrinsic_delaunay(mesh, tufted=True)
+    L = idt.laplacian()
+    scale = abs(L).max()
+    assert off_diagonal(L).max(initial=0.0) <= 1e-10 * scale            # boundary edges too
+    assert abs(L @ np.ones(mesh.n_vertices)).max() <= 1e-10 * scale
+    assert idt.mass_matrix().sum() == pytest.approx(triangle_areas(mesh).sum(), rel=1e-10)
+    G = idt.gradient_matrix()                                             # G^T A G / 2 = L on the cover
+    layout_area = np.tile(0.5 * _double_areas(idt.lengths), 2)
+    assert abs(0.5 * G.T @ sp.diags(layout_area) @ G - L).max() <= 1e-9 * scale
+
+
+def _double_areas(lengths):
+    a, b, c = lengths.T
+    s = (a + b + c) / 2
+    return 2 * np.sqrt(np.maximum(s * (s - a) * (s - b) * (s - c), 0))
+
+
+def test_plain_triangulation_keeps_negative_boundary_weights_that_the_cover_removes():
+    mesh = sheared_grid(10)
+    plain, cover = intrinsic_delaunay(mesh), intrinsic_delaunay(mesh, tufted=True)
+    assert (off_diagonal(plain.laplacian()) > 1e-9).any()               # obtuse angles opposite boundary edges
+    assert (off_diagonal(cover.laplacian()) <= 1e-12).all()
+    assert cover.cover_vertex_of.size == mesh.n_vertices + (~mesh.boundary_vertex_mask()).sum()
+
+
+def test_flip_may_create_a_loop_edge():
+    # the tufted cover of a grid corner ends with a degree-2 vertex whose last flip joins a vertex to itself
+    idt = intrinsic_delaunay(sheared_grid(3), tufted=True)
+    faces = idt.cover_vertex_of[idt.faces]
+    loops = (faces == np.roll(faces, 1, axis=1)).any(axis=1)
+    assert loops.any()
+    assert (off_diagonal(idt.laplacian()) <= 1e-12).all()
+
+
+def flat_needle_mesh():
+    """A zero-area triangle on the boundary (its 180-degree angle faces a boundary edge: no flip cures it)."""
+    return SurfaceMesh([[0, 0, 0], [1, 0, 0], [2, 0, 0], [1, -1, 0], [0.2, -1.5, 0], [1.8, -1.5, 0]],
+                       [[0, 1, 2], [0, 3, 1], [1, 3, 2], [0, 4, 3], [3, 5, 2], [3, 4, 5]])
+
+
+def test_a_degenerate_triangle_that_flips_cannot_fix_raises():
+    with pytest.raises(DegenerateGeometryError, match="face 0"):
+        intrinsic_delaunay(flat_needle_mesh())
+
+
+def test_a_degenerate_triangle_inside_is_flipped_away():
+    sphere = shapes.icosphere(1)
+    V, F = np.array(sphere.positions), np.array(sphere.fv_indices())
+    a, b, c = F[0]
+    V[c] = 0.5 * (V[a] + V[b])                 # face 0 has zero area and a 180-degree angle at c
+    idt = intrinsic_delaunay(SurfaceMesh(V, F))
+    assert idt.n_flips >= 1
+    assert (off_diagonal(idt.laplacian()) <= 1e-12).all()
+
+
+@pytest.mark.parametrize("tufted", [False, True])
+def test_mollification_makes_a_degenerate_mesh_usable(tufted):
+    mesh = flat_needle_mesh()
+    idt = intrinsic_delaunay(mesh, mollify_factor=1e-5, tufted=tufted)
+    assert idt.mollify_epsilon > 0
+    L = idt.laplacian()
+    assert np.isfinite(L.data).all()
+    # epsilon is the smallest shift making every triangle delta-valid: the worst corner has slack delta exactly
+    # (delta = 1e-5 x the mean input edge length, over the cover's edges: interior edges count twice there)
+    V, ev = np.asarray(mesh.positions), mesh.ev_indices()
+    edge_length = np.linalg.norm(V[ev[:, 1]] - V[ev[:, 0]], axis=1)
+    copies = np.where(mesh.boundary_edge_mask(), 1, 2) if tufted else np.ones_like(edge_length)
+    delta = 1e-5 * (edge_length * copies).sum() / copies.sum()
+    lengths = face_edge_lengths(V, mesh.fv_indices()) + idt.mollify_epsilon
+    slack = lengths.sum(axis=1, keepdims=True) - 2 * lengths
+    assert slack.min() == pytest.approx(delta, rel=1e-6)
+    if tufted:
+        assert off_diagonal(L).max() <= 1e-10 * abs(L).max()
+        # geometry-central takes delta from a slightly different mean edge length (epsilon 1.36e-5 vs our
+        # 1.23e-5 here), and cotangents near a 180-degree angle scale like 1 / epsilon: agreement to 1e-3
+        rl = robust_laplacian_or_skip()
+        L_ref, M_ref = rl.mesh_laplacian(np.asarray(mesh.positions), np.asarray(mesh.fv_indices()),
+                                         mollify_factor=1e-5)
+        assert relative_difference(L, L_ref) <= 1e-3
+        assert relative_difference(idt.mass_matrix(), M_ref) <= 1e-3
+
+
+def test_mollification_leaves_a_good_mesh_alone(spot):
+    assert intrinsic_delaunay(spot, mollify_factor=1e-5).mollify_epsilon == 0.0
+    with pytest.raises(MeshError, match="mollify_factor"):
+        intrinsic_delaunay(spot, mollify_factor=-1.0)
