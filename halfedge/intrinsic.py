@@ -77,6 +77,9 @@ class IntrinsicTriangulation:
         ``face_halfedges`` then refer to the cover). None otherwise.
         :meth:`laplacian`, :meth:`mass_matrix` and :meth:`gradient_matrix`
         always act on the mesh's V vertices.
+    cotangents : (F, 3) float64 array
+        ``cotangents[f, i]``: cotangent of the angle at corner ``i``
+        (:func:`cotangents_from_lengths` of ``lengths``, computed once).
     """
 
     faces: np.ndarray
@@ -87,6 +90,7 @@ class IntrinsicTriangulation:
     n_flips: int
     mollify_epsilon: float = 0.0
     cover_vertex_of: np.ndarray | None = None
+    cotangents: np.ndarray | None = None
 
     def cotan_weights(self) -> np.ndarray:
         """(E,) ``(cot(alpha) + cot(beta)) / 2`` per edge (one angle on a boundary edge).
@@ -94,7 +98,7 @@ class IntrinsicTriangulation:
         After :func:`intrinsic_delaunay` every interior edge has a weight
         ``>= -tolerance``; a boundary edge keeps the sign of its one angle's cotangent.
         """
-        cot = cotangents_from_lengths(self.lengths)
+        cot = self.cotangents if self.cotangents is not None else cotangents_from_lengths(self.lengths)
         opposite = self.face_halfedges[:, [1, 2, 0]].reshape(-1)
         return 0.5 * np.bincount(opposite // 2, weights=cot.reshape(-1), minlength=self.edge_lengths.size)
 
@@ -421,28 +425,61 @@ def intrinsic_delaunay(mesh, tolerance: float = DELAUNAY_TOLERANCE, *,
         positions = positions[cover_vertex_of]
         n_faces *= 2
     ev = tail.reshape(-1, 2)
-    length = np.linalg.norm(positions[ev[:, 1]] - positions[ev[:, 0]], axis=1)
+    d = positions[ev[:, 1]] - positions[ev[:, 0]]
+    length = np.sqrt(np.einsum("ij,ij->i", d, d))
+    h1 = nxt[face_halfedge]
+    opposite = np.stack([h1, nxt[h1], face_halfedge], axis=1)     # the halfedge opposite each corner
     epsilon = 0.0
     if n_faces and mollify_factor > 0:
-        h1 = nxt[face_halfedge]
-        used = np.stack([face_halfedge, h1, nxt[h1]], axis=1) // 2
+        used = opposite // 2
         epsilon = mollification_epsilon(length[used], mollify_factor * length[np.unique(used)].mean())
         length += epsilon
     n_flips = 0
+    cot = None
     if n_faces:
+        # the Delaunay test of every edge at once, from each triangle's cotangents (one area per triangle)
+        cot = np.zeros(nxt.size)
+        cot[opposite] = _face_cotangents(length[opposite // 2])
         interior = (face[0::2] >= 0) & (face[1::2] >= 0)
-        n_flips, left = _flip_rounds(np.flatnonzero(interior), nxt, tail, face, length, face_halfedge, tolerance)
+        weight = cot[0::2] + cot[1::2]
+        first = np.flatnonzero(interior & (weight < -tolerance))
+        n_flips, left = _flip_rounds(first, nxt, tail, face, length, face_halfedge, cot, tolerance)
         if left.size:   # memoryviews: Python-int indexing of the same buffers, no copies
-            n_flips += _flip_to_delaunay(left.tolist(), memoryview(nxt), memoryview(face), memoryview(tail),
-                                         memoryview(length), memoryview(face_halfedge), tolerance)
+            n_more = _flip_to_delaunay(left.tolist(), memoryview(nxt), memoryview(face), memoryview(tail),
+                                       memoryview(length), memoryview(face_halfedge), tolerance)
+            n_flips += n_more
+            if n_more:
+                cot = None                        # the one-by-one flips do not maintain it
     h1 = nxt[face_halfedge]
     face_halfedges = np.stack([face_halfedge, h1, nxt[h1]], axis=1)
     faces = tail[face_halfedges]
     face_lengths = length[face_halfedges[:, [1, 2, 0]] // 2]
-    if n_faces:
-        cotangents_from_lengths(face_lengths)     # names a zero-area face, if any
+    if not n_faces:
+        cotangents = np.zeros((0, 3))
+    elif cot is None or not np.isfinite(cotangents := cot[face_halfedges[:, [1, 2, 0]]]).all():
+        cotangents = cotangents_from_lengths(face_lengths)   # recomputed, or naming a zero-area face
     return IntrinsicTriangulation(faces, face_lengths, face_halfedges, length, mesh.n_vertices, n_flips,
-                                  epsilon, cover_vertex_of)
+                                  epsilon, cover_vertex_of, cotangents)
+
+
+def _face_cotangents(lengths):
+    """(F, 3) cotangent at each corner, never raising: +-inf for a zero-area triangle (as :func:`_cot_opposite`)."""
+    return np.stack(_corner_cotangents(lengths[:, 0], lengths[:, 1], lengths[:, 2]), axis=1)
+
+
+def _corner_cotangents(la, lb, lc):
+    """Cotangents opposite the sides ``la, lb, lc`` of triangles (three arrays); +-inf at zero area."""
+    four_area = _four_areas(la, lb, lc)
+    a2, b2, c2 = la * la, lb * lb, lc * lc
+    out = []
+    with np.errstate(divide="ignore", invalid="ignore"):
+        for numerator in (b2 + c2 - a2, c2 + a2 - b2, a2 + b2 - c2):
+            cot = numerator / four_area
+            flat = four_area == 0.0
+            if flat.any():
+                cot[flat] = np.where(numerator[flat] < 0, -np.inf, np.inf)
+            out.append(cot)
+    return out
 
 
 def _tufted_cover(mesh, nxt, face, tail, face_halfedge):
@@ -503,77 +540,65 @@ def mollification_epsilon(face_edge_lengths, delta: float) -> float:
     return float(max(0.0, (delta - slack).max()))
 
 
-def _cot_opposite_array(a, b, c):
-    """Vectorized :func:`_cot_opposite`: cot of the angle opposite ``a`` in triangles (a, b, c)."""
-    four_area = _four_areas(a, b, c)
-    numerator = b * b + c * c - a * a
-    with np.errstate(divide="ignore", invalid="ignore"):
-        cot = numerator / four_area
-    flat = four_area == 0.0
-    if flat.any():
-        cot[flat] = np.where(numerator[flat] < 0, -np.inf, np.inf)
-    return cot
-
-
 #: Below this many non-Delaunay edges a vectorized round costs more than flipping them one by one.
 _MIN_ROUND = 64
 
 
-def _flip_rounds(active, nxt, tail, face, length, face_halfedge, tolerance):
+def _flip_rounds(active, nxt, tail, face, length, face_halfedge, cot, tolerance):
     """Vectorized flip rounds over the arrays (changed in place).
 
+    ``active``: the non-Delaunay interior edges; ``cot`` (H,): the cotangent
+    opposite every halfedge of a triangle, kept up to date (each round
+    recomputes it on the two new triangles of every flip, one area each).
     Returns ``(n_flips, left)``: the flips done, and the non-Delaunay edges
     left when a round would have fewer than ``_MIN_ROUND`` of them.
     """
     n_flips = 0
-    owner = np.full(face_halfedge.size, np.iinfo(INDEX).max, dtype=INDEX)
+    unowned = np.iinfo(INDEX).max
+    owner = np.full(face_halfedge.size, unowned, dtype=INDEX)
     interior = (face[0::2] >= 0) & (face[1::2] >= 0)       # flips never change it
     slot = np.empty(length.size, dtype=INDEX)
-    while active.size:
+    while active.size >= _MIN_ROUND:
         a0 = 2 * active
         b0 = a0 + 1
-        a1 = nxt[a0]; a2 = nxt[a1]; b1 = nxt[b0]; b2 = nxt[b1]
-        l0 = length[active]
-        la1, la2, lb1, lb2 = (length[g >> 1] for g in (a1, a2, b1, b2))
-        weight = _cot_opposite_array(l0, la1, la2) + _cot_opposite_array(l0, lb1, lb2)
-        bad = np.flatnonzero(weight < -tolerance)
-        if bad.size < _MIN_ROUND:
-            return n_flips, active[bad]
-        edges = active[bad]
-        a0, b0, a1, a2, b1, b2 = a0[bad], b0[bad], a1[bad], a2[bad], b1[bad], b2[bad]
-        l0, la1, la2, lb1, lb2 = l0[bad], la1[bad], la2[bad], lb1[bad], lb2[bad]
         fa, fb = face[a0], face[b0]
         # independent set: an edge is flipped when it is the lowest-numbered candidate of both its triangles
-        np.minimum.at(owner, fa, edges)
-        np.minimum.at(owner, fb, edges)
-        chosen = (owner[fa] == edges) & (owner[fb] == edges)
-        owner[fa] = owner[fb] = np.iinfo(INDEX).max
-        waiting = edges[~chosen]
-        edges = edges[chosen]
-        a0, b0, a1, a2, b1, b2 = a0[chosen], b0[chosen], a1[chosen], a2[chosen], b1[chosen], b2[chosen]
-        l0, la1, la2, lb1, lb2 = l0[chosen], la1[chosen], la2[chosen], lb1[chosen], lb2[chosen]
-        fa, fb = fa[chosen], fb[chosen]
+        np.minimum.at(owner, fa, active)
+        np.minimum.at(owner, fb, active)
+        chosen = (owner[fa] == active) & (owner[fb] == active)
+        owner[fa] = owner[fb] = unowned
+        waiting = active[~chosen]            # untouched by this round's flips unless they border one
+        edges = active[chosen]
+        a0, b0, fa, fb = a0[chosen], b0[chosen], fa[chosen], fb[chosen]
+        a1 = nxt[a0]; a2 = nxt[a1]; b1 = nxt[b0]; b2 = nxt[b1]
+        l0 = length[edges]
+        la1, la2, lb1, lb2 = (length[g >> 1] for g in (a1, a2, b1, b2))
         # the quad laid out with tail(a0) at the origin and tip(a0) at (l0, 0)
         xk = (l0 * l0 + la2 * la2 - la1 * la1) / (2.0 * l0)
         yk = np.sqrt(np.maximum(la2 * la2 - xk * xk, 0.0))
         xm = (l0 * l0 + lb1 * lb1 - lb2 * lb2) / (2.0 * l0)
         ym = -np.sqrt(np.maximum(lb1 * lb1 - xm * xm, 0.0))
-        length[edges] = np.hypot(xk - xm, yk - ym)
+        l_new = np.hypot(xk - xm, yk - ym)
+        length[edges] = l_new
         va1, vb1 = tail[a2], tail[b2]
         tail[a0] = vb1
         tail[b0] = va1
-        nxt[a0] = a2; nxt[a2] = b1; nxt[b1] = a0
-        nxt[b0] = b2; nxt[b2] = a1; nxt[a1] = b0
+        nxt[a0] = a2; nxt[a2] = b1; nxt[b1] = a0       # triangle fa: a0, a2, b1
+        nxt[b0] = b2; nxt[b2] = a1; nxt[a1] = b0       # triangle fb: b0, b2, a1
         face[a1] = fb
         face[b1] = fa
         face_halfedge[fa] = a2
         face_halfedge[fb] = b2
         n_flips += edges.size
+        for x, y, z, lx, ly, lz in ((a0, a2, b1, l_new, la2, lb1), (b0, b2, a1, l_new, lb2, la1)):
+            cot[x], cot[y], cot[z] = _corner_cotangents(lx, ly, lz)     # opposite x, y, z
         touched = np.concatenate([a1, a2, b1, b2]) >> 1
-        active = np.concatenate([waiting, touched[interior[touched]]])
+        touched = touched[interior[touched]]
+        touched = touched[cot[2 * touched] + cot[2 * touched + 1] < -tolerance]
+        active = np.concatenate([waiting, touched])
         slot[active] = np.arange(active.size)           # dedupe in O(size): keep each edge's last copy
         active = active[slot[active] == np.arange(active.size)]
-    return n_flips, active[:0]
+    return n_flips, active
 
 
 def _flip_to_delaunay(worklist, nxt, face, tail, length, face_halfedge, tolerance) -> int:
