@@ -12,6 +12,20 @@ Halfedge numbering (shared with :mod:`halfedge.mesh`):
   corner by corner, and halfedge ``2e`` is the direction of that first
   appearance. OpenMesh's ``add_face`` creates edges in the same order, so for
   a manifold input both libraries give the same halfedge and edge ids.
+
+Two paths build the same arrays:
+
+* the fast path (:func:`as_vertices`, :func:`as_face_list`,
+  :func:`build_connectivity` on an (F, k) array): one packed uint64 key per
+  corner ``undirected edge | corner | direction`` sorted once, so that the
+  two corners of an edge end up adjacent and the orientation check is an
+  xor; int32 intermediates, strided copies instead of gathers where faces
+  are uniform, and a bowtie check that walks every vertex's fan once and
+  compares the total length with H. It only *detects* bad input;
+* the reference path (the ``_checked`` functions): every input (lists,
+  mixed polygons, padding), and every input the fast path rejects, so that
+  every error is raised from one place, naming the offending elements.
+  Tests hold the two equal array for array (tests/test_mesh.py).
 """
 
 from __future__ import annotations
@@ -32,6 +46,7 @@ from .errors import (
 )
 
 INDEX = np.int64
+_I32_MAX = 2**31 - 1
 
 
 @dataclass(frozen=True)
@@ -57,8 +72,227 @@ class Connectivity:
     corner_halfedge: np.ndarray  # (C,), halfedge leaving each corner, in FaceList order
 
 
+# ================================================== the fast path of the common case
 def as_vertices(vertices) -> np.ndarray:
-    """Check and copy vertex positions into a (V, 3) float64 array."""
+    """Same as ``_build.as_vertices``; the finiteness test is one sum (exact test only on failure)."""
+    if isinstance(vertices, np.ndarray) and vertices.ndim == 2 and vertices.shape[1:] == (3,) \
+            and vertices.dtype.kind in "fiu" and vertices.dtype != np.bool_:
+        array = np.array(vertices, dtype=np.float64, copy=True)
+        # A sum is finite only if every term is (an overflow to inf just means: check exactly).
+        with np.errstate(over="ignore", invalid="ignore"):
+            if np.isfinite(np.add.reduce(array, axis=None)):
+                return array
+    return _as_vertices_checked(vertices)
+
+
+def as_face_list(faces, n_vertices: int, padding=None) -> FaceList:
+    """Same as ``_build.as_face_list``; fast checks for an (F, k) integer ndarray without padding."""
+    if not (isinstance(faces, np.ndarray) and faces.dtype != object and faces.ndim == 2
+            and padding is None and faces.dtype != np.bool_ and np.issubdtype(faces.dtype, np.integer)
+            and faces.shape[1] >= 3 and faces.shape[0] > 0):
+        return _as_face_list_checked(faces, n_vertices, padding)
+    array = faces.astype(INDEX, copy=False)
+    n_faces, k = array.shape
+    corners = array.reshape(-1).copy()
+    size = np.full(n_faces, k, dtype=INDEX)
+    start = np.arange(0, n_faces * k, k, dtype=INDEX)
+    result = FaceList(corners, start, size, k)
+    # Range: one unsigned max (negative ids become huge).
+    bad = int(corners.view(np.uint64).max()) >= n_vertices
+    if not bad:
+        rows = corners.reshape(-1, k)
+        if k == 3:
+            c0, c1, c2 = rows[:, 0], rows[:, 1], rows[:, 2]
+            clash = c0 == c1
+            clash |= c1 == c2
+            clash |= c0 == c2
+            bad = clash.any()
+        elif k <= 6:
+            clash = np.zeros(n_faces, dtype=bool)
+            for i in range(k):
+                for j in range(i + 1, k):
+                    clash |= rows[:, i] == rows[:, j]
+            bad = clash.any()
+        else:
+            bad = True  # let the reference check do it
+    if bad:
+        _check_faces(result, n_vertices)  # raises, or accepts (k > 6)
+    return result
+
+
+def _rolled(a: np.ndarray, k: int, shift: int, out: np.ndarray) -> np.ndarray:
+    """``out`` (flat, per corner) = ``a`` rolled by ``-shift`` inside every k-corner face."""
+    for j in range(k):
+        out[j::k] = a[(j + shift) % k::k]
+    return out
+
+
+def build_connectivity(faces: FaceList, n_vertices: int) -> Connectivity:
+    """Same as ``_build.build_connectivity`` (same arrays, same errors)."""
+    k = faces.uniform
+    n_corners = faces.corners.size
+    if k < 3 or n_corners < 2 or n_vertices == 0:
+        return _build_connectivity_checked(faces, n_vertices)
+    cb = int(n_corners - 1).bit_length() + 1  # corner id and direction bit
+    if n_corners > _I32_MAX // 4 or n_vertices > _I32_MAX // 2 \
+            or (int(n_vertices) * int(n_vertices) - 1).bit_length() + cb > 64:
+        return _build_connectivity_checked(faces, n_vertices)
+    conn = _build_uniform(faces, n_vertices, k, cb)
+    if conn is None:  # something is wrong with the input: the reference raises the right error
+        return _build_connectivity_checked(faces, n_vertices)
+    return conn
+
+
+def _build_uniform(faces: FaceList, n: int, k: int, cb: int):
+    corners = faces.corners
+    C = corners.size
+    c32 = corners.astype(np.int32)
+    t32 = _rolled(c32, k, 1, np.empty(C, dtype=np.int32))
+    # Sort key: (min * n + max) << cb | corner << 1 | (tail > tip).
+    s = np.minimum(c32, t32).astype(np.uint64)  # unsigned: the key may use all 64 bits
+    s *= np.uint64(n)
+    low = np.greater(c32, t32)
+    np.maximum(c32, t32, out=c32)
+    s += c32.view(np.uint32)
+    s <<= np.uint64(cb)
+    np.multiply(np.arange(C, dtype=np.int32), 2, out=c32)
+    c32 += low
+    s |= c32.view(np.uint32)
+    del low
+    s.sort()
+    mask = (1 << (cb - 1)) - 1
+    closed = C % 2 == 0
+    if closed:
+        s0, s1 = s[0::2], s[1::2]
+        x = np.bitwise_xor(s0, s1)
+        x &= np.uint64(~(mask << 1) & (2**64 - 1))
+        x ^= np.uint64(1)
+        closed = not x.any()  # at every (2i, 2i+1): same undirected edge, opposite directions
+    if not closed:
+        ukey = s >> np.uint64(cb)
+        same = ukey[1:] == ukey[:-1]
+        del ukey
+        if C > 2 and (same[1:] & same[:-1]).any():
+            return None  # non-manifold edge
+        pos = np.flatnonzero(same)
+        del same
+        s0, s1 = s[pos], s[pos + 1]
+        del pos
+        if not ((s0 ^ s1) & np.uint64(1)).all():
+            return None  # inconsistent orientation
+    # The two corners of every interior edge, c0 < c1 (pairs are sorted by corner).
+    c0 = s0 >> np.uint64(1)
+    c0 &= np.uint64(mask)
+    c0 = c0.view(np.int64)
+    c1 = s1 >> np.uint64(1)
+    c1 &= np.uint64(mask)
+    c1 = c1.view(np.int64)
+    del s0, s1
+    mate = c32  # mate of every first corner (-1: boundary)
+    mate.fill(-1)
+    mate[c0] = c1.astype(np.int32)  # same-dtype values scatter faster
+    del c0
+    if closed:
+        first = np.flatnonzero(mate >= 0)  # edge e's first corner is first[e]
+        del c1
+    else:
+        is_first = np.ones(C, dtype=bool)
+        is_first[c1] = False
+        del c1
+        first = np.flatnonzero(is_first)
+        del is_first
+    E = first.size
+    H = 2 * E
+    hc = s[:H].view(np.int64) if H <= C else np.empty(H, dtype=np.int64)  # halfedge -> corner (-1: boundary)
+    del s
+    hc[0::2] = first
+    hc[1::2] = mate[first]
+    ch = np.empty(C, dtype=INDEX)  # corner -> halfedge
+    ch[hc] = np.arange(H, dtype=INDEX)
+    if closed:
+        boundary = None
+    else:
+        boundary = np.flatnonzero(hc < 0)
+        if boundary.size:
+            # hc == -1 wrote into ch[C - 1]: restore it.
+            ch[C - 1] = np.flatnonzero(hc == C - 1)[0]
+        else:
+            boundary = None
+    del mate
+    tail = corners[hc]
+    face = hc // k
+    ch32 = ch.astype(np.int32)
+    nxt = _rolled(ch32, k, 1, t32)[hc].astype(INDEX)
+    if k == 3 and boundary is None:
+        prv = nxt[nxt]  # triangles: prev = next o next
+    else:
+        prv = _rolled(ch32, k, k - 1, t32)[hc].astype(INDEX)
+    del ch32
+    if boundary is not None:
+        twin_corner = hc[boundary ^ 1]
+        face[boundary] = -1
+        tail[boundary] = corners[_rolled_index(twin_corner, k)]  # tail(b) = tip(twin(b))
+        _link_boundary(nxt, tail, boundary, n, faces)
+        prv[nxt[boundary]] = boundary
+    vertex_halfedge = np.full(n, -1, dtype=INDEX)
+    vertex_halfedge[tail] = np.arange(H, dtype=INDEX)
+    if boundary is not None:
+        vertex_halfedge[tail[boundary ^ 1]] = boundary ^ 1
+    if not _single_fans(vertex_halfedge, nxt, H):
+        return None  # bowtie vertex
+    conn = Connectivity(
+        next=nxt, prev=prv, tail=tail, face=face, vertex_halfedge=vertex_halfedge,
+        face_halfedge=ch[0::k].copy(), corner_halfedge=ch,
+    )
+    for array in (nxt, prv, tail, face, vertex_halfedge, conn.face_halfedge, ch):
+        array.flags.writeable = False
+    return conn
+
+
+def _rolled_index(c: np.ndarray, k: int) -> np.ndarray:
+    """Index of the corner after each corner in ``c`` (uniform k-corner faces)."""
+    nc = c + 1
+    nc[nc % k == 0] -= k
+    return nc
+
+
+def _single_fans(vertex_halfedge, nxt, H) -> bool:
+    """True when the outgoing halfedges of every vertex form one fan.
+
+    Walks ``h -> next(twin(h))`` (the clockwise rotation around ``tail(h)``,
+    whose cycles are those of the counter-clockwise one) from
+    ``vertex_halfedge[v]`` until back at the start. Each walk is at most as
+    long as its vertex's degree, so all walks together cover all H halfedges
+    exactly when every vertex has a single fan.
+    """
+    vh = vertex_halfedge
+    if vh.min() < 0:
+        vh = vh[vh >= 0]
+    start = vh
+    h = vh ^ 1
+    total = 0
+    steps = 0
+    while True:
+        h = nxt[h]
+        steps += 1
+        done = h == start
+        n_done = int(np.count_nonzero(done))
+        if n_done:
+            total += steps * n_done
+            if n_done == h.size:
+                break
+            keep = ~done
+            h = h[keep]
+            start = start[keep]
+        if steps > H:
+            return False
+        h ^= 1
+    return total == H
+
+
+# ================================================== the reference path (every input, exact errors)
+def _as_vertices_checked(vertices) -> np.ndarray:
+    """Check and copy vertex positions into a (V, 3) float64 array (every input; exact messages)."""
     try:
         array = np.array(vertices, dtype=np.float64, copy=True)
     except (TypeError, ValueError) as exc:
@@ -75,8 +309,8 @@ def as_vertices(vertices) -> np.ndarray:
     return array
 
 
-def as_face_list(faces, n_vertices: int, padding=None) -> FaceList:
-    """Check faces (an (F, k) int array or a list of index sequences) and flatten them.
+def _as_face_list_checked(faces, n_vertices: int, padding=None) -> FaceList:
+    """Check faces (an (F, k) int array or a list of index sequences) and flatten them (every input).
 
     Raises
     ------
@@ -261,8 +495,12 @@ def _sort_undirected(corners: np.ndarray, tips: np.ndarray, n_vertices: int):
     return order, key[order]
 
 
-def build_connectivity(faces: FaceList, n_vertices: int) -> Connectivity:
-    """Pair halfedges into edges, link boundary loops and check manifoldness.
+def _build_connectivity_checked(faces: FaceList, n_vertices: int) -> Connectivity:
+    """Pair halfedges into edges, link boundary loops and check manifoldness (every input).
+
+    The reference path: :func:`build_connectivity` hands it every input its
+    fast path does not take, and every input that fails a check there, so
+    that errors always come from here with the offending elements named.
 
     Raises
     ------

@@ -62,6 +62,10 @@ _MAX_DOUBLINGS = 10
 # warn when min(d) < -_NEGATIVE_TOLERANCE * max(d) (the method's own error is ~1-2% of max(d))
 _NEGATIVE_TOLERANCE = 0.05
 
+#: Intrinsic mollification of ``intrinsic_delaunay=True`` (geometry-central's robust heat method uses 1e-5):
+#: lengths grow only where a triangle is within 1e-5 mean edge lengths of degenerate.
+INTRINSIC_MOLLIFY_FACTOR = 1e-5
+
 
 def _decouple(A, fixed):
     """A with the rows and columns of ``fixed`` replaced by (scaled) identity rows.
@@ -354,7 +358,13 @@ class HeatGeodesics:
         ev = mesh.ev_indices()
         if ev.shape[0] == 0:
             raise ValueError("HeatGeodesics needs a mesh with at least one face")
-        self.mean_edge_length = float(np.linalg.norm(V[ev[:, 1]] - V[ev[:, 0]], axis=1).mean())
+        if self.intrinsic_delaunay:
+            # built now: t comes from its edges (the spacing the method runs on, as geometry-central)
+            from ..intrinsic import intrinsic_delaunay as build_intrinsic
+            idt = self.intrinsic = build_intrinsic(mesh, mollify_factor=INTRINSIC_MOLLIFY_FACTOR, tufted=True)
+            self.mean_edge_length = float(idt.edge_lengths[np.unique(idt.face_halfedges // 2)].mean())
+        else:
+            self.mean_edge_length = float(np.linalg.norm(V[ev[:, 1]] - V[ev[:, 0]], axis=1).mean())
         if not self.mean_edge_length > 0:
             raise ValueError("HeatGeodesics: the mean edge length is 0 (all vertices coincide)")
         self.t = t_coef * self.mean_edge_length ** 2
@@ -398,19 +408,26 @@ class HeatGeodesics:
     def _intrinsic_operators(self):
         """The same operators on the intrinsic Delaunay triangulation, from edge lengths only.
 
-        Its faces are not the mesh's, so the gradient lives in the 2D frame of
-        each intrinsic triangle (:func:`halfedge.intrinsic.face_layouts_from_lengths`).
+        On a mesh with boundary the triangulation is that of the tufted
+        cover (mesh and mirror image glued along the boundary), folded back
+        onto the mesh's vertices, so that boundary edges get non-negative
+        weights too (Sharp and Crane 2020; what potpourri3d's robust mode
+        solves). Lengths are mollified by ``INTRINSIC_MOLLIFY_FACTOR`` where a
+        triangle is nearly degenerate (not at all on a sane mesh). Its faces
+        are not the mesh's, so the gradient lives in the 2D frame of each
+        intrinsic triangle (:func:`halfedge.intrinsic.face_layouts_from_lengths`).
         """
-        from ..intrinsic import face_layouts_from_lengths, gradient_matrix_from_lengths, intrinsic_delaunay
-        idt = self.intrinsic = intrinsic_delaunay(self.mesh)
+        from ..intrinsic import face_layouts_from_lengths
+        idt = self.intrinsic
         layout = face_layouts_from_lengths(idt.lengths)
         area = np.tile(0.5 * layout[:, 1, 0] * layout[:, 2, 1], 2)
-        G = gradient_matrix_from_lengths(idt.faces, idt.lengths, idt.n_vertices)
+        G = idt.gradient_matrix()                                   # (2F', V)
         Dh = G.T.tocsr()
-        Dh.data *= area[Dh.indices]
+        # on a cover, L = G^T diag(A) G / 2: the folded divergence carries the same 1/2
+        Dh.data *= (area if idt.cover_vertex_of is None else 0.5 * area)[Dh.indices]
+        faces = idt.faces if idt.cover_vertex_of is None else idt.cover_vertex_of[idt.faces]
         self._frame = None
-        return {"L": idt.laplacian(), "M": idt.mass_matrix("barycentric"), "G": G, "Dh": Dh,
-                "faces": idt.faces}
+        return {"L": idt.laplacian(), "M": idt.mass_matrix("barycentric"), "G": G, "Dh": Dh, "faces": faces}
 
     def _factor(self, name, scale=1):
         """The factorization ``name`` ("heat_neumann", "heat_dirichlet", "poisson"), made once.
@@ -617,8 +634,9 @@ class HeatGeodesics:
         absolute component, as libigl does.  The normalisation runs in
         blocks of faces so that its temporaries stay small and in cache.
         """
-        nf, k = self.mesh.n_faces, U.shape[1]
-        g = (self._operators()["G"] @ U).reshape(2, nf, k)
+        G = self._operators()["G"]
+        nf, k = G.shape[0] // 2, U.shape[1]           # the mesh's faces, or the intrinsic triangles
+        g = (G @ U).reshape(2, nf, k)
         block = max(1024, _NORMALIZE_BLOCK // k)
         n2_buf = np.empty((min(block, nf), k))
         tmp_buf = np.empty_like(n2_buf)
@@ -781,8 +799,16 @@ class HeatGeodesics:
         -------
         X : ndarray, shape (F, 3)
             Unit vectors tangent to the faces, pointing away from the
-            sources; 0 on faces where ``grad u`` is exactly 0.
+            sources; 0 on faces where ``grad u`` is exactly 0. With
+            ``intrinsic_delaunay=True`` the step-2 field lives on the
+            intrinsic triangles; this returns ``-grad u / |grad u|`` of the
+            same heat ``u`` on the mesh's own faces (what Q9 draws).
         """
+        if self.intrinsic_delaunay:
+            # X of the intrinsic triangles has no place on the mesh's faces: show the direction of the
+            # same heat u there instead (what the Poisson step integrates is the intrinsic X)
+            u = self.heat(sources)
+            return _unit_rescaled(np.asarray(operators().gradient(self.mesh, u)).T).T
         report = _Report(self)
         X = self._directions([self._parse(sources)], report)
         report.emit(1)

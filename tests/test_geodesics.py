@@ -16,7 +16,7 @@ import halfedge as he
 from halfedge import operators as ops
 from halfedge.solvers import (HeatGeodesics, HeatUnderflowError, HeatUnderflowWarning, available_backends,
                               geodesic_distance, linear)
-from halfedge.testing import convex_hull_spheres
+from halfedge.testing import convex_hull_spheres, delaunay_disks
 
 SOURCE = 0  # the fixed source vertex of the accuracy tests
 
@@ -402,6 +402,64 @@ def test_intrinsic_delaunay_not_worse_on_spot(spot, spot_exact):
     assert intrinsic <= extrinsic + 1e-4
 
 
+def sheared_grid(n, shear=2.0):
+    """A flat convex parallelogram of obtuse (116-degree) triangles: distances are Euclidean."""
+    grid = he.shapes.grid(n, n)
+    V = np.array(grid.positions)
+    V[:, 0] += shear * V[:, 1]
+    return he.SurfaceMesh(V, grid.fv_indices())
+
+
+def euclidean(mesh, s):
+    P = np.asarray(mesh.positions)
+    return np.linalg.norm(P - P[s], axis=1)
+
+
+@pytest.mark.parametrize("shear", [2.0, 5.0])
+def test_intrinsic_delaunay_cures_obtuse_meshes(shear):
+    """Measured (5 random sources, neumann): 30.6% -> 0.39% at shear 2, 39.7% -> 0.12% at shear 5;
+    potpourri3d's robust mode 0.39% and 0.17%, use_robust=False 30.6% and 39.7%."""
+    mesh = sheared_grid(30, shear)
+    s = 31 * 15 + 15                                       # the middle vertex
+    exact = euclidean(mesh, s)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")                    # the extrinsic heat step breaks down here
+        extrinsic = rel_error(HeatGeodesics(mesh, intrinsic_delaunay=False).distance(s), exact)
+    intrinsic = rel_error(HeatGeodesics(mesh, intrinsic_delaunay=True).distance(s), exact)
+    assert extrinsic > 0.1
+    assert intrinsic < 0.01 and intrinsic < extrinsic / 10
+    pp3d = pytest.importorskip("potpourri3d")
+    robust = rel_error(pp3d.MeshHeatMethodDistanceSolver(*arrays(mesh)).compute_distance(s), exact)
+    assert intrinsic <= robust * 1.05
+
+
+@pytest.mark.parametrize("make", [lambda: sheared_grid(30), lambda: he.shapes.disk(10), "spot", "bunnyhead"])
+def test_intrinsic_delaunay_agrees_with_potpourri3d_robust(make, request):
+    """Same method (tufted intrinsic Delaunay, t from its mean edge length, Neumann): measured
+    1.3e-5 (disk) .. 2.2e-4 (sheared grid) of the maximum; the rest is potpourri3d's L + 1e-6 I."""
+    pp3d = pytest.importorskip("potpourri3d")
+    mesh = request.getfixturevalue(make) if isinstance(make, str) else make()
+    ours = HeatGeodesics(mesh, intrinsic_delaunay=True)
+    theirs = pp3d.MeshHeatMethodDistanceSolver(*arrays(mesh))
+    for s in (0, mesh.n_vertices // 2):
+        d, ref = ours.distance(s), theirs.compute_distance(s)
+        assert np.abs(d - ref).max() <= 1e-3 * ref.max()
+
+
+@settings(max_examples=15, deadline=None)
+@given(delaunay_disks(min_points=30, max_points=120))
+def test_intrinsic_delaunay_not_worse_on_random_flat_disks(mesh):
+    """Flat Delaunay disks (a convex boundary: distances are Euclidean): the interior is already
+    Delaunay, the cover flips the obtuse boundary triangles; never worse beyond noise."""
+    s = int(np.flatnonzero(~np.asarray(mesh.boundary_vertex_mask()))[0])
+    exact = euclidean(mesh, s)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        extrinsic = rel_error(HeatGeodesics(mesh, intrinsic_delaunay=False).distance(s), exact)
+        intrinsic = rel_error(HeatGeodesics(mesh, intrinsic_delaunay=True).distance(s), exact)
+    assert intrinsic <= 1.1 * extrinsic + 2e-3
+
+
 def test_intrinsic_solver_reuses_factorizations_and_keeps_x_on_its_triangles():
     mesh = he.shapes.icosphere(3)
     solver = HeatGeodesics(mesh, intrinsic_delaunay=True)
@@ -411,8 +469,9 @@ def test_intrinsic_solver_reuses_factorizations_and_keeps_x_on_its_triangles():
     assert solver.factorizations == first and solver.intrinsic.n_flips == 0
     # an icosphere is already Delaunay: the intrinsic result equals the extrinsic one
     assert np.allclose(d, HeatGeodesics(mesh).distance(0), atol=1e-10)
-    with pytest.raises(ValueError, match="intrinsic triangles"):
-        solver.normalized_gradient(0)
+    # X is shown on the mesh's faces, from the same heat: here it is the extrinsic field
+    X = solver.normalized_gradient(0)
+    assert np.allclose(X, HeatGeodesics(mesh, intrinsic_delaunay=False).normalized_gradient(0), atol=1e-10)
 
 
 def test_solve_laplace_on_intrinsic_delaunay_obeys_the_maximum_principle(bunnyhead):

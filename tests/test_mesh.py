@@ -269,3 +269,34 @@ def test_a_mesh_is_freed_without_the_cyclic_garbage_collector():
     finally:
         if was_enabled:
             gc.enable()
+
+
+# ------------------------------------------------------------------ the fast and reference build paths
+def _both_paths(V, F):
+    from halfedge import _build
+    faces_fast = _build.as_face_list(F, len(V))
+    faces_ref = _build._as_face_list_checked(F, len(V))
+    for name in ("corners", "start", "size", "uniform"):
+        assert np.array_equal(getattr(faces_fast, name), getattr(faces_ref, name))
+    fast = _build.build_connectivity(faces_fast, len(V))
+    ref = _build._build_connectivity_checked(faces_ref, len(V))
+    for name in ("next", "prev", "tail", "face", "vertex_halfedge", "face_halfedge", "corner_halfedge"):
+        a, b = getattr(fast, name), getattr(ref, name)
+        assert a.dtype == b.dtype and np.array_equal(a, b), name
+    assert np.array_equal(_build.as_vertices(V), _build._as_vertices_checked(V))
+
+
+@pytest.mark.parametrize("make", [lambda: shapes.icosphere(3), lambda: shapes.grid(7, 4), lambda: shapes.cylinder(),
+                                  lambda: shapes.torus(), lambda: shapes.cube(), lambda: shapes.disk(4)])
+def test_fast_build_equals_reference_on_shapes(make):
+    mesh = make()
+    _both_paths(np.asarray(mesh.positions), np.asarray(mesh.fv_indices()))
+
+
+@settings(max_examples=40, deadline=None)
+@given(hst.meshes(kind="any", max_points=50, relabel=True))
+def test_fast_build_equals_reference_on_random_meshes(mesh):
+    F = np.asarray(mesh.fv_indices())
+    if (F < 0).any():
+        return                      # mixed polygons take the reference path anyway
+    _both_paths(np.asarray(mesh.positions), F)
