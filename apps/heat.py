@@ -42,20 +42,30 @@ def add_heat_arguments(p) -> None:
                    help="heat boundary condition on meshes with boundary (default neumann, as the library)")
     p.add_argument("--solver", default="auto",
                    help="linear solver backend: auto, scipy, cholespy, pardiso, cholmod, amg (default auto)")
+    p.add_argument("--cotan", action="store_true",
+                   help="use the mesh's own cotan Laplacian (the practical's method) instead of the default "
+                        "intrinsic Delaunay one (robust to obtuse triangles)")
 
 
 def make_solver(mesh, args, log):
     """A :class:`HeatGeodesics` with its operators and factorizations built, timed."""
     for s in args.source:
         check_vertex(mesh, s)
-    solver = solvers.HeatGeodesics(mesh, t_coef=args.t_coef, boundary=args.boundary, backend=args.solver)
+    intrinsic = not getattr(args, "cotan", False)
     n = fmt_count(mesh.n_vertices)
     warm_up_backend(args.solver, log)
-    with log.stage("assembling L, M, the gradient and divergence matrices", key="assemble"):
-        ops.cotan_laplacian(mesh)
-        ops.mass_matrix(mesh)
-        ops.gradient_matrix(mesh)
-        ops.divergence_matrix(mesh)
+    if intrinsic:
+        with log.stage("intrinsic Delaunay triangulation (edge flips by lengths)", key="assemble"):
+            solver = solvers.HeatGeodesics(mesh, t_coef=args.t_coef, boundary=args.boundary, backend=args.solver)
+        log.info(f"  {solver.intrinsic.n_flips} edge flips")
+    else:
+        solver = solvers.HeatGeodesics(mesh, t_coef=args.t_coef, boundary=args.boundary, backend=args.solver,
+                                       intrinsic_delaunay=False)
+        with log.stage("assembling L, M, the gradient and divergence matrices", key="assemble"):
+            ops.cotan_laplacian(mesh)
+            ops.mass_matrix(mesh)
+            ops.gradient_matrix(mesh)
+            ops.divergence_matrix(mesh)
     with log.stage(f"factorizing M + tL and L ({n} x {n}, t = {solver.t:.3g})", key="factorize"):
         solver.precompute()
     backends = sorted({getattr(f, "backend", "?") for f in solver.factorizations.values()})

@@ -279,7 +279,7 @@ u = solvers.solve_laplace(mesh, values=f[b])    # fixed = boundary vertices by d
 
 
 def _make_solver(mesh, t_coef, backend):
-    return solvers.HeatGeodesics(mesh, t_coef=t_coef, backend=backend)
+    return solvers.HeatGeodesics(mesh, t_coef=t_coef, backend=backend, intrinsic_delaunay=False)
 
 
 def _step_Q8_9(args, log, R, state, out, closed, cup, opened, oup):
@@ -297,7 +297,8 @@ def _step_Q8_9(args, log, R, state, out, closed, cup, opened, oup):
           "`grad u`), then `X = -grad u / |grad u|` and `div X`. u decays exponentially away from the "
           "source, so the picture shows `log10 u`.", "")
     R.code("""
-solver = solvers.HeatGeodesics(mesh, t_coef=1.0)   # t = h^2, h the mean edge length
+solver = solvers.HeatGeodesics(mesh, t_coef=1.0,   # t = h^2, h the mean edge length
+                               intrinsic_delaunay=False)   # the practical's cotan L, on the mesh's faces
 u = solver.heat(0)                                 # (V,)
 X = solver.normalized_gradient(0)                  # (F, 3), unit
 divX = solver.divergence_of_x(0)                   # (V,)
@@ -384,7 +385,7 @@ def _step_Q11(args, log, R, state, out, closed, cup, opened, oup):
           "`t_coef = 1` (t = h^2) is the paper's recommendation.", "")
     R.code("""
 for c in (0.1, 1, 10, 100):
-    d = solvers.HeatGeodesics(mesh, t_coef=c).distance(0)   # one factorization per t
+    d = solvers.HeatGeodesics(mesh, t_coef=c, intrinsic_delaunay=False).distance(0)   # one factorization per t
 """)
     header = ["t_coef", "t", "factorization", "max distance",
               "mean relative error vs exact" if exact is not None else "error vs exact", "note"]
@@ -411,7 +412,7 @@ def _step_Q12(args, log, R, state, out, closed, cup, opened, oup):
     naive = []
     for s in sources[:3]:
         t0 = time.perf_counter()
-        solvers.HeatGeodesics(closed, t_coef=1.0, backend=args.solver).distance(int(s))
+        solvers.HeatGeodesics(closed, t_coef=1.0, backend=args.solver, intrinsic_delaunay=False).distance(int(s))
         naive.append(time.perf_counter() - t0)
     per_query, per_naive = float(np.mean(one_by_one)), float(np.mean(naive))
     R.add("## Q12. Changing the source", "",
@@ -423,7 +424,7 @@ def _step_Q12(args, log, R, state, out, closed, cup, opened, oup):
           "several right-hand-side columns. (Changing t, on the other hand, changes `M + t L` and "
           "needs a new factorization, see Q11.)", "")
     R.code("""
-solver = solvers.HeatGeodesics(mesh)      # nothing factorized yet
+solver = solvers.HeatGeodesics(mesh, intrinsic_delaunay=False)   # nothing factorized yet
 solver.precompute()                       # factorize M + tL and L once
 for s in sources:
     d = solver.distance(s)                # right-hand sides only

@@ -262,8 +262,12 @@ def mass_matrix_from_lengths(faces, lengths, n_vertices: int | None = None,
         ``lengths[f, i]``: length of the edge opposite corner ``i``.
     n_vertices : int, optional
         Matrix size V (default ``faces.max() + 1``).
-    kind : {"barycentric", "galerkin"}
+    kind : {"barycentric", "voronoi", "galerkin"}
         ``"barycentric"``: diagonal, a third of each adjacent triangle's area;
+        ``"voronoi"``: diagonal, mixed Voronoi areas (Meyer et al. 2003, as
+        libigl's ``MASSMATRIX_TYPE_VORONOI``: the circumcentric share
+        ``(l_ij^2 cot_k + l_ik^2 cot_j) / 8`` in a non-obtuse triangle, else
+        half the area to the obtuse corner and a quarter to the others);
         ``"galerkin"``: the consistent piecewise-linear mass matrix
         (``A / 6`` on the diagonal, ``A / 12`` off it, per triangle).
 
@@ -277,12 +281,25 @@ def mass_matrix_from_lengths(faces, lengths, n_vertices: int | None = None,
     if kind == "barycentric":
         diagonal = np.bincount(faces.reshape(-1), weights=np.repeat(area / 3.0, 3), minlength=n)
         return sp.diags(diagonal).tocsr()
+    if kind == "voronoi":
+        cot = cotangents_from_lengths(lengths)
+        sq = lengths * lengths
+        share = np.empty_like(lengths)
+        for i in range(3):
+            j, k = (i + 1) % 3, (i + 2) % 3
+            # corner i touches the edges opposite j and k: l_ik = lengths[:, j], l_ij = lengths[:, k]
+            share[:, i] = (sq[:, k] * cot[:, k] + sq[:, j] * cot[:, j]) / 8.0
+        obtuse = cot < 0
+        any_obtuse = obtuse.any(axis=1)
+        share[any_obtuse] = np.where(obtuse[any_obtuse], 0.5, 0.25) * area[any_obtuse, None]
+        diagonal = np.bincount(faces.reshape(-1), weights=share.reshape(-1), minlength=n)
+        return sp.diags(diagonal).tocsr()
     if kind == "galerkin":
         rows = np.repeat(faces, 3, axis=1).reshape(-1)
         cols = np.tile(faces, (1, 3)).reshape(-1)
         vals = np.where(rows == cols, 1.0 / 6.0, 1.0 / 12.0) * np.repeat(area, 9)
         return sp.coo_matrix((vals, (rows, cols)), shape=(n, n)).tocsr()
-    raise MeshError(f"unknown mass matrix kind {kind!r}: choose 'barycentric' or 'galerkin'")
+    raise MeshError(f"unknown mass matrix kind {kind!r}: choose 'barycentric', 'voronoi' or 'galerkin'")
 
 
 def face_layouts_from_lengths(lengths) -> np.ndarray:

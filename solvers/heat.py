@@ -245,13 +245,24 @@ class HeatGeodesics:
         Lumped mass matrix (barycentric: the practical's, and
         geometry-central's / potpourri3d's).
     intrinsic_delaunay : bool
-        Run the three steps on the intrinsic Delaunay triangulation of the
-        mesh (:func:`halfedge.intrinsic.intrinsic_delaunay`: same vertices and
-        metric, edges flipped until every interior cotan weight is >= 0)
-        instead of the mesh's own triangles. Default False; see
-        docs/heat-method.md for the accuracy measured with and without it.
-        ``normalized_gradient`` is then unavailable (X lives on the intrinsic
-        triangles); ``divergence_of_x`` and distances are per vertex as usual.
+        True (default): run the three steps on the intrinsic Delaunay
+        triangulation of the mesh's tufted cover
+        (:func:`halfedge.intrinsic.intrinsic_delaunay` with ``tufted=True``:
+        same vertices and metric, edges flipped by their lengths until every
+        cotan weight, boundary edges included, is >= 0; mollified by
+        ``INTRINSIC_MOLLIFY_FACTOR`` where a triangle is nearly degenerate),
+        with ``h`` the mean length of its edges. This is potpourri3d's
+        robust mode (measured agreement: 1e-5 .. 2e-4 of the maximum).
+        False: the practical's method on the mesh's own triangles (libigl's
+        and potpourri3d's ``use_robust=False``). Chosen by accuracy against
+        exact distances (docs/heat-method.md): never worse beyond noise on
+        spot, bunnyhead, icospheres and random flat disks, and 30% -> 0.4%
+        mean error on a mesh of obtuse triangles, where the mesh's own
+        Laplacian has negative weights and its heat step breaks down. On a
+        closed mesh that is already Delaunay the two are identical.
+        ``normalized_gradient`` then shows ``-grad u / |grad u|`` of the same
+        heat ``u`` on the mesh's faces (the Poisson step integrates X on the
+        intrinsic triangles).
 
     Attributes
     ----------
@@ -335,7 +346,7 @@ class HeatGeodesics:
     """
 
     def __init__(self, mesh, t_coef=1.0, boundary="neumann", backend="auto", *, mass="barycentric",
-                 intrinsic_delaunay=False):
+                 intrinsic_delaunay=True):
         check_triangle_mesh(mesh, "HeatGeodesics")
         t_coef = float(t_coef)
         if not (np.isfinite(t_coef) and t_coef > 0):
@@ -351,8 +362,6 @@ class HeatGeodesics:
         self.heat_backend = "auto" if backend == "amg" else backend
         self.mass = check_mass_kind(mass)
         self.intrinsic_delaunay = bool(intrinsic_delaunay)
-        if self.intrinsic_delaunay and self.mass != "barycentric":
-            raise ValueError("intrinsic_delaunay=True supports mass='barycentric' only")
         self.intrinsic = None  # the IntrinsicTriangulation, once built
         V = np.asarray(mesh.positions)
         ev = mesh.ev_indices()
@@ -427,7 +436,7 @@ class HeatGeodesics:
         Dh.data *= (area if idt.cover_vertex_of is None else 0.5 * area)[Dh.indices]
         faces = idt.faces if idt.cover_vertex_of is None else idt.cover_vertex_of[idt.faces]
         self._frame = None
-        return {"L": idt.laplacian(), "M": idt.mass_matrix("barycentric"), "G": G, "Dh": Dh, "faces": faces}
+        return {"L": idt.laplacian(), "M": idt.mass_matrix(self.mass), "G": G, "Dh": Dh, "faces": faces}
 
     def _factor(self, name, scale=1):
         """The factorization ``name`` ("heat_neumann", "heat_dirichlet", "poisson"), made once.

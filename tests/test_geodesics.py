@@ -72,7 +72,7 @@ def test_agrees_with_potpourri3d_at_the_same_t(name, request):
     pp3d = pytest.importorskip("potpourri3d")
     mesh = request.getfixturevalue(name)
     V, F = arrays(mesh)
-    ours = HeatGeodesics(mesh, t_coef=1.0, boundary="neumann")
+    ours = HeatGeodesics(mesh, t_coef=1.0, boundary="neumann", intrinsic_delaunay=False)
     ref = pp3d.MeshHeatMethodDistanceSolver(V, F, t_coef=1.0, use_robust=False)
     for s in (SOURCE, mesh.n_vertices // 2):
         d, dp = ours.distance(s), ref.compute_distance(s)
@@ -83,7 +83,7 @@ def test_agrees_with_potpourri3d_at_the_same_t(name, request):
 def test_average_boundary_with_voronoi_mass_equals_libigl(bunnyhead):
     igl = pytest.importorskip("igl")
     V, F = arrays(bunnyhead)
-    ours = HeatGeodesics(bunnyhead, boundary="average", mass="voronoi")
+    ours = HeatGeodesics(bunnyhead, boundary="average", mass="voronoi", intrinsic_delaunay=False)
     data = igl.HeatGeodesicsData()
     igl.heat_geodesics_precompute(V, F, ours.t, data)
     for s in (SOURCE, 700):
@@ -281,7 +281,7 @@ def test_dirichlet_rejects_a_boundary_source():
 
 
 def test_intermediate_fields(spot):
-    solver = HeatGeodesics(spot)
+    solver = HeatGeodesics(spot, intrinsic_delaunay=False)     # the practical's fields on the mesh's faces
     u = solver.heat(SOURCE)
     assert u.argmax() == SOURCE and u.shape == (spot.n_vertices,)
     X = solver.normalized_gradient(SOURCE)
@@ -325,9 +325,9 @@ def test_underflow_fallback_is_accurate(spot, spot_exact, monkeypatch):
     # On this coarse mesh the distances at t and 2t differ by 2.5% of the maximum; the patched field
     # stays closer to the one at t.
     from halfedge.solvers import heat
-    ref = HeatGeodesics(spot).distance(SOURCE)
-    at_2t = HeatGeodesics(spot, t_coef=2.0).distance(SOURCE)
-    solver = HeatGeodesics(spot)
+    ref = HeatGeodesics(spot, intrinsic_delaunay=False).distance(SOURCE)
+    at_2t = HeatGeodesics(spot, t_coef=2.0, intrinsic_delaunay=False).distance(SOURCE)
+    solver = HeatGeodesics(spot, intrinsic_delaunay=False)
     monkeypatch.setattr(heat, "_LOST_HEAT", 1e-11)
     lost = (solver.heat(SOURCE) < 1e-11).mean()
     assert 0.1 < lost < 0.3
@@ -339,13 +339,15 @@ def test_underflow_fallback_is_accurate(spot, spot_exact, monkeypatch):
 
 def test_warns_when_the_heat_step_breaks_down(bunnyhead):
     # vertex 1231 of bunnyhead has a neighbour across a strongly negative cotan weight: at
-    # t_coef=1 the heat step oscillates and the result is unusable; t_coef=2 is fine
+    # t_coef=1 the heat step of the mesh's own Laplacian oscillates and the result is unusable;
+    # t_coef=2 is fine, and so is the default intrinsic Delaunay Laplacian
     exact = exact_distance(bunnyhead, 1231)
     with pytest.warns(RuntimeWarning, match="larger t_coef"):
-        assert rel_error(HeatGeodesics(bunnyhead).distance(1231), exact) > 0.5
+        assert rel_error(HeatGeodesics(bunnyhead, intrinsic_delaunay=False).distance(1231), exact) > 0.5
     with warnings.catch_warnings():
         warnings.simplefilter("error")
-        assert rel_error(HeatGeodesics(bunnyhead, t_coef=2.0).distance(1231), exact) < 0.03
+        assert rel_error(HeatGeodesics(bunnyhead, t_coef=2.0, intrinsic_delaunay=False).distance(1231), exact) < 0.03
+        assert rel_error(HeatGeodesics(bunnyhead).distance(1231), exact) < 0.03
 
 
 def test_one_shot_function():
@@ -387,17 +389,17 @@ def test_bad_input():
 def test_intrinsic_delaunay_is_more_accurate_on_bunnyhead(bunnyhead, bunnyhead_exact):
     """Measured: 1.56% -> 1.29% from the test source; vertex 1231 (a breakdown of the extrinsic
     heat step next to negative cotan weights) 68% -> 1.2%."""
-    extrinsic = rel_error(HeatGeodesics(bunnyhead).distance(SOURCE), bunnyhead_exact)
+    extrinsic = rel_error(HeatGeodesics(bunnyhead, intrinsic_delaunay=False).distance(SOURCE), bunnyhead_exact)
     intrinsic = rel_error(HeatGeodesics(bunnyhead, intrinsic_delaunay=True).distance(SOURCE), bunnyhead_exact)
     assert intrinsic <= 0.0135 and intrinsic < extrinsic
     exact = exact_distance(bunnyhead, 1231)
     with pytest.warns(RuntimeWarning):
-        assert rel_error(HeatGeodesics(bunnyhead).distance(1231), exact) > 0.5
+        assert rel_error(HeatGeodesics(bunnyhead, intrinsic_delaunay=False).distance(1231), exact) > 0.5
     assert rel_error(HeatGeodesics(bunnyhead, intrinsic_delaunay=True).distance(1231), exact) < 0.02
 
 
 def test_intrinsic_delaunay_not_worse_on_spot(spot, spot_exact):
-    extrinsic = rel_error(HeatGeodesics(spot).distance(SOURCE), spot_exact)
+    extrinsic = rel_error(HeatGeodesics(spot, intrinsic_delaunay=False).distance(SOURCE), spot_exact)
     intrinsic = rel_error(HeatGeodesics(spot, intrinsic_delaunay=True).distance(SOURCE), spot_exact)
     assert intrinsic <= extrinsic + 1e-4
 

@@ -121,6 +121,15 @@ def test_harmonic_functions_satisfy_the_maximum_principle(mesh):
     assert u[interior].min() >= u[b].min() - 1e-9
 
 
+@pytest.mark.parametrize("name", ["spot", "bunnyhead"])
+def test_voronoi_mass_from_lengths_equals_libigl(name, request):
+    igl = pytest.importorskip("igl")
+    mesh = request.getfixturevalue(name)
+    V, F = np.asarray(mesh.positions), np.asarray(mesh.fv_indices())
+    M = mass_matrix_from_lengths(F, face_edge_lengths(V, F), kind="voronoi")
+    assert relative_difference(M, igl.massmatrix(V, F, igl.MASSMATRIX_TYPE_VORONOI)) <= 1e-12
+
+
 def test_lengths_operators_match_libigl_extrinsic():
     igl = pytest.importorskip("igl")
     mesh = shapes.icosphere(2)
@@ -138,7 +147,7 @@ def test_errors():
     with pytest.raises(MeshError, match=r"\(F, 3\)"):
         cotan_laplacian_from_lengths([[0, 1, 2]], [[1.0, 1.0]])
     with pytest.raises(MeshError, match="kind"):
-        mass_matrix_from_lengths([[0, 1, 2]], [[1.0, 1.0, 1.0]], kind="voronoi")
+        mass_matrix_from_lengths([[0, 1, 2]], [[1.0, 1.0, 1.0]], kind="mixed")
     mesh = shapes.icosphere(1)
     mesh.collapse_edge(0)
     with pytest.raises(MeshError, match="garbage_collection"):
