@@ -108,7 +108,7 @@ def _methods(mesh, tc, peers):
     if "igl" in peers:
         igl = peers["igl"]
         data = igl.HeatGeodesicsData()
-        igl.heat_geodesics_precompute(V, F, HeatGeodesics(mesh, t_coef=tc).t, data)
+        igl.heat_geodesics_precompute(V, F, HeatGeodesics(mesh, t_coef=tc, intrinsic_delaunay=False).t, data)
         fns["libigl"] = lambda s, data=data: igl.heat_geodesics_solve(data, np.array([s], dtype=np.int64))
     return fns
 
@@ -246,7 +246,7 @@ def check_750k(cfg, peers, log, level=4, n_sources=4):
         evaluate("potpourri3d", lambda: pp3d.MeshHeatMethodDistanceSolver(V, F), lambda h, s: h.compute_distance(s))
     if "igl" in peers:
         igl = peers["igl"]
-        t = HeatGeodesics(mesh).t
+        t = HeatGeodesics(mesh, intrinsic_delaunay=False).t     # libigl's own t = h^2 (h of the mesh)
 
         def igl_make():
             data = igl.HeatGeodesicsData()

@@ -102,7 +102,7 @@ STAGES = {
                         "ours: `HeatGeodesics(fresh_mesh, backend=b).precompute()` (operator assembly from "
                         "positions + every factorization) per installed direct backend; potpourri3d: "
                         "`MeshHeatMethodDistanceSolver(V, F)` (its defaults, `use_robust=True`); libigl: "
-                        "`heat_geodesics_precompute(V, F, t)` with the same t = h^2."),
+                        "`heat_geodesics_precompute(V, F, t)` with its own t = h^2 (h of the mesh)."),
     "heat_source": ("Heat method: per-source solve", "vertices",
                     "ours: `solver.distance(s)`; potpourri3d: `compute_distance(s)`; libigl: "
                     "`heat_geodesics_solve(data, [s])`; one sample per source, several random sources."),
@@ -409,7 +409,7 @@ class Context:
         self.auto = machine_auto_backend()
         self.backends = [self.auto] + [b for b in backends if b != self.auto]
         self.default_name = f"ours[{self.auto}]"
-        self.t = HeatGeodesics(self.mesh).t
+        self.t = HeatGeodesics(self.mesh, intrinsic_delaunay=False).t    # libigl's own t = h^2 (h of the mesh)
 
     @property
     def path(self) -> Path:

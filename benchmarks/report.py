@@ -678,9 +678,11 @@ def accuracy_section(accuracy):
     out.append("Error per source: mean and maximum of |d - d_exact| / max d_exact over the vertices; a cell "
                "gives the mean over the sources of the first and the maximum over the sources of the second, "
                "in percent (\"mean / max\"). Sources: random vertices away from the boundary (the same for every "
-               "method). Ours with each boundary condition (closed meshes have none: one row); potpourri3d with "
-               "its default `use_robust=True` (intrinsic Delaunay, mollified) and with `use_robust=False`; libigl "
-               "with t = t_coef h^2 (h the mean edge length, the same t as ours).")
+               "method). Ours with each boundary condition (closed meshes have none: one row), with the default "
+               "intrinsic Delaunay Laplacian (tufted cover, t = t_coef h^2 with h its mean edge length) and with "
+               "the mesh's own cotan Laplacian (\"cotan\", h of the mesh); potpourri3d with its default "
+               "`use_robust=True` (intrinsic Delaunay, mollified) and with `use_robust=False`; libigl with its own "
+               "t = t_coef h^2 (h the mesh's mean edge length).")
     out.append("")
     for note in accuracy.get("notes", []):
         out.append(f"- {note}")
