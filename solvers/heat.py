@@ -53,6 +53,8 @@ _BATCH_MIN, _BATCH_MAX = 16, 64
 _SMALL_SQUARED_NORM = 1e-200
 # elements (faces x columns) per block of the normalisation
 _NORMALIZE_BLOCK = 65536
+# one-column divergence with the CSR Dh below this many faces (X in cache), the CSC Dh above
+_CSR_DIVERGENCE_MAX_FACES = 65536
 
 # |u| below this has fewer than ~16 significant bits (subnormal): treated as lost to underflow
 _LOST_HEAT = 1e-318
@@ -96,6 +98,19 @@ def _decouple(A, fixed):
     return sp.csr_matrix((data, indices, indptr), shape=A.shape)
 
 
+def _fortran_copy(a, rows=256):
+    """A Fortran-ordered copy of the C-ordered (n, k) array ``a``, a block of rows at a time.
+
+    ``np.asfortranarray`` transposes the whole array in one strided pass,
+    5x slower at (164k, 64) (157 vs 35 ms) than blocks of rows that stay in
+    cache.
+    """
+    out = np.empty(a.shape, order="F")
+    for i in range(0, a.shape[0], rows):
+        out[i:i + rows] = a[i:i + rows]
+    return out
+
+
 def _face_frames(P, fv, normals):
     """(2, F, 3): orthonormal in-plane axes e1 = unit(p1 - p0), e2 = n x e1 of every face."""
     e1 = P[fv[:, 1]] - P[fv[:, 0]]
@@ -123,14 +138,16 @@ def _in_plane_gradient(G3, frame):
     return (B @ G3).tocsr()
 
 
-def _unit_rescaled(g):
-    """-g / |g| for a (d, n) array of tiny or huge vectors: divide by the largest component first."""
-    ma = np.abs(g).max(axis=0)
+def _unit_rescaled(g0, g1):
+    """-g / |g| for tiny or huge 2-D vectors g = (g0, g1), (n,) each: divide by the largest component first."""
+    ma = np.maximum(np.abs(g0), np.abs(g1))
     ma[ma == 0] = 1.0
-    g = g / ma
-    nrm = np.sqrt((g * g).sum(axis=0))
+    g0 = g0 / ma
+    g1 = g1 / ma
+    nrm = np.sqrt(g0 * g0 + g1 * g1)
     nrm[nrm == 0] = 1.0          # grad u == 0 exactly: X = 0 there
-    return g / -nrm
+    nrm = -nrm
+    return g0 / nrm, g1 / nrm
 
 
 class HeatUnderflowWarning(RuntimeWarning):
@@ -181,13 +198,22 @@ class _Report:
 class _Sources:
     """Parsed source set: corner vertices with weights, and expected distances for the shift."""
 
-    __slots__ = ("verts", "weights", "expected", "text")
+    __slots__ = ("verts", "weights", "expected", "text", "vertex")
 
-    def __init__(self, verts, weights, expected, text):
+    def __init__(self, verts, weights, expected, text, vertex=None):
         self.verts = verts          # (n,) int64 vertex ids (three per point source)
         self.weights = weights      # (n,) float heat injected at each (barycentric coordinates)
         self.expected = expected    # (n,) exact distance from the source point to that vertex
         self.text = text
+        # the vertex id when the set is that one vertex (weight 1, expected distance 0): the
+        # right-hand side is a unit column and the shift is phi at that vertex (the fast paths)
+        self.vertex = vertex
+
+
+# weights and expected distances of a one-vertex source set, shared by all of them (read-only)
+_ONE = np.ones(1)
+_ZERO = np.zeros(1)
+_ONE.flags.writeable = _ZERO.flags.writeable = False
 
 
 def _is_int(x):
@@ -378,6 +404,7 @@ class HeatGeodesics:
         # Poisson regularisation: one pinned vertex (phi = 0) per component
         self._pins = np.zeros(mesh.n_vertices, bool)
         self._pins[component_first_vertices(self._labels)] = True
+        self._pin_ids = np.flatnonzero(self._pins)
 
     # ------------------------------------------------------------------ precomputed pieces
     def _operators(self):
@@ -403,6 +430,11 @@ class HeatGeodesics:
             Dh.data *= area[Dh.indices]
             self._frame = frame
             self._ops = {"L": L, "M": M, "G": G, "Dh": Dh, "faces": np.asarray(mesh.fv_indices())}
+        if "Dh_csc" not in self._ops:
+            # the same matrix column by column, for products with many columns or a large X: the
+            # product then reads X (2F, k) in order and scatters into the much smaller (V, k) result
+            # (ico 164k, 64 columns: 87 vs 154 ms); same products summed in the same order as CSR
+            self._ops["Dh_csc"] = self._ops["Dh"].tocsc()
         return self._ops
 
     def _intrinsic_operators(self):
@@ -478,7 +510,12 @@ class HeatGeodesics:
     def _parse(self, sources):
         mesh = self.mesh
         nv, nf = mesh.n_vertices, mesh.n_faces
-        if _is_int(sources) or _is_point(sources):
+        if _is_int(sources):                       # the common case, without the generic machinery
+            v = int(sources)
+            if not 0 <= v < nv:
+                raise IndexOutOfRangeError(f"source vertex {v} is out of range (mesh has {nv} vertices)")
+            return _Sources(np.array([v], np.int64), _ONE, _ZERO, repr(sources), v)
+        if _is_point(sources):
             items = [sources]
         elif isinstance(sources, np.ndarray):
             if sources.ndim != 1 or not np.issubdtype(sources.dtype, np.integer):
@@ -522,13 +559,17 @@ class HeatGeodesics:
                 expected.extend(np.linalg.norm(P[corners] - point, axis=1).tolist())
             else:
                 raise ValueError(f"invalid source {item!r}: expected a vertex id or a (face, (b0, b1, b2)) pair")
-        return _Sources(np.array(verts, np.int64), np.array(weights), np.array(expected), repr(sources))
+        vertex = verts[0] if len(items) == 1 and _is_int(items[0]) else None
+        return _Sources(np.array(verts, np.int64), np.array(weights), np.array(expected), repr(sources), vertex)
 
-    def _rhs(self, parsed):
-        """(V, k) heat right-hand sides (integrated Dirac deltas)."""
-        B = np.zeros((self.mesh.n_vertices, len(parsed)))
+    def _rhs(self, parsed, order="C"):
+        """(V, k) heat right-hand sides (integrated Dirac deltas), in memory order ``order``."""
+        B = np.zeros((self.mesh.n_vertices, len(parsed)), order=order)
         for j, s in enumerate(parsed):
-            np.add.at(B[:, j], s.verts, s.weights)
+            if s.vertex is not None:
+                B[s.vertex, j] = 1.0
+            else:
+                np.add.at(B[:, j], s.verts, s.weights)
         return B
 
     # ------------------------------------------------------------------ the three steps
@@ -540,9 +581,15 @@ class HeatGeodesics:
         return S
 
     def _heat(self, parsed, scale=1):
-        """(V, k) heat at time ``scale * t`` for each source set."""
-        B = self._rhs(parsed)
+        """(V, k) heat at time ``scale * t`` for each source set.
+
+        The right-hand sides are built here (finite, float64, in the memory
+        order the backend takes without a copy), so they go to the
+        factorization's ``_solve_real`` without the checks of its public
+        ``solve``.
+        """
         names = self._heat_factor_names()
+        B = self._rhs(parsed, self._factor(names[0], scale)._rhs_order)
         if "heat_dirichlet" in names and self.boundary == "dirichlet":
             for s in parsed:
                 on = self._boundary_mask[s.verts] | (s.weights <= 0)
@@ -556,9 +603,9 @@ class HeatGeodesics:
             fixed = self._heat_fixed(name)
             Bi = B
             if fixed.any():
-                Bi = B.copy()
+                Bi = B.copy(order="K")
                 Bi[fixed] = 0.0
-            Ui = fac.solve(Bi)
+            Ui = fac._solve_real(Bi)
             if U is None:
                 U = Ui
             else:
@@ -632,11 +679,14 @@ class HeatGeodesics:
         overflow (outside [1e-200, 1e200], e.g. grad u ~ 1e-160 far from the
         source on a large mesh), the gradient is first divided by its largest
         absolute component, as libigl does.  The normalisation runs in
-        blocks of faces so that its temporaries stay small and in cache.
+        blocks of faces so that its temporaries stay small and in cache; a
+        block whose squared norms are all in range (two reductions tell) skips
+        the per-entry test.
         """
         G = self._operators()["G"]
         nf, k = G.shape[0] // 2, U.shape[1]           # the mesh's faces, or the intrinsic triangles
-        g = (G @ U).reshape(2, nf, k)
+        # (one column: the matrix-vector product, same sums in the same order as the (V, 1) product)
+        g = (G @ U[:, 0] if k == 1 else G @ U).reshape(2, nf, k)
         block = max(1024, _NORMALIZE_BLOCK // k)
         n2_buf = np.empty((min(block, nf), k))
         tmp_buf = np.empty_like(n2_buf)
@@ -649,13 +699,18 @@ class HeatGeodesics:
                 np.multiply(gb[1], gb[1], out=tmp)
                 n2 += tmp
                 # outside [1e-200, 1e200] (or NaN) the squares lose precision or under/overflow
-                small = ~((n2 >= _SMALL_SQUARED_NORM) & (n2 <= 1.0 / _SMALL_SQUARED_NORM))
-                np.sqrt(n2, out=n2)
-                np.divide(-1.0, n2, out=n2, where=~small)
-                if small.any():
-                    i, j = np.nonzero(small)
-                    gb[:, i, j] = _unit_rescaled(gb[:, i, j])   # already -g / |g|
-                    n2[i, j] = 1.0
+                if n2.min() >= _SMALL_SQUARED_NORM and n2.max() <= 1.0 / _SMALL_SQUARED_NORM:
+                    np.sqrt(n2, out=n2)
+                    np.divide(-1.0, n2, out=n2)
+                else:
+                    small = ~((n2 >= _SMALL_SQUARED_NORM) & (n2 <= 1.0 / _SMALL_SQUARED_NORM))
+                    np.sqrt(n2, out=n2)
+                    np.divide(-1.0, n2, out=n2, where=~small)
+                    # flat indices into the block's contiguous (rows, k) planes: 1-D gathers
+                    i = np.flatnonzero(small)
+                    g0, g1 = gb[0].reshape(-1), gb[1].reshape(-1)
+                    g0[i], g1[i] = _unit_rescaled(g0[i], g1[i])     # already -g / |g|
+                    n2.reshape(-1)[i] = 1.0
                 np.multiply(gb, n2, out=gb)
         return g
 
@@ -668,13 +723,27 @@ class HeatGeodesics:
 
     def _poisson(self, X, parsed):
         """Solve L phi = -div(X)/2 per column, shift, inf on components without a source: (V, k)."""
-        k = X.shape[2]
-        b = self._operators()["Dh"] @ X.reshape(-1, k)
-        b[self._pins] = 0.0
-        phi = self._factor("poisson").solve(b)
+        k, nf = X.shape[2], X.shape[1]
+        ops = self._operators()
+        fac = self._factor("poisson")
+        if k == 1:
+            Dh = ops["Dh"] if nf < _CSR_DIVERGENCE_MAX_FACES else ops["Dh_csc"]
+            b = (Dh @ X.reshape(-1))[:, None]
+        else:
+            b = ops["Dh_csc"] @ X.reshape(-1, k)
+            if fac._rhs_order == "F":
+                b = _fortran_copy(b)
+        b[self._pin_ids] = 0.0
+        # (b is finite: X is a unit or zero field, NaN only if the heat was, which a direct solve excludes)
+        phi = fac._solve_real(b)
         # shift: one constant per (component, field) so that the mean of phi - expected over the
         # weighted source corners is 0
         labels = self._labels
+        if self._n_components == 1 and all(s.vertex is not None for s in parsed):
+            # one vertex per source set: the mean is phi there (weight 1, expected 0; the general
+            # formula below gives the same value, exactly)
+            phi -= phi[[s.vertex for s in parsed], np.arange(k)]
+            return phi
         shift = np.zeros((self._n_components, k))
         wsum = np.zeros((self._n_components, k))
         for j, s in enumerate(parsed):

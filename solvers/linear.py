@@ -57,6 +57,7 @@ CG then fails to converge and raises the same error).
 
 from __future__ import annotations
 
+import ctypes
 import importlib
 import os
 import time
@@ -436,6 +437,8 @@ class Factorization:
     """
 
     backend = None
+    # memory order of an (n, k) right-hand side that _solve_real() takes without copying it
+    _rhs_order = "F"
 
     def __init__(self, A):
         self.n = A.shape[0]
@@ -509,6 +512,7 @@ class _ScipyFactorization(Factorization):
 
 class _CholespyFactorization(Factorization):
     backend = "cholespy"
+    _rhs_order = "C"
 
     def __init__(self, A):
         super().__init__(A)
@@ -547,6 +551,8 @@ def _pardiso_threads():
 
 
 _PARDISO_SERIAL_MAX_N = 20_000
+_MKL_DOMAIN_PARDISO = ctypes.c_int(4)           # MKL_DOMAIN_PARDISO of mkl_service.h
+_C_DOUBLE_P = ctypes.POINTER(ctypes.c_double)
 
 
 class _PardisoFactorization(Factorization):
@@ -577,6 +583,7 @@ class _PardisoFactorization(Factorization):
         U = sp.triu(A, format="csr")
         U.sort_indices()
         self._solver = solver
+        self._fixed_args = None
         # Call MKL's pardiso() directly with pypardiso's handle: its public solve() compares the
         # whole matrix with a stored copy and rebuilds the 1-based index arrays on every call
         # (about 25 % of a solve at 47k unknowns).  Fall back to the public API if pypardiso's
@@ -611,29 +618,42 @@ class _PardisoFactorization(Factorization):
                 "pivot: the matrix is not positive definite)")
 
     def _call(self, phase, b, x, nrhs, solver=None):
-        import ctypes
+        """One call of MKL's ``pardiso()`` on this matrix: the error code (0 on success).
 
+        The ctypes arguments that do not change between calls (handle,
+        matrix arrays, ``iparm``, ...) are built once, on the first call:
+        rebuilding them cost about 10 us per solve, a few percent of a
+        whole heat-method query on a 3k-vertex mesh.
+        """
         s = self._solver if solver is None else solver
+        args = getattr(self, "_fixed_args", None)
+        if args is None or s is not self._solver:
+            args = self._pardiso_args(s)
+            if s is self._solver:
+                self._fixed_args = args
         nt = self._solve_threads if phase == 33 else self._threads
         if nt is not None:
             try:
-                s.libmkl.MKL_Domain_Set_Num_Threads(ctypes.c_int(nt), ctypes.c_int(4))  # 4: PARDISO
+                s.libmkl.MKL_Domain_Set_Num_Threads(ctypes.c_int(nt), _MKL_DOMAIN_PARDISO)
             except AttributeError:  # pragma: no cover - MKL without the domain API
                 self._threads = self._solve_threads = None
-        i32 = ctypes.c_int32
-        p32 = ctypes.POINTER(i32)
-        pdbl = ctypes.POINTER(ctypes.c_double)
-        err = i32(0)
-        s._mkl_pardiso(
-            s.pt.ctypes.data_as(ctypes.POINTER(s._pt_type[0])),
-            ctypes.byref(i32(1)), ctypes.byref(i32(1)),           # maxfct, mnum
-            ctypes.byref(i32(2)),                                  # mtype: real SPD
-            ctypes.byref(i32(phase)), ctypes.byref(i32(self.n)),
-            self._a.ctypes.data_as(pdbl), self._ia.ctypes.data_as(p32), self._ja.ctypes.data_as(p32),
-            self._perm.ctypes.data_as(p32), ctypes.byref(i32(nrhs)),
-            s.iparm.ctypes.data_as(p32), ctypes.byref(i32(0)),     # msglvl
-            b.ctypes.data_as(pdbl), x.ctypes.data_as(pdbl), ctypes.byref(err))
+        pt, maxfct, mnum, mtype, n, a, ia, ja, perm, iparm, msglvl = args
+        err = ctypes.c_int32(0)
+        s._mkl_pardiso(pt, maxfct, mnum, mtype, ctypes.byref(ctypes.c_int32(phase)), n, a, ia, ja, perm,
+                       ctypes.byref(ctypes.c_int32(nrhs)), iparm, msglvl,
+                       b.ctypes.data_as(_C_DOUBLE_P), x.ctypes.data_as(_C_DOUBLE_P), ctypes.byref(err))
         return err.value
+
+    def _pardiso_args(self, s):
+        """The call-invariant arguments of ``pardiso()`` for handle ``s`` (kept alive by the tuple)."""
+        i32, p32 = ctypes.c_int32, ctypes.POINTER(ctypes.c_int32)
+        return (s.pt.ctypes.data_as(ctypes.POINTER(s._pt_type[0])),
+                ctypes.byref(i32(1)), ctypes.byref(i32(1)),           # maxfct, mnum
+                ctypes.byref(i32(2)),                                  # mtype: real SPD
+                ctypes.byref(i32(self.n)),
+                self._a.ctypes.data_as(_C_DOUBLE_P), self._ia.ctypes.data_as(p32),
+                self._ja.ctypes.data_as(p32), self._perm.ctypes.data_as(p32),
+                s.iparm.ctypes.data_as(p32), ctypes.byref(i32(0)))     # iparm, msglvl
 
     def _solve_real(self, b):
         if not self._direct:  # pragma: no cover
