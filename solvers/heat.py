@@ -691,26 +691,25 @@ class HeatGeodesics:
         n2_buf = np.empty((min(block, nf), k))
         tmp_buf = np.empty_like(n2_buf)
         # (entries flagged small are overwritten below: their inf / nan products are harmless)
-        with np.errstate(over="ignore", under="ignore", invalid="ignore"):
+        with np.errstate(over="ignore", under="ignore", invalid="ignore", divide="ignore"):
             for a in range(0, nf, block):
                 gb = g[:, a:a + block]
                 n2, tmp = n2_buf[:gb.shape[1]], tmp_buf[:gb.shape[1]]
                 np.multiply(gb[0], gb[0], out=n2)
                 np.multiply(gb[1], gb[1], out=tmp)
                 n2 += tmp
-                # outside [1e-200, 1e200] (or NaN) the squares lose precision or under/overflow
-                if n2.min() >= _SMALL_SQUARED_NORM and n2.max() <= 1.0 / _SMALL_SQUARED_NORM:
-                    np.sqrt(n2, out=n2)
-                    np.divide(-1.0, n2, out=n2)
-                else:
-                    small = ~((n2 >= _SMALL_SQUARED_NORM) & (n2 <= 1.0 / _SMALL_SQUARED_NORM))
-                    np.sqrt(n2, out=n2)
-                    np.divide(-1.0, n2, out=n2, where=~small)
-                    # flat indices into the block's contiguous (rows, k) planes: 1-D gathers
-                    i = np.flatnonzero(small)
-                    g0, g1 = gb[0].reshape(-1), gb[1].reshape(-1)
-                    g0[i], g1[i] = _unit_rescaled(g0[i], g1[i])     # already -g / |g|
-                    n2.reshape(-1)[i] = 1.0
+                # outside [1e-200, 1e200] (or NaN) the squares lose precision or under/overflow;
+                # two reductions tell whether the block has any such entry (usually not)
+                lo, hi = _SMALL_SQUARED_NORM, 1.0 / _SMALL_SQUARED_NORM
+                small = None
+                if not (n2.min() >= lo and n2.max() <= hi):
+                    small = np.flatnonzero(~((n2 >= lo) & (n2 <= hi)))   # flat, in the (rows, k) planes
+                np.sqrt(n2, out=n2)
+                np.divide(-1.0, n2, out=n2)          # (inf or nan at the small entries, replaced below)
+                if small is not None:
+                    g0, g1 = gb[0].reshape(-1), gb[1].reshape(-1)           # views: gb[a] is contiguous
+                    g0[small], g1[small] = _unit_rescaled(g0[small], g1[small])   # already -g / |g|
+                    n2.reshape(-1)[small] = 1.0
                 np.multiply(gb, n2, out=gb)
         return g
 
@@ -742,7 +741,7 @@ class HeatGeodesics:
         if self._n_components == 1 and all(s.vertex is not None for s in parsed):
             # one vertex per source set: the mean is phi there (weight 1, expected 0; the general
             # formula below gives the same value, exactly)
-            phi -= phi[[s.vertex for s in parsed], np.arange(k)]
+            phi -= phi[parsed[0].vertex, 0] if k == 1 else phi[[s.vertex for s in parsed], np.arange(k)]
             return phi
         shift = np.zeros((self._n_components, k))
         wsum = np.zeros((self._n_components, k))
@@ -765,7 +764,12 @@ class HeatGeodesics:
 
     def _check_result(self, D, parsed, report):
         """Warn when the distance goes far below 0: the heat step broke down (negative weights)."""
-        if self._n_components == 1:
+        if self._n_components == 1 and D.shape[1] == 1:
+            lo, hi = D.min(), D.max()
+            if not lo < -_NEGATIVE_TOLERANCE * max(hi, 0.0):       # the usual case, in two reductions
+                return
+            lo, hi = np.array([lo]), np.array([hi])
+        elif self._n_components == 1:
             lo, hi = D.min(axis=0), D.max(axis=0)
         else:
             finite = np.isfinite(D)
