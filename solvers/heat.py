@@ -138,14 +138,24 @@ def _in_plane_gradient(G3, frame):
     return (B @ G3).tocsr()
 
 
-def _unit_rescaled(g0, g1):
-    """-g / |g| for tiny or huge 2-D vectors g = (g0, g1), (n,) each: divide by the largest component first."""
+def _unit_rescaled(g):
+    """-g / |g| for a (d, n) array of tiny or huge vectors: divide by the largest component first."""
+    ma = np.abs(g).max(axis=0)
+    ma[ma == 0] = 1.0
+    g = g / ma
+    nrm = np.sqrt((g * g).sum(axis=0))
+    nrm[nrm == 0] = 1.0          # grad u == 0 exactly: X = 0 there
+    return g / -nrm
+
+
+def _unit_rescaled_pair(g0, g1):
+    """:func:`_unit_rescaled` of 2-D vectors given as two (n,) component arrays (same arithmetic)."""
     ma = np.maximum(np.abs(g0), np.abs(g1))
     ma[ma == 0] = 1.0
     g0 = g0 / ma
     g1 = g1 / ma
     nrm = np.sqrt(g0 * g0 + g1 * g1)
-    nrm[nrm == 0] = 1.0          # grad u == 0 exactly: X = 0 there
+    nrm[nrm == 0] = 1.0
     nrm = -nrm
     return g0 / nrm, g1 / nrm
 
@@ -708,7 +718,7 @@ class HeatGeodesics:
                 np.divide(-1.0, n2, out=n2)          # (inf or nan at the small entries, replaced below)
                 if small is not None:
                     g0, g1 = gb[0].reshape(-1), gb[1].reshape(-1)           # views: gb[a] is contiguous
-                    g0[small], g1[small] = _unit_rescaled(g0[small], g1[small])   # already -g / |g|
+                    g0[small], g1[small] = _unit_rescaled_pair(g0[small], g1[small])   # already -g / |g|
                     n2.reshape(-1)[small] = 1.0
                 np.multiply(gb, n2, out=gb)
         return g
