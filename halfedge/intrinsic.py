@@ -92,6 +92,12 @@ class IntrinsicTriangulation:
     cover_vertex_of: np.ndarray | None = None
     cotangents: np.ndarray | None = None
 
+    def mean_edge_length(self) -> float:
+        """Mean length of the edges of the triangulation (of the cover's, for a tufted cover)."""
+        in_a_face = np.zeros(self.edge_lengths.size, dtype=bool)
+        in_a_face[self.face_halfedges.reshape(-1) >> 1] = True
+        return float(self.edge_lengths[in_a_face].mean())
+
     def cotan_weights(self) -> np.ndarray:
         """(E,) ``(cot(alpha) + cot(beta)) / 2`` per edge (one angle on a boundary edge).
 
@@ -449,7 +455,9 @@ def intrinsic_delaunay(mesh, tolerance: float = DELAUNAY_TOLERANCE, *,
     epsilon = 0.0
     if n_faces and mollify_factor > 0:
         used = opposite // 2
-        epsilon = mollification_epsilon(length[used], mollify_factor * length[np.unique(used)].mean())
+        in_a_face = np.zeros(length.size, dtype=bool)        # (the cover's unused slots are not edges)
+        in_a_face[used] = True
+        epsilon = mollification_epsilon(length[used], mollify_factor * length[in_a_face].mean())
         length += epsilon
     n_flips = 0
     cot = None

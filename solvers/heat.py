@@ -407,7 +407,7 @@ class HeatGeodesics:
             # built now: t comes from its edges (the spacing the method runs on, as geometry-central)
             from ..intrinsic import intrinsic_delaunay as build_intrinsic
             idt = self.intrinsic = build_intrinsic(mesh, mollify_factor=INTRINSIC_MOLLIFY_FACTOR, tufted=True)
-            self.mean_edge_length = float(idt.edge_lengths[np.unique(idt.face_halfedges // 2)].mean())
+            self.mean_edge_length = idt.mean_edge_length()
         else:
             self.mean_edge_length = float(np.linalg.norm(V[ev[:, 1]] - V[ev[:, 0]], axis=1).mean())
         if not self.mean_edge_length > 0:
