@@ -64,6 +64,12 @@ _MAX_DOUBLINGS = 10
 # warn when min(d) < -_NEGATIVE_TOLERANCE * max(d) (the method's own error is ~1-2% of max(d))
 _NEGATIVE_TOLERANCE = 0.05
 
+# warn when min(u) < -_NEGATIVE_HEAT_TOLERANCE * max(u). Measured with the mesh's own Laplacian: on
+# bunnyhead every source dips below 0 somewhere (median -1e-8), sources down to -1.2e-3 still have
+# 1.6-3.5% error, while vertex 1231 (-1.2e-2: 68% error) and a grid of obtuse triangles (-2.9e-2: 39%)
+# have broken down
+_NEGATIVE_HEAT_TOLERANCE = 5e-3
+
 #: Intrinsic mollification of ``intrinsic_delaunay=True`` (geometry-central's robust heat method uses 1e-5):
 #: lengths grow only where a triangle is within 1e-5 mean edge lengths of degenerate.
 INTRINSIC_MOLLIFY_FACTOR = 1e-5
@@ -184,6 +190,7 @@ class _Report:
         self.solver = solver
         self.underflow = []     # (vertices lost, source text)
         self.negative = []      # (min d, max d, source text)
+        self.negative_heat = []  # (min u / max u, source text)
         self.scale = 1
 
     def emit(self, total, stacklevel=3):
@@ -195,6 +202,15 @@ class _Report:
                 f"heat method: u underflowed to 0 far from the sources ({many}{n} vertices for source {text}; "
                 f"t = {s.t:.3g}, t_coef={s.t_coef:g}); there the direction field was taken from the heat at "
                 f"time up to {self.scale} t. A larger t_coef avoids it.", HeatUnderflowWarning, stacklevel=stacklevel)
+        if self.negative_heat:
+            ratio, text = min(self.negative_heat)
+            many = f"{len(self.negative_heat)} of {total} source sets, e.g. " if total > 1 else ""
+            fix = "" if s.intrinsic_delaunay else "intrinsic_delaunay=True (the default) or "
+            warnings.warn(
+                f"heat method: the heat u goes negative ({many}down to {ratio:.3g} times its maximum for source "
+                f"{text}), which the heat step cannot do with non-negative cotan weights: the direction field "
+                f"is unreliable there. Use {fix}a larger t_coef (e.g. t_coef={2 * s.t_coef:g}).",
+                RuntimeWarning, stacklevel=stacklevel)
         if self.negative:
             lo, hi, text = min(self.negative)
             many = f"{len(self.negative)} of {total} source sets, e.g. " if total > 1 else ""
@@ -645,6 +661,10 @@ class HeatGeodesics:
         """Steps 1-2 with the underflow fallback: X (2, F, k)."""
         U = self._heat(parsed)
         X = self._normalized_gradient(U)
+        if U.min() < 0:                 # impossible with non-negative weights (M + tL is an M-matrix)
+            lo, hi = U.min(axis=0), U.max(axis=0)
+            report.negative_heat += [(float(lo[j] / hi[j]), parsed[j].text)
+                                     for j in np.flatnonzero(lo < -_NEGATIVE_HEAT_TOLERANCE * hi)]
         lost = self._lost(U, parsed)
         if lost is not None:
             self._patch_underflow(X, lost, parsed, report)

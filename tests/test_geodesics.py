@@ -483,3 +483,21 @@ def test_solve_laplace_on_intrinsic_delaunay_obeys_the_maximum_principle(bunnyhe
     boundary = np.asarray(bunnyhead.boundary_vertex_mask())
     gb = g(np.asarray(bunnyhead.positions)[boundary])
     assert u.min() >= gb.min() - 1e-12 and u.max() <= gb.max() + 1e-12
+
+
+def test_negative_heat_is_reported_not_returned_silently():
+    """On obtuse triangles the mesh's own Laplacian has positive off-diagonal entries and the heat of
+    the backward Euler step goes negative (the direction field is then garbage): a warning says so.
+    The intrinsic Delaunay Laplacian of the tufted cover has none, so u >= 0 there."""
+    mesh = sheared_grid(20, 5.0)
+    s = 21 * 10 + 10
+    cotan = HeatGeodesics(mesh, t_coef=0.1, intrinsic_delaunay=False)
+    assert cotan.heat(s).min() < -5e-3 * cotan.heat(s).max()
+    with pytest.warns(RuntimeWarning, match="heat u goes negative"):
+        cotan.distance(s)
+    intrinsic = HeatGeodesics(mesh, t_coef=0.1)
+    assert intrinsic.heat(s).min() >= 0
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        d = intrinsic.distance(s)
+    assert rel_error(d, euclidean(mesh, s)) < 0.01
