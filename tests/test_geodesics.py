@@ -493,8 +493,9 @@ def test_negative_heat_is_reported_not_returned_silently():
     s = 21 * 10 + 10
     cotan = HeatGeodesics(mesh, t_coef=0.1, intrinsic_delaunay=False)
     assert cotan.heat(s).min() < -5e-3 * cotan.heat(s).max()
-    with pytest.warns(RuntimeWarning, match="heat u goes negative"):
+    with pytest.warns(RuntimeWarning) as caught:
         cotan.distance(s)
+    assert any("heat u goes negative" in str(w.message) for w in caught)
     intrinsic = HeatGeodesics(mesh, t_coef=0.1)
     assert intrinsic.heat(s).min() >= 0
     with warnings.catch_warnings():
