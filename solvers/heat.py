@@ -218,7 +218,9 @@ class _Report:
                 f"heat method: the distance goes far below 0 ({many}down to {lo:.3g} with maximum {hi:.3g} "
                 f"from source {text}); the heat step is unreliable there, typically because of negative "
                 f"cotan weights (obtuse triangles) next to the source. Use a larger t_coef "
-                f"(e.g. t_coef={2 * s.t_coef:g}) or a better triangulation.", RuntimeWarning, stacklevel=stacklevel)
+                f"(e.g. t_coef={2 * s.t_coef:g}) or "
+                + ("a better triangulation." if s.intrinsic_delaunay else "intrinsic_delaunay=True (the default)."),
+                RuntimeWarning, stacklevel=stacklevel)
 
 
 class _Sources:
