@@ -205,48 +205,6 @@ def _goal_accuracy(accuracy, missing):
     return goal
 
 
-def default_label(entry):
-    return "ours" if entry["closed"] else "ours (neumann)"
-
-
-def _goal_accuracy(accuracy, missing):
-    goal = {"id": "accuracy", "title": "Accuracy at or better than potpourri3d on spot and bunnyhead",
-            "target": "mean error <= potpourri3d's (defaults, t_coef=1)", "scope": "spot, bunnyhead"}
-    if not accuracy:
-        goal["status"] = "not measured"
-        goal["measured"] = "accuracy skipped (--no-accuracy)"
-        return goal
-    if "potpourri3d" in missing:
-        goal["status"] = "not measured"
-        goal["measured"] = "potpourri3d not installed"
-        return goal
-    parts, ok, seen = [], True, 0
-    for name in ("spot", "bunnyhead"):
-        e = accuracy["cases"].get(name)
-        if not e:
-            continue
-        seen += 1
-        ours = e["methods"].get(default_label(e), {}).get("1", {})
-        pp = e["methods"].get(PP_DEFAULT, {}).get("1", {})
-        plain = e["methods"].get(PP_PLAIN, {}).get("1", {})
-        a, b = ours.get("mean_of_mean"), pp.get("mean_of_mean")
-        if a is None or b is None:
-            ok = False
-            parts.append(f"{name}: no value")
-            continue
-        ok &= a <= b
-        parts.append(f"{name}: ours {100 * a:.2f}% vs {100 * b:.2f}% (use_robust=False "
-                     f"{100 * plain.get('mean_of_mean', float('nan')):.2f}%), max {100 * ours['max_of_max']:.1f}% "
-                     f"vs {100 * pp['max_of_max']:.1f}%")
-    if not seen:
-        goal["status"] = "not measured"
-        goal["measured"] = "spot / bunnyhead or pygeodesic missing"
-        return goal
-    goal["status"] = "met" if ok and seen == 2 else ("missed" if not ok else "partly measured")
-    goal["measured"] = "; ".join(parts)
-    return goal
-
-
 # ---------------------------------------------------------------------------------------------
 # profiles of missed goals
 # ---------------------------------------------------------------------------------------------
@@ -413,12 +371,15 @@ def closing_text(goal, rows, accuracy):
     gid = goal["id"]
     worst = goal.get("worst")
     if gid == "build":
-        return ("`build_connectivity` (halfedge/_build.py) is a chain of whole-array numpy passes over the 3F "
-                "corners (an argsort of the undirected edge keys to pair twins, gathers and scatters for "
-                "next / prev / tail / face, then the separate manifold-fan check `single_fan`), each streaming "
-                "int64 arrays through memory, where OpenMesh makes one C++ pass. Fusing passes (e.g. deriving "
-                "the fan check from the sorted keys, one gather for next and prev) would narrow the gap; 0.5x "
-                "probably needs a compiled kernel.")
+        return ("`build_connectivity` (halfedge/_build.py) takes the fast path here: one packed uint64 key per "
+                "corner sorted once (about 35 ms at 1.3M faces, the floor of any pairing by sorting), then a "
+                "dozen whole-array gathers and scatters (next, prev, tail, face, the corner-to-halfedge map, "
+                "vertex_halfedge: 10-28 ms each, a few ms of which are page faults on every fresh 31 MB "
+                "array) and the bowtie check (one walk of every vertex's fan, about 45 ms). Measured floor of "
+                "those necessary passes: 140-155 ms, already 0.55-0.6x openmesh's 250 ms before the input "
+                "checks and copies; scipy's counting sort (coo_tocsr) and fused record gathers were "
+                "measured slower. 0.5x would need fewer arrays built eagerly (prev and face on demand, "
+                "about 27 ms) or a compiled kernel, which numpy/scipy-only rules out.")
     if gid == "obj_read":
         return ("Reading is bound by converting the coordinate text to floats and building the mesh; a "
                 "compiled tokenizer would close it.")
@@ -475,23 +436,14 @@ def closing_text(goal, rows, accuracy):
         return ("See the 750k table: a source that raised HeatUnderflowError needs a larger t_coef at this "
                 "size (the heat of one backward Euler step decays like exp(-d / sqrt(t))).")
     if gid == "accuracy" and accuracy:
-        e = accuracy["cases"].get("bunnyhead")
-        if e:
-            m = e["methods"]
-            ours = m.get(default_label(e), {}).get("1", {})
-            pp = m.get(PP_DEFAULT, {}).get("1", {})
-            plain = m.get(PP_PLAIN, {}).get("1", {})
-            if ours.get("mean_of_mean") is not None and pp.get("mean_of_mean") is not None:
-                return (f"On bunnyhead potpourri3d's default `use_robust=True` (an intrinsic Delaunay "
-                        f"triangulation, mollified) gives {100 * pp['mean_of_mean']:.2f}%; with "
-                        f"`use_robust=False` it gives {100 * plain.get('mean_of_mean', float('nan')):.2f}%, "
-                        f"like ours ({100 * ours['mean_of_mean']:.2f}%): the difference is the triangulation, "
-                        "not the solver. bunnyhead has obtuse triangles with negative cotan weights, where the "
-                        "heat step of the extrinsic Laplacian breaks down at some sources (ours: max error "
-                        f"{100 * ours['max_of_max']:.0f}% of max d; HeatGeodesics warns there). On spot the "
-                        "methods agree to a few hundredths of a percent. Closing it: run HeatGeodesics on the "
-                        "intrinsic Delaunay triangulation (`halfedge.intrinsic.intrinsic_delaunay` already gives "
-                        "L and M from edge lengths; gradient and divergence from edge lengths are missing).")
+        return ("See the accuracy tables: the rows name the meshes where ours is above the peer. Ours is "
+                "the default intrinsic Delaunay Laplacian of the tufted cover (potpourri3d's robust mode, "
+                "agreeing to 1e-5..2e-4 of the maximum); the \"cotan\" rows are the mesh's own Laplacian.")
+    if gid == "intrinsic":
+        return ("The Delaunay test runs on every edge at once and the flips in rounds of independent edges "
+                "(halfedge/intrinsic.py `_flip_rounds`); a mesh needing a flip per face spends about a third "
+                "in the rounds, a third in computing the cotangents of new triangles, and the rest in the "
+                "lengths and the assembly, each a whole-array numpy pass where libigl runs one C++ loop.")
     return ""
 
 
