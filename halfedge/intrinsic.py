@@ -38,8 +38,10 @@ __all__ = [
     "mollification_epsilon",
     "face_edge_lengths",
     "cotangents_from_lengths",
+    "degenerate_triangles_from_lengths",
     "cotan_laplacian_from_lengths",
     "mass_matrix_from_lengths",
+    "vertex_areas_from_lengths",
     "face_layouts_from_lengths",
     "gradient_matrix_from_lengths",
 ]
@@ -105,8 +107,8 @@ class IntrinsicTriangulation:
         ``>= -tolerance``; a boundary edge keeps the sign of its one angle's cotangent.
         """
         cot = self.cotangents if self.cotangents is not None else cotangents_from_lengths(self.lengths)
-        opposite = self.face_halfedges[:, [1, 2, 0]].reshape(-1)
-        return 0.5 * np.bincount(opposite // 2, weights=cot.reshape(-1), minlength=self.edge_lengths.size)
+        opposite_edge = (self.face_halfedges >> 1)[:, [1, 2, 0]].reshape(-1)
+        return 0.5 * np.bincount(opposite_edge, weights=cot.reshape(-1), minlength=self.edge_lengths.size)
 
     def laplacian(self) -> sp.csr_matrix:
         """(V, V) cotan Laplacian of the intrinsic triangulation (see :func:`cotan_laplacian_from_lengths`).
@@ -117,28 +119,49 @@ class IntrinsicTriangulation:
         ``P^T L_cover P / 2`` (Sharp and Crane 2020), ``P`` the (V', V)
         0/1 matrix of :attr:`cover_vertex_of`.
         """
-        n = self.n_cover_vertices
-        weight = self.cotan_weights()
-        halfedges = self.face_halfedges.reshape(-1)
-        tails = self.faces.reshape(-1)
-        tips = self.faces[:, [1, 2, 0]].reshape(-1)
-        alone = np.bincount(halfedges // 2, minlength=weight.size)[halfedges // 2] == 1   # twin has no face
-        rows = np.concatenate([tails, tips[alone]])
-        cols = np.concatenate([tips, tails[alone]])
-        off = -weight[np.concatenate([halfedges, halfedges[alone]]) // 2]
-        diagonal = -np.bincount(rows, weights=off, minlength=n)
-        rows = np.concatenate([rows, np.arange(n)])
-        cols = np.concatenate([cols, np.arange(n)])
-        values = np.concatenate([off, diagonal])
-        return self._fold(values, rows, cols)
+        entries = _edge_laplacian_entries(self.faces, self.face_halfedges, self.cotan_weights(), self.n_cover_vertices)
+        return self._fold(*entries)
 
     def mass_matrix(self, kind: str = "barycentric") -> sp.csr_matrix:
         """(V, V) mass matrix of the intrinsic triangulation (see :func:`mass_matrix_from_lengths`).
 
         On a tufted cover, folded like :meth:`laplacian` (it still sums to the surface area).
         """
+        if self.cover_vertex_of is None and kind in ("barycentric", "voronoi"):
+            n = self.n_vertices
+            areas = vertex_areas_from_lengths(self.faces, self.lengths, n, kind, degenerate="clamp",
+                                              cotangents=self.cotangents)
+            return sp.csr_matrix((areas, np.arange(n), np.arange(n + 1)), shape=(n, n))
         matrix = mass_matrix_from_lengths(self.faces, self.lengths, self.n_cover_vertices, kind).tocoo()
         return self._fold(matrix.data, matrix.row, matrix.col)
+
+    @classmethod
+    def of_mesh(cls, mesh, degenerate: str = "raise") -> "IntrinsicTriangulation":
+        """The mesh's own triangulation, as an intrinsic one (no flips): its edge lengths and faces.
+
+        The length-based operators of this class then give the mesh's
+        (extrinsic) cotan Laplacian and mass matrices: this is how
+        :func:`halfedge.operators.cotan_laplacian` and
+        :func:`halfedge.operators.mass_matrix` compute them.
+
+        Parameters
+        ----------
+        mesh : SurfaceMesh
+            A triangle mesh without pending deletions.
+        degenerate : {"raise", "clamp"}
+            See :func:`cotangents_from_lengths`.
+        """
+        if not mesh.is_triangle_mesh():
+            raise NotATriangleMeshError("an intrinsic triangulation needs a triangle mesh (mesh.triangulated())")
+        fh = np.asarray(mesh.fh_indices(), dtype=INDEX)
+        points = np.asarray(mesh.positions)
+        ends = np.asarray(mesh.halfedge_tail).reshape(-1, 2)
+        d = points[ends[:, 1]] - points[ends[:, 0]]
+        edge_lengths = np.sqrt(np.einsum("ij,ij->i", d, d))
+        lengths = edge_lengths[(fh >> 1)[:, [1, 2, 0]]]          # opposite corner i: the halfedge fh[:, i + 1]
+        cotangents = cotangents_from_lengths(lengths, degenerate) if fh.size else np.zeros((0, 3))
+        return cls(np.asarray(mesh.fv_indices(), dtype=INDEX), lengths, fh, edge_lengths, mesh.n_vertices, 0,
+                   cotangents=cotangents)
 
     def gradient_matrix(self) -> sp.csr_matrix:
         """(2F, V) gradient in the 2D frame of each intrinsic triangle (see :func:`gradient_matrix_from_lengths`).
@@ -158,14 +181,9 @@ class IntrinsicTriangulation:
 
     def _fold(self, values, rows, cols) -> sp.csr_matrix:
         """Canonical (V, V) CSR from COO entries on the (cover) vertices, folded as ``P^T A P / 2``."""
-        n = self.n_vertices
         if self.cover_vertex_of is not None:
             rows, cols, values = self.cover_vertex_of[rows], self.cover_vertex_of[cols], 0.5 * values
-        index = np.int32 if len(rows) + n < 2**31 else np.int64
-        matrix = sp.coo_matrix((values, (np.asarray(rows).astype(index, copy=False),
-                                         np.asarray(cols).astype(index, copy=False))), shape=(n, n)).tocsr()
-        matrix.sum_duplicates()
-        return matrix
+        return _canonical_csr(values, rows, cols, self.n_vertices)
 
 
 def face_edge_lengths(vertices, faces) -> np.ndarray:
@@ -195,25 +213,66 @@ def _double_areas(lengths: np.ndarray) -> np.ndarray:
     return 0.5 * _four_areas(lengths[:, 0], lengths[:, 1], lengths[:, 2])
 
 
-def cotangents_from_lengths(lengths) -> np.ndarray:
+#: ``degenerate="clamp"``: a triangle counts as degenerate when ``4 A <= CLAMP_TOLERANCE * (a^2 + b^2 + c^2)``
+#: (the same test as :data:`halfedge.operators.DEGENERACY_TOLERANCE`), and its ``4 A`` is raised to that floor.
+CLAMP_TOLERANCE = 1e-12
+
+
+def degenerate_triangles_from_lengths(lengths, tolerance: float = CLAMP_TOLERANCE) -> np.ndarray:
+    """(F,) bool: triangles with ``4 A <= tolerance * (a^2 + b^2 + c^2)`` (zero, near-zero or non-finite area).
+
+    Parameters
+    ----------
+    lengths : (F, 3) float array
+    tolerance : float, optional
+        The default is :data:`CLAMP_TOLERANCE`, the threshold of ``degenerate="clamp"``.
+    """
+    lengths = np.asarray(lengths, dtype=np.float64)
+    four_area = _four_areas(lengths[:, 0], lengths[:, 1], lengths[:, 2])
+    with np.errstate(invalid="ignore", over="ignore"):
+        return ~(four_area > tolerance * (lengths * lengths).sum(axis=1))
+
+
+def cotangents_from_lengths(lengths, degenerate: str = "raise") -> np.ndarray:
     """(F, 3) float64: cotangent of the angle at corner ``i`` (opposite the edge ``lengths[:, i]``).
 
     ``cot = (b^2 + c^2 - a^2) / (4 A)`` with ``a`` the opposite side and ``A``
-    the area (law of cosines over twice the area).
+    the area (law of cosines over twice the area; ``4 A`` by Heron's formula
+    in Kahan's stable ordering).
+
+    Parameters
+    ----------
+    lengths : (F, 3) float array
+        ``lengths[f, i]``: length of the edge opposite corner ``i``.
+    degenerate : {"raise", "clamp"}
+        ``"raise"``: a zero-area triangle raises. ``"clamp"``: ``4 A`` is
+        raised to ``CLAMP_TOLERANCE * (a^2 + b^2 + c^2)``, and a triangle with
+        non-finite lengths or all lengths 0 gets cotangents 0.
 
     Raises
     ------
     DegenerateGeometryError
-        A triangle has zero area (or its lengths violate the triangle inequality).
+        A triangle has zero area (or its lengths violate the triangle
+        inequality), with ``degenerate="raise"``.
     """
     lengths = np.asarray(lengths, dtype=np.float64)
     sq = lengths * lengths
-    double_area = _double_areas(lengths)
-    if not (double_area > 0).all():
-        f = int(np.flatnonzero(~(double_area > 0))[0])
-        raise DegenerateGeometryError(f"face {f} has zero area: edge lengths {lengths[f].tolist()}")
     total = sq.sum(axis=1, keepdims=True)
-    return (total - 2.0 * sq) / (2.0 * double_area[:, None])   # (b^2 + c^2 - a^2) / (4 A)
+    four_area = _four_areas(lengths[:, 0], lengths[:, 1], lengths[:, 2])[:, None]
+    if degenerate == "clamp":
+        with np.errstate(invalid="ignore", over="ignore"):
+            four_area = np.maximum(four_area, CLAMP_TOLERANCE * total)
+            dropped = ~(np.isfinite(four_area) & (four_area > 0))
+        if dropped.any():
+            four_area = np.where(dropped, np.inf, four_area)
+            total = np.where(dropped, 0.0, total)
+            sq = np.where(dropped, 0.0, sq)
+    elif degenerate != "raise":
+        raise MeshError(f"degenerate must be 'raise' or 'clamp', got {degenerate!r}")
+    elif not (four_area > 0).all():
+        f = int(np.flatnonzero(~(four_area[:, 0] > 0))[0])
+        raise DegenerateGeometryError(f"face {f} has zero area: edge lengths {lengths[f].tolist()}")
+    return (total - 2.0 * sq) / four_area          # (b^2 + c^2 - a^2) / (4 A)
 
 
 def _check_faces_lengths(faces, lengths):
@@ -224,12 +283,15 @@ def _check_faces_lengths(faces, lengths):
     return faces, lengths
 
 
-def cotan_laplacian_from_lengths(faces, lengths, n_vertices: int | None = None) -> sp.csr_matrix:
+def cotan_laplacian_from_lengths(faces, lengths, n_vertices: int | None = None, *,
+                                 face_halfedges=None, degenerate: str = "raise") -> sp.csr_matrix:
     """Cotan Laplacian from edge lengths only.
 
     ``L[i, j] = -(cot(alpha_ij) + cot(beta_ij)) / 2`` for each edge, and
     ``L[i, i] = -sum_j L[i, j]``: the weak (stiffness) form, symmetric
     positive semi-definite, ``L @ 1 = 0``. libigl's ``cotmatrix`` is ``-L``.
+    :func:`halfedge.operators.cotan_laplacian` is this function applied to
+    a mesh's edge lengths.
 
     Parameters
     ----------
@@ -238,28 +300,83 @@ def cotan_laplacian_from_lengths(faces, lengths, n_vertices: int | None = None) 
         ``lengths[f, i]``: length of the edge opposite corner ``i``.
     n_vertices : int, optional
         Matrix size V (default ``faces.max() + 1``).
+    face_halfedges : (F, 3) int array, optional
+        ``face_halfedges[f, i]``: the halfedge from corner ``i`` to corner
+        ``i + 1`` (edge ``h // 2``, twin ``h ^ 1``). With it the matrix is
+        assembled per edge (one entry per halfedge plus the diagonal) instead
+        of per triangle corner (half the entries to sum).
+    degenerate : {"raise", "clamp"}
+        See :func:`cotangents_from_lengths`.
 
     Returns
     -------
     (V, V) scipy.sparse.csr_matrix
+        Canonical (sorted indices, no duplicates).
     """
     faces, lengths = _check_faces_lengths(faces, lengths)
-    n = int(faces.max()) + 1 if n_vertices is None else int(n_vertices)
-    half_cot = 0.5 * cotangents_from_lengths(lengths)
+    n = (int(faces.max()) + 1 if faces.size else 0) if n_vertices is None else int(n_vertices)
+    cot = cotangents_from_lengths(lengths, degenerate)
+    if face_halfedges is not None:
+        face_halfedges = np.asarray(face_halfedges, dtype=INDEX)
+        n_edges = int(face_halfedges.max()) // 2 + 1 if face_halfedges.size else 0
+        weight = 0.5 * np.bincount(face_halfedges[:, [1, 2, 0]].reshape(-1) // 2, weights=cot.reshape(-1),
+                                   minlength=n_edges)
+        return _edge_laplacian(faces, face_halfedges, weight, n)
     rows, cols, vals = [], [], []
     for i in range(3):
         j, k = faces[:, (i + 1) % 3], faces[:, (i + 2) % 3]
-        w = half_cot[:, i]
-        rows += [j, k, j, k]
-        cols += [k, j, j, k]
-        vals += [-w, -w, w, w]
-    return sp.coo_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
-                         shape=(n, n)).tocsr()
+        w = 0.5 * cot[:, i]
+        rows += [j, k]
+        cols += [k, j]
+        vals += [-w, -w]
+    off = np.concatenate(vals)
+    rows = np.concatenate(rows)
+    diagonal = -np.bincount(rows, weights=off, minlength=n)
+    return _canonical_csr(np.concatenate([off, diagonal]), np.concatenate([rows, np.arange(n)]),
+                          np.concatenate([np.concatenate(cols), np.arange(n)]), n)
+
+
+def _edge_laplacian(faces, face_halfedges, weight, n) -> sp.csr_matrix:
+    """(n, n) Laplacian from per-edge weights: one entry per halfedge plus the diagonal."""
+    return _canonical_csr(*_edge_laplacian_entries(faces, face_halfedges, weight, n), n)
+
+
+def _edge_laplacian_entries(faces, face_halfedges, weight, n):
+    """COO ``(values, rows, cols)`` of the Laplacian of per-edge weights (halfedges in faces, plus twins alone)."""
+    halfedges = face_halfedges.reshape(-1)
+    tails = faces.reshape(-1)
+    tips = faces[:, [1, 2, 0]].reshape(-1)
+    edges = halfedges >> 1
+    closed = halfedges.size == 2 * weight.size              # every edge has both halfedges in a face
+    alone = None if closed else np.bincount(edges, minlength=weight.size)[edges] == 1
+    if alone is not None and alone.any():                   # the twin of a boundary halfedge has no face
+        rows = np.concatenate([tails, tips[alone]])
+        cols = np.concatenate([tips, tails[alone]])
+        off = -weight[np.concatenate([edges, edges[alone]])]
+    else:
+        rows, cols = tails, tips
+        off = weight[edges]
+        np.negative(off, out=off)
+    diagonal = -np.bincount(rows, weights=off, minlength=n)
+    return (np.concatenate([off, diagonal]), np.concatenate([rows, np.arange(n)]),
+            np.concatenate([cols, np.arange(n)]))
+
+
+def _canonical_csr(values, rows, cols, n) -> sp.csr_matrix:
+    """(n, n) CSR with sorted indices and duplicates summed, int32 indices when they fit."""
+    index = np.int32 if len(rows) + n < 2**31 else np.int64
+    matrix = sp.coo_matrix((values, (np.asarray(rows).astype(index, copy=False),
+                                     np.asarray(cols).astype(index, copy=False))), shape=(n, n)).tocsr()
+    matrix.sum_duplicates()
+    return matrix
 
 
 def mass_matrix_from_lengths(faces, lengths, n_vertices: int | None = None,
-                             kind: str = "barycentric") -> sp.csr_matrix:
+                             kind: str = "barycentric", *, degenerate: str = "raise") -> sp.csr_matrix:
     """Mass matrix from edge lengths only; its entries sum to the surface area.
+
+    :func:`halfedge.operators.mass_matrix` is this function applied to a
+    mesh's edge lengths.
 
     Parameters
     ----------
@@ -276,36 +393,72 @@ def mass_matrix_from_lengths(faces, lengths, n_vertices: int | None = None,
         half the area to the obtuse corner and a quarter to the others);
         ``"galerkin"``: the consistent piecewise-linear mass matrix
         (``A / 6`` on the diagonal, ``A / 12`` off it, per triangle).
+    degenerate : {"raise", "clamp"}
+        Only for ``"voronoi"`` (cotangents): ``"clamp"`` gives a degenerate
+        triangle (``4 A <= CLAMP_TOLERANCE * (a^2 + b^2 + c^2)``) a third of its
+        area per corner instead of raising.
 
     Returns
     -------
     (V, V) scipy.sparse.csr_matrix, symmetric positive definite
     """
     faces, lengths = _check_faces_lengths(faces, lengths)
-    n = int(faces.max()) + 1 if n_vertices is None else int(n_vertices)
-    area = 0.5 * _double_areas(lengths)
-    if kind == "barycentric":
-        diagonal = np.bincount(faces.reshape(-1), weights=np.repeat(area / 3.0, 3), minlength=n)
-        return sp.diags(diagonal).tocsr()
-    if kind == "voronoi":
-        cot = cotangents_from_lengths(lengths)
-        sq = lengths * lengths
-        share = np.empty_like(lengths)
-        for i in range(3):
-            j, k = (i + 1) % 3, (i + 2) % 3
-            # corner i touches the edges opposite j and k: l_ik = lengths[:, j], l_ij = lengths[:, k]
-            share[:, i] = (sq[:, k] * cot[:, k] + sq[:, j] * cot[:, j]) / 8.0
-        obtuse = cot < 0
-        any_obtuse = obtuse.any(axis=1)
-        share[any_obtuse] = np.where(obtuse[any_obtuse], 0.5, 0.25) * area[any_obtuse, None]
-        diagonal = np.bincount(faces.reshape(-1), weights=share.reshape(-1), minlength=n)
-        return sp.diags(diagonal).tocsr()
+    n = (int(faces.max()) + 1 if faces.size else 0) if n_vertices is None else int(n_vertices)
+    if kind in ("barycentric", "voronoi"):
+        areas = vertex_areas_from_lengths(faces, lengths, n, kind, degenerate=degenerate)
+        return sp.csr_matrix((areas, np.arange(n), np.arange(n + 1)), shape=(n, n))
     if kind == "galerkin":
+        area = 0.5 * _double_areas(lengths)
         rows = np.repeat(faces, 3, axis=1).reshape(-1)
         cols = np.tile(faces, (1, 3)).reshape(-1)
         vals = np.where(rows == cols, 1.0 / 6.0, 1.0 / 12.0) * np.repeat(area, 9)
         return sp.coo_matrix((vals, (rows, cols)), shape=(n, n)).tocsr()
     raise MeshError(f"unknown mass matrix kind {kind!r}: choose 'barycentric', 'voronoi' or 'galerkin'")
+
+
+def vertex_areas_from_lengths(faces, lengths, n_vertices: int, kind: str = "barycentric", *,
+                              degenerate: str = "raise", cotangents=None) -> np.ndarray:
+    """(V,) the diagonal of :func:`mass_matrix_from_lengths` for ``kind`` "barycentric" or "voronoi".
+
+    ``cotangents``: the (F, 3) :func:`cotangents_from_lengths` of ``lengths``
+    when already known (the Voronoi areas need them; degenerate faces get
+    thirds whatever their cotangents).
+    """
+    faces = np.asarray(faces)
+    lengths = np.asarray(lengths, dtype=np.float64)
+    sq = lengths * lengths
+    four_area = _four_areas(lengths[:, 0], lengths[:, 1], lengths[:, 2])
+    third = four_area / 12.0
+    if kind == "barycentric":
+        shares = (third, third, third)
+    elif kind == "voronoi":
+        if degenerate not in ("raise", "clamp"):
+            raise MeshError(f"degenerate must be 'raise' or 'clamp', got {degenerate!r}")
+        with np.errstate(invalid="ignore", over="ignore"):
+            flat = ~(four_area > CLAMP_TOLERANCE * sq.sum(axis=1))     # degenerate_triangles_from_lengths
+        if degenerate == "raise" and flat.any():
+            f = int(np.flatnonzero(flat)[0])
+            raise DegenerateGeometryError(f"face {f} is degenerate (area ~0): edge lengths {lengths[f].tolist()}")
+        cot = cotangents_from_lengths(lengths, "clamp") if cotangents is None else np.asarray(cotangents)
+        obtuse = cot < 0
+        any_obtuse = obtuse.any(axis=1)
+        quarter = four_area / 16.0
+        shares = []
+        for i in range(3):
+            j, k = (i + 1) % 3, (i + 2) % 3
+            # corner i touches the edges opposite j and k: its Voronoi cell (l_ij^2 cot_k + l_ik^2 cot_j) / 8
+            voronoi = (sq[:, k] * cot[:, k] + sq[:, j] * cot[:, j]) * 0.125
+            share = np.where(any_obtuse, np.where(obtuse[:, i], 2.0 * quarter, quarter), voronoi)
+            if flat.any():
+                share[flat] = third[flat]
+            shares.append(share)
+    else:
+        raise MeshError(f"unknown vertex area kind {kind!r}: choose 'barycentric' or 'voronoi'")
+    n = int(n_vertices)
+    total = np.bincount(faces[:, 0], weights=shares[0], minlength=n)
+    total += np.bincount(faces[:, 1], weights=shares[1], minlength=n)
+    total += np.bincount(faces[:, 2], weights=shares[2], minlength=n)
+    return total
 
 
 def face_layouts_from_lengths(lengths) -> np.ndarray:

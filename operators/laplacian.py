@@ -24,13 +24,17 @@ from __future__ import annotations
 import numpy as np
 import scipy.sparse as sp
 
+from halfedge.intrinsic import IntrinsicTriangulation, degenerate_triangles_from_lengths, vertex_areas_from_lengths
+
 from . import _vec3 as v3
 from ._checks import (
+    CACHE_PREFIX,
     cached_matrix,
     check_degenerate,
     check_method,
-    csr_from_coo,
     csr_from_triplets,
+    raise_degenerate_faces,
+    readonly,
     require_triangles,
     vertex_function,
 )
@@ -39,9 +43,7 @@ from .geometry import (
     _face_area,
     _halfedge_cotan,
     _points,
-    cotan_weights,
     face_geometry,
-    raw_face_geometry,
 )
 
 __all__ = ["cotan_laplacian", "mass_matrix", "laplace_beltrami", "MASS_KINDS"]
@@ -112,28 +114,41 @@ def cotan_laplacian(mesh, method: str = "vectorized", degenerate: str = "raise")
     """
     check_method(method, "cotan_laplacian")
     clamp = check_degenerate(degenerate, "cotan_laplacian")
-    face_geometry(mesh, degenerate, "cotan_laplacian")
+    if method == "circulation":
+        face_geometry(mesh, degenerate, "cotan_laplacian")
+    else:
+        own_triangulation(mesh, degenerate, "cotan_laplacian")
     compute = _laplacian_circulation if method == "circulation" else _laplacian_vectorized
     return cached_matrix(mesh, ("cotan_laplacian", method, degenerate), lambda: compute(mesh, clamp))
 
 
+def own_triangulation(mesh, degenerate: str = "raise", caller: str = "own_triangulation"):
+    """The mesh's triangulation as a :class:`halfedge.intrinsic.IntrinsicTriangulation` (cached).
+
+    The vectorized Laplacian and mass matrices are thin wrappers of its
+    length-based operators (``IntrinsicTriangulation.of_mesh``). Raises
+    DegenerateGeometryError naming the faces with ``4 A <=
+    DEGENERACY_TOLERANCE * (a^2 + b^2 + c^2)`` when ``degenerate="raise"``
+    (the test of :func:`degenerate_faces`, here from the edge lengths).
+    """
+    require_triangles(mesh, caller)
+    clamp = check_degenerate(degenerate, caller)
+
+    def compute():
+        triangulation = IntrinsicTriangulation.of_mesh(mesh, degenerate="clamp")
+        flat = degenerate_triangles_from_lengths(triangulation.lengths, DEGENERACY_TOLERANCE)
+        for array in (triangulation.lengths, triangulation.cotangents, flat):
+            array.flags.writeable = False
+        return triangulation, flat
+    triangulation, flat = mesh.cached((CACHE_PREFIX, "own_triangulation"), compute)
+    if not clamp and flat.any():
+        raise_degenerate_faces(caller, np.flatnonzero(flat))
+    return triangulation
+
+
 def _laplacian_vectorized(mesh, clamp: bool) -> sp.csr_matrix:
-    """One COO triplet per halfedge (``tail, tip, -w``) plus the diagonal, then CSR."""
-    cot = cotan_weights(mesh, "clamp" if clamp else "raise")
-    n_v, n_h = mesh.n_vertices, mesh.n_halfedges
-    index = np.int32 if n_h + n_v < 2**31 else np.int64
-    values = np.empty(n_h + n_v)
-    off = values[:n_h].reshape(-1, 2)              # the two halfedges 2e, 2e + 1 of edge e
-    pair = cot.reshape(-1, 2)
-    np.add(pair[:, 0], pair[:, 1], out=off[:, 0])
-    off[:, 0] *= -0.5                              # L_ij = -w_ij = -(cot alpha + cot beta) / 2
-    off[:, 1] = off[:, 0]
-    np.negative(np.bincount(mesh.halfedge_tail, weights=values[:n_h], minlength=n_v), out=values[n_h:])
-    rows = np.empty(n_h + n_v, dtype=index)        # L_ii = sum_k w_ik
-    cols = np.empty(n_h + n_v, dtype=index)
-    rows[:n_h], cols[:n_h] = mesh.halfedge_tail, mesh.halfedge_tip
-    rows[n_h:] = cols[n_h:] = np.arange(n_v)
-    return csr_from_coo(values, rows, cols, (n_v, n_v))
+    """A thin wrapper: the length-based Laplacian of the mesh's own triangulation (checked by the caller)."""
+    return own_triangulation(mesh, "clamp").laplacian()
 
 
 def _laplacian_circulation(mesh, clamp: bool) -> sp.csr_matrix:
@@ -214,7 +229,10 @@ def mass_matrix(mesh, kind: str = "barycentric", method: str = "vectorized",
     check_method(method, "mass_matrix")
     clamp = check_degenerate(degenerate, "mass_matrix")
     if kind == "voronoi":
-        face_geometry(mesh, degenerate, "mass_matrix")
+        if method == "circulation":
+            face_geometry(mesh, degenerate, "mass_matrix")
+        else:
+            own_triangulation(mesh, degenerate, "mass_matrix")
         degenerate_key = degenerate
     else:
         require_triangles(mesh, "mass_matrix")
@@ -231,36 +249,14 @@ def mass_matrix(mesh, kind: str = "barycentric", method: str = "vectorized",
 
 
 def _mass_vectorized(mesh, kind: str) -> np.ndarray:
-    raw = raw_face_geometry(mesh, "mass_matrix")
-    fv = mesh.fv_indices()
-    area = raw.area
-    third = area / 3.0
-    if kind == "barycentric":
-        shares = (third, third, third)
-    else:
-        # Cotangents without the clamp: degenerate faces (present only with degenerate="clamp")
-        # get thirds below, so their values do not matter.
-        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
-            dots, sq = raw.corner_dots, raw.sq_lengths
-            cot = dots * (1.0 / raw.two_area)        # cot[i]: opposite fh[:, i], at corner i + 2
-            obtuse = [dots[(c + 1) % 3] < 0 for c in range(3)]   # corner c is opposite fh[:, c + 1]
-            any_obtuse = obtuse[0] | obtuse[1] | obtuse[2]
-            half, quarter = 0.5 * area, 0.25 * area
-            shares = []
-            for c in range(3):
-                # Voronoi cell of corner c: (|e_c|^2 cot(opposite e_c) + |e_{c+2}|^2 cot(opposite e_{c+2})) / 8
-                voronoi = sq[c] * cot[c]
-                voronoi += sq[(c + 2) % 3] * cot[(c + 2) % 3]
-                voronoi *= 0.125
-                share = np.where(any_obtuse, np.where(obtuse[c], half, quarter), voronoi)
-                if raw.degenerate.any():
-                    share[raw.degenerate] = third[raw.degenerate]
-                shares.append(share)
-    n_v = mesh.n_vertices
-    total = np.bincount(fv[:, 0], weights=shares[0], minlength=n_v)
-    total += np.bincount(fv[:, 1], weights=shares[1], minlength=n_v)
-    total += np.bincount(fv[:, 2], weights=shares[2], minlength=n_v)
-    return total
+    """A thin wrapper: the length-based vertex areas of the mesh's own triangulation.
+
+    Degenerate faces reach it only with ``degenerate="clamp"`` (checked
+    before): they give a third of their area to each corner.
+    """
+    triangulation = own_triangulation(mesh, "clamp")
+    return vertex_areas_from_lengths(triangulation.faces, triangulation.lengths, mesh.n_vertices, kind,
+                                     degenerate="clamp", cotangents=triangulation.cotangents)
 
 
 def _mass_circulation(mesh, kind: str, clamp: bool) -> np.ndarray:

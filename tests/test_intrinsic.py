@@ -44,7 +44,11 @@ def test_intrinsic_delaunay_weights_are_nonnegative(mesh):
     weights = idt.cotan_weights()
     interior = ~mesh.boundary_edge_mask()
     assert (weights[interior] >= -1e-12).all()
-    assert weights.sum() == pytest.approx(-off_diagonal(L).sum() / 2, rel=1e-9, abs=1e-12)
+    # a flip may join a vertex to itself (a loop edge: its weight cancels on the diagonal)
+    h = idt.face_halfedges.reshape(-1)
+    loop = np.zeros(weights.size, bool)
+    loop[h // 2] = idt.faces.reshape(-1) == idt.faces[:, [1, 2, 0]].reshape(-1)
+    assert weights[~loop].sum() == pytest.approx(-off_diagonal(L).sum() / 2, rel=1e-9, abs=1e-12)
     if mesh.is_closed():
         assert (off_diagonal(L) <= 1e-12 * abs(L).max()).all()
     assert abs(L - L.T).max() <= 1e-12 * abs(L).max()
