@@ -49,7 +49,7 @@ import numpy as np
 import halfedge as he
 from halfedge import operators as ops
 from halfedge import shapes
-from halfedge.solvers import HeatGeodesics, available_backends, solve_laplace
+from halfedge.solvers import HeatGeodesics, auto_backend, available_backends, solve_laplace
 
 REPO = Path(__file__).resolve().parents[1]
 DATA = REPO.parent / "shared" / "data"
@@ -302,7 +302,9 @@ def machine_info() -> dict:
         "git": commit,
         "versions": versions,
         "backends": list(available_backends()),
-        "auto_backend": linear.factorize(sp.identity(2, format="csr")).backend,
+        "auto_backend": linear.auto_backend(),                       # for large matrices
+        "auto_backend_small": linear.auto_backend(1),                # below linear.AUTO_SMALL_N unknowns
+        "auto_small_n": linear.AUTO_SMALL_N,
         "command": "python -m benchmarks " + " ".join(sys.argv[1:]),
     }
 
@@ -406,7 +408,7 @@ class Context:
         self.singles = rng.choice(n, min(cfg.n_sources, n), replace=False).tolist()
         self.batch = rng.choice(n, min(cfg.n_batch, n), replace=False).tolist()
         backends = [b for b in available_backends() if b != "amg"]
-        self.auto = machine_auto_backend()
+        self.auto = auto_backend(n)           # what backend="auto" takes at this size
         self.backends = [self.auto] + [b for b in backends if b != self.auto]
         self.default_name = f"ours[{self.auto}]"
         self.t = HeatGeodesics(self.mesh, intrinsic_delaunay=False).t    # libigl's own t = h^2 (h of the mesh)
@@ -435,18 +437,6 @@ class Context:
             except OSError:
                 pass
         self.solvers.clear()
-
-
-_AUTO = None
-
-
-def machine_auto_backend():
-    global _AUTO
-    if _AUTO is None:
-        from halfedge.solvers import linear
-        import scipy.sparse as sp
-        _AUTO = linear.factorize(sp.identity(2, format="csr")).backend
-    return _AUTO
 
 
 def stage_obj_read(ctx):

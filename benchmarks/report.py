@@ -728,8 +728,11 @@ def check_section(check):
 def goals_section(goals, profiles, meta, rows, accuracy):
     out = ["## Goals", "",
            "Ratios are ours / peer in the same run (below 1: pyhalfedge is faster). \"Default install\" is "
-           f"`backend=\"auto\"`, which resolves to `{meta['auto_backend']}` here (pyhalfedge depends on "
-           "pypardiso on x86_64 / AMD64 outside macOS); \"best installed backend\" is the fastest of "
+           f"`backend=\"auto\"`, which resolves to `{meta['auto_backend']}` here"
+           + (f" (`{meta['auto_backend_small']}` below {meta['auto_small_n']:,} unknowns)"
+              if meta.get("auto_backend_small", meta["auto_backend"]) != meta["auto_backend"] else "")
+           + " (pyhalfedge depends on pypardiso on x86_64 / AMD64 outside macOS, and on cholespy on x86_64 "
+           "Linux); \"best installed backend\" is the fastest of "
            f"{', '.join(f'`{b}`' for b in meta['backends'] if b != 'amg')} in the same row.", "",
            "| goal | target | measured | status |", "|---|---|---|---|"]
     for g in goals:
@@ -795,7 +798,10 @@ def write_report(out_dir: Path, meta, cfg, rows, accuracy, check, goals, profile
              + "; linear-solver backends: " + ", ".join(f"{k} {v[k]}" for k in ("pypardiso", "cholespy",
                                                                                  "scikit-sparse", "pyamg")
                                                          if v.get(k))
-             + f" (`auto` -> `{meta['auto_backend']}`).", ""]
+             + f" (`auto` -> `{meta['auto_backend']}`"
+             + (f", `{meta['auto_backend_small']}` below {meta['auto_small_n']:,} unknowns"
+                if meta.get("auto_backend_small", meta["auto_backend"]) != meta["auto_backend"] else "")
+             + ").", ""]
     for name, why in meta["missing_peers"].items():
         lines.append(f"- {name}: {why}; its columns are skipped.")
     for note in meta.get("notes", []):

@@ -18,7 +18,7 @@ operator is discretised by ``-M^{-1} L``, the practical's ``Delta_cotan = M^{-1}
 being its negative (docs/conventions.md).
 """
 
-from .linear import DirichletSolver, Factorization, available_backends, factorize, solve_dirichlet
+from .linear import DirichletSolver, Factorization, auto_backend, available_backends, factorize, solve_dirichlet
 from .laplace import heat_diffusion, solve_laplace, solve_poisson
 from .heat import BOUNDARY_CONDITIONS, HeatGeodesics, HeatUnderflowError, HeatUnderflowWarning, geodesic_distance
 
@@ -26,6 +26,7 @@ __all__ = [
     "factorize",
     "Factorization",
     "available_backends",
+    "auto_backend",
     "DirichletSolver",
     "solve_dirichlet",
     "solve_laplace",

@@ -73,6 +73,8 @@ from ._common import vertex_index_array
 __all__ = [
     "BACKENDS",
     "AUTO_ORDER",
+    "AUTO_SMALL_N",
+    "auto_backend",
     "available_backends",
     "factorize",
     "Factorization",
@@ -86,6 +88,12 @@ BACKENDS = ("scipy", "cholespy", "pardiso", "cholmod", "amg")
 
 #: Preference order of ``backend="auto"`` (first installed one wins); see :func:`factorize`.
 AUTO_ORDER = ("pardiso", "cholespy", "cholmod", "scipy")
+
+#: Below this many unknowns ``backend="auto"`` prefers cholespy when it is installed: its solves cost
+#: about half of PARDISO's per-call time there (heat method, 2 solves per source: 1.5k unknowns 0.68 vs
+#: 0.87 ms a query, 2.9k 0.85 vs 1.2 ms; 100 sources 13 vs 19 and 18 vs 24 ms), for a factorization
+#: only slightly slower; above it PARDISO factors 1.6-6x faster (47k: 0.52 vs 0.86 s heat precompute).
+AUTO_SMALL_N = 20_000
 
 _PIP_NAMES = {
     "cholespy": "cholespy",
@@ -133,11 +141,25 @@ def available_backends():
     return tuple(name for name in BACKENDS if _import_backend(name) is not None)
 
 
-def _resolve_backend(backend):
+def auto_backend(n=None):
+    """The backend ``backend="auto"`` resolves to for an ``n x n`` matrix (``n=None``: a large one).
+
+    Returns
+    -------
+    str
+        cholespy below :data:`AUTO_SMALL_N` unknowns when installed, else the
+        first installed backend of :data:`AUTO_ORDER`.
+    """
+    return _resolve_backend("auto", n)
+
+
+def _resolve_backend(backend, n=None):
     if not isinstance(backend, str):
         raise ValueError(f"backend must be a string, got {backend!r}")
     name = backend.lower()
     if name == "auto":
+        if n is not None and n < AUTO_SMALL_N and _import_backend("cholespy") is not None:
+            return "cholespy"
         for cand in AUTO_ORDER:
             if _import_backend(cand) is not None:
                 return cand
@@ -776,9 +798,11 @@ def factorize(A, backend="auto", *, check_symmetric=True, rtol=1e-12, maxiter=No
         matrices such as a closed mesh's cotan Laplacian are singular: add
         Dirichlet data (:class:`DirichletSolver`) or regularise first.
     backend : {"auto", "scipy", "cholespy", "pardiso", "cholmod", "amg"}
-        ``"auto"`` takes the first installed backend of :data:`AUTO_ORDER`
-        (``pardiso``, ``cholespy``, ``cholmod``, ``scipy``); ``.backend`` of
-        the result tells which.  Measured with ``benchmarks/bench_linear.py``
+        ``"auto"`` takes cholespy below :data:`AUTO_SMALL_N` unknowns when it
+        is installed (its solves have half of PARDISO's per-call cost there),
+        else the first installed backend of :data:`AUTO_ORDER` (``pardiso``,
+        ``cholespy``, ``cholmod``, ``scipy``); ``.backend`` of the result
+        tells which (:func:`auto_backend` says it beforehand).  Measured with ``benchmarks/bench_linear.py``
         on the development machine (2 cores, x86_64, shared, so +-30 %;
         ``A = M + t L`` for icosphere cotan Laplacians; wall seconds, median
         of 5; factor / one solve / 100 right-hand sides at once)::
@@ -820,8 +844,8 @@ def factorize(A, backend="auto", *, check_symmetric=True, rtol=1e-12, maxiter=No
     numpy.linalg.LinAlgError
         ``A`` is not (numerically) positive definite.
     """
-    name = _resolve_backend(backend)
     M = _as_square_csr(A, check_symmetric=check_symmetric)
+    name = _resolve_backend(backend, M.shape[0])
     diag = M.diagonal()
     if diag.size and not np.all(diag > 0):
         i = int(np.flatnonzero(~(diag > 0))[0])

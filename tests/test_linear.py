@@ -149,7 +149,11 @@ def test_auto_reports_backend(spd):
     fac = factorize(spd)
     assert fac.backend in available_backends()
     assert fac.backend != "amg"
-    assert fac.backend == next(b for b in linear.AUTO_ORDER if b in available_backends())
+    assert fac.backend == linear.auto_backend(spd.shape[0])
+    large = next(b for b in linear.AUTO_ORDER if b in available_backends())
+    assert linear.auto_backend() == linear.auto_backend(linear.AUTO_SMALL_N) == large
+    small = "cholespy" if "cholespy" in available_backends() else large
+    assert linear.auto_backend(linear.AUTO_SMALL_N - 1) == small
     assert fac.backend in repr(fac)
     assert "scipy" in available_backends()
 
