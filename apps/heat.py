@@ -53,7 +53,7 @@ def make_solver(mesh, args, log):
         check_vertex(mesh, s)
     intrinsic = not getattr(args, "cotan", False)
     n = fmt_count(mesh.n_vertices)
-    warm_up_backend(args.solver, log)
+    warm_up_backend(args.solver, log, mesh.n_vertices)
     if intrinsic:
         with log.stage("intrinsic Delaunay triangulation (edge flips by lengths)", key="assemble"):
             solver = solvers.HeatGeodesics(mesh, t_coef=args.t_coef, boundary=args.boundary, backend=args.solver)
@@ -73,10 +73,13 @@ def make_solver(mesh, args, log):
     return solver
 
 
-def warm_up_backend(backend: str, log) -> str:
+def warm_up_backend(backend: str, log, n: int | None = None) -> str:
     """Load the linear solver library (MKL, CHOLMOD, ...) before timing anything:
-    the first factorization would otherwise include the library's import time."""
+    the first factorization would otherwise include the library's import time.
+    ``n``: the size of the systems to come (``"auto"`` chooses by size)."""
     start = time.perf_counter()
+    if backend == "auto":
+        backend = solvers.auto_backend(n)
     name = solvers.factorize(sp.identity(2, format="csr"), backend).backend
     elapsed = time.perf_counter() - start
     log.timings["backend"] = elapsed

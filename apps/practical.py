@@ -142,7 +142,7 @@ def run(args, log) -> int:
           "`M` the barycentric mass matrix, `Delta_cotan = M^-1 L` (the practical's "
           "`Delta f := -div(grad f)`).", "")
 
-    heat.warm_up_backend(args.solver, log)  # load the solver library before timing anything
+    heat.warm_up_backend(args.solver, log, closed.n_vertices)  # load the solver library before timing anything
     steps = [("meshes", _step_mesh), ("Q1", _step_Q1), ("Q2-4", _step_Q2_4), ("Q5", _step_Q5),
              ("Q6", _step_Q6), ("Q7", _step_Q7), ("Q8-9", _step_Q8_9), ("Q10", _step_Q10),
              ("Q11", _step_Q11), ("Q12", _step_Q12)]
@@ -283,7 +283,7 @@ def _make_solver(mesh, t_coef, backend):
 
 
 def _step_Q8_9(args, log, R, state, out, closed, cup, opened, oup):
-    heat.warm_up_backend(args.solver, _Quiet())
+    heat.warm_up_backend(args.solver, _Quiet(), closed.n_vertices)
     t0 = time.perf_counter()
     solver = _make_solver(closed, 1.0, args.solver).precompute()
     state["build"] = time.perf_counter() - t0
