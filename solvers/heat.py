@@ -47,7 +47,9 @@ BOUNDARY_CONDITIONS = ("neumann", "dirichlet", "average")
 _BATCH_BYTES = 256 * 2**20
 # ... but at least _BATCH_MIN columns (multi-right-hand-side solves are 2-3x cheaper per column from
 # about 16 columns on: 44 vs 111 ms per column at 750k vertices with PARDISO) and at most _BATCH_MAX
-_BATCH_MIN, _BATCH_MAX = 16, 64
+# (100 sources, median of 5, batches of 16 / 32 / 64 columns: spot 16.8 / 16.0 / 19.1 ms, bunnyhead
+# 11.3 / 10.8 / 11.2 ms, 47k-vertex spot 660 / 548 / 591 ms: smaller work arrays stay in cache)
+_BATCH_MIN, _BATCH_MAX = 16, 32
 
 # |grad u|^2 below this is computed after rescaling (see _normalized_gradient)
 _SMALL_SQUARED_NORM = 1e-200
