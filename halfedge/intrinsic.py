@@ -174,6 +174,60 @@ class IntrinsicTriangulation:
             return G.tocsr()
         return sp.csr_matrix((G.data, (G.row, self.cover_vertex_of[G.col])), shape=(G.shape[0], self.n_vertices))
 
+    def mirror_multiplicity(self) -> np.ndarray | None:
+        """How many faces of a tufted cover each face stands for: 2, 1 or 0 (None without a cover).
+
+        The cover is symmetric under the swap of its two copies, and so is
+        its Delaunay triangulation up to ties: a face's mirror image (the
+        other copy's vertices, reversed) is then a face with the same
+        lengths, and folded operators get the same contribution from both.
+        Of each such pair the face with the smaller id gets 2 and the other
+        0; a face that is its own mirror (one that crosses the boundary,
+        from a vertex to its image) and a face whose mirror is not in the
+        triangulation (a tie broken differently in the two copies) get 1.
+        The faces with a non-zero multiplicity, weighted by it, give the
+        same gradient norms and divergence of a folded function as all the
+        faces, for about half the work.
+
+        Returns
+        -------
+        (F',) float64 array or None
+        """
+        if self.cover_vertex_of is None:
+            return None
+        n, vertex_of = self.n_vertices, self.cover_vertex_of
+        n_cover = vertex_of.size
+        n_faces = self.faces.shape[0]
+        multiplicity = np.ones(n_faces)
+        if n_cover ** 3 >= 2 ** 63:
+            return multiplicity                                  # (keys would overflow: no pairing)
+        swap = np.arange(n_cover, dtype=INDEX)                  # cover vertex -> its image in the other copy
+        copies = np.arange(n, n_cover, dtype=INDEX)
+        swap[copies] = vertex_of[copies]
+        swap[vertex_of[copies]] = copies
+
+        def keys(faces):
+            """One integer per oriented triangle: its corners rotated to put the smallest first."""
+            first = np.argmin(faces, axis=1)
+            rows = np.arange(faces.shape[0])
+            a, b, c = faces[rows, first], faces[rows, (first + 1) % 3], faces[rows, (first + 2) % 3]
+            return (a * n_cover + b) * n_cover + c
+        key, wanted = keys(self.faces), keys(swap[self.faces][:, [0, 2, 1]])   # the mirror is reversed
+        order = np.argsort(key, kind="stable")
+        sorted_key = key[order]
+        if (sorted_key[1:] == sorted_key[:-1]).any():
+            return multiplicity                                  # two faces on the same oriented corners
+        at = np.minimum(np.searchsorted(sorted_key, wanted), n_faces - 1)
+        mirror = np.where(sorted_key[at] == wanted, order[at], -1)
+        ids = np.arange(n_faces)
+        paired = (mirror >= 0) & (mirror != ids)
+        paired[paired] = mirror[mirror[paired]] == ids[paired]
+        gap = np.abs(np.sort(self.lengths, axis=1) - np.sort(self.lengths[np.maximum(mirror, 0)], axis=1)).max(axis=1)
+        paired &= gap <= 1e-12 * self.lengths.max(initial=0.0)
+        paired[paired] = paired[mirror[paired]]                 # both sides agree
+        multiplicity[paired] = np.where(ids[paired] < mirror[paired], 2.0, 0.0)
+        return multiplicity
+
     @property
     def n_cover_vertices(self) -> int:
         """V' (the tufted cover's vertex count), or V without a cover."""

@@ -493,10 +493,16 @@ class HeatGeodesics:
         layout = face_layouts_from_lengths(idt.lengths)
         area = np.tile(0.5 * layout[:, 1, 0] * layout[:, 2, 1], 2)
         G = idt.gradient_matrix()                                   # (2F', V)
-        Dh = G.T.tocsr()
-        # on a cover, L = G^T diag(A) G / 2: the folded divergence carries the same 1/2
-        Dh.data *= (area if idt.cover_vertex_of is None else 0.5 * area)[Dh.indices]
         faces = idt.faces if idt.cover_vertex_of is None else idt.cover_vertex_of[idt.faces]
+        weight = area if idt.cover_vertex_of is None else 0.5 * area   # L = G^T diag(A) G / 2 on a cover
+        multiplicity = idt.mirror_multiplicity()
+        if multiplicity is not None:
+            # one face of each mirror pair, counted twice: the same folded fields at half the work
+            kept = np.flatnonzero(multiplicity)
+            rows = np.concatenate([kept, kept + idt.faces.shape[0]])
+            G, weight, faces = G[rows], np.tile(multiplicity[kept], 2) * weight[rows], faces[kept]
+        Dh = G.T.tocsr()
+        Dh.data *= weight[Dh.indices]
         self._frame = None
         return {"L": idt.laplacian(), "M": idt.mass_matrix(self.mass), "G": G, "Dh": Dh, "faces": faces}
 

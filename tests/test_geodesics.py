@@ -502,3 +502,14 @@ def test_negative_heat_is_reported_not_returned_silently():
         warnings.simplefilter("error")
         d = intrinsic.distance(s)
     assert rel_error(d, euclidean(mesh, s)) < 0.05       # (t_coef = 0.1 on a coarse mesh: 4.2%; cotan 39%)
+
+
+@pytest.mark.parametrize("make", [lambda: sheared_grid(20), lambda: he.shapes.disk(6), "bunnyhead"])
+def test_half_of_the_cover_gives_the_same_distances(make, request, monkeypatch):
+    mesh = request.getfixturevalue(make) if isinstance(make, str) else make()
+    sources = [0, mesh.n_vertices // 2]
+    halved = HeatGeodesics(mesh).distances(sources)
+    from halfedge.intrinsic import IntrinsicTriangulation
+    monkeypatch.setattr(IntrinsicTriangulation, "mirror_multiplicity", lambda self: None)
+    whole = HeatGeodesics(mesh).distances(sources)
+    assert np.abs(halved - whole).max() <= 1e-12 * whole.max()

@@ -319,3 +319,19 @@ def test_mollification_leaves_a_good_mesh_alone(spot):
     assert intrinsic_delaunay(spot, mollify_factor=1e-5).mollify_epsilon == 0.0
     with pytest.raises(MeshError, match="mollify_factor"):
         intrinsic_delaunay(spot, mollify_factor=-1.0)
+
+
+@SETTINGS
+@given(meshes(kind="boundary", max_points=60, relabel=True))
+def test_mirror_multiplicity_halves_the_cover_exactly(mesh):
+    idt = intrinsic_delaunay(mesh, tufted=True)
+    weight = idt.mirror_multiplicity()
+    assert set(np.unique(weight)) <= {0.0, 1.0, 2.0}
+    assert weight.sum() == idt.faces.shape[0]                 # every face is stood for exactly once
+    # the kept faces, weighted, give the folded Laplacian G^T A G / 2 of the whole cover
+    G = idt.gradient_matrix()
+    area = np.tile(0.5 * _double_areas(idt.lengths), 2)
+    full = 0.5 * G.T @ sp.diags(area) @ G
+    half = 0.5 * G.T @ sp.diags(area * np.tile(weight, 2)) @ G
+    assert abs(half - full).max() <= 1e-10 * abs(full).max()
+    assert intrinsic_delaunay(shapes.icosphere(1), tufted=True).mirror_multiplicity() is None   # closed: no cover
