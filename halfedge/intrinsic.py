@@ -58,7 +58,10 @@ class IntrinsicTriangulation:
     ----------
     faces : (F, 3) int64 array
         The intrinsic triangles (face ``f`` is the input's face ``f`` after
-        the flips; orientation kept). Two faces may share more than one edge.
+        the flips; orientation kept). Two faces may share more than one edge,
+        and an edge may join a vertex to itself (a Delta-complex). On a
+        tufted cover there are 2F faces on the cover's vertices: ``F + f``
+        starts as the mirror image of face ``f``.
     lengths : (F, 3) float64 array
         ``lengths[f, i]``: length of the edge opposite corner ``i`` of ``faces[f]``.
     face_halfedges : (F, 3) int64 array
@@ -66,7 +69,8 @@ class IntrinsicTriangulation:
         ``i + 1`` of ``faces[f]``; its edge is ``h // 2`` and its twin ``h ^ 1``
         (halfedge ids are the input mesh's, the flipped edges keep their ids).
     edge_lengths : (E,) float64 array
-        Length of every edge.
+        Length of every edge (on a tufted cover, 2E slots: those of edges in
+        no face are unused, see :meth:`mean_edge_length`).
     n_vertices : int
     n_flips : int
         Number of edge flips performed (0 for a mesh that is already Delaunay).
