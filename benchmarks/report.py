@@ -418,20 +418,21 @@ def closing_text(goal, rows, accuracy):
     if gid == "heat_source":
         misses = [x for x in goal["rows"] if x["ratio"] > 1.0]
         if misses and max(x["n_vertices"] for x in misses) < 10_000:
-            return ("Missed only on the small meshes (below 10k vertices), where a query takes about a "
-                    "millisecond: the fixed Python cost of a call (parsing the source set, the underflow and "
-                    "result checks, two ctypes PARDISO calls that also set the thread count) is then "
-                    "comparable to potpourri3d's whole C++ query; met on every larger mesh of the run. A lean path for "
-                    "a single vertex source would close it.")
-        return ("A query is two triangular solve pairs plus a gradient and a divergence product; closing it "
+            return ("Missed only on the small meshes (below 10k vertices), where a whole query takes well under "
+                    "a millisecond: a single vertex source already skips the generic parsing, the right-hand "
+                    "side goes to the backend without checks, and on a tufted cover half of the triangles "
+                    "stand for their mirror images; what is left is a few dozen numpy and sparse-product "
+                    "calls of a few microseconds each, against potpourri3d's one C++ loop.")
+        return ("A query is two triangular solves plus a gradient and a divergence product; closing it "
                 "needs faster solves (see the profile).")
     if gid == "heat_100":
-        return ("The batch is two many-right-hand-side solves (PARDISO phase 33, one thread for solves), "
-                "the per-face normalisation of the 100 gradient fields and the gradient (2F x V) and "
-                "divergence (V x 2F) products with 100 columns (see the profile for the split). 100 "
-                "potpourri3d calls are 100 single solves, so 0.3x asks for a batched query about 3x cheaper "
-                "per column than a single one. Closing it needs a faster many-right-hand-side triangular "
-                "solve (blocked or threaded) and fewer passes over the (2F, 100) blocks in the normalisation.")
+        return ("The batch is two many-right-hand-side solves per column block, the per-face normalisation "
+                "of the gradient fields and the gradient (2F x V) and divergence (V x 2F) products (see the "
+                "profile for the split). On the small meshes where it is missed the solves alone cost "
+                "about as much per column in a block as in a single solve (PARDISO, cholespy; two solve "
+                "threads measured no faster), so 0.3x asks for the rest of a query to cost less than a "
+                "third of potpourri3d's whole one. Closing it needs a cheaper many-right-hand-side "
+                "triangular solve.")
     if gid == "correct_750k":
         return ("See the 750k table: a source that raised HeatUnderflowError needs a larger t_coef at this "
                 "size (the heat of one backward Euler step decays like exp(-d / sqrt(t))).")
