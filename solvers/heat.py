@@ -106,14 +106,16 @@ def _decouple(A, fixed):
     return sp.csr_matrix((data, indices, indptr), shape=A.shape)
 
 
-def _fortran_copy(a, rows=256):
+def _fortran_copy(a, rows=256, out=None):
     """A Fortran-ordered copy of the C-ordered (n, k) array ``a``, a block of rows at a time.
 
     ``np.asfortranarray`` transposes the whole array in one strided pass,
     5x slower at (164k, 64) (157 vs 35 ms) than blocks of rows that stay in
-    cache.
+    cache. ``out``: an (n, k) Fortran-ordered destination (e.g. the
+    transpose of a C-ordered (k, n) block) instead of a new array.
     """
-    out = np.empty(a.shape, order="F")
+    if out is None:
+        out = np.empty(a.shape, order="F")
     for i in range(0, a.shape[0], rows):
         out[i:i + rows] = a[i:i + rows]
     return out
@@ -898,7 +900,11 @@ class HeatGeodesics:
         report = _Report(self)
         for start in range(0, len(parsed), batch):
             chunk = parsed[start:start + batch]
-            out[start:start + len(chunk)] = self._fields(chunk, report).T
+            fields = self._fields(chunk, report)                     # (V, k)
+            if fields.flags.c_contiguous:
+                _fortran_copy(fields, out=out[start:start + len(chunk)].T)   # the transpose, in blocks
+            else:
+                out[start:start + len(chunk)] = fields.T
         report.emit(len(parsed))
         return out
 
