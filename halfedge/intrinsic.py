@@ -400,31 +400,37 @@ def _edge_laplacian(faces, face_halfedges, weight, n) -> sp.csr_matrix:
 
 
 def _edge_laplacian_entries(faces, face_halfedges, weight, n):
-    """COO ``(values, rows, cols)`` of the Laplacian of per-edge weights (halfedges in faces, plus twins alone)."""
+    """COO ``(values, rows, cols)`` of the Laplacian of per-edge weights (halfedges in faces, plus twins alone).
+
+    Written into preallocated arrays (int32 indices when they fit): one
+    entry per halfedge, then the diagonal.
+    """
     halfedges = face_halfedges.reshape(-1)
-    tails = faces.reshape(-1)
-    tips = faces[:, [1, 2, 0]].reshape(-1)
     edges = halfedges >> 1
     closed = halfedges.size == 2 * weight.size              # every edge has both halfedges in a face
-    alone = None if closed else np.bincount(edges, minlength=weight.size)[edges] == 1
-    if alone is not None and alone.any():                   # the twin of a boundary halfedge has no face
-        rows = np.concatenate([tails, tips[alone]])
-        cols = np.concatenate([tips, tails[alone]])
-        off = -weight[np.concatenate([edges, edges[alone]])]
-    else:
-        rows, cols = tails, tips
-        off = weight[edges]
-        np.negative(off, out=off)
-    diagonal = -np.bincount(rows, weights=off, minlength=n)
-    return (np.concatenate([off, diagonal]), np.concatenate([rows, np.arange(n)]),
-            np.concatenate([cols, np.arange(n)]))
+    alone = None if closed else np.flatnonzero(np.bincount(edges, minlength=weight.size)[edges] == 1)
+    m = halfedges.size + (0 if alone is None else alone.size)   # alone: the twin of a boundary halfedge
+    index = np.int32 if m + n < 2**31 else np.int64
+    values, rows, cols = np.empty(m + n), np.empty(m + n, dtype=index), np.empty(m + n, dtype=index)
+    k = halfedges.size
+    rows[:k] = faces.reshape(-1)                            # tail of each face halfedge
+    cols[:k].reshape(-1, 3)[:] = np.roll(faces, -1, axis=1)  # its tip
+    np.negative(weight[edges], out=values[:k])
+    if alone is not None and alone.size:
+        rows[k:m], cols[k:m] = cols[:k][alone], rows[:k][alone]
+        values[k:m] = values[:k][alone]
+    np.negative(np.bincount(rows[:m], weights=values[:m], minlength=n), out=values[m:])
+    rows[m:] = cols[m:] = np.arange(n)
+    return values, rows, cols
 
 
 def _canonical_csr(values, rows, cols, n) -> sp.csr_matrix:
     """(n, n) CSR with sorted indices and duplicates summed, int32 indices when they fit."""
     index = np.int32 if len(rows) + n < 2**31 else np.int64
-    matrix = sp.coo_matrix((values, (np.asarray(rows).astype(index, copy=False),
-                                     np.asarray(cols).astype(index, copy=False))), shape=(n, n)).tocsr()
+    rows, cols = np.asarray(rows), np.asarray(cols)
+    if rows.dtype != index:                             # (int32 already when built by this module)
+        rows, cols = rows.astype(index), cols.astype(index)
+    matrix = sp.coo_matrix((values, (rows, cols)), shape=(n, n)).tocsr()
     matrix.sum_duplicates()
     return matrix
 
