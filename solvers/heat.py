@@ -35,6 +35,7 @@ import scipy.sparse as sp
 from halfedge.errors import IndexOutOfRangeError
 
 from . import linear
+from ._mkl import SparseProduct
 from ._common import check_mass_kind, check_triangle_mesh, component_first_vertices, operators
 
 __all__ = ["HeatGeodesics", "geodesic_distance", "HeatUnderflowError", "HeatUnderflowWarning",
@@ -112,13 +113,41 @@ def _fortran_copy(a, rows=256, out=None):
     ``np.asfortranarray`` transposes the whole array in one strided pass,
     5x slower at (164k, 64) (157 vs 35 ms) than blocks of rows that stay in
     cache. ``out``: an (n, k) Fortran-ordered destination (e.g. the
-    transpose of a C-ordered (k, n) block) instead of a new array.
+    transpose of a C-ordered (k, n) block) instead of a new array; the
+    same blocks copy a Fortran-ordered ``a`` into a C-ordered ``out``.
     """
     if out is None:
         out = np.empty(a.shape, order="F")
     for i in range(0, a.shape[0], rows):
         out[i:i + rows] = a[i:i + rows]
     return out
+
+
+class _Workspace:
+    """Work arrays of :meth:`HeatGeodesics.distances`, reused by every batch of one call.
+
+    A fresh (V, k) or (2F, k) array per step and batch costs its first
+    touch of fresh pages (at 11.7k vertices and 32 columns, 12 MB per
+    gradient: about a fifth of the time of a whole batch outside the
+    solves).  Each array here is flat, sized for the largest batch; a batch
+    of k columns uses its first ``rows * k`` entries, contiguous in the
+    order the consumer wants.  The right-hand-side array is kept zero
+    between batches: only the source entries are set, then cleared.
+    """
+
+    def __init__(self, n_vertices, n_gradient_rows, k_max):
+        self.k_max = k_max
+        self._rows = {"rhs": n_vertices, "heat": n_vertices, "heat_c": n_vertices, "grad": n_gradient_rows,
+                      "div": n_vertices, "div_f": n_vertices, "phi": n_vertices}
+        self._flat = {}
+
+    def array(self, name, k, order="C"):
+        """The (rows, k) work array ``name`` in memory order ``order`` (zeros for "rhs")."""
+        flat = self._flat.get(name)
+        rows = self._rows[name]
+        if flat is None:
+            flat = self._flat[name] = (np.zeros if name == "rhs" else np.empty)(rows * self.k_max)
+        return flat[:rows * k].reshape((rows, k), order=order)
 
 
 def _face_frames(P, fv, normals):
@@ -442,6 +471,7 @@ class HeatGeodesics:
         self._boundary_mask = np.asarray(mesh.boundary_vertex_mask())
         self._has_boundary = bool(self._boundary_mask.any())
         self._ops = None
+        self._products = {}
         # Poisson regularisation: one pinned vertex (phi = 0) per component
         self._pins = np.zeros(mesh.n_vertices, bool)
         self._pins[component_first_vertices(self._labels)] = True
@@ -507,6 +537,13 @@ class HeatGeodesics:
         Dh.data *= weight[Dh.indices]
         self._frame = None
         return {"L": idt.laplacian(), "M": idt.mass_matrix(self.mass), "G": G, "Dh": Dh, "faces": faces}
+
+    def _product(self, name):
+        """:class:`~._mkl.SparseProduct` of operator ``name`` ("G" or "Dh") for batches, made once."""
+        prod = self._products.get(name)
+        if prod is None:
+            prod = self._products[name] = SparseProduct(self._operators()[name], expected_columns=_BATCH_MAX)
+        return prod
 
     def _factor(self, name, scale=1):
         """The factorization ``name`` ("heat_neumann", "heat_dirichlet", "poisson"), made once.
@@ -609,15 +646,24 @@ class HeatGeodesics:
         vertex = verts[0] if len(items) == 1 and _is_int(items[0]) else None
         return _Sources(np.array(verts, np.int64), np.array(weights), np.array(expected), repr(sources), vertex)
 
-    def _rhs(self, parsed, order="C"):
-        """(V, k) heat right-hand sides (integrated Dirac deltas), in memory order ``order``."""
-        B = np.zeros((self.mesh.n_vertices, len(parsed)), order=order)
+    def _rhs(self, parsed, order="C", out=None):
+        """(V, k) heat right-hand sides (integrated Dirac deltas), in memory order ``order``.
+
+        ``out``: a zero (V, k) array to write them into (see :meth:`_clear_rhs`).
+        """
+        B = np.zeros((self.mesh.n_vertices, len(parsed)), order=order) if out is None else out
         for j, s in enumerate(parsed):
             if s.vertex is not None:
                 B[s.vertex, j] = 1.0
             else:
                 np.add.at(B[:, j], s.verts, s.weights)
         return B
+
+    @staticmethod
+    def _clear_rhs(B, parsed):
+        """Zero the entries :meth:`_rhs` set, leaving ``B`` all zero again."""
+        for j, s in enumerate(parsed):
+            B[s.verts, j] = 0.0
 
     # ------------------------------------------------------------------ the three steps
     def _sourced_components(self, parsed):
@@ -627,16 +673,19 @@ class HeatGeodesics:
             S[self._labels[s.verts[s.weights > 0]], j] = True
         return S
 
-    def _heat(self, parsed, scale=1):
+    def _heat(self, parsed, scale=1, ws=None):
         """(V, k) heat at time ``scale * t`` for each source set.
 
         The right-hand sides are built here (finite, float64, in the memory
         order the backend takes without a copy), so they go to the
         factorization's ``_solve_real`` without the checks of its public
-        ``solve``.
+        ``solve``.  ``ws``: a :class:`_Workspace` holding the right-hand
+        sides and the (first) solution.
         """
         names = self._heat_factor_names()
-        B = self._rhs(parsed, self._factor(names[0], scale)._rhs_order)
+        order = self._factor(names[0], scale)._rhs_order
+        k = len(parsed)
+        B = self._rhs(parsed, order, None if ws is None else ws.array("rhs", k, order))
         if "heat_dirichlet" in names and self.boundary == "dirichlet":
             for s in parsed:
                 on = self._boundary_mask[s.verts] | (s.weights <= 0)
@@ -652,32 +701,38 @@ class HeatGeodesics:
             if fixed.any():
                 Bi = B.copy(order="K")
                 Bi[fixed] = 0.0
-            Ui = fac._solve_real(Bi)
+            if U is None and ws is not None:
+                Ui = fac._solve_into(Bi, ws.array("heat", k, order))
+            else:
+                Ui = fac._solve_real(Bi)
             if U is None:
                 U = Ui
             else:
                 U += Ui
                 U *= 0.5
+        if ws is not None:
+            self._clear_rhs(B, parsed)
         return U
 
-    def _lost(self, U, parsed):
+    def _lost(self, U, parsed, u_min=None):
         """(V, k) bool: heat lost to underflow (|u| < 1e-318) where a source should reach."""
-        if U.min() >= _LOST_HEAT:                      # the usual case (positive weights), no temporary
+        if (U.min() if u_min is None else u_min) >= _LOST_HEAT:   # the usual case, no temporary
             return None
         sourced = self._sourced_components(parsed)
         exempt = self._isolated | (self._boundary_mask if self.boundary == "dirichlet" else False)
         lost = (np.abs(U) < _LOST_HEAT) & sourced[self._labels] & ~exempt[:, None]
         return lost if lost.any() else None
 
-    def _directions(self, parsed, report):
+    def _directions(self, parsed, report, ws=None):
         """Steps 1-2 with the underflow fallback: X (2, F, k)."""
-        U = self._heat(parsed)
-        X = self._normalized_gradient(U)
-        if U.min() < 0:                 # impossible with non-negative weights (M + tL is an M-matrix)
+        U = self._heat(parsed, ws=ws)
+        X = self._normalized_gradient(U, ws)
+        u_min = U.min()
+        if u_min < 0:                   # impossible with non-negative weights (M + tL is an M-matrix)
             lo, hi = U.min(axis=0), U.max(axis=0)
             report.negative_heat += [(float(lo[j] / hi[j]), parsed[j].text)
                                      for j in np.flatnonzero(lo < -_NEGATIVE_HEAT_TOLERANCE * hi)]
-        lost = self._lost(U, parsed)
+        lost = self._lost(U, parsed, u_min)
         if lost is not None:
             self._patch_underflow(X, lost, parsed, report)
         return X
@@ -723,7 +778,7 @@ class HeatGeodesics:
         report.underflow += [(int(n), p.text) for n, p in zip(n_lost, sub)]
         report.scale = max(report.scale, scale)
 
-    def _normalized_gradient(self, U):
+    def _normalized_gradient(self, U, ws=None):
         """X = -grad u / |grad u| per face, in the faces' in-plane frames: (2, F, k).
 
         Stable: where ``|grad u|^2`` would lose precision, underflow or
@@ -737,7 +792,12 @@ class HeatGeodesics:
         G = self._operators()["G"]
         nf, k = G.shape[0] // 2, U.shape[1]           # the mesh's faces, or the intrinsic triangles
         # (one column: the matrix-vector product, same sums in the same order as the (V, 1) product)
-        g = (G @ U[:, 0] if k == 1 else G @ U).reshape(2, nf, k)
+        if ws is not None and k > 1 and self._product("G").uses_mkl:
+            if not U.flags.c_contiguous:               # PARDISO's Fortran-ordered solution
+                U = _fortran_copy(U, out=ws.array("heat_c", k))
+            g = self._product("G").matmul(U, ws.array("grad", k)).reshape(2, nf, k)
+        else:
+            g = (G @ U[:, 0] if k == 1 else G @ U).reshape(2, nf, k)
         block = max(1024, _NORMALIZE_BLOCK // k)
         n2_buf = np.empty((min(block, nf), k))
         tmp_buf = np.empty_like(n2_buf)
@@ -771,7 +831,7 @@ class HeatGeodesics:
                              "mesh's faces: use intrinsic_delaunay=False to get it per mesh face")
         return X[0][:, None] * self._frame[0] + X[1][:, None] * self._frame[1]
 
-    def _poisson(self, X, parsed):
+    def _poisson(self, X, parsed, ws=None):
         """Solve L phi = -div(X)/2 per column, shift, inf on components without a source: (V, k)."""
         k, nf = X.shape[2], X.shape[1]
         ops = self._operators()
@@ -779,13 +839,20 @@ class HeatGeodesics:
         if k == 1:
             Dh = ops["Dh"] if nf < _CSR_DIVERGENCE_MAX_FACES else ops["Dh_csc"]
             b = (Dh @ X.reshape(-1))[:, None]
+        elif ws is not None and self._product("Dh").uses_mkl:
+            b = self._product("Dh").matmul(X.reshape(-1, k), ws.array("div", k))
+            if fac._rhs_order == "F":
+                b = _fortran_copy(b, out=ws.array("div_f", k, "F"))
         else:
             b = ops["Dh_csc"] @ X.reshape(-1, k)
             if fac._rhs_order == "F":
-                b = _fortran_copy(b)
+                b = _fortran_copy(b, out=None if ws is None else ws.array("div_f", k, "F"))
         b[self._pin_ids] = 0.0
         # (b is finite: X is a unit or zero field, NaN only if the heat was, which a direct solve excludes)
-        phi = fac._solve_real(b)
+        if ws is None:
+            phi = fac._solve_real(b)
+        else:
+            phi = fac._solve_into(b, ws.array("phi", k, fac._rhs_order))
         # shift: one constant per (component, field) so that the mean of phi - expected over the
         # weighted source corners is 0
         labels = self._labels
@@ -807,9 +874,9 @@ class HeatGeodesics:
             return phi
         return np.where(sourced[labels], phi - shift[labels], np.inf)
 
-    def _fields(self, parsed, report):
-        X = self._directions(parsed, report)
-        D = self._poisson(X, parsed)
+    def _fields(self, parsed, report, ws=None):
+        X = self._directions(parsed, report, ws)
+        D = self._poisson(X, parsed, ws)
         self._check_result(D, parsed, report)
         return D
 
@@ -896,17 +963,27 @@ class HeatGeodesics:
         parsed = [self._parse(s) for s in list_of_sources]
         nv, nf = self.mesh.n_vertices, self.mesh.n_faces
         batch = int(np.clip(_BATCH_BYTES // (8 * (3 * nf + 5 * nv)), _BATCH_MIN, _BATCH_MAX))
+        # equal batches (100 sources: 4 x 25, not 3 x 32 + 4: a narrow last batch costs nearly a full one)
+        n_batches = -(-len(parsed) // batch)
+        batch = -(-len(parsed) // n_batches)
         out = np.empty((len(parsed), nv))
         report = _Report(self)
+        # (measured: overlapping the next batch's heat solve with this batch's Poisson step on a
+        # second thread, with PARDISO, which releases the GIL, gained nothing on 2 cores: 11.7k
+        # vertices 90 vs 87 ms, 47k 440 vs 455 ms per 100 sources; the two contend for the cache)
+        ws = _Workspace(nv, self._operators()["G"].shape[0], batch)
         for start in range(0, len(parsed), batch):
-            chunk = parsed[start:start + batch]
-            fields = self._fields(chunk, report)                     # (V, k)
-            if fields.flags.c_contiguous:
-                _fortran_copy(fields, out=out[start:start + len(chunk)].T)   # the transpose, in blocks
-            else:
-                out[start:start + len(chunk)] = fields.T
+            self._store(out, start, self._fields(parsed[start:start + batch], report, ws))
         report.emit(len(parsed))
         return out
+
+    @staticmethod
+    def _store(out, start, fields):
+        """out[start:start + k] = fields.T for (V, k) fields."""
+        if fields.flags.c_contiguous:
+            _fortran_copy(fields, out=out[start:start + fields.shape[1]].T)   # the transpose, in blocks
+        else:
+            out[start:start + fields.shape[1]] = fields.T
 
     def heat(self, sources):
         """The heat ``u`` of step 1, ``(M + t L) u = delta_sources`` (practical Q8/Q9).

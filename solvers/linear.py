@@ -494,6 +494,16 @@ class Factorization:
     def _solve_real(self, b):  # pragma: no cover - abstract
         raise NotImplementedError
 
+    def _solve_into(self, b, x):
+        """Solve ``A x = b`` into the preallocated ``x`` (same shape, order ``_rhs_order``).
+
+        For callers that solve batch after batch (the heat method's
+        ``distances``): reusing ``x`` saves the fresh pages of a new array
+        every call.  ``b`` is finite float64 in order ``_rhs_order``.
+        """
+        x[...] = self._solve_real(b)
+        return x
+
     def __repr__(self):
         return f"<Factorization backend={self.backend!r} n={self.n} factor_seconds={self.factor_seconds:.3g}>"
 
@@ -559,6 +569,13 @@ class _CholespyFactorization(Factorization):
             return x[:, None]
         x = np.empty_like(b)
         self._solver.solve(b, x)
+        return x
+
+    def _solve_into(self, b, x):
+        if b.ndim == 2 and b.shape[1] == 1:           # (n, 1) C-ordered: a contiguous column
+            self._solver.solve(b.reshape(-1), x.reshape(-1))
+        else:
+            self._solver.solve(b, x)
         return x
 
 
@@ -682,6 +699,15 @@ class _PardisoFactorization(Factorization):
             return self._solver.solve(self._U, np.asfortranarray(b))
         b = np.asfortranarray(b, dtype=np.float64)
         x = np.empty_like(b, order="F")
+        err = self._call(33, b, x, 1 if b.ndim == 1 else b.shape[1])
+        if err != 0:
+            raise np.linalg.LinAlgError(f"PARDISO solve failed with error {err}")
+        return x
+
+    def _solve_into(self, b, x):
+        if not self._direct:  # pragma: no cover
+            x[...] = self._solve_real(b)
+            return x
         err = self._call(33, b, x, 1 if b.ndim == 1 else b.shape[1])
         if err != 0:
             raise np.linalg.LinAlgError(f"PARDISO solve failed with error {err}")

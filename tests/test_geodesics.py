@@ -206,6 +206,43 @@ def test_distances_batches_agree(monkeypatch):
     assert np.abs(solver.distances(list(range(7))) - full).max() < 1e-12
 
 
+BATCH_BACKENDS = [b for b in ("scipy", "cholespy", "pardiso") if b in available_backends()]
+
+
+@pytest.mark.parametrize("backend", BATCH_BACKENDS)
+@pytest.mark.parametrize("boundary", ["neumann", "average", "dirichlet"])
+def test_batches_reuse_their_work_arrays(monkeypatch, bunnyhead, backend, boundary):
+    """Batches of 3 share one set of work arrays (right-hand sides cleared between batches): every
+    field still equals its own distance() call, for vertex, set and point sources."""
+    from halfedge.solvers import heat
+    monkeypatch.setattr(heat, "_BATCH_MIN", 1)
+    monkeypatch.setattr(heat, "_BATCH_MAX", 3)
+    solver = HeatGeodesics(bunnyhead, boundary=boundary, backend=backend)
+    interior = np.flatnonzero(~np.asarray(bunnyhead.boundary_vertex_mask()))
+    face = int(np.flatnonzero(~np.asarray(bunnyhead.boundary_vertex_mask())[bunnyhead.fv_indices()].any(1))[0])
+    sources = [int(interior[0]), [int(interior[5]), int(interior[900])], (face, (0.2, 0.3, 0.5)),
+               int(interior[40]), int(interior[41]), [int(interior[7])], int(interior[300]), int(interior[-1])]
+    D = solver.distances(sources)                        # batches of 3, 3, 2
+    for row, s in zip(D, sources):
+        d = solver.distance(s)
+        assert np.abs(row - d).max() <= 1e-12 * d.max(), s
+
+
+def test_batches_on_two_components(monkeypatch):
+    from halfedge.solvers import heat
+    monkeypatch.setattr(heat, "_BATCH_MIN", 1)
+    monkeypatch.setattr(heat, "_BATCH_MAX", 2)
+    mesh, one = two_components()
+    solver = HeatGeodesics(mesh)
+    sources = [0, one.n_vertices + 3, [1, one.n_vertices + 7], 5, one.n_vertices]
+    D = solver.distances(sources)
+    for row, s in zip(D, sources):
+        d = solver.distance(s)
+        assert np.array_equal(np.isinf(row), np.isinf(d))
+        finite = np.isfinite(d)
+        assert np.abs(row[finite] - d[finite]).max() <= 1e-12 * d[finite].max()
+
+
 @pytest.mark.parametrize("backend", linear.BACKENDS)
 def test_every_backend_gives_the_same_distance(bunnyhead, backend):
     if backend not in available_backends():

@@ -1,0 +1,173 @@
+"""Sparse matrix times dense block products, through MKL's sparse BLAS when MKL is installed.
+
+The heat method's batches multiply fixed sparse matrices (the gradient
+``G``, 2F x V, and ``-div / 2``, V x 2F) by blocks of 16 to 32 columns.
+scipy's ``csr @ dense`` runs about 1 GFlop/s there and returns a fresh
+array every call; MKL's inspector-executor routine ``mkl_sparse_d_mm``
+writes into a given array and took 0.53 instead of 1.39 ms for the
+gradient of 16 columns at 11.7k vertices (one thread).  MKL comes with
+pypardiso (the default install on x86_64); without it, or with MKL's
+64-bit-integer interface selected, :class:`SparseProduct` falls back to
+scipy.  Both give the same sums up to rounding (1e-16 relative).
+"""
+
+from __future__ import annotations
+
+import ctypes
+import ctypes.util
+import os
+
+import numpy as np
+import scipy.sparse as sp
+
+__all__ = ["SparseProduct", "mkl_library"]
+
+_SPARSE_INDEX_BASE_ZERO = 0
+_SPARSE_OPERATION_NON_TRANSPOSE = 10
+_SPARSE_MATRIX_TYPE_GENERAL = 20
+_SPARSE_LAYOUT_ROW_MAJOR = 101
+_SPARSE_STATUS_SUCCESS = 0
+
+
+class _MatrixDescr(ctypes.Structure):
+    _fields_ = [("type", ctypes.c_int), ("mode", ctypes.c_int), ("diag", ctypes.c_int)]
+
+
+_GENERAL = _MatrixDescr(_SPARSE_MATRIX_TYPE_GENERAL, 0, 0)
+_LIB = None            # None: not looked for yet; False: not available
+
+
+def _candidate_paths():
+    env = os.environ.get("PYPARDISO_MKL_RT")
+    if env:
+        yield env
+    found = ctypes.util.find_library("mkl_rt")
+    if found:
+        yield found
+    yield from ("libmkl_rt.so.2", "libmkl_rt.so.3", "libmkl_rt.so", "mkl_rt.2.dll", "mkl_rt.dll",
+                "libmkl_rt.2.dylib", "libmkl_rt.dylib")
+
+
+def _load():
+    if "ILP64" in os.environ.get("MKL_INTERFACE_LAYER", "").upper():
+        return None                     # 64-bit MKL_INT: the int32 arrays below would be misread
+    for path in _candidate_paths():
+        try:
+            return ctypes.CDLL(path)
+        except OSError:
+            continue
+    try:                                # pypardiso's own search (slow: it walks sys.prefix)
+        import pypardiso
+        path = getattr(pypardiso.PyPardisoSolver().libmkl, "_name", None)
+        return ctypes.CDLL(path) if path else None
+    except Exception:
+        return None
+
+
+def mkl_library():
+    """MKL's runtime library (``mkl_rt``) with the sparse BLAS prototypes set, or None.
+
+    Loaded once: a private ``ctypes.CDLL`` instance, so the argument types
+    set here do not touch other users of the same library (pypardiso).
+    """
+    global _LIB
+    if _LIB is None:
+        lib = _load()
+        try:
+            i32, vp = ctypes.c_int32, ctypes.c_void_p
+            lib.mkl_sparse_d_create_csr.argtypes = [ctypes.POINTER(vp), ctypes.c_int, i32, i32, vp, vp, vp, vp]
+            lib.mkl_sparse_d_mm.argtypes = [ctypes.c_int, ctypes.c_double, vp, _MatrixDescr, ctypes.c_int,
+                                            vp, i32, i32, ctypes.c_double, vp, i32]
+            lib.mkl_sparse_set_mm_hint.argtypes = [vp, ctypes.c_int, _MatrixDescr, ctypes.c_int, i32, i32]
+            lib.mkl_sparse_optimize.argtypes = [vp]
+            lib.mkl_sparse_destroy.argtypes = [vp]
+        except AttributeError:          # no library, or an MKL without these entry points
+            lib = None
+        _LIB = lib if lib is not None else False
+    return _LIB or None
+
+
+class SparseProduct:
+    """``A @ B`` for a fixed sparse ``A`` and C-ordered dense blocks ``B``.
+
+    Parameters
+    ----------
+    A : sparse matrix, shape (m, n)
+        Copied (as CSR, int32 indices); later changes to ``A`` are not seen.
+    expected_columns : int
+        Typical number of columns of ``B``: a hint for MKL's optimisation.
+
+    Notes
+    -----
+    MKL runs the product on its own threads (``MKL_NUM_THREADS``; all
+    cores by default: ``MKL_Set_Num_Threads_Local(1)`` did not make it
+    sequential).  At 46.8k vertices, 25 columns: 1.2 ms against scipy's
+    10.9 ms.
+
+    Attributes
+    ----------
+    uses_mkl : bool
+        Whether products go through MKL (else scipy).
+    """
+
+    def __init__(self, A, expected_columns=16):
+        A = sp.csr_matrix(A, dtype=np.float64, copy=True)
+        A.sort_indices()
+        self.shape = A.shape
+        self._A = A
+        self._handle = None
+        lib = mkl_library()
+        if lib is None or A.nnz >= 2**31 or max(A.shape) >= 2**31:
+            return
+        self._indptr = A.indptr.astype(np.int32)
+        self._indices = A.indices.astype(np.int32)
+        self._data = np.ascontiguousarray(A.data)
+        handle = ctypes.c_void_p()
+        status = lib.mkl_sparse_d_create_csr(
+            ctypes.byref(handle), _SPARSE_INDEX_BASE_ZERO, A.shape[0], A.shape[1],
+            self._indptr.ctypes.data, self._indptr.ctypes.data + 4, self._indices.ctypes.data,
+            self._data.ctypes.data)
+        if status != _SPARSE_STATUS_SUCCESS:
+            return
+        self._lib = lib
+        self._handle = handle
+        lib.mkl_sparse_set_mm_hint(handle, _SPARSE_OPERATION_NON_TRANSPOSE, _GENERAL, _SPARSE_LAYOUT_ROW_MAJOR,
+                                   int(expected_columns), 1000)
+        lib.mkl_sparse_optimize(handle)
+
+    @property
+    def uses_mkl(self):
+        return self._handle is not None
+
+    def matmul(self, B, out=None):
+        """``A @ B``: (m, k) C-ordered float64.
+
+        Parameters
+        ----------
+        B : ndarray, shape (n, k)
+            C-contiguous float64 (copied otherwise).
+        out : ndarray, shape (m, k), optional
+            C-contiguous float64 destination (used by the MKL path only; the
+            scipy path returns a new array).
+        """
+        if self._handle is None:
+            return self._A @ B
+        B = np.ascontiguousarray(B, dtype=np.float64)
+        k = B.shape[1]
+        if B.shape[0] != self.shape[1]:
+            raise ValueError(f"shape mismatch: A is {self.shape}, B is {B.shape}")
+        if out is None or out.shape != (self.shape[0], k) or not out.flags.c_contiguous:
+            out = np.empty((self.shape[0], k))
+        status = self._lib.mkl_sparse_d_mm(_SPARSE_OPERATION_NON_TRANSPOSE, 1.0, self._handle, _GENERAL,
+                                           _SPARSE_LAYOUT_ROW_MAJOR, B.ctypes.data, k, k, 0.0, out.ctypes.data, k)
+        if status != _SPARSE_STATUS_SUCCESS:       # pragma: no cover - out of memory inside MKL
+            return self._A @ B
+        return out
+
+    def __del__(self):
+        handle, self._handle = getattr(self, "_handle", None), None
+        if handle is not None:
+            try:
+                self._lib.mkl_sparse_destroy(handle)
+            except Exception:  # pragma: no cover - interpreter shutdown
+                pass
