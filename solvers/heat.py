@@ -107,17 +107,18 @@ def _decouple(A, fixed):
     return sp.csr_matrix((data, indices, indptr), shape=A.shape)
 
 
-def _fortran_copy(a, rows=256, out=None):
+def _fortran_copy(a, rows=256, out=None, order="F"):
     """A Fortran-ordered copy of the C-ordered (n, k) array ``a``, a block of rows at a time.
 
     ``np.asfortranarray`` transposes the whole array in one strided pass,
     5x slower at (164k, 64) (157 vs 35 ms) than blocks of rows that stay in
     cache. ``out``: an (n, k) Fortran-ordered destination (e.g. the
     transpose of a C-ordered (k, n) block) instead of a new array; the
-    same blocks copy a Fortran-ordered ``a`` into a C-ordered ``out``.
+    same blocks copy a Fortran-ordered ``a`` into a C-ordered ``out`` (or a
+    new one with ``order="C"``).
     """
     if out is None:
-        out = np.empty(a.shape, order="F")
+        out = np.empty(a.shape, order=order)
     for i in range(0, a.shape[0], rows):
         out[i:i + rows] = a[i:i + rows]
     return out
@@ -791,13 +792,25 @@ class HeatGeodesics:
         """
         G = self._operators()["G"]
         nf, k = G.shape[0] // 2, U.shape[1]           # the mesh's faces, or the intrinsic triangles
-        # (one column: the matrix-vector product, same sums in the same order as the (V, 1) product)
-        if ws is not None and k > 1 and self._product("G").uses_mkl:
-            if not U.flags.c_contiguous:               # PARDISO's Fortran-ordered solution
-                U = _fortran_copy(U, out=ws.array("heat_c", k))
-            g = self._product("G").matmul(U, ws.array("grad", k)).reshape(2, nf, k)
+        if k == 1:
+            # one column (a single query): the same arithmetic as the blocks below in six numpy
+            # calls instead of a dozen, without np.errstate; a query that finds the caches cold
+            # pays for every call (spot: 0.39 ms cold vs 0.09 ms warm for the blocks)
+            g = G @ U[:, 0]
+            planes = g.reshape(2, nf)
+            n2 = np.einsum("ij,ij->j", planes, planes)
+            if n2.min() >= _SMALL_SQUARED_NORM and n2.max() <= 1.0 / _SMALL_SQUARED_NORM:   # (no NaN)
+                np.sqrt(n2, out=n2)
+                np.divide(-1.0, n2, out=n2)
+                np.multiply(planes, n2, out=planes)
+                return g.reshape(2, nf, 1)
+            g = g.reshape(2, nf, 1)                    # tiny, huge or zero norms somewhere
+        elif self._product("G").uses_mkl:
+            if not U.flags.c_contiguous:               # PARDISO's Fortran-ordered solution (k > 1)
+                U = _fortran_copy(U, out=None if ws is None else ws.array("heat_c", k), order="C")
+            g = self._product("G").matmul(U, None if ws is None else ws.array("grad", k)).reshape(2, nf, k)
         else:
-            g = (G @ U[:, 0] if k == 1 else G @ U).reshape(2, nf, k)
+            g = (G @ U).reshape(2, nf, k)
         block = max(1024, _NORMALIZE_BLOCK // k)
         n2_buf = np.empty((min(block, nf), k))
         tmp_buf = np.empty_like(n2_buf)
@@ -836,13 +849,13 @@ class HeatGeodesics:
         k, nf = X.shape[2], X.shape[1]
         ops = self._operators()
         fac = self._factor("poisson")
-        if k == 1:
+        if k > 1 and self._product("Dh").uses_mkl:
+            b = self._product("Dh").matmul(X.reshape(-1, k), None if ws is None else ws.array("div", k))
+            if fac._rhs_order == "F":
+                b = _fortran_copy(b, out=None if ws is None else ws.array("div_f", k, "F"))
+        elif k == 1:
             Dh = ops["Dh"] if nf < _CSR_DIVERGENCE_MAX_FACES else ops["Dh_csc"]
             b = (Dh @ X.reshape(-1))[:, None]
-        elif ws is not None and self._product("Dh").uses_mkl:
-            b = self._product("Dh").matmul(X.reshape(-1, k), ws.array("div", k))
-            if fac._rhs_order == "F":
-                b = _fortran_copy(b, out=ws.array("div_f", k, "F"))
         else:
             b = ops["Dh_csc"] @ X.reshape(-1, k)
             if fac._rhs_order == "F":

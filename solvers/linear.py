@@ -564,9 +564,9 @@ class _CholespyFactorization(Factorization):
     def _solve_real(self, b):
         b = np.ascontiguousarray(b, dtype=np.float64)
         if b.ndim == 2 and b.shape[1] == 1:
-            x = np.empty(self.n)
-            self._solver.solve(b[:, 0].copy(), x)
-            return x[:, None]
+            x = np.empty((self.n, 1))
+            self._solver.solve(b.reshape(-1), x.reshape(-1))   # (contiguous views; cholespy reads b only)
+            return x
         x = np.empty_like(b)
         self._solver.solve(b, x)
         return x
