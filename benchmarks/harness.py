@@ -105,7 +105,12 @@ STAGES = {
                         "`heat_geodesics_precompute(V, F, t)` with its own t = h^2 (h of the mesh)."),
     "heat_source": ("Heat method: per-source solve", "vertices",
                     "ours: `solver.distance(s)`; potpourri3d: `compute_distance(s)`; libigl: "
-                    "`heat_geodesics_solve(data, [s])`; one sample per source, several random sources."),
+                    "`heat_geodesics_solve(data, [s])`; one timed run is 10 consecutive queries (random "
+                    "sources, cycled), reported per query: a user's loop over sources."),
+    "heat_source_cold": ("Heat method: one cold query", "vertices",
+                         "The same calls as the per-source solve, one query per timed run right after the "
+                         "harness's `gc.collect()`, which evicts the caches: what a single query costs "
+                         "when nothing of the solver is cached (information, no goal)."),
     "heat_100": ("Heat method: 100 sources", "vertices",
                  "ours: `solver.distances(sources)` (many-right-hand-side solves); potpourri3d and "
                  "libigl: 100 separate single-source calls."),
@@ -120,7 +125,7 @@ NOTES: list = []   # notes raised while running the stages (shown in the report)
 CORE = ("obj_read", "build", "loop", "bulk", "lm_voronoi", "lm_barycentric", "lm_circulation", "gradient",
         "intrinsic")
 CHEAP = ("obj_read", "build", "bulk", "lm_voronoi", "lm_barycentric", "gradient", "intrinsic")
-HEAT = ("heat_precompute", "heat_source", "heat_100", "laplace")
+HEAT = ("heat_precompute", "heat_source", "heat_source_cold", "heat_100", "laplace")
 
 
 # ---------------------------------------------------------------------------------------------
@@ -320,6 +325,7 @@ class Contestant:
     prepare: Callable[[], Any] | None = None   # untimed, before every run (e.g. a fresh mesh)
     keep: bool = False                         # keep the last result (e.g. a prefactored solver)
     peer: bool = False
+    per_run: int = 1                           # operations per timed run: the record is per operation
 
 
 def _timed(contestant):
@@ -328,7 +334,7 @@ def _timed(contestant):
     c0, t0 = time.process_time(), time.perf_counter()
     out = contestant.run(arg)
     wall, cpu = time.perf_counter() - t0, time.process_time() - c0
-    return wall, cpu, out
+    return wall / contestant.per_run, cpu / contestant.per_run, out
 
 
 def interleave(contestants, repeat, slow, budget):
@@ -578,14 +584,31 @@ def _query(ctx, name, solver):
     return lambda s: igl.heat_geodesics_solve(solver, np.array([s], dtype=np.int64))
 
 
-def stage_heat_source(ctx):
+# consecutive queries per timed run of the per-source stage: a single query of a small mesh takes
+# well under a millisecond, and timing it alone right after the harness's gc.collect() measures the
+# refill of the caches that the collection evicted (stage heat_source_cold reports that)
+QUERIES_PER_RUN = 10
+
+
+def stage_heat_source(ctx, per_run=QUERIES_PER_RUN):
     out = []
     for name, solver in ctx.solvers.items():
         query = _query(ctx, name, solver)
         sources = itertools.cycle(ctx.singles)
-        out.append(Contestant(name, lambda s, q=query: q(s), prepare=lambda it=sources: next(it),
-                              peer=not name.startswith("ours")))
+
+        def prepare(it=sources, k=per_run):
+            return [next(it) for _ in range(k)]
+
+        def run(batch, q=query):
+            for s in batch:
+                q(s)
+
+        out.append(Contestant(name, run, prepare=prepare, peer=not name.startswith("ours"), per_run=per_run))
     return out
+
+
+def stage_heat_source_cold(ctx):
+    return stage_heat_source(ctx, per_run=1)
 
 
 def stage_heat_100(ctx):
@@ -638,6 +661,7 @@ STAGE_FUNCS = {
     "lm_voronoi": stage_lm_voronoi, "lm_barycentric": stage_lm_barycentric,
     "lm_circulation": stage_lm_circulation, "gradient": stage_gradient,
     "heat_precompute": stage_heat_precompute, "heat_source": stage_heat_source,
+    "heat_source_cold": stage_heat_source_cold,
     "heat_100": stage_heat_100, "laplace": stage_laplace, "intrinsic": stage_intrinsic,
 }
 
@@ -657,7 +681,7 @@ def run_case(case, cfg, peers, tmpdir, log):
             if not contestants:
                 continue
             repeat = cfg.repeat
-            if stage == "heat_source":
+            if stage in ("heat_source", "heat_source_cold"):
                 repeat = max(cfg.repeat, 2 * len(ctx.singles))
             t0 = time.perf_counter()
             records, kept = interleave(contestants, repeat, cfg.slow, cfg.budget)

@@ -16,6 +16,7 @@ from __future__ import annotations
 import ctypes
 import ctypes.util
 import os
+import sys
 
 import numpy as np
 import scipy.sparse as sp
@@ -37,15 +38,26 @@ _GENERAL = _MatrixDescr(_SPARSE_MATRIX_TYPE_GENERAL, 0, 0)
 _LIB = None            # None: not looked for yet; False: not available
 
 
+_NAMES = ("libmkl_rt.so.2", "libmkl_rt.so.3", "libmkl_rt.so", "mkl_rt.2.dll", "mkl_rt.dll",
+          "libmkl_rt.2.dylib", "libmkl_rt.dylib")
+
+
 def _candidate_paths():
     env = os.environ.get("PYPARDISO_MKL_RT")
     if env:
         yield env
+    # the mkl wheel (a dependency of pypardiso) puts mkl_rt in <prefix>/lib (Library/bin on Windows),
+    # which the loader does not search: look there before the system paths
+    for prefix in dict.fromkeys((sys.prefix, sys.base_prefix)):
+        for folder in ("lib", os.path.join("Library", "bin")):
+            for name in _NAMES:
+                path = os.path.join(prefix, folder, name)
+                if os.path.exists(path):
+                    yield path
+    yield from _NAMES
     found = ctypes.util.find_library("mkl_rt")
     if found:
         yield found
-    yield from ("libmkl_rt.so.2", "libmkl_rt.so.3", "libmkl_rt.so", "mkl_rt.2.dll", "mkl_rt.dll",
-                "libmkl_rt.2.dylib", "libmkl_rt.dylib")
 
 
 def _load():
