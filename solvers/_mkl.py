@@ -21,7 +21,7 @@ import sys
 import numpy as np
 import scipy.sparse as sp
 
-__all__ = ["SparseProduct", "mkl_library"]
+__all__ = ["SparseProduct", "mkl_library", "quiet_openmp"]
 
 _SPARSE_INDEX_BASE_ZERO = 0
 _SPARSE_OPERATION_NON_TRANSPOSE = 10
@@ -99,6 +99,59 @@ def mkl_library():
     return _LIB or None
 
 
+_IOMP = None          # None: not looked for yet; False: not loaded in this process
+_IOMP_LOOKUPS = 3     # MKL loads its OpenMP runtime on its first call: look again a few times
+
+
+def _openmp_runtime():
+    """Intel's OpenMP runtime if MKL has loaded it (never loads it), with the blocktime calls; or None."""
+    global _IOMP, _IOMP_LOOKUPS
+    if _IOMP is None or (_IOMP is False and _IOMP_LOOKUPS > 0):
+        _IOMP_LOOKUPS -= 1
+        lib = None
+        noload = getattr(os, "RTLD_NOLOAD", None)
+        names = ("libiomp5.so", "libiomp5.dylib") if noload is not None else ("libiomp5md.dll",)
+        for name in names:
+            try:
+                lib = ctypes.CDLL(name, mode=noload if noload is not None else ctypes.DEFAULT_MODE)
+                lib.kmp_get_blocktime.restype = ctypes.c_int
+                lib.kmp_set_blocktime.argtypes = [ctypes.c_int]
+                break
+            except (OSError, AttributeError):
+                lib = None
+        _IOMP = lib if lib is not None else False
+    return _IOMP or None
+
+
+class quiet_openmp:
+    """Context: OpenMP regions that this thread starts inside let their workers sleep at once.
+
+    After a parallel region, Intel's OpenMP workers spin for ``KMP_BLOCKTIME``
+    (200 ms) before sleeping, which slows whatever runs next on the other
+    cores: 25 columns at 11.7k vertices solved by cholespy in 15.7 ms right
+    after a threaded PARDISO factorization, 9.1 ms without the spinning
+    worker.  Inside this context the blocktime is 0 (the regions' workers
+    read it when the region starts); the caller's own setting is restored
+    on exit.  Used around PARDISO's threaded phases (one-off), not around
+    the products of a batch, whose workers are better kept spinning.  Does
+    nothing when MKL runs on another threading layer (GNU, TBB, sequential).
+    """
+
+    __slots__ = ("_lib", "_before")
+
+    def __enter__(self):
+        self._lib = lib = _openmp_runtime()
+        if lib is not None:
+            self._before = lib.kmp_get_blocktime()
+            lib.kmp_set_blocktime(0)
+        return self
+
+    def __exit__(self, *exc):
+        if self._lib is not None:
+            self._lib.kmp_set_blocktime(self._before)
+        return False
+
+
 class SparseProduct:
     """``A @ B`` for a fixed sparse ``A`` and C-ordered dense blocks ``B``.
 
@@ -143,9 +196,10 @@ class SparseProduct:
             return
         self._lib = lib
         self._handle = handle
-        lib.mkl_sparse_set_mm_hint(handle, _SPARSE_OPERATION_NON_TRANSPOSE, _GENERAL, _SPARSE_LAYOUT_ROW_MAJOR,
-                                   int(expected_columns), 1000)
-        lib.mkl_sparse_optimize(handle)
+        with quiet_openmp():
+            lib.mkl_sparse_set_mm_hint(handle, _SPARSE_OPERATION_NON_TRANSPOSE, _GENERAL,
+                                       _SPARSE_LAYOUT_ROW_MAJOR, int(expected_columns), 1000)
+            lib.mkl_sparse_optimize(handle)
 
     @property
     def uses_mkl(self):
@@ -170,6 +224,9 @@ class SparseProduct:
             raise ValueError(f"shape mismatch: A is {self.shape}, B is {B.shape}")
         if out is None or out.shape != (self.shape[0], k) or not out.flags.c_contiguous:
             out = np.empty((self.shape[0], k))
+        # (MKL's workers keep spinning between the products of a batch, which keeps them ready:
+        # with quiet_openmp() around each product, 100 sources took 13.6 instead of 10.7 ms on
+        # bunnyhead and 99.7 instead of 95.4 ms at 11.7k vertices)
         status = self._lib.mkl_sparse_d_mm(_SPARSE_OPERATION_NON_TRANSPOSE, 1.0, self._handle, _GENERAL,
                                            _SPARSE_LAYOUT_ROW_MAJOR, B.ctypes.data, k, k, 0.0, out.ctypes.data, k)
         if status != _SPARSE_STATUS_SUCCESS:       # pragma: no cover - out of memory inside MKL

@@ -975,7 +975,10 @@ class HeatGeodesics:
             raise ValueError("distances() needs a non-empty sequence of source sets")
         parsed = [self._parse(s) for s in list_of_sources]
         nv, nf = self.mesh.n_vertices, self.mesh.n_faces
-        batch = int(np.clip(_BATCH_BYTES // (8 * (3 * nf + 5 * nv)), _BATCH_MIN, _BATCH_MAX))
+        # (and at most what the backends solve best per column: cholespy 20, see linear.py)
+        widest = min([_BATCH_MAX] + [self._factor(name)._best_columns for name in self._heat_factor_names()]
+                     + [self._factor("poisson")._best_columns])
+        batch = int(np.clip(_BATCH_BYTES // (8 * (3 * nf + 5 * nv)), min(_BATCH_MIN, widest), widest))
         # equal batches (100 sources: 4 x 25, not 3 x 32 + 4: a narrow last batch costs nearly a full one)
         n_batches = -(-len(parsed) // batch)
         batch = -(-len(parsed) // n_batches)

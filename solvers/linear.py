@@ -69,6 +69,7 @@ import scipy.sparse.linalg as sla
 from scipy.sparse.csgraph import breadth_first_order, connected_components
 
 from ._common import vertex_index_array
+from ._mkl import quiet_openmp
 
 __all__ = [
     "BACKENDS",
@@ -461,6 +462,8 @@ class Factorization:
     backend = None
     # memory order of an (n, k) right-hand side that _solve_real() takes without copying it
     _rhs_order = "F"
+    # right-hand sides per call beyond which the time per column grows (HeatGeodesics.distances)
+    _best_columns = 32
 
     def __init__(self, A):
         self.n = A.shape[0]
@@ -545,6 +548,9 @@ class _ScipyFactorization(Factorization):
 class _CholespyFactorization(Factorization):
     backend = "cholespy"
     _rhs_order = "C"
+    # per column, 11.7k unknowns: 0.18 ms from 4 to 16 columns, 0.20 at 25, 0.21 at 32; 100 sources in
+    # batches of 20 instead of 25 took 0.92-0.94x the time (1.5k-11.7k vertices; PARDISO: 1.03-1.04x)
+    _best_columns = 20
 
     def __init__(self, A):
         super().__init__(A)
@@ -678,9 +684,16 @@ class _PardisoFactorization(Factorization):
                 self._threads = self._solve_threads = None
         pt, maxfct, mnum, mtype, n, a, ia, ja, perm, iparm, msglvl = args
         err = ctypes.c_int32(0)
-        s._mkl_pardiso(pt, maxfct, mnum, mtype, ctypes.byref(ctypes.c_int32(phase)), n, a, ia, ja, perm,
-                       ctypes.byref(ctypes.c_int32(nrhs)), iparm, msglvl,
-                       b.ctypes.data_as(_C_DOUBLE_P), x.ctypes.data_as(_C_DOUBLE_P), ctypes.byref(err))
+        call = (s._mkl_pardiso, pt, maxfct, mnum, mtype, ctypes.byref(ctypes.c_int32(phase)), n, a, ia, ja, perm,
+                ctypes.byref(ctypes.c_int32(nrhs)), iparm, msglvl,
+                b.ctypes.data_as(_C_DOUBLE_P), x.ctypes.data_as(_C_DOUBLE_P), ctypes.byref(err))
+        if phase == 33:                       # one thread: no OpenMP workers
+            call[0](*call[1:])
+        else:
+            # the threaded factorization's workers would spin for 200 ms afterwards, slowing
+            # whatever runs next on the other core (see quiet_openmp)
+            with quiet_openmp():
+                call[0](*call[1:])
         return err.value
 
     def _pardiso_args(self, s):

@@ -228,6 +228,18 @@ def test_batches_reuse_their_work_arrays(monkeypatch, bunnyhead, backend, bounda
         assert np.abs(row - d).max() <= 1e-12 * d.max(), s
 
 
+@pytest.mark.parametrize("backend", BATCH_BACKENDS)
+def test_batches_are_equal_and_no_wider_than_the_backend_solves_best(monkeypatch, spot, backend):
+    solver = HeatGeodesics(spot, backend=backend)
+    widths = []
+    fields = solver._fields
+    monkeypatch.setattr(solver, "_fields", lambda chunk, *a: widths.append(len(chunk)) or fields(chunk, *a))
+    solver.distances(list(range(100)))
+    best = min(f._best_columns for f in solver.factorizations.values())
+    assert sum(widths) == 100 and max(widths) <= best and max(widths) - min(widths) <= 1
+    assert best == (20 if backend == "cholespy" else 32)
+
+
 def test_batches_on_two_components(monkeypatch):
     from halfedge.solvers import heat
     monkeypatch.setattr(heat, "_BATCH_MIN", 1)

@@ -64,3 +64,22 @@ def test_without_mkl_falls_back_to_scipy(monkeypatch):
 def test_ilp64_interface_is_not_used(monkeypatch):
     monkeypatch.setenv("MKL_INTERFACE_LAYER", "ILP64")
     assert _mkl._load() is None
+
+
+def test_quiet_openmp_restores_the_callers_blocktime(monkeypatch):
+    P = SparseProduct(random_sparse(300, 300, 0.05, seed=7))
+    P.matmul(np.ones((300, 8)))                         # MKL (if any) has loaded its OpenMP runtime now
+    monkeypatch.setattr(_mkl, "_IOMP", None)
+    runtime = _mkl._openmp_runtime()
+    if runtime is None:
+        with _mkl.quiet_openmp():                         # nothing to do, and no error
+            pass
+        pytest.skip("Intel's OpenMP runtime is not loaded in this process")
+    before = runtime.kmp_get_blocktime()
+    try:
+        runtime.kmp_set_blocktime(123)
+        with _mkl.quiet_openmp():
+            assert runtime.kmp_get_blocktime() == 0
+        assert runtime.kmp_get_blocktime() == 123
+    finally:
+        runtime.kmp_set_blocktime(before)
