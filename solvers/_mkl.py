@@ -99,15 +99,17 @@ def mkl_library():
     return _LIB or None
 
 
-_IOMP = None          # None: not looked for yet; False: not loaded in this process
-_IOMP_LOOKUPS = 3     # MKL loads its OpenMP runtime on its first call: look again a few times
+_IOMP = None          # not found (yet): MKL loads its OpenMP runtime on its first threaded call
 
 
 def _openmp_runtime():
-    """Intel's OpenMP runtime if MKL has loaded it (never loads it), with the blocktime calls; or None."""
-    global _IOMP, _IOMP_LOOKUPS
-    if _IOMP is None or (_IOMP is False and _IOMP_LOOKUPS > 0):
-        _IOMP_LOOKUPS -= 1
+    """Intel's OpenMP runtime if MKL has loaded it (never loads it), with the blocktime calls; or None.
+
+    Looked up again on every call until found (a failed lookup costs a few
+    microseconds, and only PARDISO's one-off phases ask).
+    """
+    global _IOMP
+    if _IOMP is None:
         lib = None
         noload = getattr(os, "RTLD_NOLOAD", None)
         names = ("libiomp5.so", "libiomp5.dylib") if noload is not None else ("libiomp5md.dll",)
@@ -119,8 +121,8 @@ def _openmp_runtime():
                 break
             except (OSError, AttributeError):
                 lib = None
-        _IOMP = lib if lib is not None else False
-    return _IOMP or None
+        _IOMP = lib
+    return _IOMP
 
 
 class quiet_openmp:

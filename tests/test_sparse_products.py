@@ -66,20 +66,37 @@ def test_ilp64_interface_is_not_used(monkeypatch):
     assert _mkl._load() is None
 
 
-def test_quiet_openmp_restores_the_callers_blocktime(monkeypatch):
-    P = SparseProduct(random_sparse(300, 300, 0.05, seed=7))
-    P.matmul(np.ones((300, 8)))                         # MKL (if any) has loaded its OpenMP runtime now
-    monkeypatch.setattr(_mkl, "_IOMP", None)
-    runtime = _mkl._openmp_runtime()
-    if runtime is None:
-        with _mkl.quiet_openmp():                         # nothing to do, and no error
-            pass
-        pytest.skip("Intel's OpenMP runtime is not loaded in this process")
-    before = runtime.kmp_get_blocktime()
-    try:
-        runtime.kmp_set_blocktime(123)
-        with _mkl.quiet_openmp():
-            assert runtime.kmp_get_blocktime() == 0
-        assert runtime.kmp_get_blocktime() == 123
-    finally:
-        runtime.kmp_set_blocktime(before)
+QUIET_CHECK = """
+import numpy as np, scipy.sparse as sp
+from halfedge.solvers import _mkl
+P = _mkl.SparseProduct(sp.random(300, 300, density=0.05, format="csr", random_state=0))
+P.matmul(np.ones((300, 8)))                  # MKL has loaded its OpenMP runtime now
+runtime = _mkl._openmp_runtime()
+if runtime is None:
+    print("no-runtime")
+else:
+    runtime.kmp_set_blocktime(123)
+    with _mkl.quiet_openmp():
+        inside = runtime.kmp_get_blocktime()
+    print(inside, runtime.kmp_get_blocktime())
+"""
+
+
+def test_quiet_openmp_restores_the_callers_blocktime():
+    """In a fresh interpreter: once another library has loaded GNU OpenMP (the test session does),
+    MKL runs on GNU threading and quiet_openmp has nothing to do."""
+    import subprocess
+    import sys
+    if _mkl.mkl_library() is None:
+        pytest.skip("MKL is not installed")
+    out = subprocess.run([sys.executable, "-c", QUIET_CHECK], capture_output=True, text=True, check=True,
+                         timeout=120).stdout.split()
+    if out == ["no-runtime"]:
+        pytest.skip("MKL runs on another threading layer here")
+    assert out == ["0", "123"]                             # 0 inside, the caller's 123 restored
+
+
+def test_quiet_openmp_without_the_runtime_does_nothing(monkeypatch):
+    monkeypatch.setattr(_mkl, "_openmp_runtime", lambda: None)
+    with _mkl.quiet_openmp():
+        pass
