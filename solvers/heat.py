@@ -953,9 +953,15 @@ class HeatGeodesics:
         """Distance fields of many independent source sets at once.
 
         The heat and Poisson steps are solved for all source sets with one
-        many-right-hand-side solve each (in batches of 16 to 64 source sets,
-        bounding the work arrays to about 256 MB where possible), which is
-        much faster than separate calls.
+        many-right-hand-side solve each, in equal batches of at most 32
+        source sets (20 with cholespy, whose time per column grows beyond;
+        fewer where the work arrays would pass about 256 MB), all batches
+        sharing one set of work arrays.  100 sources cost 0.22-0.28x the
+        time of 100 potpourri3d calls on 1.5k-187k vertices
+        (``docs/benchmarks.md``).  The results equal separate
+        :meth:`distance` calls up to rounding (about 1e-15 of the maximum:
+        with MKL installed the batches' sparse products sum in another
+        order).
 
         Parameters
         ----------
