@@ -569,16 +569,10 @@ class _CholespyFactorization(Factorization):
 
     def _solve_real(self, b):
         b = np.ascontiguousarray(b, dtype=np.float64)
-        if b.ndim == 2 and b.shape[1] == 1:
-            x = np.empty((self.n, 1))
-            self._solver.solve(b.reshape(-1), x.reshape(-1))   # (contiguous views; cholespy reads b only)
-            return x
-        x = np.empty_like(b)
-        self._solver.solve(b, x)
-        return x
+        return self._solve_into(b, np.empty_like(b))
 
     def _solve_into(self, b, x):
-        if b.ndim == 2 and b.shape[1] == 1:           # (n, 1) C-ordered: a contiguous column
+        if b.ndim == 2 and b.shape[1] == 1:           # (n, 1) C-ordered: contiguous views (cholespy reads b only)
             self._solver.solve(b.reshape(-1), x.reshape(-1))
         else:
             self._solver.solve(b, x)
@@ -684,16 +678,16 @@ class _PardisoFactorization(Factorization):
                 self._threads = self._solve_threads = None
         pt, maxfct, mnum, mtype, n, a, ia, ja, perm, iparm, msglvl = args
         err = ctypes.c_int32(0)
-        call = (s._mkl_pardiso, pt, maxfct, mnum, mtype, ctypes.byref(ctypes.c_int32(phase)), n, a, ia, ja, perm,
-                ctypes.byref(ctypes.c_int32(nrhs)), iparm, msglvl,
-                b.ctypes.data_as(_C_DOUBLE_P), x.ctypes.data_as(_C_DOUBLE_P), ctypes.byref(err))
+        call_args = (pt, maxfct, mnum, mtype, ctypes.byref(ctypes.c_int32(phase)), n, a, ia, ja, perm,
+                     ctypes.byref(ctypes.c_int32(nrhs)), iparm, msglvl,
+                     b.ctypes.data_as(_C_DOUBLE_P), x.ctypes.data_as(_C_DOUBLE_P), ctypes.byref(err))
         if phase == 33:                       # one thread: no OpenMP workers
-            call[0](*call[1:])
+            s._mkl_pardiso(*call_args)
         else:
             # the threaded factorization's workers would spin for 200 ms afterwards, slowing
             # whatever runs next on the other core (see quiet_openmp)
             with quiet_openmp():
-                call[0](*call[1:])
+                s._mkl_pardiso(*call_args)
         return err.value
 
     def _pardiso_args(self, s):
@@ -711,11 +705,7 @@ class _PardisoFactorization(Factorization):
         if not self._direct:  # pragma: no cover
             return self._solver.solve(self._U, np.asfortranarray(b))
         b = np.asfortranarray(b, dtype=np.float64)
-        x = np.empty_like(b, order="F")
-        err = self._call(33, b, x, 1 if b.ndim == 1 else b.shape[1])
-        if err != 0:
-            raise np.linalg.LinAlgError(f"PARDISO solve failed with error {err}")
-        return x
+        return self._solve_into(b, np.empty_like(b, order="F"))
 
     def _solve_into(self, b, x):
         if not self._direct:  # pragma: no cover
