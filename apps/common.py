@@ -146,24 +146,22 @@ def load_mesh(path, default, log: Log):
     return mesh, name, up
 
 
+def _check_index(i: int, count: int, what: str, elements: str) -> int:
+    i = int(i)
+    if not 0 <= i < count:
+        raise he.IndexOutOfRangeError(
+            f"{what} {i} is out of range: the mesh has {fmt_count(count)} {elements} (0..{count - 1})")
+    return i
+
+
 def check_vertex(mesh, v: int, what: str = "source vertex") -> int:
     """``v`` as a vertex index, or an IndexOutOfRangeError naming the valid range."""
-    v = int(v)
-    if not 0 <= v < mesh.n_vertices:
-        raise he.IndexOutOfRangeError(
-            f"{what} {v} is out of range: the mesh has {fmt_count(mesh.n_vertices)} "
-            f"vertices (0..{mesh.n_vertices - 1})")
-    return v
+    return _check_index(v, mesh.n_vertices, what, "vertices")
 
 
 def check_face(mesh, f: int, what: str = "face") -> int:
     """``f`` as a face index, or an IndexOutOfRangeError naming the valid range."""
-    f = int(f)
-    if not 0 <= f < mesh.n_faces:
-        raise he.IndexOutOfRangeError(
-            f"{what} {f} is out of range: the mesh has {fmt_count(mesh.n_faces)} "
-            f"faces (0..{mesh.n_faces - 1})")
-    return f
+    return _check_index(f, mesh.n_faces, what, "faces")
 
 
 # --------------------------------------------------------------- inputs
