@@ -7,6 +7,7 @@ live halfedges and the ``is_flip_ok``/``is_collapse_ok`` answers must agree.
 """
 
 import os
+from collections import Counter
 
 import numpy as np
 import pytest
@@ -59,6 +60,12 @@ def assert_matches_openmesh(ours, theirs):
 def assert_circulators_consistent(mesh):
     """Vertex fans agree with the face list, for live elements (works with pending deletions)."""
     faces = live_faces(mesh)
+    parallel = {}                                   # v: the other end of every live edge at v
+    for e in range(mesh.n_edges):
+        if not mesh.is_deleted_edge(e):
+            a, b = mesh.edge_vertices(e)
+            parallel.setdefault(a, []).append(b)
+            parallel.setdefault(b, []).append(a)
     around = {}
     for f, vs in faces.items():
         for v in vs:
@@ -68,7 +75,11 @@ def assert_circulators_consistent(mesh):
             continue
         assert set(mesh.adjacent_faces(v)) == around.get(v, set())
         ring = list(mesh.adjacent_vertices(v))
-        assert len(ring) == len(set(ring)) == mesh.degree(v)
+        assert len(ring) == mesh.degree(v)
+        # a neighbour repeats only across parallel edges (collapsing an edge of a tetrahedron, which
+        # OpenMesh allows too, leaves two faces on the same three vertices; splitting one of their
+        # edges then joins the new vertex to the opposite one twice)
+        assert Counter(ring) == Counter(w for w in parallel.get(v, ()))
         for h in mesh.outgoing_halfedges(v):
             assert mesh.tail(h) == v and not mesh.is_deleted_edge(mesh.edge(h))
 
@@ -133,6 +144,29 @@ def apply(ours, theirs, op, where, t):
     ours.collapse_edge(e, t)
     theirs.collapse(theirs.halfedge_handle(2 * e))
     return (-1, -2, -1) if boundary else (-1, -3, -2)
+
+
+def test_collapsed_tetrahedron_then_split_has_parallel_edges_like_openmesh():
+    """Found by hypothesis in a fresh environment: after collapsing an edge of a tetrahedron (OpenMesh
+    allows it: two faces remain on three vertices), splitting an edge joins the new vertex to the
+    opposite one by two edges, so it appears twice in that vertex's ring, in OpenMesh as here."""
+    for e in range(6):
+        ours = he.shapes.tetrahedron()
+        theirs = om.TriMesh(ours.positions, ours.fv_indices())
+        assert ours.is_collapse_ok(0) == theirs.is_collapse_ok(theirs.halfedge_handle(0)) == True  # noqa: E712
+        ours.collapse_edge(0, 0.0)
+        theirs.collapse(theirs.halfedge_handle(0))
+        if ours.is_deleted_edge(e):
+            continue
+        v = ours.split_edge(e, 0.0)
+        theirs.split(theirs.edge_handle(e), theirs.add_vertex(ours.positions[v]))
+        ours.validate()
+        assert_matches_openmesh(ours, theirs)
+        assert_circulators_consistent(ours)
+        for x in range(ours.n_vertices):
+            if not ours.is_deleted_vertex(x):
+                mine = list(ours.adjacent_vertices(x))
+                assert Counter(mine) == Counter(w.idx() for w in theirs.vv(theirs.vertex_handle(x)))
 
 
 # ------------------------------------------------------------------ property tests
