@@ -466,8 +466,14 @@ def _collapse_problem(mesh, h: int):
             return f"the other two edges of face {int(face[o])} are both boundary edges"
     if vl == vr:
         return f"both faces have the same opposite corner {vl}"
+    ring0 = list(_ring(mesh, v0))
+    if ring0.count(v1) > 1:
+        # not one of OpenMesh's conditions: it collapses and leaves the parallel edge as a loop
+        # (an edge from a vertex to itself), which is no longer a triangle mesh
+        return (f"vertices {v0} and {v1} are joined by {ring0.count(v1)} edges: the collapse would turn "
+                "the others into loops")
     ring1 = set(_ring(mesh, v1))
-    for u in _ring(mesh, v0):
+    for u in ring0:
         if u in ring1 and u != vl and u != vr:
             return (f"vertices {v0} and {v1} have the common neighbour {u}, which is not a corner of the faces "
                     "at the edge (the collapse would make a non-manifold edge)")
@@ -477,7 +483,7 @@ def _collapse_problem(mesh, h: int):
 
 
 def is_collapse_ok(mesh, e) -> bool:
-    """True if edge ``e`` passes OpenMesh's collapse link conditions (False for a deleted edge)."""
+    """True if edge ``e`` passes OpenMesh's collapse link conditions and joins its ends alone (False if deleted)."""
     _triangles_only(mesh, "is_collapse_ok")
     e = mesh._check("edge", e, mesh.n_edges)
     if mesh._edel is not None and mesh._edel[e]:

@@ -815,13 +815,19 @@ class SurfaceMesh:
         return editing.split_face(self, f, barycentric)
 
     def is_collapse_ok(self, e: int) -> bool:
-        """True if edge ``e`` can be collapsed (OpenMesh's link conditions).
+        """True if edge ``e`` can be collapsed (OpenMesh's link conditions, and one more).
 
         Both endpoints and the edge are live; on each side that has a face,
         the face's two other edges are not both boundary edges; the two
         opposite corners differ; the endpoints' one-rings share no vertex but
         the opposite corners; an edge between two boundary vertices is a
         boundary edge. Triangle meshes only.
+
+        One condition more than OpenMesh's ``is_collapse_ok``: no other edge
+        joins the same two vertices. Parallel edges arise on tiny closed
+        meshes (collapse an edge of a tetrahedron, then split an edge);
+        OpenMesh collapses one of them and leaves the other as a loop, an
+        edge from a vertex to itself, which :meth:`validate` rejects.
         """
         from . import editing
         return editing.is_collapse_ok(self, e)

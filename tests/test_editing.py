@@ -15,7 +15,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 import halfedge as he
-from halfedge import MeshError, NotATriangleMeshError, SurfaceMesh, shapes
+from halfedge import MeshError, NonManifoldEdgeError, NotATriangleMeshError, SurfaceMesh, shapes
 from halfedge.testing import meshes
 
 om = pytest.importorskip("openmesh", reason="openmesh (test extra) is needed for the OpenMesh cross-check")
@@ -136,7 +136,13 @@ def apply(ours, theirs, op, where, t):
         theirs.split(theirs.edge_handle(e), theirs.add_vertex(ours.positions[v]))
         return (1, 2, 1) if boundary else (1, 3, 2)
     ok = ours.is_collapse_ok(e)
-    assert ok == theirs.is_collapse_ok(theirs.halfedge_handle(2 * e))
+    if ok != theirs.is_collapse_ok(theirs.halfedge_handle(2 * e)):
+        # our one extra condition: OpenMesh would collapse an edge with a parallel twin into a loop
+        a, b = ours.edge_vertices(e)
+        assert not ok and list(ours.adjacent_vertices(a)).count(b) > 1
+        with pytest.raises(MeshError, match="the collapse would turn the others into loops"):
+            ours.collapse_edge(e, t)
+        return None
     if not ok:
         with pytest.raises(MeshError, match=f"cannot collapse edge {e}"):
             ours.collapse_edge(e, t)
@@ -167,6 +173,26 @@ def test_collapsed_tetrahedron_then_split_has_parallel_edges_like_openmesh():
             if not ours.is_deleted_vertex(x):
                 mine = list(ours.adjacent_vertices(x))
                 assert Counter(mine) == Counter(w.idx() for w in theirs.vv(theirs.vertex_handle(x)))
+
+
+def test_collapse_of_a_parallel_edge_is_refused_where_openmesh_makes_a_loop():
+    """Found by hypothesis: collapse an edge of a tetrahedron, split edge 1 (the new vertex is joined
+    to the opposite one twice), collapse one of those two edges: OpenMesh leaves the other as a loop."""
+    ours = he.shapes.tetrahedron()
+    theirs = om.TriMesh(ours.positions, ours.fv_indices())
+    ours.collapse_edge(0, 0.5)
+    theirs.collapse(theirs.halfedge_handle(0))
+    v = ours.split_edge(1, 0.5)
+    theirs.split(theirs.edge_handle(1), theirs.add_vertex(ours.positions[v]))
+    assert theirs.is_collapse_ok(theirs.halfedge_handle(14))
+    theirs.collapse(theirs.halfedge_handle(14))
+    loops = [h.idx() for h in theirs.halfedges() if not theirs.is_deleted(theirs.edge_handle(h))
+             and theirs.from_vertex_handle(h).idx() == theirs.to_vertex_handle(h).idx()]
+    assert loops                                         # OpenMesh's result has a loop edge
+    assert not ours.is_collapse_ok(7)
+    with pytest.raises(MeshError, match="cannot collapse edge 7 .* joined by 2 edges"):
+        ours.collapse_edge(7)
+    ours.validate()
 
 
 # ------------------------------------------------------------------ property tests
@@ -210,6 +236,13 @@ def test_random_edits_match_openmesh_and_keep_invariants(mesh, operations):
     np.testing.assert_allclose(mesh.vertex_data["position"], mesh.positions, atol=1e-12)
     assert_circulators_consistent(mesh)
     assert_bulk_equals_circulators(mesh)
+    ev = np.sort(mesh.ev_indices(), axis=1)
+    if len(np.unique(ev, axis=0)) < len(ev):
+        # parallel edges (a collapsed tetrahedron, then a split): a face list cannot say which of two
+        # edges joining the same vertices a face uses, so it builds no mesh, and says so
+        with pytest.raises(NonManifoldEdgeError):
+            SurfaceMesh(mesh.positions, mesh.fv_indices())
+        return
     # the edited mesh is the mesh its face list builds (up to halfedge numbering)
     rebuilt = SurfaceMesh(mesh.positions, mesh.fv_indices())
     assert face_set(rebuilt.fv_indices()) == face_set(mesh.fv_indices())
