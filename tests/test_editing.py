@@ -18,7 +18,13 @@ import halfedge as he
 from halfedge import MeshError, NonManifoldEdgeError, NotATriangleMeshError, SurfaceMesh, shapes
 from halfedge.testing import meshes
 
-om = pytest.importorskip("openmesh", reason="openmesh (test extra) is needed for the OpenMesh cross-check")
+from conftest import require_package
+
+
+@pytest.fixture(scope="module")
+def om():
+    """openmesh, for the cross-checks (the tests that do not compare with OpenMesh run without it)."""
+    return require_package("openmesh", "openmesh", "openmesh is the reference these edits are compared with")
 
 # HALFEDGE_EDIT_EXAMPLES=1000 for a longer search
 SETTINGS = settings(max_examples=int(os.environ.get("HALFEDGE_EDIT_EXAMPLES", 30)), deadline=None,
@@ -152,7 +158,7 @@ def apply(ours, theirs, op, where, t):
     return (-1, -2, -1) if boundary else (-1, -3, -2)
 
 
-def test_collapsed_tetrahedron_then_split_has_parallel_edges_like_openmesh():
+def test_collapsed_tetrahedron_then_split_has_parallel_edges_like_openmesh(om):
     """Found by hypothesis in a fresh environment: after collapsing an edge of a tetrahedron (OpenMesh
     allows it: two faces remain on three vertices), splitting an edge joins the new vertex to the
     opposite one by two edges, so it appears twice in that vertex's ring, in OpenMesh as here."""
@@ -175,7 +181,7 @@ def test_collapsed_tetrahedron_then_split_has_parallel_edges_like_openmesh():
                 assert Counter(mine) == Counter(w.idx() for w in theirs.vv(theirs.vertex_handle(x)))
 
 
-def test_collapse_of_a_parallel_edge_is_refused_where_openmesh_makes_a_loop():
+def test_collapse_of_a_parallel_edge_is_refused_where_openmesh_makes_a_loop(om):
     """Found by hypothesis: collapse an edge of a tetrahedron, split edge 1 (the new vertex is joined
     to the opposite one twice), collapse one of those two edges: OpenMesh leaves the other as a loop."""
     ours = he.shapes.tetrahedron()
@@ -198,7 +204,7 @@ def test_collapse_of_a_parallel_edge_is_refused_where_openmesh_makes_a_loop():
 # ------------------------------------------------------------------ property tests
 @SETTINGS
 @given(meshes(kind="any", max_points=30, relabel=True), OPERATIONS)
-def test_random_edits_match_openmesh_and_keep_invariants(mesh, operations):
+def test_random_edits_match_openmesh_and_keep_invariants(om, mesh, operations):
     theirs = om.TriMesh(mesh.positions, mesh.fv_indices())
     chi = mesh.euler_characteristic()
     loops = mesh.n_boundary_loops
@@ -218,7 +224,7 @@ def test_random_edits_match_openmesh_and_keep_invariants(mesh, operations):
         # attributes: one row per id; interpolated like positions; face labels passed to the pieces
         live_v = ~mesh.deleted_vertices()
         assert len(mesh.vertex_data["position"]) == mesh.n_vertices
-        np.testing.assert_allclose(mesh.vertex_data["position"][live_v], mesh.positions[live_v], atol=1e-12)
+        np.testing.assert_allclose(mesh.vertex_data["position"][live_v], mesh.positions[live_v], rtol=0, atol=1e-12)
         assert mesh.face_data["label"].shape == (mesh.n_faces,)
         if op == "split_face" and change:
             f = int(where * (mesh.n_faces - 2))
@@ -233,7 +239,7 @@ def test_random_edits_match_openmesh_and_keep_invariants(mesh, operations):
     for f, vs in faces_before.items():
         assert list(mesh.face_vertices(maps.faces[f])) == maps.vertices[vs].tolist()
     assert (mesh.vertex_data["label"] == labels_before[maps.vertices >= 0]).all()
-    np.testing.assert_allclose(mesh.vertex_data["position"], mesh.positions, atol=1e-12)
+    np.testing.assert_allclose(mesh.vertex_data["position"], mesh.positions, rtol=0, atol=1e-12)
     assert_circulators_consistent(mesh)
     assert_bulk_equals_circulators(mesh)
     ev = np.sort(mesh.ev_indices(), axis=1)
@@ -283,22 +289,91 @@ def test_flip_twice_is_identity(mesh, where):
     assert face_set(mesh.fv_indices()) == faces
 
 
+def position_faces(mesh):
+    """Live faces as a set of tuples of vertex positions, each rotated to start at its smallest position."""
+    p = mesh.positions
+    out = set()
+    for vs in live_faces(mesh).values():
+        corners = [tuple(p[v].tolist()) for v in vs]
+        i = corners.index(min(corners))
+        out.add(tuple(corners[i:] + corners[:i]))
+    return out
+
+
+def split_every_edge(mesh, t=0.25):
+    """Split each edge of ``mesh`` once, in id order; return ``[(new vertex, v0, v1), ...]``."""
+    splits = []
+    for e in range(mesh.n_edges):            # new edges get ids >= n_edges: every original edge once
+        v0, v1 = mesh.edge_vertices(e)
+        splits.append((mesh.split_edge(e, t), v0, v1))
+    return splits
+
+
 @SETTINGS
 @given(meshes(kind="any", max_points=40))
 def test_split_every_edge_then_collapse_back(mesh):
-    """Splitting an edge and collapsing a new half gives back the mesh's face set."""
-    faces = face_set(mesh.fv_indices())
-    e = mesh.n_edges // 2
-    v0, v1 = mesh.edge_vertices(e)
-    v = mesh.split_edge(e, 0.25)
+    """Split every edge, check the faces, then undo every split by a collapse: the face set comes back.
+
+    Each original triangle (a, b, c) must end up as four triangles with the same orientation that
+    tile it exactly: their corners are a, b, c and the three new vertices of its edges, their areas
+    sum to its area, and each new vertex sits at (1 - t) p0 + t p1 on its edge.
+    """
+    t = 0.25
+    n_v, n_e, n_f = mesh.n_vertices, mesh.n_edges, mesh.n_faces
+    faces_before = position_faces(mesh)
+    original = {f: list(mesh.face_vertices(f)) for f in range(n_f)}
+    area_before = face_vector_areas(mesh)
+    mesh.face_data["origin"] = np.arange(n_f)
+    splits = split_every_edge(mesh, t)
     mesh.validate()
-    new_half = next(edge for edge in mesh.adjacent_edges(v) if set(mesh.edge_vertices(edge)) == {v, v0})
-    assert mesh.is_collapse_ok(new_half)
-    kept = mesh.collapse_edge(new_half, 1.0 if mesh.edge_vertices(new_half)[1] == v0 else 0.0)
-    assert kept in (v, v0)
+    assert (mesh.n_vertices, mesh.n_faces) == (n_v + n_e, 4 * n_f)
+    assert mesh.n_edges == 2 * n_e + 3 * n_f              # E + 3 E_interior + 2 E_boundary
+    new_vertex_of = {}
+    for v, v0, v1 in splits:
+        np.testing.assert_allclose(mesh.positions[v], (1 - t) * mesh.positions[v0] + t * mesh.positions[v1],
+                                   rtol=0, atol=1e-12)
+        new_vertex_of[frozenset((v0, v1))] = v
+        for end in (v0, v1):                 # the two halves of the old edge are edges now
+            assert end in mesh.adjacent_vertices(v)
+    area_after = face_vector_areas(mesh)
+    origin = mesh.face_data["origin"]
+    for f, (a, b, c) in original.items():
+        pieces = np.flatnonzero(origin == f)
+        assert pieces.size == 4
+        allowed = {a, b, c} | {new_vertex_of[frozenset(pair)] for pair in ((a, b), (b, c), (c, a))}
+        assert set(mesh.fv_indices()[pieces].ravel()) == allowed
+        # same orientation and an exact tiling: the vector areas add up to the original one
+        np.testing.assert_allclose(area_after[pieces].sum(axis=0), area_before[f], rtol=1e-9, atol=1e-12)
+        assert (area_after[pieces] @ area_before[f] > 0).all()
+    # undo, last split first: collapse each new vertex into the old edge's first end, which keeps its place
+    for v, v0, _ in reversed(splits):
+        e = next(edge for edge in mesh.adjacent_edges(v) if set(mesh.edge_vertices(edge)) == {v, v0})
+        assert mesh.is_collapse_ok(e)
+        mesh.collapse_edge(e, 1.0 if mesh.edge_vertices(e)[1] == v0 else 0.0)
+    mesh.validate()
     mesh.garbage_collection()
     mesh.validate()
-    assert mesh.n_faces == len(faces)
+    assert (mesh.n_vertices, mesh.n_edges, mesh.n_faces) == (n_v, n_e, n_f)
+    assert position_faces(mesh) == faces_before
+
+
+def face_vector_areas(mesh):
+    """(F, 3) half the cross product of each triangle's edges (area times unit normal)."""
+    p = mesh.positions[mesh.fv_indices()]
+    return 0.5 * np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0])
+
+
+@pytest.mark.parametrize("make", [shapes.tetrahedron, lambda: shapes.icosphere(1), lambda: shapes.grid(3, 2),
+                                  lambda: shapes.disk(2)])
+def test_split_every_edge_matches_openmesh(om, make):
+    """The same sequence of splits in OpenMesh gives the same faces, ids and halfedges."""
+    ours = make()
+    theirs = om.TriMesh(ours.positions, ours.fv_indices())
+    for e in range(ours.n_edges):
+        v = ours.split_edge(e, 0.25)
+        theirs.split(theirs.edge_handle(e), theirs.add_vertex(ours.positions[v]))
+    ours.validate()
+    assert_matches_openmesh(ours, theirs)
 
 
 # ------------------------------------------------------------------ small named cases
@@ -333,7 +408,7 @@ def test_split_boundary_edge():
     v = mesh.split_edge(0, 0.25)                    # edge 0 is 0 -> 1
     mesh.validate()
     assert v == 4 and mesh.n_faces == 3 and mesh.n_edges == 7
-    np.testing.assert_allclose(mesh.positions[v], [0.25, 0, 0])
+    np.testing.assert_allclose(mesh.positions[v], [0.25, 0, 0], rtol=0, atol=1e-15)
     [loop] = mesh.boundary_loop_vertices()
     assert sorted(loop) == [0, 1, 2, 3, 4]
     i = loop.index(v)
@@ -380,7 +455,7 @@ def test_collapse_position_and_vertex_data():
     p0, p1 = mesh.positions[v0].copy(), mesh.positions[v1].copy()
     kept = mesh.collapse_edge(7, 0.25)
     assert kept == v1 and mesh.is_deleted_vertex(v0)
-    np.testing.assert_allclose(mesh.positions[v1], 0.75 * p0 + 0.25 * p1)
+    np.testing.assert_allclose(mesh.positions[v1], 0.75 * p0 + 0.25 * p1, rtol=1e-15, atol=1e-15)
     assert mesh.vertex_data["x"][v1] == pytest.approx(0.75 * p0[0] + 0.25 * p1[0])
     assert mesh.vertex_data["id"][v1] == v0                 # ints: the row with the larger weight
     assert list(mesh.adjacent_vertices(v0)) == []           # a deleted vertex has no ring
@@ -481,7 +556,7 @@ def test_split_edge_attributes():
 @pytest.mark.parametrize("make", [shapes.tetrahedron, lambda: shapes.icosphere(1), lambda: shapes.grid(4, 3),
                                   lambda: shapes.disk(2), lambda: shapes.cylinder(6, 2), lambda: shapes.torus(6, 4),
                                   lambda: shapes.vertex_onering(5)])
-def test_every_single_operation_matches_openmesh(make):
+def test_every_single_operation_matches_openmesh(om, make):
     """Each operation on each element of small named meshes, boundary edges included."""
     base = make()
     n_edges, n_faces = base.n_edges, base.n_faces

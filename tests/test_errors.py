@@ -2,11 +2,12 @@
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
 import halfedge as he
 from halfedge import SurfaceMesh, shapes
+from halfedge.testing import meshes
 
 SQUARE = np.array([[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0], [2, 0, 0], [2, 1, 0], [0.5, -1, 0]], float)
 
@@ -124,3 +125,68 @@ def test_random_garbage_faces_give_mesh_error_or_a_valid_mesh(n_vertices, faces)
     mesh.validate()
     for v in range(mesh.n_vertices):
         list(mesh.adjacent_vertices(v))
+
+
+# ------------------------------------------------------------ seeded defects
+def _seed_defect(mesh, defect: str, data):
+    """(V, F) of ``mesh`` with exactly one defect of the kind ``defect`` injected by hypothesis."""
+    V = np.array(mesh.positions)
+    F = [list(row) for row in mesh.fv_indices().tolist()]
+    n_v, n_f = len(V), len(F)
+    f = data.draw(st.integers(0, n_f - 1), label="face")
+    if defect == "index out of range":
+        F[f][data.draw(st.integers(0, 2), label="corner")] = data.draw(
+            st.one_of(st.integers(n_v, n_v + 5), st.integers(-5, -1)), label="index")
+    elif defect == "repeated vertex":
+        a, b, _ = F[f]
+        F[f] = [a, b, a] if data.draw(st.booleans(), label="which") else [a, b, b]
+    elif defect == "too few vertices":
+        F[f] = F[f][:data.draw(st.integers(0, 2), label="size")]
+    elif defect == "non-finite coordinate":
+        V[data.draw(st.integers(0, n_v - 1), label="vertex"), data.draw(st.integers(0, 2), label="axis")] = \
+            data.draw(st.sampled_from([np.nan, np.inf, -np.inf]), label="value")
+    elif defect == "third face on an edge":
+        interior = [e for e in range(mesh.n_edges) if not mesh.is_boundary_edge(e)]
+        assume(interior)                           # an edge with two faces gets a third
+        a, b = mesh.edge_vertices(interior[f % len(interior)])
+        V = np.vstack([V, V[a] + V[b] + 1.0])
+        F.append([b, a, n_v] if data.draw(st.booleans(), label="direction") else [a, b, n_v])
+    elif defect == "flipped face":
+        # a face with a neighbour across an edge: reversing it repeats a directed edge there
+        inner = [g for g in range(n_f) if any(True for _ in mesh.face_faces(g))]
+        assume(inner)                              # a single triangle can be flipped freely
+        g = inner[f % len(inner)]
+        F[g] = F[g][::-1]
+    elif defect == "bowtie vertex":
+        # a second copy of the mesh glued to the first at one vertex: two fans there
+        v = data.draw(st.integers(0, n_v - 1), label="glued vertex")
+        if mesh.halfedge_of_vertex(v) < 0:
+            v = int(mesh.fv_indices()[0, 0])
+        shift = np.arange(n_v) + n_v
+        shift[v] = v
+        V = np.vstack([V, V + 10.0])
+        F = F + [[int(shift[i]) for i in row] for row in F]
+    else:  # pragma: no cover
+        raise AssertionError(defect)
+    return V, F
+
+
+EXPECTED_ERROR = {
+    "index out of range": he.IndexOutOfRangeError,
+    "repeated vertex": he.DegenerateFaceError,
+    "too few vertices": he.DegenerateFaceError,
+    "non-finite coordinate": he.NonFiniteCoordinatesError,
+    "third face on an edge": he.NonManifoldEdgeError,
+    "flipped face": he.InconsistentOrientationError,
+    "bowtie vertex": he.NonManifoldVertexError,
+}
+
+
+@settings(max_examples=200, deadline=None)
+@given(meshes(kind="any", max_points=25, relabel=True), st.sampled_from(sorted(EXPECTED_ERROR)), st.data())
+def test_each_seeded_defect_raises_its_own_error(mesh, defect, data):
+    """One defect of each kind, seeded into a valid random mesh, raises exactly its MeshError subclass."""
+    V, F = _seed_defect(mesh, defect, data)
+    with pytest.raises(he.MeshError) as info:
+        SurfaceMesh(V, F)
+    assert type(info.value) is EXPECTED_ERROR[defect], f"{defect}: {type(info.value).__name__}: {info.value}"

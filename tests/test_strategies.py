@@ -93,7 +93,7 @@ def test_convex_hull_spheres_are_closed_outward_spheres(mesh):
     assert mesh.is_closed()
     assert mesh.euler_characteristic() == 2
     assert mesh.n_faces == 2 * mesh.n_vertices - 4
-    np.testing.assert_allclose(np.linalg.norm(mesh.positions, axis=1), 1.0)
+    np.testing.assert_allclose(np.linalg.norm(mesh.positions, axis=1), 1.0, rtol=1e-12, atol=0)
     assert signed_volume(mesh) > 0
     # convex: every vertex is on the inner side of every face plane
     p = mesh.positions
