@@ -328,14 +328,6 @@ def _blank_keywords(chunk: np.ndarray, line_start: np.ndarray):
     return chunk, line_start
 
 
-def _tokens_per_line(chunk: np.ndarray, line_start: np.ndarray) -> np.ndarray:
-    """Number of tokens (runs of bytes > 32) on each line of ``chunk``; one numpy pass."""
-    blank = chunk <= 32
-    token_start = ~blank
-    token_start[1:] &= blank[:-1]
-    return np.add.reduceat(token_start, line_start, dtype=np.int32).astype(np.int64)
-
-
 def _obj_fast(data: bytes, stripped: bool = False) -> MeshArrays:
     """Vectorized OBJ parser; raises ``_Fallback`` on anything unusual."""
     buf, starts, ends = _line_table(data)
@@ -956,10 +948,14 @@ def _check_ply_faces(name: str, flat: np.ndarray, sizes: np.ndarray, n_vertices:
         )
 
 
-def _ply_binary(name: str, data: bytes, offset: int, endian: str, elements, vertex, xyz, face, index):
+def _ply_binary(name: str, data: bytes, offset: int, endian: str, elements, vertex, xyz, face, index,
+                properties: bool = False):
+    """Binary PLY body: positions, flat face indices, sizes and the extra columns of vertex and face."""
     vertices = faces = sizes = None
+    columns = {id(vertex): [], id(face): []}
     for element in elements:
         wanted = element is vertex or element is face
+        keep = (xyz if element is vertex else [index]) if wanted else []
         if all(p.count_type is None for p in element.properties):
             dtype = np.dtype([(f"p{i}", endian + p.type) for i, p in enumerate(element.properties)])
             size = dtype.itemsize * element.count
@@ -970,21 +966,27 @@ def _ply_binary(name: str, data: bytes, offset: int, endian: str, elements, vert
                 )
             if wanted:
                 rows = np.frombuffer(data, dtype=dtype, count=element.count, offset=offset)
-                if element is vertex:
-                    vertices = np.stack([rows[f"p{i}"] for i in xyz], axis=1).astype(np.float64)
+                values = [rows[f"p{i}"] for i in range(len(element.properties))]
             offset += size
+        else:
+            values, offset = _ply_binary_lists(name, data, offset, endian, element, want=wanted)
+        if not wanted:
             continue
-        lists, offset = _ply_binary_lists(name, data, offset, endian, element, want=wanted)
-        if element is face:
-            sizes, faces = lists[index]
-        elif element is vertex:
-            rows = lists
-            vertices = np.stack([rows[i] for i in xyz], axis=1).astype(np.float64)
+        if element is vertex:
+            vertices = np.stack([values[i] for i in xyz], axis=1).astype(np.float64)
+        else:
+            sizes, faces = values[index]
+        if properties:
+            for i, p in enumerate(element.properties):
+                if i not in keep:
+                    column = _ply_column(name, element, p, values[i])
+                    if column is not None:
+                        columns[id(element)].append(column)
     if data[offset:].strip():
         raise MeshFileError(
             f"{name}: {len(data) - offset} bytes of unexpected data after the last PLY element"
         )
-    return vertices, faces.astype(np.int64), sizes
+    return vertices, faces.astype(np.int64), sizes, columns[id(vertex)], columns[id(face)]
 
 
 def _ply_binary_lists(name: str, data: bytes, offset: int, endian: str, element, want: bool):
@@ -1081,38 +1083,339 @@ def _ply_binary_lists(name: str, data: bytes, offset: int, endian: str, element,
 _STRUCT = {"i1": "b", "u1": "B", "i2": "h", "u2": "H", "i4": "i", "u4": "I"}
 
 
+# ------------------------------------------------------------ PLY properties
+#: PLY type code -> the type name written in headers (and shown in messages).
+_PLY_TYPE_NAMES = {"i1": "char", "u1": "uchar", "i2": "short", "u2": "ushort",
+                   "i4": "int", "u4": "uint", "f4": "float", "f8": "double"}
+#: Attributes stored as conventional PLY property names (as OpenMesh writes them), longest first.
+_PLY_NAMED_VECTORS = {
+    "normal": (("nx", "ny", "nz"),),
+    "color": (("red", "green", "blue", "alpha"), ("red", "green", "blue")),
+}
+_PLY_INDEXED = re.compile(r"(.+)_0\Z")
+_PLY_NAME = re.compile(r"[!-~]+\Z")  # one header token: printable ASCII, no whitespace
+_PLY_RESERVED = {"vertex": ("x", "y", "z"), "face": tuple(n.decode() for n in _PLY_INDEX_NAMES)}
+
+
+def _ply_native(values: np.ndarray, type_: str) -> np.ndarray:
+    """A native-endian, contiguous copy of file values of PLY type code ``type_``."""
+    return np.array(values, dtype=np.dtype(type_), copy=True)
+
+
+def _ply_column(name: str, element, prop, values):
+    """One extra property as (property name, (n,) or (n, k) array), or None for a ragged list."""
+    label = prop.name.decode("ascii", "replace")
+    if prop.count_type is None:
+        return label, _ply_native(values, prop.type)
+    sizes, flat = values
+    k = int(sizes[0]) if sizes.size else 0
+    if sizes.size and (sizes != k).any():
+        warnings.warn(
+            f"{name}: {element.label()} list property '{label}' has rows of {int(sizes.min())} to "
+            f"{int(sizes.max())} values: not read into {element.label()}_data (only lists of one "
+            "length make an (n, k) array)", stacklevel=4)
+        return None
+    return label, _ply_native(flat, prop.type).reshape(sizes.size, k)
+
+
+def _is_run(columns, i: int, names) -> bool:
+    """Whether ``columns[i:]`` starts with the scalar properties ``names``, in order, of one type."""
+    if i + len(names) > len(columns):
+        return False
+    first = columns[i][1].dtype
+    return all(columns[i + j][0] == n and columns[i + j][1].ndim == 1 and columns[i + j][1].dtype == first
+               for j, n in enumerate(names))
+
+
+def _group_ply_columns(columns):
+    """File columns -> attributes: [(attribute name, array, the property names it came from)].
+
+    ``nx ny nz`` make ``normal`` (n, 3); ``red green blue [alpha]`` make ``color``
+    (n, 3) or (n, 4); ``name_0 .. name_{k-1}`` (consecutive, one type) make
+    ``name`` (n, k); every other property is a scalar (n,) (or (n, k) for a list).
+    """
+    out = []
+    i = 0
+    while i < len(columns):
+        label, values = columns[i]
+        names = None
+        if values.ndim == 1:
+            for attribute, choices in _PLY_NAMED_VECTORS.items():
+                names = next((c for c in choices if _is_run(columns, i, c)), None)
+                if names is not None:
+                    break
+            else:
+                match = _PLY_INDEXED.match(label)
+                if match:
+                    attribute, base, k = match.group(1), match.group(1), 1
+                    while _is_run(columns, i, [f"{base}_{j}" for j in range(k + 1)]):
+                        k += 1
+                    names = tuple(f"{base}_{j}" for j in range(k))
+        if names is None:
+            out.append((label, values, (label,)))
+            i += 1
+        else:
+            out.append((attribute, np.stack([c[1] for c in columns[i:i + len(names)]], axis=1), names))
+            i += len(names)
+    return out
+
+
+def _ply_attributes(name: str, element, columns) -> dict:
+    """The ``{attribute name: array}`` of an element's extra columns; two sources of one name raise."""
+    attributes, sources = {}, {}
+    for attribute, values, names in _group_ply_columns(columns):
+        if attribute in attributes:
+            raise MeshFileError(
+                f"{name}:{element.line}: PLY {element.label()} properties {' '.join(sources[attribute])} and "
+                f"{' '.join(names)} would both be {element.label()}_data[{attribute!r}]"
+            )
+        attributes[attribute], sources[attribute] = values, names
+    return attributes
+
+
+def _ply_property_type(name: str, what: str, values: np.ndarray):
+    """The PLY type code of an attribute array and the array to write (64-bit ints narrowed, checked)."""
+    kind, size = values.dtype.kind, values.dtype.itemsize
+    if kind == "b":
+        return "u1", values.astype(np.uint8)
+    if kind == "f" and size in (4, 8):
+        return f"f{size}", values
+    if kind in "iu" and size <= 4:
+        return f"{kind}{size}", values
+    if kind in "iu":
+        narrow = np.dtype(f"{kind}4")
+        info = np.iinfo(narrow)
+        outside = (values < info.min) | (values > info.max)
+        if outside.any():
+            where = np.argwhere(outside)[0]
+            raise MeshFileError(
+                f"{name}: {what} has the value {values[tuple(where)]} in row {int(where[0])}, outside the "
+                f"range of a PLY {_PLY_TYPE_NAMES[narrow.str[1:]]} ({info.min}..{info.max}; PLY has no "
+                "64-bit integers)"
+            )
+        return narrow.str[1:], values.astype(narrow)
+    raise MeshFileError(
+        f"{name}: {what} has dtype {values.dtype}, which PLY cannot store (PLY properties are "
+        "int8..int32, uint8..uint32, float32 or float64; bool is written as uchar)"
+    )
+
+
+def _ply_write_columns(name: str, element: str, store, count: int):
+    """The PLY columns of one attribute store: [(property name, type code, (n,) array)].
+
+    Raises naming the attribute when one cannot be written so that reading the
+    file gives it back under the same name and shape.
+    """
+    columns, expected = [], []
+    for attribute in store:
+        what = f"{element} attribute {attribute!r}"
+        values = np.asarray(store[attribute])
+        if values.ndim == 0 or values.shape[0] != count:
+            got = "a scalar" if values.ndim == 0 else f"{values.shape[0]} rows"
+            raise MeshFileError(f"{name}: {what} needs one row per {element} ({count} rows), got {got}")
+        if values.ndim > 2 or (values.ndim == 2 and values.shape[1] == 0):
+            raise MeshFileError(
+                f"{name}: {what} has shape {values.shape}: PLY stores scalars (n,) and vectors (n, k >= 1)"
+            )
+        if not _PLY_NAME.match(attribute):
+            raise MeshFileError(
+                f"{name}: {what} cannot be a PLY property name (one word of printable ASCII, no spaces)"
+            )
+        type_, values = _ply_property_type(name, what, values)
+        if values.ndim == 1:
+            names = (attribute,)
+        else:
+            k = values.shape[1]
+            names = next((c for c in _PLY_NAMED_VECTORS.get(attribute, ()) if len(c) == k),
+                         tuple(f"{attribute}_{j}" for j in range(k)))
+        for j, label in enumerate(names):
+            columns.append((label, type_, values if values.ndim == 1 else values[:, j]))
+        expected.append((attribute, values.shape[1:], values.dtype.str[1:]))
+    labels = [c[0] for c in columns]
+    for label in labels:
+        if label in _PLY_RESERVED[element] or labels.count(label) > 1:
+            owner = next(a for a, *_ in expected if label == a or label.startswith(a + "_")
+                         or label in sum(_PLY_NAMED_VECTORS.get(a, ()), ()))
+            clash = "is reserved for the mesh" if label in _PLY_RESERVED[element] else "is written twice"
+            raise MeshFileError(f"{name}: {element} attribute {owner!r}: PLY property '{label}' {clash}")
+    back = [(a, v.shape[1:], v.dtype.str[1:])
+            for a, v, _ in _group_ply_columns([(c[0], c[2][:0].astype(c[1])) for c in columns])]
+    if back != expected:
+        wrong = next(e for e in expected if e not in back)
+        raise MeshFileError(
+            f"{name}: {element} attribute {wrong[0]!r} would not read back as itself: the PLY properties "
+            f"{' '.join(labels)} read as {', '.join(a for a, *_ in back)} (a scalar named like 'name_0' "
+            "or 'nx' is taken for a vector: rename it)"
+        )
+    return columns
+
+
+def _ply_property_lines(columns) -> str:
+    """``property TYPE NAME`` header lines."""
+    return "".join(f"property {_PLY_TYPE_NAMES[type_]} {label}\n" for label, type_, _ in columns)
+
+
+def _ascii_text(columns, count: int) -> str:
+    """One text line per row of 1-D columns: floats in shortest round-trip form, integers as such.
+
+    float32 values are written as their exact float64 value, which reads back to the same float32.
+    """
+    if count == 0:
+        return ""
+    line = " ".join("%r" if values.dtype.kind == "f" else "%d" for values in columns) + "\n"
+    if all(values.dtype.kind == "f" for values in columns):
+        flat = np.column_stack([values.astype(np.float64) for values in columns]).ravel().tolist()
+    else:
+        table = np.empty((count, len(columns)), dtype=object)
+        for j, values in enumerate(columns):
+            table[:, j] = values.astype(np.float64 if values.dtype.kind == "f" else np.int64).tolist()
+        flat = table.ravel().tolist()
+    return (line * count) % tuple(flat)
+
+
+def _write_ply_ascii(header: bytes, positions, vertex_columns, flat, sizes, face_columns) -> bytes:
+    vertex_text = _ascii_text([positions[:, 0], positions[:, 1], positions[:, 2]]
+                              + [c[2] for c in vertex_columns], positions.shape[0])
+    with_sizes = np.insert(flat, np.cumsum(sizes) - sizes, sizes)
+    face_text = _format_rows(with_sizes, sizes + 1, "")
+    if face_columns:
+        extra = _ascii_text([c[2] for c in face_columns], sizes.size).split("\n")
+        face_text = "".join(map("{} {}\n".format, face_text.split("\n")[:-1], extra))
+    return header + (vertex_text + face_text).encode("ascii")
+
+
+def _record(columns, count: int, lead=()):
+    """A little-endian structured array holding ``lead`` fields then the columns."""
+    dtype = np.dtype(list(lead) + [(f"p{j}", "<" + type_) for j, (_, type_, _) in enumerate(columns)])
+    rows = np.empty(count, dtype=dtype)
+    for j, (_, _, values) in enumerate(columns):
+        rows[f"p{j}"] = values
+    return rows
+
+
+def _write_ply_binary(header: bytes, positions, vertex_columns, flat, sizes, face_columns, wide: bool) -> bytes:
+    vertex_rows = _record(vertex_columns, positions.shape[0], [("x", "<f8"), ("y", "<f8"), ("z", "<f8")])
+    vertex_rows["x"], vertex_rows["y"], vertex_rows["z"] = positions.T
+    if not wide and sizes.size and (sizes == sizes[0]).all():
+        k = int(sizes[0])
+        face_rows = _record(face_columns, sizes.size, [("n", "u1"), ("i", "<i4", (k,))])
+        face_rows["n"] = k
+        face_rows["i"] = flat.reshape(-1, k)
+        return header + vertex_rows.tobytes() + face_rows.tobytes()
+    # rows of different lengths: count, indices and extra columns scattered into one byte array
+    count_size = 4 if wide else 1
+    extra = (_record(face_columns, sizes.size).view(np.uint8).reshape(sizes.size, -1) if face_columns
+             else np.empty((sizes.size, 0), dtype=np.uint8))
+    row_size = count_size + 4 * sizes + extra.shape[1]
+    row_start = np.cumsum(row_size) - row_size
+    out = np.empty(int(row_size.sum()), dtype=np.uint8)
+    counts = sizes.astype("<i4" if wide else "u1").view(np.uint8).reshape(sizes.size, count_size)
+    out[row_start[:, None] + np.arange(count_size)] = counts
+    index_bytes = 4 * sizes
+    first = np.repeat(row_start + count_size - (np.cumsum(index_bytes) - index_bytes), index_bytes)
+    out[first + np.arange(int(index_bytes.sum()))] = flat.astype("<i4").view(np.uint8)
+    out[(row_start + count_size + index_bytes)[:, None] + np.arange(extra.shape[1])] = extra
+    return header + vertex_rows.tobytes() + out.tobytes()
+
+
+# ------------------------------------------------------------ PLY ASCII bodies
+_INT_BYTES = np.zeros(256, dtype=bool)
+_INT_BYTES[list(b"0123456789+-")] = True
+
+
 def _ply_ascii(name: str, data: bytes, offset: int, header_lines: int, elements, vertex, xyz, face, index):
     _check_text(name, data)
     body = _normalize_newlines(data[offset:])
     try:
-        return _ply_ascii_fast(body, elements, vertex, xyz, face)
+        return _ply_ascii_fast(body, elements, vertex, xyz, face, index)
     except (_Fallback, ValueError, IndexError):
         lines = body.split(b"\n")
         return _ply_ascii_reference(name, lines, header_lines, elements, vertex, xyz, face, index)
 
 
-def _ply_ascii_fast(body: bytes, elements, vertex, xyz, face):
-    """Vectorized ASCII PLY body parser (one element row per line); raises ``_Fallback`` if unsure."""
-    if vertex.count == 0 or any(p.count_type for p in vertex.properties) or len(face.properties) != 1:
+def _ply_table(buf, starts, ends, which, types) -> np.ndarray:
+    """Rows of ``len(types)`` numbers, one row per line ``which``, as float64 (exact for every PLY int).
+
+    ``types`` are the PLY type codes of the columns: a token of an integer
+    column that is not written as an integer (``1.0``, ``1e3``) raises
+    ``_Fallback``, as the reference parser rejects it.
+    """
+    width = len(types)
+    chunk, line_start = _select_lines(buf, starts, ends, which)
+    counts = _tokens_per_line(chunk, line_start)
+    if not (counts == width).all():
+        raise _Fallback
+    integer = np.array([t[0] != "f" for t in types])
+    if integer.any():
+        blank = chunk <= 32
+        token_start = ~blank
+        token_start[1:] &= blank[:-1]
+        odd = np.flatnonzero(~blank & ~_INT_BYTES[chunk])  # bytes that no integer token has
+        token = np.searchsorted(np.flatnonzero(token_start), odd, side="right") - 1
+        if integer[token % width].any():
+            raise _Fallback
+    values = _numbers(chunk.tobytes(), np.float64, width * which.size).reshape(which.size, width)
+    return values
+
+
+def _ply_fast_column(prop, values: np.ndarray):
+    """A column of float64 numbers as the property's type; ``_Fallback`` when a value does not fit."""
+    type_ = np.dtype(prop.type)
+    if type_.kind == "f":
+        with np.errstate(over="ignore"):
+            converted = values.astype(type_)
+        if (np.isfinite(values) & ~np.isfinite(converted)).any():
+            raise _Fallback
+        return prop.name.decode("ascii", "replace"), converted
+    info = np.iinfo(type_)
+    if (values < info.min).any() or (values > info.max).any():
+        raise _Fallback
+    return prop.name.decode("ascii", "replace"), values.astype(type_)
+
+
+def _ply_ascii_fast(body: bytes, elements, vertex, xyz, face, index):
+    """Vectorized ASCII PLY body parser (one element row per line); raises ``_Fallback`` if unsure.
+
+    Takes vertices without list properties, and faces whose only list is the
+    index list, with extra scalar properties when every face has the same size.
+    """
+    face_props = face.properties
+    if (vertex.count == 0 or any(p.count_type for p in vertex.properties)
+            or sum(1 for p in face_props if p.count_type) != 1):
         raise _Fallback
     buf, starts, ends = _line_table(body)
     rows = np.flatnonzero(np.maximum.reduceat(buf, starts) > 32)
     if rows.size != sum(element.count for element in elements):
         raise _Fallback
     position = 0
+    vertex_columns, face_columns = [], []
     for element in elements:
         which = rows[position : position + element.count]
         position += element.count
         if element is vertex:
-            table = _float_table(buf, starts, ends, which, len(vertex.properties))
-            if table.shape[1] != len(vertex.properties):
-                raise _Fallback
+            table = _ply_table(buf, starts, ends, which, [p.type for p in vertex.properties])
             vertices = np.ascontiguousarray(table[:, xyz])
-        elif element is face:
+            vertex_columns = [_ply_fast_column(p, table[:, i]) for i, p in enumerate(vertex.properties)
+                              if i not in xyz]
+        elif element is face and len(face_props) == 1:
             values, counts = _line_numbers(buf, starts, ends, which, np.int64)
             flat, sizes = _counted_lists(values, counts)
             if not (sizes + 1 == counts).all():
                 raise _Fallback
+        elif element is face:
+            # extra scalar properties: uniform faces only, read as one table
+            first_line = body[starts[which[0]]:ends[which[0]]].split()
+            k = int(first_line[index])
+            types = [p.type for p in face_props[:index]] + [face_props[index].count_type] \
+                + [face_props[index].type] * k + [p.type for p in face_props[index + 1:]]
+            table = _ply_table(buf, starts, ends, which, types)
+            if not (table[:, index] == k).all():
+                raise _Fallback
+            flat = table[:, index + 1:index + 1 + k].astype(np.int64).ravel()
+            sizes = np.full(which.size, k, dtype=np.int64)
+            extra = [i for i in range(len(face_props)) if i != index]
+            face_columns = [_ply_fast_column(face_props[i], table[:, i if i < index else i + k])
+                            for i in extra]
     if (
         not np.isfinite(vertices).all()
         or (sizes < 3).any()
@@ -1120,15 +1423,70 @@ def _ply_ascii_fast(body: bytes, elements, vertex, xyz, face):
         or flat.max() >= vertices.shape[0]
     ):
         raise _Fallback
-    return vertices, flat, sizes
+    return vertices, flat, sizes, vertex_columns, face_columns
+
+
+def _ply_value(name, number, line, element, prop, token: bytes, parse):
+    """One ASCII value of a property, or an error naming the property and the line."""
+    label = prop.name.decode("ascii", "replace")
+    type_name = _PLY_TYPE_NAMES[prop.type]
+    where = f"{name}:{number}: malformed '{element.label()}' row {_quote(line)}: property '{label}' ({type_name})"
+    try:
+        value = parse(token)
+    except ValueError:
+        kind = "a number" if parse is _float else "an integer"
+        raise MeshFileError(f"{where} is {token.decode('utf-8', 'replace')!r}, not {kind}") from None
+    if parse is _int:
+        info = np.iinfo(prop.type)
+        if not info.min <= value <= info.max:
+            raise MeshFileError(f"{where} is {value}, outside {info.min}..{info.max}")
+    elif prop.type == "f4" and np.isfinite(value) and abs(value) > float(np.finfo(np.float32).max):
+        raise MeshFileError(f"{where} is {token.decode()}, too large for a float32")
+    return value
+
+
+def _ply_row(name, number, line, element):
+    """The values of one ASCII row, per property (lists as Python lists); errors name the property."""
+    tokens = line.split()
+    values = []
+    k = 0
+    for p in element.properties:
+        parse = _float if p.type[0] == "f" else _int
+        if k >= len(tokens):
+            raise MeshFileError(
+                f"{name}:{number}: malformed '{element.label()}' row {_quote(line)}: the row ends before "
+                f"property '{p.name.decode('ascii', 'replace')}' ({len(tokens)} values)"
+            )
+        if p.count_type is None:
+            values.append(_ply_value(name, number, line, element, p, tokens[k], parse))
+            k += 1
+            continue
+        length = _ply_value(name, number, line, element, _PlyProperty(p.name, p.count_type, None),
+                            tokens[k], _int)
+        items = tokens[k + 1 : k + 1 + length]
+        if length < 0 or len(items) != length:
+            raise MeshFileError(
+                f"{name}:{number}: malformed '{element.label()}' row {_quote(line)}: list property "
+                f"'{p.name.decode('ascii', 'replace')}' announces {length} values, {len(items)} given"
+            )
+        values.append([_ply_value(name, number, line, element, p, t, parse) for t in items])
+        k += 1 + length
+    if k != len(tokens):
+        names = ", ".join(p.name.decode("ascii", "replace") for p in element.properties)
+        raise MeshFileError(
+            f"{name}:{number}: malformed '{element.label()}' row {_quote(line)}: {len(tokens)} values, "
+            f"the header declares {k} ({names})"
+        )
+    return values
 
 
 def _ply_ascii_reference(name, body, header_lines, elements, vertex, xyz, face, index):
-    """Line-by-line ASCII PLY body parser, naming the line of any error."""
+    """Line-by-line ASCII PLY body parser, naming the line (and property) of any error."""
     numbered = ((n, line) for n, line in enumerate(body, start=header_lines + 1) if line.strip())
     vertices: List[Tuple[float, ...]] = []
     face_list: List[List[int]] = []
     face_numbers: List[int] = []
+    rows = {id(vertex): [], id(face): []}
     number = header_lines
     for element in elements:
         for row in range(element.count):
@@ -1141,29 +1499,8 @@ def _ply_ascii_reference(name, body, header_lines, elements, vertex, xyz, face, 
                 ) from None
             if element is not vertex and element is not face:
                 continue
-            tokens = line.split()
-            values = []
-            try:
-                k = 0
-                for p in element.properties:
-                    parse = _float if p.type[0] == "f" else _int
-                    if p.count_type is None:
-                        values.append(parse(tokens[k]))
-                        k += 1
-                    else:
-                        length = _int(tokens[k])
-                        if length < 0:
-                            raise ValueError
-                        values.append([parse(t) for t in tokens[k + 1 : k + 1 + length]])
-                        if len(values[-1]) != length:
-                            raise ValueError
-                        k += 1 + length
-                if k != len(tokens):
-                    raise ValueError
-            except (ValueError, IndexError):
-                raise MeshFileError(
-                    f"{name}:{number}: malformed '{element.label()}' row {_quote(line)}"
-                ) from None
+            values = _ply_row(name, number, line, element)
+            rows[id(element)].append(values)
             if element is vertex:
                 xyz_values = tuple(float(values[i]) for i in xyz)
                 if not all(np.isfinite(xyz_values)):
@@ -1177,7 +1514,47 @@ def _ply_ascii_reference(name, body, header_lines, elements, vertex, xyz, face, 
     sizes = np.fromiter(map(len, face_list), dtype=np.int64, count=len(face_list))
     flat = np.fromiter((i for f in face_list for i in f), dtype=np.int64, count=int(sizes.sum()))
     _check_ply_faces(name, flat, sizes, len(vertices), line_of_face=face_numbers.__getitem__)
-    return np.array(vertices, dtype=np.float64).reshape(-1, 3), flat, sizes
+    columns = []
+    for element, keep in ((vertex, xyz), (face, [index])):
+        found = []
+        for i, p in enumerate(element.properties):
+            if i in keep:
+                continue
+            values = [r[i] for r in rows[id(element)]]
+            if p.count_type is not None:
+                lengths = np.fromiter(map(len, values), dtype=np.int64, count=len(values))
+                flat_values = np.array([v for r in values for v in r], dtype=p.type)
+                values = (lengths, flat_values)
+            else:
+                values = np.array(values, dtype=p.type)
+            column = _ply_column(name, element, p, values)
+            if column is not None:
+                found.append(column)
+        columns.append(found)
+    return np.array(vertices, dtype=np.float64).reshape(-1, 3), flat, sizes, columns[0], columns[1]
+
+
+def _read_ply(path, properties: bool):
+    """Positions, faces, and (if ``properties``) the vertex and face attributes of a PLY file."""
+    name, data = _read_bytes(path)
+    endian, elements, offset, header_lines = _ply_header(name, data)
+    vertex, xyz, face, index = _ply_targets(name, elements)
+    if endian is None:
+        vertices, flat, sizes, vertex_columns, face_columns = _ply_ascii(
+            name, data, offset, header_lines, elements, vertex, xyz, face, index
+        )
+    else:
+        vertices, flat, sizes, vertex_columns, face_columns = _ply_binary(
+            name, data, offset, endian, elements, vertex, xyz, face, index, properties=properties
+        )
+        if not np.isfinite(vertices).all():
+            bad = int(np.flatnonzero(~np.isfinite(vertices).all(axis=1))[0])
+            raise MeshFileError(f"{name}: vertex {bad} has a non-finite coordinate")
+    _check_ply_faces(name, flat, sizes, vertices.shape[0])
+    if not properties:
+        return name, vertices, _split_faces(flat, sizes), {}, {}
+    return (name, vertices, _split_faces(flat, sizes), _ply_attributes(name, vertex, vertex_columns),
+            _ply_attributes(name, face, face_columns))
 
 
 def read_ply_arrays(path) -> MeshArrays:
@@ -1185,12 +1562,12 @@ def read_ply_arrays(path) -> MeshArrays:
 
     Formats ``ascii``, ``binary_little_endian`` and ``binary_big_endian`` are
     read. The ``vertex`` element must have properties ``x``, ``y``, ``z`` of
-    any numeric type (float32 values are widened exactly to float64); other
-    vertex properties are ignored. The ``face`` element must have a list
-    property ``vertex_indices`` or ``vertex_index`` of integers (any integer
-    count type); other face properties are ignored. Other elements (edges,
-    materials, ...) are skipped, in ASCII and in binary. Comments and
-    ``obj_info`` header lines are ignored.
+    any numeric type (float32 values are widened exactly to float64). The
+    ``face`` element must have a list property ``vertex_indices`` or
+    ``vertex_index`` of integers (any integer count type). Other properties
+    are checked but not returned (:func:`read_ply` reads them into the mesh's
+    attributes). Other elements (edges, materials, ...) are skipped, in ASCII
+    and in binary. Comments and ``obj_info`` header lines are ignored.
 
     Parameters
     ----------
@@ -1209,30 +1586,34 @@ def read_ply_arrays(path) -> MeshArrays:
     ------
     MeshFileError
         The file is missing, has a malformed header, lacks the vertex or face
-        element, is truncated, has trailing data, a face with fewer than 3
-        vertices or an index out of range. ASCII errors name the line;
-        binary errors name the face.
+        element, is truncated, has trailing data, a value that its property's
+        type cannot hold, a face with fewer than 3 vertices or an index out of
+        range. ASCII errors name the line (and the property); binary errors
+        name the face.
     """
-    name, data = _read_bytes(path)
-    endian, elements, offset, header_lines = _ply_header(name, data)
-    vertex, xyz, face, index = _ply_targets(name, elements)
-    if endian is None:
-        vertices, flat, sizes = _ply_ascii(
-            name, data, offset, header_lines, elements, vertex, xyz, face, index
-        )
-    else:
-        vertices, flat, sizes = _ply_binary(name, data, offset, endian, elements, vertex, xyz, face, index)
-        if not np.isfinite(vertices).all():
-            bad = int(np.flatnonzero(~np.isfinite(vertices).all(axis=1))[0])
-            raise MeshFileError(f"{name}: vertex {bad} has a non-finite coordinate")
-    _check_ply_faces(name, flat, sizes, vertices.shape[0])
-    return vertices, _split_faces(flat, sizes)
+    _, vertices, faces, _, _ = _read_ply(path, properties=False)
+    return vertices, faces
 
 
 def read_ply(path):
-    """Read a PLY file into a :class:`~halfedge.SurfaceMesh`.
+    """Read a PLY file into a :class:`~halfedge.SurfaceMesh`, with its vertex and face properties.
 
-    See :func:`read_ply_arrays` for what is accepted.
+    See :func:`read_ply_arrays` for what is accepted. Every vertex property
+    other than ``x y z`` goes into ``mesh.vertex_data``, every face property
+    other than the index list into ``mesh.face_data``, with the file's type
+    (``char`` .. ``uint`` as int8 .. uint32, ``float`` as float32, ``double``
+    as float64) and these names:
+
+    * ``nx ny nz`` (consecutive, one type): ``"normal"``, shape (n, 3);
+    * ``red green blue [alpha]``: ``"color"``, shape (n, 3) or (n, 4), in the
+      file's type (OpenMesh writes ``uchar`` 0..255);
+    * ``name_0 name_1 .. name_{k-1}`` (consecutive, one type): ``"name"``,
+      shape (n, k);
+    * a list property whose rows all have ``k`` values: its name, (n, k)
+      (lists of varying length are skipped with a warning);
+    * any other property: its name, shape (n,).
+
+    This is what :func:`write_ply` writes, so attributes round-trip.
 
     Parameters
     ----------
@@ -1242,35 +1623,71 @@ def read_ply(path):
     Returns
     -------
     SurfaceMesh
-        The mesh, with vertices and faces in file order.
+        The mesh, with vertices and faces in file order, and
+        ``vertex_data`` / ``face_data`` filled from the file's properties.
 
     Raises
     ------
     MeshFileError
-        The file cannot be read or parsed.
+        The file cannot be read or parsed, or two properties would give the
+        same attribute name (e.g. ``normal`` and ``nx ny nz``).
     MeshError
         The faces do not form a manifold mesh; the message starts with the
         file name.
+
+    Examples
+    --------
+    >>> import halfedge as he
+    >>> mesh = he.shapes.tetrahedron()
+    >>> mesh.vertex_data["u"] = [0.0, 1.0, 2.0, 3.0]
+    >>> he.write_ply("t.ply", mesh)                       # doctest: +SKIP
+    >>> back = he.read_ply("t.ply")                       # doctest: +SKIP
+    >>> back.vertex_data["u"]                             # doctest: +SKIP
+    array([0., 1., 2., 3.])
     """
-    vertices, faces = read_ply_arrays(path)
-    return _to_mesh(_name(path), vertices, faces)
+    name, vertices, faces, vertex_attributes, face_attributes = _read_ply(path, properties=True)
+    mesh = _to_mesh(name, vertices, faces)
+    for attribute, values in vertex_attributes.items():
+        mesh.vertex_data[attribute] = values
+    for attribute, values in face_attributes.items():
+        mesh.face_data[attribute] = values
+    return mesh
 
 
 def write_ply(path, mesh, binary: bool = True) -> None:
-    """Write a mesh as a PLY file.
+    """Write a mesh as a PLY file, with its vertex and face attributes as properties.
 
-    Vertices are written as ``double`` x, y, z; faces as a list property
+    Vertices are written as ``double`` x, y, z, then one property per column
+    of each ``mesh.vertex_data`` array; faces as a list property
     ``vertex_indices`` (count ``uchar``, or ``int`` for faces of more than
-    255 vertices; indices ``int``). Both encodings round-trip positions
-    exactly (ASCII uses the shortest round-trip form, ``repr``).
+    255 vertices; indices ``int``), then the ``mesh.face_data`` columns.
+    Both encodings round-trip positions and attributes exactly (ASCII uses
+    the shortest round-trip form, ``repr``, of each float64; float32 values
+    are written as their exact float64 value).
+
+    Attribute names and types in the file (what :func:`read_ply` reads back):
+
+    * a scalar attribute ``name`` of shape (n,): property ``name``;
+    * a vector attribute ``name`` of shape (n, k): properties ``name_0`` ..
+      ``name_{k-1}``, except ``"normal"`` (n, 3), written ``nx ny nz``, and
+      ``"color"`` (n, 3) or (n, 4), written ``red green blue [alpha]`` (as
+      OpenMesh does; uint8 colours become ``uchar``, float colours ``float``
+      or ``double``);
+    * float64 -> ``double``, float32 -> ``float``, int8 .. uint32 ->
+      ``char`` .. ``uint``; int64 and uint64 -> ``int`` / ``uint`` (PLY has
+      no 64-bit integers: they read back as int32 / uint32, and a value out
+      of that range raises); bool -> ``uchar`` (reads back as uint8).
+
+    Edge and halfedge attributes are not written (PLY has no place for them).
 
     Parameters
     ----------
     path : str or os.PathLike
         The file to write (overwritten).
     mesh : SurfaceMesh
-        The mesh; ``mesh.positions`` (V, 3) and ``mesh.fv_indices()`` (F, kmax)
-        without the -1 padding are written.
+        The mesh; ``mesh.positions`` (V, 3), ``mesh.fv_indices()`` (F, kmax)
+        without the -1 padding, ``mesh.vertex_data`` and ``mesh.face_data``
+        are written. The mesh is not changed.
     binary : bool, optional
         ``True`` (default) writes ``binary_little_endian``, ``False`` writes
         ``ascii``.
@@ -1278,9 +1695,25 @@ def write_ply(path, mesh, binary: bool = True) -> None:
     Raises
     ------
     MeshFileError
-        The file cannot be written.
+        The file cannot be written, or an attribute cannot be stored so that
+        it reads back as itself (the message names it): a dtype PLY has no
+        type for (complex, strings, float16, 64-bit integers out of the int32
+        range), more than two dimensions, a name with spaces, a column name
+        taken by the mesh (``x``, ``vertex_indices``, ...) or by another
+        attribute, or a scalar named like a vector column (``u_0``, ``nx``).
+
+    Examples
+    --------
+    >>> import halfedge as he
+    >>> mesh = he.shapes.icosphere(1)
+    >>> mesh.vertex_data["normal"] = he.operators.vertex_normals(mesh)   # nx ny nz
+    >>> mesh.face_data["label"] = np.arange(mesh.n_faces, dtype=np.int32)
+    >>> he.write_ply("sphere.ply", mesh, binary=False)                   # doctest: +SKIP
     """
+    name = _name(path)
     positions, flat, sizes = _faces_of(mesh)
+    vertex_columns = _ply_write_columns(name, "vertex", getattr(mesh, "vertex_data", {}), positions.shape[0])
+    face_columns = _ply_write_columns(name, "face", getattr(mesh, "face_data", {}), sizes.size)
     wide = bool(sizes.size) and int(sizes.max()) > 255
     count_type = "int" if wide else "uchar"
     header = (
@@ -1289,39 +1722,23 @@ def write_ply(path, mesh, binary: bool = True) -> None:
         "comment written by pyhalfedge\n"
         f"element vertex {positions.shape[0]}\n"
         "property double x\nproperty double y\nproperty double z\n"
-        f"element face {sizes.size}\n"
+        + _ply_property_lines(vertex_columns)
+        + f"element face {sizes.size}\n"
         f"property list {count_type} int vertex_indices\n"
-        "end_header\n"
+        + _ply_property_lines(face_columns)
+        + "end_header\n"
     ).encode("ascii")
-    if not binary:
-        with_sizes = np.insert(flat, np.cumsum(sizes) - sizes, sizes)
-        body = _format_floats(positions, "") + _format_rows(with_sizes, sizes + 1, "")
-        _write_bytes(path, header + body.encode("ascii"))
-        return
-    vertex_bytes = positions.astype("<f8").tobytes()
-    if wide:
-        with_sizes = np.insert(flat, np.cumsum(sizes) - sizes, sizes)
-        face_bytes = with_sizes.astype("<i4").tobytes()
-    elif sizes.size and (sizes == sizes[0]).all():
-        k = int(sizes[0])
-        rows = np.empty(sizes.size, dtype=[("n", "u1"), ("i", "<i4", (k,))])
-        rows["n"] = k
-        rows["i"] = flat.reshape(-1, k)
-        face_bytes = rows.tobytes()
+    if binary:
+        payload = _write_ply_binary(header, positions, vertex_columns, flat, sizes, face_columns, wide)
     else:
-        out = np.empty(sizes.size + 4 * flat.size, dtype=np.uint8)
-        count_at = np.cumsum(1 + 4 * sizes) - (1 + 4 * sizes)
-        is_index = np.ones(out.size, dtype=bool)
-        is_index[count_at] = False
-        out[count_at] = sizes
-        out[is_index] = flat.astype("<i4").view(np.uint8)
-        face_bytes = out.tobytes()
-    _write_bytes(path, header + vertex_bytes + face_bytes)
+        payload = _write_ply_ascii(header, positions, vertex_columns, flat, sizes, face_columns)
+    _write_bytes(path, payload)
 
 
 # --------------------------------------------------------------- dispatch
 _READERS = {".obj": read_obj_arrays, ".off": read_off_arrays, ".ply": read_ply_arrays}
 _WRITERS = {".obj": write_obj, ".off": write_off, ".ply": write_ply}
+_MESH_READERS = {".obj": read_obj, ".off": read_off, ".ply": read_ply}
 
 
 def _suffix(path) -> str:
@@ -1364,6 +1781,8 @@ def read_mesh(path):
     """Read an OBJ, OFF or PLY file into a :class:`~halfedge.SurfaceMesh`, by its suffix.
 
     The suffix is matched case-insensitively (``.obj``, ``.off``, ``.ply``).
+    A PLY file's extra vertex and face properties go into ``mesh.vertex_data``
+    and ``mesh.face_data`` (see :func:`read_ply`); OBJ and OFF carry none.
 
     Parameters
     ----------
@@ -1391,8 +1810,7 @@ def read_mesh(path):
     >>> mesh.n_vertices, mesh.n_faces            # doctest: +SKIP
     (2930, 5856)
     """
-    vertices, faces = read_mesh_arrays(path)
-    return _to_mesh(_name(path), vertices, faces)
+    return _MESH_READERS[_suffix(path)](path)
 
 
 def write_mesh(path, mesh, **options) -> None:
@@ -1403,7 +1821,9 @@ def write_mesh(path, mesh, **options) -> None:
     path : str or os.PathLike
         A file ending in ``.obj``, ``.off`` or ``.ply`` (overwritten).
     mesh : SurfaceMesh
-        The mesh to write.
+        The mesh to write. PLY also writes ``mesh.vertex_data`` and
+        ``mesh.face_data`` (see :func:`write_ply`); OBJ and OFF write
+        positions and faces only.
     **options
         Passed to the writer; ``binary=False`` selects ASCII PLY.
 

@@ -14,18 +14,14 @@ import numpy as np
 import pytest
 
 import halfedge as he
+from conftest import require_data, require_package
 from halfedge import MeshFileError, SurfaceMesh, shapes
 from halfedge import io as hio
 
-DATA = Path(__file__).resolve().parents[1].parent / "shared" / "data"
-
 
 def real_mesh(name: str) -> Path:
-    """Path of a mesh in ../shared/data, or skip saying why."""
-    path = DATA / name
-    if not path.exists():
-        pytest.skip(f"../shared/data not found: {path} (the real test meshes live beside the repository)")
-    return path
+    """Path of a mesh in ../shared/data (skips, or fails under CI, when it is absent)."""
+    return require_data(name)
 
 
 def write(tmp_path: Path, name: str, content) -> Path:
@@ -137,8 +133,8 @@ def test_obj_many_blocks_of_interleaved_lines(tmp_path):
     # more than 64 runs of v lines exercises the masked (not sliced) selection
     lines, faces = [], []
     for i in range(100):
-        lines += [f"v {i} 0 0", f"vn 0 0 1", f"v {i} 1 0", f"vt 0 0", f"v {i} 0 1"]
-        lines.append(f"f -3 -2 -1")
+        lines += [f"v {i} 0 0", "vn 0 0 1", f"v {i} 1 0", "vt 0 0", f"v {i} 0 1"]
+        lines.append("f -3 -2 -1")
         faces.append([3 * i, 3 * i + 1, 3 * i + 2])
     path = write(tmp_path, "blocks.obj", "\n".join(lines) + "\n")
     vertices, read = he.io.read_obj_arrays(path)
@@ -620,7 +616,7 @@ def test_real_mesh_round_trip(tmp_path, name, fmt):
 
 @pytest.mark.parametrize("name", sorted(REAL))
 def test_real_mesh_equals_openmesh_reader(name):
-    om = pytest.importorskip("openmesh", reason="openmesh (test extra) is needed for the reader cross-check")
+    om = require_package("openmesh", reason="openmesh is needed for the reader cross-check")
     path = real_mesh(name)
     theirs = om.read_trimesh(str(path))
     vertices, faces = he.io.read_obj_arrays(path)
@@ -635,10 +631,365 @@ def test_real_mesh_equals_openmesh_reader(name):
 
 
 def test_openmesh_reads_what_we_write(tmp_path):
-    om = pytest.importorskip("openmesh", reason="openmesh (test extra) is needed for the writer cross-check")
+    om = require_package("openmesh", reason="openmesh is needed for the writer cross-check")
     mesh = shapes.icosphere(2)
     for name, options in (("m.obj", {}), ("m.off", {}), ("m.ply", {}), ("a.ply", {"binary": False})):
         he.write_mesh(tmp_path / name, mesh, **options)
         theirs = om.read_trimesh(str(tmp_path / name))
         np.testing.assert_array_equal(theirs.face_vertex_indices(), mesh.fv_indices())
         np.testing.assert_allclose(theirs.points(), mesh.positions, rtol=0, atol=1e-6)
+
+
+# ------------------------------------------------------------------ PLY attributes (vertex_data, face_data)
+def with_attributes(mesh: SurfaceMesh) -> SurfaceMesh:
+    """``mesh`` with vertex and face attributes of every kind the PLY writer stores."""
+    rng = np.random.default_rng(3)
+    nv, nf = mesh.n_vertices, mesh.n_faces
+    vd, fd = mesh.vertex_data, mesh.face_data
+    vd["u"] = rng.standard_normal(nv)                                   # double
+    vd["u"][:3] = [np.inf, np.nan, -0.0]                                # distances may be inf
+    vd["w32"] = rng.standard_normal(nv).astype(np.float32)              # float
+    vd["w32"][0] = np.float32(1e-45)                                    # a float32 subnormal
+    vd["normal"] = rng.standard_normal((nv, 3))                         # nx ny nz
+    vd["color"] = rng.integers(0, 256, (nv, 4)).astype(np.uint8)        # red green blue alpha
+    vd["grad"] = rng.standard_normal((nv, 2)).astype(np.float32)        # grad_0 grad_1
+    vd["degree"] = rng.integers(-2**31, 2**31, nv).astype(np.int32)     # int
+    vd["small"] = rng.integers(-128, 128, nv).astype(np.int8)           # char
+    fd["label"] = rng.integers(0, 2**16, nf).astype(np.uint16)          # ushort
+    fd["X"] = rng.standard_normal((nf, 3))                              # X_0 X_1 X_2
+    fd["big"] = rng.integers(0, 2**32, nf).astype(np.uint32)            # uint
+    fd["area"] = rng.random(nf).astype(np.float32)
+    return mesh
+
+
+def assert_same_attributes(back: SurfaceMesh, mesh: SurfaceMesh) -> None:
+    for ours, theirs in ((back.vertex_data, mesh.vertex_data), (back.face_data, mesh.face_data)):
+        assert list(ours) == list(theirs)
+        for key in theirs:
+            assert ours[key].dtype == theirs[key].dtype, key
+            np.testing.assert_array_equal(ours[key], theirs[key])   # NaN where NaN, inf where inf
+            assert np.signbit(ours[key]).tolist() == np.signbit(theirs[key]).tolist(), key
+
+
+ENCODINGS = {"ascii": {"binary": False}, "binary": {"binary": True}}
+
+
+@pytest.mark.parametrize("encoding", sorted(ENCODINGS))
+@pytest.mark.parametrize("kind", sorted(ROUND_TRIP_MESHES))
+def test_ply_attributes_round_trip_exactly(tmp_path, encoding, kind):
+    mesh = with_attributes(ROUND_TRIP_MESHES[kind]())
+    he.write_ply(tmp_path / "a.ply", mesh, **ENCODINGS[encoding])
+    back = he.read_ply(tmp_path / "a.ply")
+    np.testing.assert_array_equal(back.positions, mesh.positions)
+    np.testing.assert_array_equal(back.fv_indices(), mesh.fv_indices())
+    assert_same_attributes(back, mesh)
+
+
+@pytest.mark.parametrize("encoding", sorted(ENCODINGS))
+def test_ply_attributes_through_read_mesh_and_write_mesh(tmp_path, encoding):
+    mesh = with_attributes(shapes.icosphere(1))
+    he.write_mesh(tmp_path / "a.PLY", mesh, **ENCODINGS[encoding])
+    assert_same_attributes(he.read_mesh(tmp_path / "a.PLY"), mesh)
+    he.write_mesh(tmp_path / "a.obj", mesh)                     # OBJ has no place for them
+    back = he.read_mesh(tmp_path / "a.obj")
+    assert len(back.vertex_data) == 0 and len(back.face_data) == 0
+
+
+def test_ply_attribute_names_and_types_in_the_header(tmp_path):
+    mesh = with_attributes(shapes.tetrahedron())
+    he.write_ply(tmp_path / "a.ply", mesh, binary=False)
+    header = (tmp_path / "a.ply").read_text().split("end_header\n")[0].splitlines()
+    properties = [line.split(" ", 1)[1] for line in header if line.startswith("property")]
+    assert properties == [
+        "double x", "double y", "double z", "double u", "float w32",
+        "double nx", "double ny", "double nz",
+        "uchar red", "uchar green", "uchar blue", "uchar alpha",
+        "float grad_0", "float grad_1", "int degree", "char small",
+        "list uchar int vertex_indices", "ushort label", "double X_0", "double X_1", "double X_2",
+        "uint big", "float area",
+    ]
+
+
+@pytest.mark.parametrize("encoding", sorted(ENCODINGS))
+def test_ply_narrowed_types_read_back_as_documented(tmp_path, encoding):
+    """PLY has no 64-bit integers and no bool: int64 -> int, uint64 -> uint, bool -> uchar."""
+    mesh = shapes.tetrahedron()
+    mesh.vertex_data["index"] = np.array([-2**31, 0, 7, 2**31 - 1], dtype=np.int64)
+    mesh.vertex_data["count"] = np.array([0, 1, 2, 2**32 - 1], dtype=np.uint64)
+    mesh.face_data["flag"] = np.array([True, False, True, True])
+    he.write_ply(tmp_path / "a.ply", mesh, **ENCODINGS[encoding])
+    back = he.read_ply(tmp_path / "a.ply")
+    assert back.vertex_data["index"].dtype == np.int32
+    assert back.vertex_data["count"].dtype == np.uint32
+    assert back.face_data["flag"].dtype == np.uint8
+    np.testing.assert_array_equal(back.vertex_data["index"], mesh.vertex_data["index"])
+    np.testing.assert_array_equal(back.vertex_data["count"], mesh.vertex_data["count"])
+    np.testing.assert_array_equal(back.face_data["flag"], [1, 0, 1, 1])
+
+
+def test_write_ply_does_not_change_the_mesh(tmp_path):
+    mesh = with_attributes(shapes.icosphere(1))
+    mesh.face_data["flag"] = np.ones(mesh.n_faces, dtype=bool)
+    mesh.vertex_data["index"] = np.arange(mesh.n_vertices)        # int64, narrowed only in the file
+    before = {k: mesh.vertex_data[k].copy() for k in mesh.vertex_data}
+    he.write_ply(tmp_path / "a.ply", mesh, binary=False)
+    assert mesh.face_data["flag"].dtype == bool and mesh.vertex_data["index"].dtype == np.int64
+    for key, values in before.items():
+        np.testing.assert_array_equal(mesh.vertex_data[key], values)
+
+
+def test_ply_float32_ascii_is_exact_for_any_value(tmp_path):
+    """float32 attributes survive ASCII exactly: they are written as their exact float64 value."""
+    mesh = shapes.icosphere(3)
+    rng = np.random.default_rng(11)
+    bits = rng.integers(0, 2**32, mesh.n_vertices, dtype=np.uint64).astype(np.uint32)
+    values = bits.view(np.float32).copy()
+    values[~np.isfinite(values)] = np.float32(3.4028235e38)
+    mesh.vertex_data["f"] = values
+    he.write_ply(tmp_path / "a.ply", mesh, binary=False)
+    back = he.read_ply(tmp_path / "a.ply")
+    np.testing.assert_array_equal(back.vertex_data["f"], values)
+
+
+OPENMESH_LIKE_HEADER = (
+    VERTEX_XYZ + ["property float nx", "property float ny", "property float nz", "property uchar red",
+                  "property uchar green", "property uchar blue", "property float quality",
+                  "element face 2", "property uchar flags", "property list uchar int vertex_indices",
+                  "property uchar red", "property uchar green", "property uchar blue", "property double q"]
+)
+OPENMESH_LIKE_ROWS = [
+    [0, 0, 0, 0, 0, 1, 10, 20, 30, 0.5], [1, 0, 0, 0, 0, 1, 11, 21, 31, 1.5],
+    [1, 1, 0, 0, 0, 1, 12, 22, 32, 2.5], [0, 1, 0, 0, 0, 1, 13, 23, 33, 3.5],
+]
+
+
+def openmesh_like_file(binary: bool, endian: str = "<") -> bytes:
+    """The square with normals, colours and a quality per vertex, flags, colours and q per face."""
+    if not binary:
+        body = "".join(" ".join(f"{v:g}" for v in row) + "\n" for row in OPENMESH_LIKE_ROWS)
+        body += "7 3 0 1 2 200 100 0 0.25\n8 3 0 2 3 201 101 1 -0.125\n"
+        return ply(OPENMESH_LIKE_HEADER, body.encode())
+    vertex = np.zeros(4, dtype=[(n, endian + t) for n, t in zip(
+        ["x", "y", "z", "nx", "ny", "nz", "r", "g", "b", "quality"],
+        ["f4"] * 6 + ["u1"] * 3 + ["f4"])])
+    for j, n in enumerate(vertex.dtype.names):
+        vertex[n] = [row[j] for row in OPENMESH_LIKE_ROWS]
+    face = np.zeros(2, dtype=[("flags", "u1"), ("n", "u1"), ("i", endian + "i4", (3,)), ("r", "u1"),
+                              ("g", "u1"), ("b", "u1"), ("q", endian + "f8")])
+    face["flags"], face["n"], face["i"] = [7, 8], 3, [[0, 1, 2], [0, 2, 3]]
+    face["r"], face["g"], face["b"], face["q"] = [200, 201], [100, 101], [0, 1], [0.25, -0.125]
+    fmt = "binary_little_endian" if endian == "<" else "binary_big_endian"
+    return ply(OPENMESH_LIKE_HEADER, vertex.tobytes() + face.tobytes(), fmt)
+
+
+@pytest.mark.parametrize("encoding", ["ascii", "binary_le", "binary_be"])
+def test_ply_reads_hand_written_properties(tmp_path, encoding):
+    content = openmesh_like_file(encoding != "ascii", ">" if encoding == "binary_be" else "<")
+    mesh = he.read_ply(write(tmp_path, "h.ply", content))
+    vd, fd = mesh.vertex_data, mesh.face_data
+    assert list(vd) == ["normal", "color", "quality"] and list(fd) == ["flags", "color", "q"]
+    assert (vd["normal"].dtype, vd["color"].dtype, vd["quality"].dtype) == (np.float32, np.uint8, np.float32)
+    assert (fd["flags"].dtype, fd["color"].dtype, fd["q"].dtype) == (np.uint8, np.uint8, np.float64)
+    assert all(a.dtype.isnative for a in (*vd.values(), *fd.values()))
+    np.testing.assert_array_equal(vd["normal"], [[0, 0, 1]] * 4)
+    np.testing.assert_array_equal(vd["color"], [[10, 20, 30], [11, 21, 31], [12, 22, 32], [13, 23, 33]])
+    np.testing.assert_array_equal(vd["quality"], [0.5, 1.5, 2.5, 3.5])
+    np.testing.assert_array_equal(fd["flags"], [7, 8])
+    np.testing.assert_array_equal(fd["color"], [[200, 100, 0], [201, 101, 1]])
+    np.testing.assert_array_equal(fd["q"], [0.25, -0.125])
+    assert faces_as_lists(mesh.fv_indices()) == [[0, 1, 2], [0, 2, 3]]
+
+
+def test_ply_ascii_fast_path_reads_openmesh_like_files(tmp_path, monkeypatch):
+    """Float normals, uchar colours and face scalars take the vectorized path (no line-by-line parse)."""
+    def refuse(*args):
+        raise AssertionError("the line-by-line parser was used")
+
+    path = write(tmp_path, "h.ply", openmesh_like_file(False))
+    expected = he.read_ply(path)
+    monkeypatch.setattr(hio, "_ply_ascii_reference", refuse)
+    assert_same_attributes(he.read_ply(path), expected)
+    mesh = with_attributes(shapes.icosphere(1))
+    he.write_ply(tmp_path / "a.ply", mesh, binary=False)
+    assert_same_attributes(he.read_ply(tmp_path / "a.ply"), mesh)
+
+
+@pytest.mark.parametrize("kind", sorted(ROUND_TRIP_MESHES))
+def test_ply_ascii_fast_path_agrees_with_reference(tmp_path, monkeypatch, kind):
+    mesh = with_attributes(ROUND_TRIP_MESHES[kind]())
+    he.write_ply(tmp_path / "a.ply", mesh, binary=False)
+    fast = he.read_ply(tmp_path / "a.ply")
+
+    def no_fast_path(*args):
+        raise hio._Fallback
+
+    monkeypatch.setattr(hio, "_ply_ascii_fast", no_fast_path)
+    reference = he.read_ply(tmp_path / "a.ply")
+    assert_same_attributes(reference, fast)
+    assert_same_attributes(reference, mesh)
+
+
+def test_ply_grouping_rules(tmp_path):
+    """Only consecutive columns of one type make a vector; anything else stays a scalar."""
+    header = ["element vertex 3", "property float x", "property float y", "property float z",
+              "property float nx", "property float ny", "property double nz",     # mixed types
+              "property int a_0", "property int a_1", "property float a_2",       # run of two
+              "property uchar b_1",                                              # no _0: scalar
+              "property list uchar float uv",                                    # uniform list
+              "element face 1", "property list uchar int vertex_indices"]
+    body = b"0 0 0 1 2 3 4 5 6 7 2 0.5 0.25\n1 0 0 1 2 3 4 5 6 7 2 1 1\n0 1 0 1 2 3 4 5 6 7 2 0 1\n3 0 1 2\n"
+    mesh = he.read_ply(write(tmp_path, "g.ply", ply(header, body)))
+    vd = mesh.vertex_data
+    assert list(vd) == ["nx", "ny", "nz", "a", "a_2", "b_1", "uv"]
+    assert vd["a"].shape == (3, 2) and vd["a"].dtype == np.int32
+    assert vd["nz"].dtype == np.float64 and vd["uv"].shape == (3, 2)
+    np.testing.assert_array_equal(vd["uv"], [[0.5, 0.25], [1, 1], [0, 1]])
+
+
+def test_ply_ragged_list_property_is_skipped_with_a_warning(tmp_path):
+    header = VERTEX_XYZ + ["element face 2", "property list uchar int vertex_indices",
+                           "property list uchar float corners"]
+    body = SQUARE_PLY_ASCII.replace(b"3 0 1 2\n", b"3 0 1 2 2 0.5 0.5\n").replace(b"3 0 2 3\n",
+                                                                                    b"3 0 2 3 1 0.5\n")
+    with pytest.warns(UserWarning, match="face list property 'corners' has rows of 1 to 2 values"):
+        mesh = he.read_ply(write(tmp_path, "r.ply", ply(header, body)))
+    assert "corners" not in mesh.face_data and mesh.n_faces == 2
+
+
+PROPERTY_ERRORS = {
+    "not_an_integer": (["property uchar red"], "0 0 0 1\n1 0 0 2.5\n0 1 0 3\n",
+                       "p.ply:12: malformed 'vertex' row '1 0 0 2.5': property 'red' (uchar) is '2.5', "
+                       "not an integer"),
+    "out_of_range": (["property uchar red"], "0 0 0 1\n1 0 0 256\n0 1 0 3\n",
+                     "p.ply:12: malformed 'vertex' row '1 0 0 256': property 'red' (uchar) is 256, outside 0..255"),
+    "not_a_number": (["property double q"], "0 0 0 1\n1 0 0 abc\n0 1 0 3\n",
+                     "p.ply:12: malformed 'vertex' row '1 0 0 abc': property 'q' (double) is 'abc', not a number"),
+    "too_large_for_float32": (["property float q"], "0 0 0 1\n1 0 0 1e39\n0 1 0 3\n",
+                              "property 'q' (float) is 1e39, too large for a float32"),
+    "missing_value": (["property uchar red", "property float q"], "0 0 0 1 0.5\n1 0 0 2\n0 1 0 3 1\n",
+                      "p.ply:13: malformed 'vertex' row '1 0 0 2': the row ends before property 'q' (4 values)"),
+    "extra_value": (["property uchar red"], "0 0 0 1\n1 0 0 2 7\n0 1 0 3\n",
+                    "p.ply:12: malformed 'vertex' row '1 0 0 2 7': 5 values, the header declares 4 (x, y, z, red)"),
+    "two_sources_of_one_name": (["property float normal", "property float nx", "property float ny",
+                                 "property float nz"], "0 0 0 1 1 1 1\n1 0 0 1 1 1 1\n0 1 0 1 1 1 1\n",
+                                "p.ply:3: PLY vertex properties normal and nx ny nz would both be "
+                                "vertex_data['normal']"),
+}
+
+
+@pytest.mark.parametrize("case", sorted(PROPERTY_ERRORS))
+def test_ply_bad_property_data_names_property_and_line(tmp_path, case):
+    extra, rows, message = PROPERTY_ERRORS[case]
+    header = ["element vertex 3", "property float x", "property float y", "property float z", *extra,
+              "element face 1", "property list uchar int vertex_indices"]
+    path = write(tmp_path, "p.ply", ply(header, (rows + "3 0 1 2\n").encode()))
+    with pytest.raises(MeshFileError) as info:
+        he.read_ply(path)
+    assert message in str(info.value)
+
+
+def test_ply_bad_face_property_names_property_and_line(tmp_path):
+    header = ["element vertex 3", "property float x", "property float y", "property float z",
+              "element face 1", "property list uchar int vertex_indices", "property int label"]
+    path = write(tmp_path, "p.ply", ply(header, b"0 0 0\n1 0 0\n0 1 0\n3 0 1 2 1.0\n"))
+    with pytest.raises(MeshFileError, match=r"p\.ply:14: malformed 'face' row '3 0 1 2 1\.0': "
+                                            r"property 'label' \(int\) is '1\.0', not an integer"):
+        he.read_ply(path)
+
+
+WRITE_ERRORS = {
+    "complex": ("vertex", "c", np.ones(4, complex), "vertex attribute 'c' has dtype complex128, which PLY cannot"),
+    "strings": ("vertex", "s", np.array(list("abcd")), "vertex attribute 's' has dtype <U1"),
+    "float16": ("face", "h", np.ones(4, np.float16), "face attribute 'h' has dtype float16"),
+    "int64_out_of_range": ("vertex", "big", np.array([0, 2**40, 0, 0]),
+                           "vertex attribute 'big' has the value 1099511627776 in row 1, outside the range "
+                           "of a PLY int"),
+    "three_dimensions": ("vertex", "t", np.ones((4, 2, 2)), "vertex attribute 't' has shape (4, 2, 2)"),
+    "no_columns": ("vertex", "e", np.ones((4, 0)), "vertex attribute 'e' has shape (4, 0)"),
+    "space_in_name": ("vertex", "div X", np.ones(4), "vertex attribute 'div X' cannot be a PLY property name"),
+    "position_name": ("vertex", "x", np.ones(4), "vertex attribute 'x': PLY property 'x' is reserved"),
+    "index_name": ("face", "vertex_indices", np.ones(4), "PLY property 'vertex_indices' is reserved"),
+    "looks_like_a_vector": ("vertex", "u_0", np.ones(4), "vertex attribute 'u_0' would not read back as itself"),
+}
+
+
+@pytest.mark.parametrize("case", sorted(WRITE_ERRORS))
+def test_write_ply_bad_attribute_names_it(tmp_path, case):
+    element, key, values, message = WRITE_ERRORS[case]
+    mesh = shapes.tetrahedron()                     # 4 vertices, 4 faces
+    (mesh.vertex_data if element == "vertex" else mesh.face_data)[key] = values
+    with pytest.raises(MeshFileError) as info:
+        he.write_ply(tmp_path / "w.ply", mesh)
+    assert str(tmp_path / "w.ply") in str(info.value) and message in str(info.value)
+    assert not (tmp_path / "w.ply").exists()
+
+
+def test_write_ply_column_written_twice(tmp_path):
+    mesh = shapes.tetrahedron()
+    mesh.vertex_data["p"] = np.ones((4, 2))
+    mesh.vertex_data["p_0"] = np.ones(4)
+    with pytest.raises(MeshFileError, match="PLY property 'p_0' is written twice"):
+        he.write_ply(tmp_path / "w.ply", mesh)
+
+
+def test_write_ply_wrong_row_count_names_the_attribute(tmp_path):
+    """A mesh-like object whose attribute has the wrong number of rows (AttributeStore itself refuses)."""
+    mesh = shapes.tetrahedron()
+
+    class Wrapped:
+        positions = mesh.positions
+        fv_indices = mesh.fv_indices
+        face_sizes = mesh.face_sizes
+        vertex_data = {"u": np.ones(3)}
+        face_data = {}
+
+    with pytest.raises(MeshFileError, match=r"vertex attribute 'u' needs one row per vertex \(4 rows\), got 3"):
+        he.write_ply(tmp_path / "w.ply", Wrapped())
+
+
+# ------------------------------------------------------------------ PLY attributes against OpenMesh
+def openmesh_colour_mesh():
+    mesh = shapes.icosphere(2)
+    rng = np.random.default_rng(5)
+    mesh.vertex_data["normal"] = rng.standard_normal((mesh.n_vertices, 3)).astype(np.float32)
+    mesh.vertex_data["color"] = rng.integers(0, 256, (mesh.n_vertices, 3)).astype(np.uint8)
+    mesh.face_data["color"] = rng.integers(0, 256, (mesh.n_faces, 3)).astype(np.uint8)
+    return mesh
+
+
+@pytest.mark.parametrize("encoding", sorted(ENCODINGS))
+def test_openmesh_reads_our_normals_and_colours(tmp_path, encoding):
+    om = require_package("openmesh", reason="openmesh is needed for the PLY property cross-check")
+    mesh = openmesh_colour_mesh()
+    he.write_ply(tmp_path / "a.ply", mesh, **ENCODINGS[encoding])
+    theirs = om.read_trimesh(str(tmp_path / "a.ply"), vertex_normal=True, vertex_color=True, face_color=True)
+    np.testing.assert_array_equal(theirs.face_vertex_indices(), mesh.fv_indices())
+    np.testing.assert_array_equal(theirs.vertex_normals(), mesh.vertex_data["normal"])
+    # OpenMesh keeps colours as floats in [0, 1]: 255 times them gives our bytes back
+    np.testing.assert_array_equal(np.rint(theirs.vertex_colors()[:, :3] * 255), mesh.vertex_data["color"])
+    np.testing.assert_array_equal(np.rint(theirs.face_colors()[:, :3] * 255), mesh.face_data["color"])
+
+
+@pytest.mark.parametrize("binary", [False, True])
+@pytest.mark.parametrize("float_colours", [False, True])
+def test_we_read_openmesh_normals_and_colours(tmp_path, binary, float_colours):
+    om = require_package("openmesh", reason="openmesh is needed for the PLY property cross-check")
+    he.write_ply(tmp_path / "a.ply", openmesh_colour_mesh())
+    theirs = om.read_trimesh(str(tmp_path / "a.ply"), vertex_normal=True, vertex_color=True, face_color=True)
+    om.write_mesh(str(tmp_path / "om.ply"), theirs, binary=binary, vertex_normal=True, vertex_color=True,
+                  face_color=True, color_float=float_colours, color_alpha=float_colours)
+    ours = he.read_ply(tmp_path / "om.ply")
+    np.testing.assert_array_equal(ours.fv_indices(), theirs.face_vertex_indices())
+    assert list(ours.vertex_data) == ["normal", "color"] and list(ours.face_data) == ["color"]
+    # OpenMesh's ASCII writer prints 6 significant digits; its binary writer is exact
+    rtol, atol = (0, 0) if binary else (1e-5, 1e-6)
+    np.testing.assert_allclose(ours.vertex_data["normal"], theirs.vertex_normals(), rtol=rtol, atol=atol)
+    np.testing.assert_allclose(ours.positions, theirs.points(), rtol=rtol, atol=atol)
+    for colours, expected in ((ours.vertex_data["color"], theirs.vertex_colors()),
+                              (ours.face_data["color"], theirs.face_colors())):
+        if float_colours:                                     # float red green blue alpha
+            assert colours.dtype == np.float32 and colours.shape[1] == 4
+            np.testing.assert_allclose(colours, expected, rtol=rtol, atol=atol)
+        else:                                                 # uchar red green blue
+            assert colours.dtype == np.uint8 and colours.shape[1] == 3
+            np.testing.assert_array_equal(colours, np.rint(expected[:, :3] * 255))
