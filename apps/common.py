@@ -1,5 +1,6 @@
 """Plumbing shared by the ``halfedge`` commands: messages, timed stages, progress,
-default meshes, the example functions of the practical and saving results.
+default meshes, the example functions of the practical, the heat-method solver
+setup that several commands share, and saving results.
 
 Nothing here is geometry processing: the commands load a mesh, call
 :mod:`halfedge.operators` / :mod:`halfedge.solvers`, and use these helpers to
@@ -14,9 +15,11 @@ import time
 from pathlib import Path
 
 import numpy as np
+import scipy.sparse as sp
 
 import halfedge as he
-from halfedge import shapes
+from halfedge import operators as ops
+from halfedge import shapes, solvers
 
 __all__ = [
     "Log",
@@ -27,6 +30,9 @@ __all__ = [
     "example_function",
     "FUNCTIONS",
     "save_fields",
+    "add_heat_arguments",
+    "make_solver",
+    "warm_up_backend",
     "check_vertex",
     "check_face",
     "fmt_count",
@@ -193,65 +199,77 @@ def example_function(mesh, kind: str = "linear") -> np.ndarray:
 FUNCTIONS = ("linear", "sin")
 
 
-# --------------------------------------------------------------- output
-def _write_ply_with_properties(path: Path, mesh, vertex: dict, face: dict) -> None:
-    """A binary PLY with the mesh and one float property per scalar field
-    (vector fields become ``name_x``, ``name_y``, ``name_z``)."""
-    def columns(fields, count):
-        cols = []
-        for name, value in fields.items():
-            a = np.asarray(value, dtype=np.float64)
-            if a.shape[0] != count:
-                raise ValueError(f"field {name!r} has {a.shape[0]} rows, expected {count}")
-            safe = "".join(c if c.isalnum() or c == "_" else "_" for c in name)
-            if a.ndim == 1:
-                cols.append((safe, a))
-            else:
-                for k in range(a.shape[1]):
-                    cols.append((f"{safe}_{'xyz'[k] if a.shape[1] <= 3 else k}", a[:, k]))
-        return cols
+# --------------------------------------------------------------- the heat-method solver
+def add_heat_arguments(p) -> None:
+    """Options of the commands that build a :class:`halfedge.solvers.HeatGeodesics` (heat, geodesics)."""
+    p.add_argument("--source", type=int, nargs="+", default=[0], metavar="V",
+                   help="source vertex id(s) (default 0); several give the distance to the nearest")
+    p.add_argument("--t-coef", type=float, default=1.0, metavar="C",
+                   help="time step t = C * h^2, h the mean edge length (default 1)")
+    p.add_argument("--boundary", choices=solvers.BOUNDARY_CONDITIONS, default="neumann",
+                   help="heat boundary condition on meshes with boundary (default neumann, as the library)")
+    p.add_argument("--solver", default="auto",
+                   help="linear solver backend: auto, scipy, cholespy, pardiso, cholmod, amg (default auto)")
+    p.add_argument("--cotan", action="store_true",
+                   help="use the mesh's own cotan Laplacian (the practical's method) instead of the default "
+                        "intrinsic Delaunay one (robust to obtuse triangles)")
 
-    vcols = [("x", mesh.positions[:, 0]), ("y", mesh.positions[:, 1]), ("z", mesh.positions[:, 2])]
-    vcols += columns(vertex, mesh.n_vertices)
-    fcols = columns(face, mesh.n_faces)
-    fv = mesh.fv_indices()
-    sizes = mesh.face_sizes()
-    header = ["ply", "format binary_little_endian 1.0", "comment written by halfedge (pyhalfedge)",
-              f"element vertex {mesh.n_vertices}"]
-    header += [f"property double {name}" for name, _ in vcols]
-    header += [f"element face {mesh.n_faces}", "property list uchar int vertex_indices"]
-    header += [f"property double {name}" for name, _ in fcols]
-    header += ["end_header", ""]
-    vdtype = np.dtype([(name, "<f8") for name, _ in vcols])
-    vrows = np.empty(mesh.n_vertices, dtype=vdtype)
-    for name, col in vcols:
-        vrows[name] = col
-    chunks = [("\n".join(header)).encode("ascii"), vrows.tobytes()]
-    if (sizes == sizes[0]).all() if sizes.size else True:
-        k = int(sizes[0]) if sizes.size else 3
-        fdtype = np.dtype([("n", "u1"), ("i", "<i4", (k,))] + [(name, "<f8") for name, _ in fcols])
-        frows = np.empty(mesh.n_faces, dtype=fdtype)
-        frows["n"] = k
-        frows["i"] = fv[:, :k]
-        for name, col in fcols:
-            frows[name] = col
-        chunks.append(frows.tobytes())
+
+def make_solver(mesh, args, log: Log):
+    """A :class:`halfedge.solvers.HeatGeodesics` for ``args`` (see :func:`add_heat_arguments`),
+    with its operators and factorizations built and each stage timed."""
+    for s in args.source:
+        check_vertex(mesh, s)
+    intrinsic = not getattr(args, "cotan", False)
+    n = fmt_count(mesh.n_vertices)
+    warm_up_backend(args.solver, log, mesh.n_vertices)
+    if intrinsic:
+        with log.stage("intrinsic Delaunay triangulation (edge flips by lengths)", key="assemble"):
+            solver = solvers.HeatGeodesics(mesh, t_coef=args.t_coef, boundary=args.boundary, backend=args.solver)
+        log.info(f"  {solver.intrinsic.n_flips} edge flips")
     else:
-        for f in range(mesh.n_faces):
-            k = int(sizes[f])
-            chunks.append(np.uint8(k).tobytes() + fv[f, :k].astype("<i4").tobytes()
-                          + np.array([col[f] for _, col in fcols], dtype="<f8").tobytes())
-    path.write_bytes(b"".join(chunks))
+        solver = solvers.HeatGeodesics(mesh, t_coef=args.t_coef, boundary=args.boundary, backend=args.solver,
+                                       intrinsic_delaunay=False)
+        with log.stage("assembling L, M, the gradient and divergence matrices", key="assemble"):
+            ops.cotan_laplacian(mesh)
+            ops.mass_matrix(mesh)
+            ops.gradient_matrix(mesh)
+            ops.divergence_matrix(mesh)
+    with log.stage(f"factorizing M + tL and L ({n} x {n}, t = {solver.t:.3g})", key="factorize"):
+        solver.precompute()
+    backends = sorted({getattr(f, "backend", "?") for f in solver.factorizations.values()})
+    log.info(f"  factorizations: {', '.join(solver.factorizations)} (backend {', '.join(backends)})")
+    return solver
 
 
+def warm_up_backend(backend: str, log: Log, n: int | None = None) -> str:
+    """Load the linear solver library (MKL, CHOLMOD, ...) before timing anything:
+    the first factorization would otherwise include the library's import time.
+    ``n``: the size of the systems to come (``"auto"`` chooses by size). Returns the backend's name."""
+    start = time.perf_counter()
+    if backend == "auto":
+        backend = solvers.auto_backend(n)
+    name = solvers.factorize(sp.identity(2, format="csr"), backend).backend
+    elapsed = time.perf_counter() - start
+    log.timings["backend"] = elapsed
+    log.detail(f"loading the linear solver backend {name} ... {fmt_seconds(elapsed)}")
+    return name
+
+
+# --------------------------------------------------------------- output
 def save_fields(path, mesh, log: Log, vertex: dict | None = None, face: dict | None = None,
                 extra: dict | None = None) -> Path:
     """Write computed fields so they can be used elsewhere.
 
     ``.npz``: the arrays under ``vertex/<name>``, ``face/<name>`` and
     ``<name>`` (``extra``), plus ``positions`` and ``faces``.
-    ``.ply``: the mesh with the vertex and face fields as float properties
-    (``extra`` is not written). Returns the path written.
+    ``.ply``: the mesh with one vertex / face property per field, written by
+    :func:`halfedge.write_ply` from a copy of the mesh (the user's mesh and
+    its attributes are not touched): a scalar field is the property
+    ``name``, a vector field (n, k) the properties ``name_0 .. name_{k-1}``
+    (``normal`` is ``nx ny nz``); ``halfedge.read_mesh`` reads them back into
+    ``vertex_data`` / ``face_data``. ``extra`` is not written. Returns the
+    path written.
     """
     path = Path(path)
     vertex, face, extra = dict(vertex or {}), dict(face or {}), dict(extra or {})
@@ -264,7 +282,12 @@ def save_fields(path, mesh, log: Log, vertex: dict | None = None, face: dict | N
         with open(path, "wb") as fh:
             np.savez_compressed(fh, **arrays)
     elif suffix == ".ply":
-        _write_ply_with_properties(path, mesh, vertex, face)
+        copy = mesh.with_positions(mesh.positions)   # same connectivity, no attributes
+        for name, values in vertex.items():
+            copy.vertex_data[name] = values
+        for name, values in face.items():
+            copy.face_data[name] = values
+        he.write_ply(path, copy)
     else:
         raise ValueError(f"--save {path}: unknown suffix {path.suffix or 'none'!r} (use .npz or .ply)")
     names = ", ".join(list(vertex) + list(face) + list(extra if suffix == ".npz" else {}))

@@ -6,9 +6,8 @@ import time
 
 import numpy as np
 
-
-from .common import DEFAULT_CLOSED, check_vertex, fmt_count, fmt_seconds, load_mesh, save_fields
-from .heat import add_heat_arguments, make_solver
+from .common import (DEFAULT_CLOSED, add_heat_arguments, check_vertex, fmt_count, fmt_seconds, load_mesh,
+                     make_solver, save_fields)
 from .viewer import Viewer
 
 NAME = "geodesics"

@@ -2,15 +2,11 @@
 
 from __future__ import annotations
 
-import time
-
 import numpy as np
-import scipy.sparse as sp
 
 from halfedge import operators as ops
-from halfedge import solvers
 
-from .common import DEFAULT_CLOSED, check_vertex, fmt_count, fmt_seconds, load_mesh, save_fields
+from .common import DEFAULT_CLOSED, add_heat_arguments, load_mesh, make_solver, save_fields
 from .viewer import Viewer
 
 NAME = "heat"
@@ -30,61 +26,6 @@ Picture (2 x 2): log10 u | grad u, X | div X. Without MESH: a torus.
 
 def add_arguments(p) -> None:
     add_heat_arguments(p)
-
-
-def add_heat_arguments(p) -> None:
-    """Options shared with ``geodesics``."""
-    p.add_argument("--source", type=int, nargs="+", default=[0], metavar="V",
-                   help="source vertex id(s) (default 0); several give the distance to the nearest")
-    p.add_argument("--t-coef", type=float, default=1.0, metavar="C",
-                   help="time step t = C * h^2, h the mean edge length (default 1)")
-    p.add_argument("--boundary", choices=solvers.BOUNDARY_CONDITIONS, default="neumann",
-                   help="heat boundary condition on meshes with boundary (default neumann, as the library)")
-    p.add_argument("--solver", default="auto",
-                   help="linear solver backend: auto, scipy, cholespy, pardiso, cholmod, amg (default auto)")
-    p.add_argument("--cotan", action="store_true",
-                   help="use the mesh's own cotan Laplacian (the practical's method) instead of the default "
-                        "intrinsic Delaunay one (robust to obtuse triangles)")
-
-
-def make_solver(mesh, args, log):
-    """A :class:`HeatGeodesics` with its operators and factorizations built, timed."""
-    for s in args.source:
-        check_vertex(mesh, s)
-    intrinsic = not getattr(args, "cotan", False)
-    n = fmt_count(mesh.n_vertices)
-    warm_up_backend(args.solver, log, mesh.n_vertices)
-    if intrinsic:
-        with log.stage("intrinsic Delaunay triangulation (edge flips by lengths)", key="assemble"):
-            solver = solvers.HeatGeodesics(mesh, t_coef=args.t_coef, boundary=args.boundary, backend=args.solver)
-        log.info(f"  {solver.intrinsic.n_flips} edge flips")
-    else:
-        solver = solvers.HeatGeodesics(mesh, t_coef=args.t_coef, boundary=args.boundary, backend=args.solver,
-                                       intrinsic_delaunay=False)
-        with log.stage("assembling L, M, the gradient and divergence matrices", key="assemble"):
-            ops.cotan_laplacian(mesh)
-            ops.mass_matrix(mesh)
-            ops.gradient_matrix(mesh)
-            ops.divergence_matrix(mesh)
-    with log.stage(f"factorizing M + tL and L ({n} x {n}, t = {solver.t:.3g})", key="factorize"):
-        solver.precompute()
-    backends = sorted({getattr(f, "backend", "?") for f in solver.factorizations.values()})
-    log.info(f"  factorizations: {', '.join(solver.factorizations)} (backend {', '.join(backends)})")
-    return solver
-
-
-def warm_up_backend(backend: str, log, n: int | None = None) -> str:
-    """Load the linear solver library (MKL, CHOLMOD, ...) before timing anything:
-    the first factorization would otherwise include the library's import time.
-    ``n``: the size of the systems to come (``"auto"`` chooses by size)."""
-    start = time.perf_counter()
-    if backend == "auto":
-        backend = solvers.auto_backend(n)
-    name = solvers.factorize(sp.identity(2, format="csr"), backend).backend
-    elapsed = time.perf_counter() - start
-    log.timings["backend"] = elapsed
-    log.detail(f"loading the linear solver backend {name} ... {fmt_seconds(elapsed)}")
-    return name
 
 
 def compute(solver, sources) -> dict:

@@ -9,6 +9,7 @@ with timings.
 from __future__ import annotations
 
 import time
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -17,8 +18,8 @@ import halfedge as he
 from halfedge import solvers
 
 from . import geodesics, gradient, heat, identities, info, laplace, laplacian, warmup
-from .common import (DEFAULT_CLOSED, DEFAULT_OPEN, FUNCTIONS, example_function, fmt_count, fmt_seconds,
-                     load_mesh)
+from .common import (DEFAULT_CLOSED, DEFAULT_OPEN, FUNCTIONS, Log, example_function, fmt_count, fmt_seconds,
+                     load_mesh, warm_up_backend)
 from .viewer import Viewer
 
 NAME = "practical"
@@ -83,15 +84,38 @@ class _Report:
         return "\n".join(self.lines) + "\n"
 
 
-def _picture(args, log, up, out: Path, name: str, draw, *draw_args, **draw_kw):
-    """Render one picture with a fresh scene; returns its path (None with --no-screenshot)."""
-    if args.no_screenshot:
-        return None
-    viewer = Viewer.from_args(args, log, up)
-    draw(viewer, *draw_args, **draw_kw)
-    path = viewer.screenshot(out / name)
-    log.detail(f"  wrote {path}")
-    return path
+@dataclass
+class Practical:
+    """Everything the steps of one ``halfedge practical`` run share.
+
+    ``closed`` (Q1-6, Q8-12) and ``opened`` (Q7) are the two meshes with the
+    camera up axes ``closed_up`` / ``opened_up``; ``report`` collects the
+    markdown; the heat-method fields are filled by the steps that build them
+    (Q8-9 builds ``solver``, Q10 picks ``sources``) for the later ones.
+    """
+
+    args: object
+    log: Log
+    out: Path
+    report: "_Report"
+    closed: he.SurfaceMesh
+    closed_up: str
+    opened: he.SurfaceMesh
+    opened_up: str
+    solver: object = None
+    build_time: float = 0.0
+    sources: list = field(default_factory=list)
+    identities_ok: bool = True
+
+    def picture(self, name: str, up: str, draw, *draw_args, **draw_kw):
+        """Render one picture ``out/name`` with a fresh scene; returns its path (None with --no-screenshot)."""
+        if self.args.no_screenshot:
+            return None
+        viewer = Viewer.from_args(self.args, self.log, up)
+        draw(viewer, *draw_args, **draw_kw)
+        path = viewer.screenshot(self.out / name)
+        self.log.detail(f"  wrote {path}")
+        return path
 
 
 def _farthest_sources(solver, first: int, k: int) -> list:
@@ -142,14 +166,11 @@ def run(args, log) -> int:
           "`M` the barycentric mass matrix, `Delta_cotan = M^-1 L` (the practical's "
           "`Delta f := -div(grad f)`).", "")
 
-    heat.warm_up_backend(args.solver, log, closed.n_vertices)  # load the solver library before timing anything
-    steps = [("meshes", _step_mesh), ("Q1", _step_Q1), ("Q2-4", _step_Q2_4), ("Q5", _step_Q5),
-             ("Q6", _step_Q6), ("Q7", _step_Q7), ("Q8-9", _step_Q8_9), ("Q10", _step_Q10),
-             ("Q11", _step_Q11), ("Q12", _step_Q12)]
-    state = {}
-    for label, step in log.progress(steps, desc="practical"):
+    warm_up_backend(args.solver, log, closed.n_vertices)  # load the solver library before timing anything
+    context = Practical(args, log, out, R, closed, cup, opened, oup)
+    for label, step in log.progress(STEPS, desc="practical"):
         t0 = time.perf_counter()
-        step(args, log, R, state, out, closed, cup, opened, oup)
+        step(context)
         log.info(f"{label} ... {fmt_seconds(time.perf_counter() - t0)}")
 
     R.add("---", "", f"Total time: {fmt_seconds(time.perf_counter() - start_all)}.", "")
@@ -161,11 +182,11 @@ def run(args, log) -> int:
 
 
 # ------------------------------------------------------------------ the questions
-def _step_mesh(args, log, R, state, out, closed, cup, opened, oup):
-    R.add("## The meshes (`halfedge info`)", "")
-    for label, mesh in (("closed mesh", closed), ("mesh with boundary", opened)):
+def _step_mesh(run: Practical) -> None:
+    run.report.add("## The meshes (`halfedge info`)", "")
+    for label, mesh in (("closed mesh", run.closed), ("mesh with boundary", run.opened)):
         s = info.summary(mesh)
-        R.table(["" + label, ""], [
+        run.report.table(["" + label, ""], [
             ("V / E / F", f"{fmt_count(s['vertices'])} / {fmt_count(s['edges'])} / {fmt_count(s['faces'])}"),
             ("Euler characteristic, genus", f"{s['euler_characteristic']}, {s['genus']}"),
             ("boundary loops", f"{s['boundary_loops']}"),
@@ -175,11 +196,11 @@ def _step_mesh(args, log, R, state, out, closed, cup, opened, oup):
         ])
 
 
-def _step_Q1(args, log, R, state, out, closed, cup, opened, oup):
-    R.add("## Q1. Warm-up: a function on the vertices", "",
-          "A linear and a trigonometric function of the (centred, normalized) vertex positions, "
-          "shown as vertex scalar quantities that polyscope interpolates linearly on the faces.", "")
-    R.code("""
+def _step_Q1(run: Practical) -> None:
+    run.report.add("## Q1. Warm-up: a function on the vertices", "",
+                   "A linear and a trigonometric function of the (centred, normalized) vertex positions, "
+                   "shown as vertex scalar quantities that polyscope interpolates linearly on the faces.", "")
+    run.report.code("""
 import halfedge as he
 mesh = he.read_mesh("spot.obj")
 x = mesh.positions                      # (V, 3), read-only
@@ -188,47 +209,47 @@ g = np.sin(4 * np.pi * x[:, 0]) * np.cos(3 * np.pi * x[:, 1]) + np.sin(2 * np.pi
 """)
     paths = []
     for kind in FUNCTIONS:
-        f = example_function(closed, kind)
-        paths.append(_picture(args, log, cup, out, f"q1-{kind}.png", warmup.draw, closed, {kind: f}))
+        f = example_function(run.closed, kind)
+        paths.append(run.picture(f"q1-{kind}.png", run.closed_up, warmup.draw, run.closed, {kind: f}))
     if paths[0] is not None:
-        R.add("| linear | sin |", "|---|---|", f"| ![linear]({paths[0].name}) | ![sin]({paths[1].name}) |", "")
+        run.report.add("| linear | sin |", "|---|---|", f"| ![linear]({paths[0].name}) | ![sin]({paths[1].name}) |", "")
 
 
-def _step_Q2_4(args, log, R, state, out, closed, cup, opened, oup):
-    r = gradient.compute(closed, "sin")
-    rows = gradient.report(r, _Quiet())
-    R.add("## Q2-Q4. Areas, normals, gradient and divergence", "",
-          "Per face: area `a_t`, unit normal `n_t` and the constant gradient "
-          "`grad f = sum_i f_i (n_t x e_jk) / (2 a_t)`; per vertex the divergence "
-          "`div(U)_i = -sum_t u_t . (n_t x e_jk)`. The divergence of `grad f` is positive at "
-          "sources (minima of f: the gradient points away) and negative at sinks (maxima).", "")
-    R.code("""
+def _step_Q2_4(run: Practical) -> None:
+    r = gradient.compute(run.closed, "sin")
+    rows = gradient.report(r, Log(0))
+    run.report.add("## Q2-Q4. Areas, normals, gradient and divergence", "",
+                   "Per face: area `a_t`, unit normal `n_t` and the constant gradient "
+                   "`grad f = sum_i f_i (n_t x e_jk) / (2 a_t)`; per vertex the divergence "
+                   "`div(U)_i = -sum_t u_t . (n_t x e_jk)`. The divergence of `grad f` is positive at "
+                   "sources (minima of f: the gradient points away) and negative at sinks (maxima).", "")
+    run.report.code("""
 from halfedge import operators as ops
 areas, normals = ops.face_areas(mesh), ops.face_normals(mesh)   # (F,), (F, 3)
 G = ops.gradient(mesh, g)                                       # (F, 3) per-face gradient
 div = ops.divergence(mesh, G)                                   # (V,)
 """)
-    R.table(["quantity", "value"], rows)
-    g = _picture(args, log, cup, out, "q3-gradient.png", gradient.draw, closed, r, panels=("grad",))
-    d = _picture(args, log, cup, out, "q4-divergence.png", gradient.draw, closed, r, panels=("div",))
+    run.report.table(["quantity", "value"], rows)
+    g = run.picture("q3-gradient.png", run.closed_up, gradient.draw, run.closed, r, panels=("grad",))
+    d = run.picture("q4-divergence.png", run.closed_up, gradient.draw, run.closed, r, panels=("div",))
     if g is not None:
-        R.add("| Q3: f and grad f | Q4: div(grad f) (red > 0: sources, blue < 0: sinks) |", "|---|---|",
-              f"| ![gradient]({g.name}) | ![divergence]({d.name}) |", "")
+        run.report.add("| Q3: f and grad f | Q4: div(grad f) (red > 0: sources, blue < 0: sinks) |", "|---|---|",
+                       f"| ![gradient]({g.name}) | ![divergence]({d.name}) |", "")
 
 
-def _step_Q5(args, log, R, state, out, closed, cup, opened, oup):
-    R.add("## Q5. Identities (`halfedge identities`)", "",
-          "Residuals (max abs) of the identities of vector calculus and of the Laplacian checks, "
-          "on both meshes (`L x = 0` inside only holds on flat meshes; on a curved mesh `L x` is the "
-          "mean-curvature normal).", "")
-    R.code("""
+def _step_Q5(run: Practical) -> None:
+    run.report.add("## Q5. Identities (`halfedge identities`)", "",
+                   "Residuals (max abs) of the identities of vector calculus and of the Laplacian checks, "
+                   "on both meshes (`L x = 0` inside only holds on flat meshes; on a curved mesh `L x` is the "
+                   "mean-curvature normal).", "")
+    run.report.code("""
 U = rng.standard_normal((mesh.n_faces, 3))
 ops.curl(mesh, ops.gradient(mesh, f))                            # 0 at interior vertices
 ops.divergence(mesh, U) - ops.curl(mesh, ops.rotate(mesh, U))    # 0
 """)
     flat = he.shapes.disk(12)
     all_ok = True
-    for label, mesh in (("closed mesh", closed), ("mesh with boundary", opened), ("flat disk(12)", flat)):
+    for label, mesh in (("closed mesh", run.closed), ("mesh with boundary", run.opened), ("flat disk(12)", flat)):
         rows = identities.checks(mesh)
         table = []
         for row in rows:
@@ -236,106 +257,107 @@ ops.divergence(mesh, U) - ops.curl(mesh, ops.rotate(mesh, U))    # 0
             all_ok &= p is not False
             table.append((row[0], f"{row[1]:.2e}", f"{row[1] / row[2] if row[2] else row[1]:.1e}",
                           "ok" if p else ("FAIL" if p is False else f"n/a: {row[4]}")))
-        R.add(f"**{label}**", "")
-        R.table(["identity", "residual", "relative", "result"], table)
-    state["identities_ok"] = all_ok
+        run.report.add(f"**{label}**", "")
+        run.report.table(["identity", "residual", "relative", "result"], table)
+    run.identities_ok = all_ok
 
 
-def _step_Q6(args, log, R, state, out, closed, cup, opened, oup):
-    r = laplacian.compute(closed)
-    rows = laplacian.report(closed, r, _Quiet())
-    R.add("## Q6. The cotan Laplace-Beltrami operator", "",
-          "`L` as a scipy sparse matrix: `L_ij = -w_ij` on edges, `L_ii = sum_k w_ik`, "
-          "`w_ij = (cot alpha_ij + cot beta_ij) / 2`; `M` diagonal with a third of the adjacent "
-          "areas; `Delta_cotan f = M^-1 L f`. Rows and columns sum to zero.", "")
-    R.code("""
+def _step_Q6(run: Practical) -> None:
+    r = laplacian.compute(run.closed)
+    rows = laplacian.report(run.closed, r, Log(0))
+    run.report.add("## Q6. The cotan Laplace-Beltrami operator", "",
+                   "`L` as a scipy sparse matrix: `L_ij = -w_ij` on edges, `L_ii = sum_k w_ik`, "
+                   "`w_ij = (cot alpha_ij + cot beta_ij) / 2`; `M` diagonal with a third of the adjacent "
+                   "areas; `Delta_cotan f = M^-1 L f`. Rows and columns sum to zero.", "")
+    run.report.code("""
 L = ops.cotan_laplacian(mesh)          # (V, V) csr, symmetric PSD
 M = ops.mass_matrix(mesh)              # (V, V) diagonal, barycentric
 lap = ops.laplace_beltrami(mesh, g)    # M^-1 L g, (V,)
 """)
-    R.table(["check", "value"], rows)
-    R.image(_picture(args, log, cup, out, "q6-laplacian.png", laplacian.draw, closed, r),
-            "f (top) and Delta f (bottom) for the linear (left) and sin (right) functions")
+    run.report.table(["check", "value"], rows)
+    run.report.image(run.picture("q6-laplacian.png", run.closed_up, laplacian.draw, run.closed, r),
+                     "f (top) and Delta f (bottom) for the linear (left) and sin (right) functions")
 
 
-def _step_Q7(args, log, R, state, out, closed, cup, opened, oup):
+def _step_Q7(run: Practical) -> None:
     t0 = time.perf_counter()
-    r = laplace.compute(opened, "linear", args.solver)
+    r = laplace.compute(run.opened, "linear", run.args.solver)
     elapsed = time.perf_counter() - t0
-    rows = laplace.report(r, _Quiet())
-    R.add("## Q7. Laplace's equation with Dirichlet boundary values", "",
-          "`Delta u = 0` inside, `u = g0` on the boundary: the boundary rows and columns of `L` are "
-          "eliminated and the free block `L_ff u_f = -L_fb g0` is solved with a sparse Cholesky-type "
-          "factorization (`L_ff` is positive definite). g0 is the linear function of Q1 on the "
-          "boundary vertices.", "")
-    R.code("""
+    rows = laplace.report(r, Log(0))
+    run.report.add("## Q7. Laplace's equation with Dirichlet boundary values", "",
+                   "`Delta u = 0` inside, `u = g0` on the boundary: the boundary rows and columns of `L` are "
+                   "eliminated and the free block `L_ff u_f = -L_fb g0` is solved with a sparse Cholesky-type "
+                   "factorization (`L_ff` is positive definite). g0 is the linear function of Q1 on the "
+                   "boundary vertices.", "")
+    run.report.code("""
 from halfedge import solvers
 b = mesh.boundary_vertex_mask()
 u = solvers.solve_laplace(mesh, values=f[b])    # fixed = boundary vertices by default
 """)
-    R.table(["quantity", "value"], rows + [("time (assembly + factorization + solve)", fmt_seconds(elapsed))])
-    R.image(_picture(args, log, oup, out, "q7-laplace.png", laplace.draw, opened, r),
-            "g0 on the boundary (left) and the harmonic u (right)")
+    run.report.table(["quantity", "value"], rows + [("time (assembly + factorization + solve)", fmt_seconds(elapsed))])
+    run.report.image(run.picture("q7-laplace.png", run.opened_up, laplace.draw, run.opened, r),
+                     "g0 on the boundary (left) and the harmonic u (right)")
 
 
 def _make_solver(mesh, t_coef, backend):
+    """The practical's heat method: cotan operators on the mesh's own triangles (nothing factorized yet)."""
     return solvers.HeatGeodesics(mesh, t_coef=t_coef, backend=backend, intrinsic_delaunay=False)
 
 
-def _step_Q8_9(args, log, R, state, out, closed, cup, opened, oup):
-    heat.warm_up_backend(args.solver, _Quiet(), closed.n_vertices)
+def _step_Q8_9(run: Practical) -> None:
+    warm_up_backend(run.args.solver, Log(0), run.closed.n_vertices)
     t0 = time.perf_counter()
-    solver = _make_solver(closed, 1.0, args.solver).precompute()
-    state["build"] = time.perf_counter() - t0
-    state["solver"] = solver
+    solver = _make_solver(run.closed, 1.0, run.args.solver).precompute()
+    run.build_time = time.perf_counter() - t0
+    run.solver = solver
     source = 0
     r = heat.compute(solver, [source])
-    rows = heat.report(r, [source], _Quiet())
-    R.add("## Q8-Q9. Heat, its gradient, X and div X", "",
-          f"One backward Euler step `(M + t L) u = delta_s` with `t = h^2 = {solver.t:.3g}` "
-          "(the practical's `M U0` differs by the factor `M_ss`, which does not change the direction of "
-          "`grad u`), then `X = -grad u / |grad u|` and `div X`. u decays exponentially away from the "
-          "source, so the picture shows `log10 u`.", "")
-    R.code("""
+    rows = heat.report(r, [source], Log(0))
+    run.report.add("## Q8-Q9. Heat, its gradient, X and div X", "",
+                   f"One backward Euler step `(M + t L) u = delta_s` with `t = h^2 = {solver.t:.3g}` "
+                   "(the practical's `M U0` differs by the factor `M_ss`, which does not change the direction of "
+                   "`grad u`), then `X = -grad u / |grad u|` and `div X`. u decays exponentially away from the "
+                   "source, so the picture shows `log10 u`.", "")
+    run.report.code("""
 solver = solvers.HeatGeodesics(mesh, t_coef=1.0,   # t = h^2, h the mean edge length
                                intrinsic_delaunay=False)   # the practical's cotan L, on the mesh's faces
 u = solver.heat(0)                                 # (V,)
 X = solver.normalized_gradient(0)                  # (F, 3), unit
 divX = solver.divergence_of_x(0)                   # (V,)
 """)
-    R.table(["quantity", "value"], rows)
-    R.image(_picture(args, log, cup, out, "q8-q9-heat.png", heat.draw, closed, r, [source]),
-            "log10 u | grad u ; X | div X")
+    run.report.table(["quantity", "value"], rows)
+    run.report.image(run.picture("q8-q9-heat.png", run.closed_up, heat.draw, run.closed, r, [source]),
+                     "log10 u | grad u ; X | div X")
 
 
-def _step_Q10(args, log, R, state, out, closed, cup, opened, oup):
-    solver = state["solver"]
+def _step_Q10(run: Practical) -> None:
+    solver = run.solver
     t0 = time.perf_counter()
     d = solver.distance(0)
     single = time.perf_counter() - t0
-    sources = _farthest_sources(solver, 0, max(2, args.n_sources))
+    sources = _farthest_sources(solver, 0, max(2, run.args.n_sources))
     d_many = solver.distance(sources)
-    state["sources"] = sources
-    R.add("## Q10. Geodesics in heat", "",
-          "Third step: solve the Poisson problem `L phi = -div(X) / 2` (L with one vertex pinned per "
-          "component; the right-hand side sums to zero) and shift phi to 0 at the sources. Several "
-          "sources in `U0` give the distance to the nearest one.", "")
-    R.code(f"""
+    run.sources = sources
+    run.report.add("## Q10. Geodesics in heat", "",
+                   "Third step: solve the Poisson problem `L phi = -div(X) / 2` (L with one vertex pinned per "
+                   "component; the right-hand side sums to zero) and shift phi to 0 at the sources. Several "
+                   "sources in `U0` give the distance to the nearest one.", "")
+    run.report.code(f"""
 d = solver.distance(0)                 # (V,), 0 at the source
 # several sources: the distance to the nearest one
 dk = solver.distance({sources})
 """)
     finite = np.isfinite(d)
-    R.table(["quantity", "value"], [
+    run.report.table(["quantity", "value"], [
         ("distance from vertex 0: max", f"{d[finite].max():.4g} at vertex {int(np.argmax(np.where(finite, d, -1)))}"),
         ("time of one query (factorizations already built)", fmt_seconds(single)),
         (f"{len(sources)} sources (farthest-point choice)", ", ".join(map(str, sources))),
         ("distance to the nearest source: max", f"{np.nanmax(np.where(np.isfinite(d_many), d_many, np.nan)):.4g}"),
     ])
-    R.image(_picture(args, log, cup, out, "q10-geodesics.png", geodesics.draw, closed, d, [0]),
-            "distance from vertex 0")
-    R.image(_picture(args, log, cup, out, "q10-sources.png", geodesics.draw, closed, d_many, sources),
-            "distance from several sources")
+    run.report.image(run.picture("q10-geodesics.png", run.closed_up, geodesics.draw, run.closed, d, [0]),
+                     "distance from vertex 0")
+    run.report.image(run.picture("q10-sources.png", run.closed_up, geodesics.draw, run.closed, d_many, sources),
+                     "distance from several sources")
 
 
 def _draw_t_panel(viewer, mesh, fields, source):
@@ -348,19 +370,17 @@ def _draw_t_panel(viewer, mesh, fields, source):
             continue
         geodesics.distance_quantity(s, d)
         viewer.points(f"source {i}", mesh.positions[[source]], panel=i, radius=0.006)
-        x = mesh.positions
-        top = x[np.argmax(x @ viewer._panel_axes[1])]
-        viewer.label(top + 0.08 * viewer._panel_step[1] * viewer._panel_axes[1], f"t_coef = {label}", panel=i)
+        viewer.label_above(mesh, f"t_coef = {label}", panel=i)
     viewer.frame()
 
 
-def _step_Q11(args, log, R, state, out, closed, cup, opened, oup):
+def _step_Q11(run: Practical) -> None:
     source = 0
-    exact = _exact_distance(closed, source)
+    exact = _exact_distance(run.closed, source)
     rows, fields = [], []
-    for c in log.progress(args.t_coefs, desc="t sweep"):
+    for c in run.log.progress(run.args.t_coefs, desc="t sweep"):
         t0 = time.perf_counter()
-        solver = _make_solver(closed, c, args.solver).precompute()
+        solver = _make_solver(run.closed, c, run.args.solver).precompute()
         build = time.perf_counter() - t0
         try:
             d = solver.distance(source)
@@ -378,29 +398,29 @@ def _step_Q11(args, log, R, state, out, closed, cup, opened, oup):
             err_text = "(pygeodesic not installed)"
         rows.append((f"{c:g}", f"{solver.t:.3g}", fmt_seconds(build), f"{d[finite].max():.4g}", err_text, ""))
         fields.append((f"{c:g}", d))
-    R.add("## Q11. The effect of t", "",
-          "`t = t_coef * h^2`. Small t follows the geometry closely but is sensitive to the mesh "
-          "(and the heat underflows far from the source on large meshes); large t smooths the "
-          "distance: the isolines round off and the distance is overestimated near features. "
-          "`t_coef = 1` (t = h^2) is the paper's recommendation.", "")
-    R.code("""
+    run.report.add("## Q11. The effect of t", "",
+                   "`t = t_coef * h^2`. Small t follows the geometry closely but is sensitive to the mesh "
+                   "(and the heat underflows far from the source on large meshes); large t smooths the "
+                   "distance: the isolines round off and the distance is overestimated near features. "
+                   "`t_coef = 1` (t = h^2) is the paper's recommendation.", "")
+    run.report.code("""
 for c in (0.1, 1, 10, 100):
     d = solvers.HeatGeodesics(mesh, t_coef=c, intrinsic_delaunay=False).distance(0)   # one factorization per t
 """)
     header = ["t_coef", "t", "factorization", "max distance",
               "mean relative error vs exact" if exact is not None else "error vs exact", "note"]
-    R.table(header, rows)
+    run.report.table(header, rows)
     if exact is not None:
-        R.add(f"Exact polyhedral distance (MMP, pygeodesic): max {exact.max():.4g}.", "")
-    R.image(_picture(args, log, cup, out, "q11-t-panel.png", _draw_t_panel, closed, fields, source),
-            "distance from vertex 0 for several t_coef values")
+        run.report.add(f"Exact polyhedral distance (MMP, pygeodesic): max {exact.max():.4g}.", "")
+    run.report.image(run.picture("q11-t-panel.png", run.closed_up, _draw_t_panel, run.closed, fields, source),
+                     "distance from vertex 0 for several t_coef values")
 
 
-def _step_Q12(args, log, R, state, out, closed, cup, opened, oup):
-    solver = state["solver"]
+def _step_Q12(run: Practical) -> None:
+    solver = run.solver
     rng = np.random.default_rng(0)
     k = 8
-    sources = rng.choice(closed.n_vertices, size=min(k, closed.n_vertices), replace=False).tolist()
+    sources = rng.choice(run.closed.n_vertices, size=min(k, run.closed.n_vertices), replace=False).tolist()
     one_by_one = []
     for s in sources:
         t0 = time.perf_counter()
@@ -412,26 +432,26 @@ def _step_Q12(args, log, R, state, out, closed, cup, opened, oup):
     naive = []
     for s in sources[:3]:
         t0 = time.perf_counter()
-        solvers.HeatGeodesics(closed, t_coef=1.0, backend=args.solver, intrinsic_delaunay=False).distance(int(s))
+        _make_solver(run.closed, 1.0, run.args.solver).distance(int(s))
         naive.append(time.perf_counter() - t0)
     per_query, per_naive = float(np.mean(one_by_one)), float(np.mean(naive))
-    R.add("## Q12. Changing the source", "",
-          "**Answer.** Only the right-hand side changes. The matrices `M + t L` and `L` (and the "
-          "gradient and divergence operators) do not depend on the source, so they are assembled "
-          "and factorized once; a new source `x0` changes `U0` (the right-hand side of the heat "
-          "step), hence `u`, `X`, `div X` (the right-hand side of the Poisson step) and phi: two "
-          "triangular solves each, no new factorization. Many sources can even be solved at once as "
-          "several right-hand-side columns. (Changing t, on the other hand, changes `M + t L` and "
-          "needs a new factorization, see Q11.)", "")
-    R.code("""
+    run.report.add("## Q12. Changing the source", "",
+                   "**Answer.** Only the right-hand side changes. The matrices `M + t L` and `L` (and the "
+                   "gradient and divergence operators) do not depend on the source, so they are assembled "
+                   "and factorized once; a new source `x0` changes `U0` (the right-hand side of the heat "
+                   "step), hence `u`, `X`, `div X` (the right-hand side of the Poisson step) and phi: two "
+                   "triangular solves each, no new factorization. Many sources can even be solved at once as "
+                   "several right-hand-side columns. (Changing t, on the other hand, changes `M + t L` and "
+                   "needs a new factorization, see Q11.)", "")
+    run.report.code("""
 solver = solvers.HeatGeodesics(mesh, intrinsic_delaunay=False)   # nothing factorized yet
 solver.precompute()                       # factorize M + tL and L once
 for s in sources:
     d = solver.distance(s)                # right-hand sides only
 D = solver.distances(sources)             # all at once: (k, V)
 """)
-    R.table(["what", "time"], [
-        ("assemble + factorize once (Q8)", fmt_seconds(state["build"])),
+    run.report.table(["what", "time"], [
+        ("assemble + factorize once (Q8)", fmt_seconds(run.build_time)),
         (f"one new source, factorizations reused (mean of {len(sources)})", fmt_seconds(per_query)),
         (f"{len(sources)} sources in one batch `distances()` (per source)", fmt_seconds(batch / len(sources))),
         ("one new source with a new solver (factorizing again), mean of 3", fmt_seconds(per_naive)),
@@ -439,13 +459,6 @@ D = solver.distances(sources)             # all at once: (k, V)
     ])
 
 
-class _Quiet:
-    """A Log stand-in that prints nothing (the report keeps the numbers)."""
-
-    verbosity = 0
-    timings: dict = {}
-
-    def info(self, *a, **k):
-        pass
-
-    detail = warn = info
+#: The steps in the order of the practical: (label printed with its time, function of the run).
+STEPS = (("meshes", _step_mesh), ("Q1", _step_Q1), ("Q2-4", _step_Q2_4), ("Q5", _step_Q5), ("Q6", _step_Q6),
+         ("Q7", _step_Q7), ("Q8-9", _step_Q8_9), ("Q10", _step_Q10), ("Q11", _step_Q11), ("Q12", _step_Q12))

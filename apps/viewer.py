@@ -301,6 +301,13 @@ class Viewer:
         """A text label at a world position (drawn in pictures and in the window)."""
         self._labels.append((np.asarray(position, float) + self.offset(panel), str(text), color))
 
+    def label_above(self, mesh, text: str, panel: int = 0) -> None:
+        """A text label just above ``mesh`` in ``panel`` (as the camera of :meth:`layout` sees it)."""
+        up = getattr(self, "_panel_axes", (None, np.asarray(_UP[self.up])))[1]
+        x = mesh.positions
+        top = x[np.argmax(x @ up)]
+        self.label(top + 0.08 * self._panel_step[1] * up, text, panel=panel)
+
     # ----------------------------------------------------------- camera
     def frame(self, elevation: float | None = None, azimuth: float | None = None, zoom: float = 1.0,
               focus=None, direction=None) -> None:
