@@ -165,4 +165,5 @@ def make_gui(viewer, solver, state, args, log):
                     else:
                         state["sources"] = [v]
                     recompute()
+                    log.info(f"picked vertex {v}: {ui['message']}")   # one line per pick, for scripts and tests
     return gui

@@ -20,7 +20,8 @@ of L are eliminated and the free block is factored once). g0 is the linear
 vertices. u is harmonic: smooth, and between min g0 and max g0 when the
 cotan weights are positive.
 
-Picture: g0 on the boundary (left), u with isolines (right).
+Picture: g0 on the boundary (left), u with isolines (right), each on
+its own colour range (u: its 10th to 90th percentile).
 The mesh needs a boundary; without MESH: a flat disk. The practical uses
 bunnyhead.obj.
 """
@@ -64,7 +65,21 @@ def report(r: dict, log) -> list:
     return rows
 
 
+def u_color_range(u) -> tuple:
+    """u's own colour range: its 10th to 90th percentile.
+
+    By the maximum principle u's full range is g0's; far from the boundary u
+    is nearly constant (the boundary's oscillations decay), so on the full
+    range the picture shows one colour. The isolines still cover all of u.
+    """
+    lo, hi = (float(v) for v in np.percentile(u, [10.0, 90.0]))
+    if not hi > lo:
+        lo, hi = float(np.min(u)), float(np.max(u))
+    return (lo, hi) if hi > lo else (lo - 0.5, lo + 0.5)
+
+
 def draw(viewer, mesh, r: dict, smooth: bool = True) -> None:
+    """g0 on the boundary (left, on g0's range) and u (right, on its own range, with isolines)."""
     viewer.layout(mesh, 2)
     lo, hi = float(r["g0"].min()), float(r["g0"].max())
     left = viewer.surface("g0", mesh, panel=0, smooth=smooth)
@@ -73,12 +88,12 @@ def draw(viewer, mesh, r: dict, smooth: bool = True) -> None:
     left.add_scalar_quantity("g0 (boundary values)", g_boundary, enabled=False, cmap="viridis", vminmax=(lo, hi))
     viewer.loops("g0 on the boundary", mesh, panel=0, radius=0.009, values=np.nan_to_num(r["g0_field"], nan=lo),
                  vminmax=(lo, hi))
+    u_lo, u_hi = u_color_range(r["u"])
     right = viewer.surface("u", mesh, panel=1, smooth=smooth)
-    right.add_scalar_quantity("u (harmonic)", r["u"], enabled=True, cmap="viridis", vminmax=(lo, hi),
-                              isolines_enabled=True, isoline_style="stripe", isoline_period=(hi - lo) / 20 or 1.0,
+    right.add_scalar_quantity("u (harmonic)", r["u"], enabled=True, cmap="viridis", vminmax=(u_lo, u_hi),
+                              isolines_enabled=True, isoline_style="stripe", isoline_period=(u_hi - u_lo) / 10,
                               isoline_darkness=0.85)
-    viewer.loops("boundary of u", mesh, panel=1, radius=0.006, values=np.nan_to_num(r["g0_field"], nan=lo),
-                 vminmax=(lo, hi))
+    viewer.loops("boundary of u", mesh, panel=1, radius=0.006, values=r["u"], vminmax=(u_lo, u_hi))
     viewer.frame()
 
 

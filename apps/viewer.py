@@ -51,6 +51,14 @@ COLORS = {
 }
 
 
+#: The window of ``--show``: polyscope's "Structures" panel starts folded to its title bar, the
+#: right pane (the command's panel, then polyscope's selection panel) is this many pixels wide,
+#: and the camera frames the model in the rest of the window, so that no panel covers it.
+RIGHT_PANE_WIDTH = 350
+LEFT_PANELS_HEIGHT = 215    # pixels taken at the top left by the "Polyscope" panel and the folded "Structures"
+WINDOW_MARGIN = 12
+
+
 class RenderError(RuntimeError):
     """Polyscope is missing or no OpenGL backend could start."""
 
@@ -110,6 +118,8 @@ class Viewer:
         self._cols = 1
         self._extent: list = []
         self._n_panels = 1
+        self._last_frame = None
+        self._collapse_panels = 0   # frames to wait before folding polyscope's "Structures" panel
         self.azimuth = -55.0
         self._azimuth_given = azimuth is not None
         if azimuth is not None:
@@ -209,6 +219,9 @@ class Viewer:
         self._view = (elevation, azimuth)
         _, cam_right, cam_up, up = self._basis(elevation, azimuth)
         x = mesh.positions
+        height = float(np.ptp(x @ up)) if x.size else 0.0
+        if height <= 1e-9 * (float(np.ptp(x, axis=0).max()) if x.size else 1.0):
+            self.ps.set_ground_plane_mode("none")  # a flat mesh would lie in the shadow plane (z-fighting)
         u, w = x @ cam_right, x @ cam_up
         width, height = float(np.ptp(u)) or 1.0, float(np.ptp(w)) or 1.0
         gap = 0.12 * max(width, height)
@@ -310,7 +323,7 @@ class Viewer:
 
     # ----------------------------------------------------------- camera
     def frame(self, elevation: float | None = None, azimuth: float | None = None, zoom: float = 1.0,
-              focus=None, direction=None) -> None:
+              focus=None, direction=None, region=(0.0, 1.0, 0.0, 1.0)) -> None:
         """Point the camera at everything registered.
 
         ``azimuth`` (degrees) turns the camera around the up axis, from the
@@ -319,8 +332,11 @@ class Viewer:
         -55: a three-quarter view from the left) and 25. ``focus``: (n, 3)
         points of panel 0 to fit instead of everything; ``direction``: the
         direction from the target to the camera, instead of the angles.
+        ``region``: (left, right, top, bottom) fractions of the window to fit
+        the model in (the window of ``--show`` keeps its panels' area free).
         """
         ps = self.ps
+        self._last_frame = dict(elevation=elevation, azimuth=azimuth, zoom=zoom, focus=focus, direction=direction)
         if focus is not None:
             pts = np.atleast_2d(np.asarray(focus, float)) + self.offset(0)
         elif self._extent:
@@ -341,10 +357,23 @@ class Viewer:
         ps.set_vertical_fov_degrees(fov_deg)
         fov_v = math.radians(fov_deg)
         aspect = self.size[0] / self.size[1]
-        fov_h = 2.0 * math.atan(math.tan(fov_v / 2.0) * aspect)
-        dist = max(half_w / math.tan(fov_h / 2.0), half_h / math.tan(fov_v / 2.0)) * 1.08 / zoom + d.max()
+        tan_v = math.tan(fov_v / 2.0)
+        tan_h = tan_v * aspect
+        left, right, top, bottom = region
+        dist = max(half_w / (tan_h * (right - left)), half_h / (tan_v * (bottom - top))) * 1.08 / zoom + d.max()
+        # move the camera sideways so that the model's centre falls on the region's centre
+        shift = (left + right - 1.0) * tan_h * cam_right + (1.0 - top - bottom) * tan_v * cam_up
+        eye = center + dist * (view - shift)
         ps.set_view_projection_mode("perspective")
-        ps.look_at_dir(center + dist * view, center, up)
+        ps.look_at_dir(eye, eye - dist * view, up)
+
+    def window_region(self) -> tuple:
+        """The (left, right, top, bottom) fractions of the ``--show`` window that no panel covers."""
+        w, h = self.size
+        left = WINDOW_MARGIN / w
+        right = max(left + 0.2, 1.0 - (RIGHT_PANE_WIDTH + 2 * WINDOW_MARGIN) / w)
+        top = min(0.5, LEFT_PANELS_HEIGHT / h)
+        return (left, right, top, 1.0 - WINDOW_MARGIN / h)
 
     def _screen(self, world) -> tuple | None:
         """Pixel coordinates of a world point (None when behind the camera)."""
@@ -378,6 +407,11 @@ class Viewer:
                 draw.AddRectFilled((pos[0] - 3, pos[1] - 1), (pos[0] + tw + 3, pos[1] + size + 1),
                                    psim.GetColorU32((1.0, 1.0, 1.0, 0.8)), 3.0)
                 draw.AddText(font, size, pos, psim.GetColorU32((*color, 1.0)), text)
+        if self._collapse_panels:
+            # fold polyscope's "Structures" panel once it exists (after the first frame)
+            self._collapse_panels -= 1
+            if self._collapse_panels == 0:
+                self.psim.SetWindowCollapsed("Structures", True)
         if self._gui is not None and not self._capturing:
             self._gui()
 
@@ -410,6 +444,10 @@ class Viewer:
         frames = getattr(args, "frames", None)
         if args.show and (not self.headless or frames):
             self.log.info("opening the polyscope window (close it to exit)")
+            self.ps.set_right_gui_pane_width(RIGHT_PANE_WIDTH)
+            self._collapse_panels = 2
+            if self._last_frame is not None:
+                self.frame(**self._last_frame, region=self.window_region())
             if frames:
                 self.ps.show(int(frames))
             else:
