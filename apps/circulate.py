@@ -18,7 +18,7 @@ NAME = "circulate"
 HELP = "draw and print a vertex's outgoing halfedges (or a face's halfedges) in circulation order"
 DESCRIPTION = """\
 Shows what mesh.outgoing_halfedges(v) does: the one-ring of vertex V with
-its outgoing halfedges as arrows numbered 0, 1, 2, ... in circulation order
+its outgoing halfedges as (orange) arrows numbered 0, 1, 2, ... in circulation order
 (counter-clockwise around the outward normal; for a boundary vertex the fan
 starts at the interior halfedge along one boundary edge and ends with the
 outgoing boundary halfedge), the boundary loops in red, and prints the
@@ -80,8 +80,8 @@ def draw_vertex(viewer, mesh, v: int, rows) -> None:
     tips = np.array([x[r[2]] for r in rows])
     vectors = 0.82 * (tips - x[v])
     viewer.arrows("outgoing halfedges", np.repeat(x[v][None], len(rows), axis=0), vectors,
-                  radius=0.006, color=COLORS["arrow"])
-    viewer.points("vertex", x[v], radius=0.012)
+                  radius=_arrow_radius(mesh, tips - x[v]), color=COLORS["ring"])
+    viewer.points("vertex", x[v], radius=2.5 * _arrow_radius(mesh, tips - x[v]))
     for i, (_, h, tip, *_rest) in enumerate(rows):
         viewer.label(x[v] + 0.55 * (x[tip] - x[v]), f"{i}:h{h}")
     viewer.frame(focus=_focus(mesh, np.vstack([x[v][None], tips])), direction=_normal(mesh, [v]))
@@ -102,10 +102,18 @@ def draw_face(viewer, mesh, f: int, rows) -> None:
     center = corners.mean(axis=0)
     tails = center + 0.8 * (corners - center)
     heads = center + 0.8 * (np.array([x[r[3]] for r in rows]) - center)
-    viewer.arrows("face halfedges", tails, 0.9 * (heads - tails), radius=0.006)
+    viewer.arrows("face halfedges", tails, 0.9 * (heads - tails), radius=_arrow_radius(mesh, heads - tails),
+                  color=COLORS["ring"])
     for i, (_, h, *_rest) in enumerate(rows):
         viewer.label(0.5 * (tails[i] + heads[i]), f"{i}:h{h}")
     viewer.frame(focus=_focus(mesh, corners), direction=_normal(mesh, list(mesh.face_vertices(f))))
+
+
+def _arrow_radius(mesh, vectors) -> float:
+    """Arrow thickness as a fraction of the scene size (polyscope's unit), so that arrows look the
+    same on a one-ring of any size: 6 % of the arrows' mean length."""
+    scene = float(np.linalg.norm(np.ptp(mesh.positions, axis=0))) or 1.0
+    return 0.06 * float(np.linalg.norm(vectors, axis=1).mean()) / scene
 
 
 def _focus(mesh, points):
