@@ -81,7 +81,7 @@ def draw_vertex(viewer, mesh, v: int, rows) -> None:
     vectors = 0.82 * (tips - x[v])
     viewer.arrows("outgoing halfedges", np.repeat(x[v][None], len(rows), axis=0), vectors,
                   radius=_arrow_radius(mesh, tips - x[v]), color=COLORS["ring"])
-    viewer.points("vertex", x[v], radius=2.5 * _arrow_radius(mesh, tips - x[v]))
+    viewer.points("vertex", x[v], radius=1.8 * _arrow_radius(mesh, tips - x[v]))
     for i, (_, h, tip, *_rest) in enumerate(rows):
         viewer.label(x[v] + 0.55 * (x[tip] - x[v]), f"{i}:h{h}")
     viewer.frame(focus=_focus(mesh, np.vstack([x[v][None], tips])), direction=_normal(mesh, [v]))

@@ -169,6 +169,8 @@ class Viewer:
             raise RenderError(f"cannot start OpenGL backend {name} ({msg}); {EGL_HINT}; "
                               "or use --no-screenshot for numbers only") from None
         _STATE["backend"] = name
+        # ImGui would write its window layout to imgui.ini in the user's current directory
+        self.psim.GetIO().IniFilename = ""
 
     @property
     def headless(self) -> bool:
