@@ -1565,9 +1565,10 @@ def read_ply_arrays(path) -> MeshArrays:
     any numeric type (float32 values are widened exactly to float64). The
     ``face`` element must have a list property ``vertex_indices`` or
     ``vertex_index`` of integers (any integer count type). Other properties
-    are checked but not returned (:func:`read_ply` reads them into the mesh's
-    attributes). Other elements (edges, materials, ...) are skipped, in ASCII
-    and in binary. Comments and ``obj_info`` header lines are ignored.
+    are not returned (:func:`read_ply` reads them into the mesh's
+    attributes), but in ASCII their values are checked against their types.
+    Other elements (edges, materials, ...) are skipped, in ASCII and in
+    binary. Comments and ``obj_info`` header lines are ignored.
 
     Parameters
     ----------
