@@ -457,12 +457,14 @@ class Viewer:
             if not getattr(args, "screenshot", None):
                 return None
         elif args.show:
+            why = (f"no window could open on DISPLAY={os.environ.get('DISPLAY') or os.environ.get('WAYLAND_DISPLAY')}"
+                   " (polyscope fell back to headless EGL; -vv shows why)" if has_display()
+                   else "no display available (DISPLAY is not set)")
             if getattr(args, "no_screenshot", False):
-                self.log.warn("no display available (DISPLAY is not set): no window can open, and "
-                              "--no-screenshot asks for no picture")
+                self.log.warn(f"{why}: no window can open, and --no-screenshot asks for no picture")
                 return None
             where = args.screenshot or default_png
-            self.log.warn(f"no display available (DISPLAY is not set): rendering headless to {where} instead")
+            self.log.warn(f"{why}: rendering headless to {where} instead")
         if getattr(args, "no_screenshot", False):
             return None
         path = self.screenshot(args.screenshot or default_png)

@@ -712,9 +712,10 @@ DRIVER = textwrap.dedent("""
     import json, os, shutil, subprocess, sys, time
     exe, folder = sys.argv[1], sys.argv[2]
     out_path = os.path.join(folder, "app.out")
-    app = subprocess.Popen([exe, "geodesics", "--show"], stdout=open(out_path, "w"),
+    result = {"clicks": 0, "picked": False, "geometry": None, "screen": None, "display": os.environ.get("DISPLAY")}
+    # --gl glfw: fail loudly rather than fall back to headless EGL; -vv: polyscope's messages in app.err
+    app = subprocess.Popen([exe, "geodesics", "--show", "--gl", "glfw", "-vv"], stdout=open(out_path, "w"),
                            stderr=open(os.path.join(folder, "app.err"), "w"))
-    result = {"clicks": 0, "picked": False, "geometry": None, "screen": None}
 
     def xdotool(*args):
         return subprocess.run(["xdotool", *args], capture_output=True, text=True).stdout
@@ -771,16 +772,21 @@ def show_session(tmp_path_factory):
         absent = ", ".join(t for t, p in tools.items() if p is None)
         missing(f"{absent} not found: the interactive test needs a virtual X server and xdotool "
                 "(Debian/Ubuntu: apt-get install xvfb xdotool)")
-    folder = tmp_path_factory.mktemp("show")
-    (folder / "driver.py").write_text(DRIVER)
-    env = _headless_env()
-    proc = subprocess.run([tools["xvfb-run"], "-a", "-s", "-screen 0 1280x1024x24", sys.executable,
-                           str(folder / "driver.py"), _script(), str(folder)],
-                          capture_output=True, text=True, env=env, timeout=300, cwd=folder)
-    assert proc.returncode == 0, proc.stderr
-    result = json.loads((folder / "result.json").read_text())
-    result["out"] = (folder / "app.out").read_text()
-    result["err"] = (folder / "app.err").read_text()
+    for attempt in (1, 2):
+        folder = tmp_path_factory.mktemp("show")
+        (folder / "driver.py").write_text(DRIVER)
+        proc = subprocess.run([tools["xvfb-run"], "-a", "-s", "-screen 0 1280x1024x24", sys.executable,
+                               str(folder / "driver.py"), _script(), str(folder)],
+                              capture_output=True, text=True, env=_headless_env(), timeout=300, cwd=folder)
+        assert proc.returncode == 0, proc.stderr
+        result = json.loads((folder / "result.json").read_text())
+        result["out"] = (folder / "app.out").read_text()
+        result["err"] = (folder / "app.err").read_text()
+        # a virtual X server that refuses the window (seen once on a loaded machine) is the
+        # environment, not the app: try a fresh server once, and say so
+        if result["geometry"] is not None or "cannot start OpenGL backend" not in result["err"]:
+            break
+        print(f"attempt {attempt}: no window under xvfb-run: {result['err'][-500:]}", file=sys.stderr)
     return result
 
 
