@@ -9,18 +9,12 @@ name       what it is                                                     instal
 ========== ============================================================== =====================
 scipy      SuperLU (``scipy.sparse.linalg.splu``) without pivoting on a    always (scipy)
            symmetric fill-reducing ordering: SuperLU's MMD on A + A^T up
-           to 50k unknowns, nested dissection computed here beyond (see
-           :func:`nested_dissection_ordering`)
+           to :data:`SCIPY_MMD_MAX_N` unknowns, nested dissection computed
+           here beyond (:func:`nested_dissection_ordering`)
 cholespy   CHOLMOD-based Cholesky of ``cholespy.CholeskySolverD`` (its     ``pip install cholespy``
            wheel bundles reference BLAS: fast solves, slow factor)
 pardiso    Intel MKL PARDISO, real SPD mode (``mtype=2``), via pypardiso   ``pip install pypardiso``
-           (x86_64 / AMD64 only; pulls MKL, about 730 MB installed)
-cholmod    SuiteSparse CHOLMOD via ``sksparse.cholmod.cholesky``           ``pip install scikit-sparse``
-                                                                          (builds against the system
-                                                                          SuiteSparse, e.g. Debian
-                                                                          libsuitesparse-dev; 0.5 needs
-                                                                          SuiteSparse 7, older ones
-                                                                          scikit-sparse<0.5)
+           (x86_64 / AMD64 only; pulls MKL)
 amg        iterative: conjugate gradients (``scipy.sparse.linalg.cg``)     ``pip install pyamg``
            preconditioned by a pyamg smoothed-aggregation V-cycle, to
            relative residual ``rtol=1e-12`` (default); good for
@@ -28,16 +22,20 @@ amg        iterative: conjugate gradients (``scipy.sparse.linalg.cg``)     ``pip
            pinned vertex (ill-conditioned)
 ========== ============================================================== =====================
 
-``backend="auto"`` picks the first installed backend of :data:`AUTO_ORDER`
-(``pardiso``, ``cholespy``, ``cholmod``, ``scipy``; direct backends only,
-never ``"amg"``).  That order comes from ``benchmarks/bench_linear.py`` on
-the development machine (2 cores, x86_64, Python 3.11, cotan Laplacians of
-icospheres, ``A = M + t L``): see :func:`factorize` for the numbers.
+``backend="auto"`` picks cholespy below :data:`AUTO_SMALL_N` unknowns when
+it is installed, else the first installed backend of :data:`AUTO_ORDER`
+(``pardiso``, ``cholespy``, ``scipy``; direct backends only, never
+``"amg"``).  The measurements behind that order, and behind every other
+choice of this module, are in ``docs/design/solvers.md``.
 
 Main entry points
 -----------------
 factorize(A, backend="auto") -> Factorization
-    ``.solve(b)`` for ``b`` of shape ``(n,)`` or ``(n, k)``.
+    ``.solve(b)`` for ``b`` of shape ``(n,)`` or ``(n, k)``; for callers that
+    solve batch after batch, ``.solve_into(b, x)`` writes into a
+    preallocated ``x`` without the checks of ``solve``, ``.rhs_order`` is
+    the memory order it takes without a copy and ``.best_columns`` the
+    batch width it solves best.
 DirichletSolver(A, fixed, backend="auto")
     Factors the free block once; ``.solve(b, values)`` imposes ``x[fixed] = values``.
 solve_dirichlet(A, b, fixed, values, backend="auto")
@@ -61,7 +59,6 @@ import ctypes
 import importlib
 import os
 import time
-import warnings
 
 import numpy as np
 import scipy.sparse as sp
@@ -75,6 +72,7 @@ __all__ = [
     "BACKENDS",
     "AUTO_ORDER",
     "AUTO_SMALL_N",
+    "SCIPY_MMD_MAX_N",
     "auto_backend",
     "available_backends",
     "factorize",
@@ -85,21 +83,19 @@ __all__ = [
 ]
 
 #: Every backend name understood by :func:`factorize` (besides ``"auto"``).
-BACKENDS = ("scipy", "cholespy", "pardiso", "cholmod", "amg")
+BACKENDS = ("scipy", "cholespy", "pardiso", "amg")
 
-#: Preference order of ``backend="auto"`` (first installed one wins); see :func:`factorize`.
-AUTO_ORDER = ("pardiso", "cholespy", "cholmod", "scipy")
+#: Preference order of ``backend="auto"`` (first installed one wins): PARDISO factors fastest, cholespy
+#: solves about as fast; direct backends only.
+AUTO_ORDER = ("pardiso", "cholespy", "scipy")
 
-#: Below this many unknowns ``backend="auto"`` prefers cholespy when it is installed: its solves cost
-#: about half of PARDISO's per-call time there (heat method, 2 solves per source: 1.5k unknowns 0.68 vs
-#: 0.87 ms a query, 2.9k 0.85 vs 1.2 ms; 100 sources 13 vs 19 and 18 vs 24 ms), for a factorization
-#: only slightly slower; above it PARDISO factors 1.6-6x faster (47k: 0.52 vs 0.86 s heat precompute).
+#: Below this many unknowns ``backend="auto"`` prefers cholespy when it is installed: there its solves
+#: cost less per call than PARDISO's, which matters more than its slower factorization.
 AUTO_SMALL_N = 20_000
 
 _PIP_NAMES = {
     "cholespy": "cholespy",
     "pardiso": "pypardiso",
-    "cholmod": "scikit-sparse",
     "amg": "pyamg",
 }
 
@@ -120,9 +116,6 @@ def _import_backend(name):
         elif name == "pardiso":
             mod = importlib.import_module("pypardiso")
             mod.PyPardisoSolver  # noqa: B018
-        elif name == "cholmod":
-            mod = importlib.import_module("sksparse.cholmod")
-            mod.cholesky  # noqa: B018
         elif name == "amg":
             mod = importlib.import_module("pyamg")
     except Exception:  # ImportError, OSError (missing MKL), AttributeError ...
@@ -288,7 +281,7 @@ def _subgraph(indptr, indices, keep_mask, rows):
     return ip, newid[indices[ok]].astype(np.int32)
 
 
-_ND_SWEEPS = 1  # BFS sweeps towards a pseudo-peripheral start (2 gave the same fill)
+_ND_SWEEPS = 1  # BFS sweeps towards a pseudo-peripheral start (more gave no less fill)
 
 
 def nested_dissection_ordering(A, leaf_size=16):
@@ -302,11 +295,10 @@ def nested_dissection_ordering(A, leaf_size=16):
     vectorised numpy / scipy.csgraph calls.  Pieces of at most ``leaf_size``
     vertices keep their original order.
 
-    On cotan Laplacians of icospheres it gives less fill than SuperLU's MMD
-    on ``A + A^T`` (L+U entries: 4.45M vs 4.97M at 47k, 20.6M vs 23.7M at
-    187k), costs O(nnz log n) (0.16 s at 47k, 1.0 s at 187k), and does not
-    depend on the input numbering (MMD took 2.3x longer at 47k after a
-    random renumbering, and was reported to take minutes at 187k).
+    It costs O(nnz log n) and, unlike SuperLU's minimum degree orderings,
+    neither its cost nor its fill depends on the input numbering; on mesh
+    Laplacians its fill is lower than MMD's on ``A + A^T`` at large sizes
+    (measurements: ``docs/design/solvers.md``).
 
     Parameters
     ----------
@@ -407,13 +399,9 @@ def nested_dissection_ordering(A, leaf_size=16):
     return perm
 
 
-# Up to this size the scipy backend lets SuperLU order (MMD on A + A^T): on icosphere
-# Laplacians it beat nested dissection + NATURAL there (CPU s, ordering included:
-# 10k 0.031 vs 0.059, 47k 0.28 vs 0.36).  Beyond it nested dissection is used: its cost
-# is predictable (MMD's depends on the input numbering: 0.46-0.66 s at 47k for a random
-# vertex numbering, and it was reported to take minutes at 187k) and its fill is lower
-# (20.6M vs 23.7M entries of L+U at 187k).
-_SCIPY_MMD_MAX_N = 50_000
+#: Up to this many unknowns the scipy backend lets SuperLU order (MMD on A + A^T), beyond it uses
+#: :func:`nested_dissection_ordering` (cheaper there, and its cost does not depend on the input numbering).
+SCIPY_MMD_MAX_N = 50_000
 
 
 # ----------------------------------------------------------------------------------------------
@@ -447,6 +435,14 @@ def _check_constant_kernel(M, diag):
 class Factorization:
     """A factored symmetric positive definite matrix (returned by :func:`factorize`).
 
+    ``solve(b)`` is the general entry point: it checks and converts ``b``.
+    A caller that solves batch after batch with right-hand sides it builds
+    itself (the heat method's :meth:`~halfedge.solvers.HeatGeodesics.distances`)
+    uses :meth:`solve_into` instead: no checks, no conversion, and the
+    solution written into an array it reuses; :attr:`rhs_order` says which
+    memory order of ``b`` and ``x`` the backend takes without a copy, and
+    :attr:`best_columns` how many columns it solves best in one call.
+
     Attributes
     ----------
     backend : str
@@ -457,13 +453,21 @@ class Factorization:
         ``(n, n)``.
     factor_seconds : float
         Wall-clock time spent in the factorization (ordering included).
+    rhs_order : {"F", "C"}
+        Memory order of an ``(n, k)`` right-hand side (and solution) that
+        :meth:`solve_into` uses as it is; any other order costs a copy, or
+        is refused by :meth:`solve_into`.  ``"F"`` (column-major) for the
+        Fortran-based solvers (SuperLU, PARDISO), ``"C"`` for cholespy.
+    best_columns : int
+        Columns per call beyond which the time per column grows: a caller
+        with many right-hand sides solves them in batches of at most this
+        many.  Its value per backend comes from measurements
+        (``docs/design/solvers.md``).
     """
 
     backend = None
-    # memory order of an (n, k) right-hand side that _solve_real() takes without copying it
-    _rhs_order = "F"
-    # right-hand sides per call beyond which the time per column grows (HeatGeodesics.distances)
-    _best_columns = 32
+    rhs_order = "F"
+    best_columns = 32
 
     def __init__(self, A):
         self.n = A.shape[0]
@@ -483,6 +487,14 @@ class Factorization:
         -------
         x : ndarray, same shape as ``b``
             float64 (complex128 for complex ``b``).
+
+        Examples
+        --------
+        >>> import numpy as np, scipy.sparse as sp
+        >>> from halfedge.solvers import factorize
+        >>> fac = factorize(sp.diags([2.0, 4.0]).tocsr())
+        >>> bool(np.allclose(fac.solve([2.0, 2.0]), [1.0, 0.5], rtol=1e-14, atol=0.0))
+        True
         """
         b = _check_rhs(b, self.n)
         if np.iscomplexobj(b):
@@ -494,21 +506,77 @@ class Factorization:
 
     __call__ = solve
 
+    def solve_into(self, b, x=None):
+        """Solve ``A x = b`` for a right-hand side the caller built, into ``x``.
+
+        The fast path of repeated solves: unlike :meth:`solve` it neither
+        checks that ``b`` is finite nor converts it, and it writes the
+        solution into ``x`` when given (reusing one array batch after batch
+        saves the first touch of fresh pages every call).
+
+        Parameters
+        ----------
+        b : ndarray, shape (n,) or (n, k)
+            float64, finite (not checked), contiguous in :attr:`rhs_order`
+            (an ``(n,)`` or ``(n, 1)`` array is in both orders).  Not
+            modified.
+        x : ndarray, optional
+            Destination of the same shape, float64, contiguous in
+            :attr:`rhs_order`; ``None`` allocates it.
+
+        Returns
+        -------
+        x : ndarray, same shape as ``b``
+            The solution (the array ``x`` when given).
+
+        Raises
+        ------
+        ValueError
+            ``b`` or ``x`` has the wrong shape, dtype or memory order.
+
+        Examples
+        --------
+        >>> import numpy as np, scipy.sparse as sp
+        >>> from halfedge.solvers import factorize
+        >>> fac = factorize(sp.diags([2.0, 4.0, 8.0]).tocsr())
+        >>> b = np.ones((3, 2), order=fac.rhs_order)
+        >>> x = np.empty((3, 2), order=fac.rhs_order)
+        >>> fac.solve_into(b, x) is x
+        True
+        >>> bool(np.allclose(x[:, 0], [0.5, 0.25, 0.125], rtol=1e-14, atol=0.0))
+        True
+        """
+        _check_solve_into(self, b, "b")
+        if x is None:
+            return self._solve_real(b) if b.size else np.zeros(b.shape, order=self.rhs_order)
+        if x.shape != b.shape:
+            raise ValueError(f"solve_into: x has shape {x.shape}, b has {b.shape}")
+        _check_solve_into(self, x, "x")
+        if b.size == 0:
+            return x
+        return self._solve_into(b, x)
+
     def _solve_real(self, b):  # pragma: no cover - abstract
         raise NotImplementedError
 
     def _solve_into(self, b, x):
-        """Solve ``A x = b`` into the preallocated ``x`` (same shape, order ``_rhs_order``).
-
-        For callers that solve batch after batch (the heat method's
-        ``distances``): reusing ``x`` saves the fresh pages of a new array
-        every call.  ``b`` is finite float64 in order ``_rhs_order``.
-        """
+        """The backend's solve into ``x`` (checked by :meth:`solve_into`); this default copies."""
         x[...] = self._solve_real(b)
         return x
 
     def __repr__(self):
         return f"<Factorization backend={self.backend!r} n={self.n} factor_seconds={self.factor_seconds:.3g}>"
+
+
+def _check_solve_into(fac, a, what):
+    """The O(1) checks of :meth:`Factorization.solve_into` for ``b`` or ``x``."""
+    if not isinstance(a, np.ndarray) or a.dtype != np.float64 or a.ndim not in (1, 2) or a.shape[0] != fac.n:
+        desc = f"{a.dtype} array of shape {a.shape}" if isinstance(a, np.ndarray) else type(a).__name__
+        raise ValueError(f"solve_into: {what} must be a float64 array of shape ({fac.n},) or ({fac.n}, k), "
+                         f"got a {desc}")
+    if not (a.flags.f_contiguous if fac.rhs_order == "F" else a.flags.c_contiguous):
+        raise ValueError(f"solve_into: {what} must be contiguous in memory order {fac.rhs_order!r} "
+                         f"(Factorization.rhs_order of backend {fac.backend!r})")
 
 
 class _ScipyFactorization(Factorization):
@@ -518,7 +586,7 @@ class _ScipyFactorization(Factorization):
         super().__init__(A)
         n = self.n
         opts = dict(diag_pivot_thresh=0.0, options={"SymmetricMode": True})
-        if n <= _SCIPY_MMD_MAX_N:
+        if n <= SCIPY_MMD_MAX_N:
             self._perm = None
             lu = sla.splu(A.tocsc(), permc_spec="MMD_AT_PLUS_A", **opts)
         else:
@@ -547,10 +615,8 @@ class _ScipyFactorization(Factorization):
 
 class _CholespyFactorization(Factorization):
     backend = "cholespy"
-    _rhs_order = "C"
-    # per column, 11.7k unknowns: 0.18 ms from 4 to 16 columns, 0.20 at 25, 0.21 at 32; 100 sources in
-    # batches of 20 instead of 25 took 0.92-0.94x the time (1.5k-11.7k vertices; PARDISO: 1.03-1.04x)
-    _best_columns = 20
+    rhs_order = "C"
+    best_columns = 20          # its time per column grows beyond (docs/design/solvers.md)
 
     def __init__(self, A):
         super().__init__(A)
@@ -595,6 +661,14 @@ _C_DOUBLE_P = ctypes.POINTER(ctypes.c_double)
 
 
 class _PardisoFactorization(Factorization):
+    """MKL PARDISO (real SPD mode) through pypardiso's handle, called directly where possible.
+
+    The factorization runs in three passes: the thread counts
+    (:meth:`_choose_threads`), the upper triangle PARDISO reads, and the
+    analysis + numerical factorization (:meth:`_factor_direct`, or
+    pypardiso's public API if its internals ever change).
+    """
+
     backend = "pardiso"
 
     def __init__(self, A):
@@ -602,21 +676,12 @@ class _PardisoFactorization(Factorization):
         pypardiso = _MODULES["pardiso"]
         solver = pypardiso.PyPardisoSolver(mtype=2)   # real symmetric positive definite
         if "PYPARDISO_MKL_RT" not in os.environ:
-            # pypardiso searches the whole of sys.prefix for mkl_rt on every new solver when
-            # ctypes cannot find it (0.3-0.5 s each): tell it where the first search found it
+            # pypardiso searches the whole of sys.prefix for mkl_rt on every new solver when ctypes
+            # cannot find it, which is slow: tell it where the first search found it
             path = getattr(solver.libmkl, "_name", None)
             if path and os.path.isabs(path):
                 os.environ["PYPARDISO_MKL_RT"] = path
-        # Threads (PARDISO domain only, set per call; MKL_NUM_THREADS, MKL_DOMAIN_NUM_THREADS or
-        # OMP_NUM_THREADS in the environment take precedence).  Measured on 2 cores:
-        # * factorization: one thread below ~20k unknowns (10k: 0.032 vs 0.040 s), all usable
-        #   CPUs above (47k: 0.145 vs 0.168 s; 187k: 0.63 s);
-        # * solves: one thread.  Two were faster on an idle machine (47k: 2.5 vs 4.6 ms) but
-        #   20x slower (52 ms) when other processes kept the cores busy: the triangular solves
-        #   synchronise threads at every level of the elimination tree.
-        nt = _pardiso_threads()
-        self._threads = None if nt is None else (1 if self.n < _PARDISO_SERIAL_MAX_N else nt)
-        self._solve_threads = None if nt is None else 1
+        self._choose_threads()
         # PARDISO's SPD mode reads the upper triangle, CSR, sorted, with the full diagonal
         # (factorize() checked that the diagonal is positive, so every row has its diagonal entry)
         U = sp.triu(A, format="csr")
@@ -624,45 +689,61 @@ class _PardisoFactorization(Factorization):
         self._solver = solver
         self._fixed_args = None
         # Call MKL's pardiso() directly with pypardiso's handle: its public solve() compares the
-        # whole matrix with a stored copy and rebuilds the 1-based index arrays on every call
-        # (about 25 % of a solve at 47k unknowns).  Fall back to the public API if pypardiso's
-        # internals ever change.
+        # whole matrix with a stored copy and rebuilds the 1-based index arrays on every call.
         self._direct = all(hasattr(solver, a) for a in ("_mkl_pardiso", "pt", "iparm", "_pt_type"))
-        if self._direct:
-            self._a = np.ascontiguousarray(U.data, dtype=np.float64)
-            self._ia = (U.indptr + 1).astype(np.int32)   # PARDISO's default: 1-based indices
-            self._ja = (U.indices + 1).astype(np.int32)
-            self._perm = np.zeros(1, np.int32)
-            # Explicit parameters (iparm[0] = 1): with MKL's defaults (iparm[0] = 0) solves were
-            # 2.5x slower (47k unknowns: 0.014 s vs 0.0054 s; 100 RHS 0.69 s vs 0.19 s), same factor.
-            ip = solver.iparm
-            ip[:] = 0
-            ip[0] = 1     # use the values below; 0 for everything else
-            ip[1] = 2     # fill-reducing ordering: METIS nested dissection
-            ip[9] = 8     # pivot perturbation 1e-8 (not used for SPD)
-            ip[17] = -1   # report nnz(L) in iparm[17]
-            dummy = np.zeros(self.n)
-            err = self._call(12, dummy, dummy.copy(), 1)  # analysis + numerical factorization
-        else:  # pragma: no cover - other pypardiso versions
-            err = 0
-            self._U = U
-            try:
-                solver.factorize(U)
-            except pypardiso.pardiso_wrapper.PyPardisoError as exc:
-                err = exc.value
+        err = self._factor_direct(U) if self._direct else self._factor_public(U, pypardiso)
         if err != 0:
             self._release()
             raise np.linalg.LinAlgError(
                 f"PARDISO could not factor the matrix (error {err}; -4 means a zero or negative "
                 "pivot: the matrix is not positive definite)")
 
+    def _choose_threads(self):
+        """Threads of the PARDISO domain, set per call (``None``: MKL's own setting).
+
+        ``MKL_NUM_THREADS``, ``MKL_DOMAIN_NUM_THREADS`` or ``OMP_NUM_THREADS``
+        in the environment take precedence.  Otherwise the factorization runs
+        on one thread below ``_PARDISO_SERIAL_MAX_N`` unknowns (threads cost
+        more than they save there) and on every usable CPU above; solves run
+        on one thread: the triangular solves synchronise the threads at every
+        level of the elimination tree, which is slow when other processes
+        keep the cores busy (docs/design/solvers.md).
+        """
+        nt = _pardiso_threads()
+        self._threads = None if nt is None else (1 if self.n < _PARDISO_SERIAL_MAX_N else nt)
+        self._solve_threads = None if nt is None else 1
+
+    def _factor_direct(self, U):
+        """Analysis and numerical factorization by MKL's ``pardiso()``: the error code (0 on success)."""
+        self._a = np.ascontiguousarray(U.data, dtype=np.float64)
+        self._ia = (U.indptr + 1).astype(np.int32)   # PARDISO's default: 1-based indices
+        self._ja = (U.indices + 1).astype(np.int32)
+        self._perm = np.zeros(1, np.int32)
+        # explicit parameters (iparm[0] = 1): MKL's defaults (iparm[0] = 0) give much slower solves
+        ip = self._solver.iparm
+        ip[:] = 0
+        ip[0] = 1     # use the values below; 0 for everything else
+        ip[1] = 2     # fill-reducing ordering: METIS nested dissection
+        ip[9] = 8     # pivot perturbation 1e-8 (not used for SPD)
+        ip[17] = -1   # report nnz(L) in iparm[17]
+        dummy = np.zeros(self.n)
+        return self._call(12, dummy, dummy.copy(), 1)  # analysis + numerical factorization
+
+    def _factor_public(self, U, pypardiso):  # pragma: no cover - other pypardiso versions
+        """The same through pypardiso's public ``factorize``: the error code (0 on success)."""
+        self._U = U
+        try:
+            self._solver.factorize(U)
+        except pypardiso.pardiso_wrapper.PyPardisoError as exc:
+            return exc.value
+        return 0
+
     def _call(self, phase, b, x, nrhs, solver=None):
         """One call of MKL's ``pardiso()`` on this matrix: the error code (0 on success).
 
         The ctypes arguments that do not change between calls (handle,
-        matrix arrays, ``iparm``, ...) are built once, on the first call:
-        rebuilding them cost about 10 us per solve, a few percent of a
-        whole heat-method query on a 3k-vertex mesh.
+        matrix arrays, ``iparm``, ...) are built once, on the first call,
+        not at every solve.
         """
         s = self._solver if solver is None else solver
         args = getattr(self, "_fixed_args", None)
@@ -684,8 +765,8 @@ class _PardisoFactorization(Factorization):
         if phase == 33:                       # one thread: no OpenMP workers
             s._mkl_pardiso(*call_args)
         else:
-            # the threaded factorization's workers would spin for 200 ms afterwards, slowing
-            # whatever runs next on the other core (see quiet_openmp)
+            # the threaded factorization's workers would spin afterwards (KMP_BLOCKTIME), slowing
+            # whatever runs next on the other cores (see quiet_openmp)
             with quiet_openmp():
                 s._mkl_pardiso(*call_args)
         return err.value
@@ -732,23 +813,6 @@ class _PardisoFactorization(Factorization):
 
     def __del__(self):
         self._release()
-
-
-class _CholmodFactorization(Factorization):
-    backend = "cholmod"
-
-    def __init__(self, A):
-        super().__init__(A)
-        cholmod = _MODULES["cholmod"]
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")
-            try:
-                self._factor = cholmod.cholesky(A.tocsc(copy=True))
-            except cholmod.CholmodNotPositiveDefiniteError as exc:
-                raise np.linalg.LinAlgError(f"cholmod: matrix is not positive definite ({exc})") from exc
-
-    def _solve_real(self, b):
-        return np.asarray(self._factor(b)).reshape(b.shape)
 
 
 def _cg_rtol_name():
@@ -810,7 +874,6 @@ _CLASSES = {
     "scipy": _ScipyFactorization,
     "cholespy": _CholespyFactorization,
     "pardiso": _PardisoFactorization,
-    "cholmod": _CholmodFactorization,
     "amg": _AmgFactorization,
 }
 
@@ -826,31 +889,16 @@ def factorize(A, backend="auto", *, check_symmetric=True, rtol=1e-12, maxiter=No
         format or index type work on a copy.  Positive *semi*-definite
         matrices such as a closed mesh's cotan Laplacian are singular: add
         Dirichlet data (:class:`DirichletSolver`) or regularise first.
-    backend : {"auto", "scipy", "cholespy", "pardiso", "cholmod", "amg"}
+    backend : {"auto", "scipy", "cholespy", "pardiso", "amg"}
         ``"auto"`` takes cholespy below :data:`AUTO_SMALL_N` unknowns when it
-        is installed (its solves have half of PARDISO's per-call cost there),
-        else the first installed backend of :data:`AUTO_ORDER` (``pardiso``,
-        ``cholespy``, ``cholmod``, ``scipy``); ``.backend`` of the result
-        tells which (:func:`auto_backend` says it beforehand).  Measured with ``benchmarks/bench_linear.py``
-        on the development machine (2 cores, x86_64, shared, so +-30 %;
-        ``A = M + t L`` for icosphere cotan Laplacians; wall seconds, median
-        of 5; factor / one solve / 100 right-hand sides at once)::
-
-            n      pardiso             cholespy            cholmod             scipy
-            10k    0.031/0.0008/0.036  0.055/0.0006/0.029  0.049/0.0009/0.077  0.039/0.0009/0.055
-            47k    0.13 /0.0051/0.21   0.51 /0.0082/0.35   0.37 /0.0097/0.46   0.39 /0.012 /0.63
-            187k   0.89 /0.025 /0.81   2.48 /0.031 /1.19   1.55 /0.045 /2.06   2.10 /0.041 /1.52
-            750k   6.5  /0.15  /4.9    40.1 /0.14  /6.5    29.8 /0.17  /9.9    21.2 /0.17  /9.5
-
-        Heat-method precompute (factor ``M + t L`` and ``L`` with one
-        vertex pinned) relative to potpourri3d's
-        ``MeshHeatMethodDistanceSolver(V, F)`` at 47k: pardiso 0.38,
-        cholmod 0.94, scipy 1.04, cholespy 1.11 (0.8-1.35 over runs);
-        the two solves per source: 0.43, 0.94, 0.95, 0.42 of its
-        ``compute_distance``.  PARDISO is fastest to factor at every size
-        and about as fast as cholespy to solve, hence first; cholespy's
-        solves are the fastest of the rest.
-        ``"amg"`` is iterative and never chosen by ``"auto"``.
+        is installed (its solves cost less per call there), else the first
+        installed backend of :data:`AUTO_ORDER` (``pardiso``, ``cholespy``,
+        ``scipy``): PARDISO is the fastest to factor at every size and about
+        as fast as cholespy to solve.  ``.backend`` of the result tells
+        which (:func:`auto_backend` says it beforehand).  ``"amg"`` is
+        iterative and never chosen by ``"auto"``.  The measured factor and
+        solve times of every backend are in ``docs/design/solvers.md``
+        (``benchmarks/bench_linear.py``).
     check_symmetric : bool
         Raise ``ValueError`` if ``max|A - A^T| > 1e-10 max|A|`` (costs one
         transpose; the Cholesky backends read only one triangle).
@@ -863,7 +911,8 @@ def factorize(A, backend="auto", *, check_symmetric=True, rtol=1e-12, maxiter=No
     -------
     Factorization
         ``.solve(b)`` for ``b`` of shape ``(n,)`` or ``(n, k)`` (same shape
-        returned), ``.backend``, ``.n``, ``.factor_seconds``.
+        returned), ``.solve_into(b, x)``, ``.rhs_order``,
+        ``.best_columns``, ``.backend``, ``.n``, ``.factor_seconds``.
 
     Raises
     ------
@@ -872,6 +921,16 @@ def factorize(A, backend="auto", *, check_symmetric=True, rtol=1e-12, maxiter=No
         ones), non-square, non-finite, complex or non-symmetric ``A``.
     numpy.linalg.LinAlgError
         ``A`` is not (numerically) positive definite.
+
+    Examples
+    --------
+    >>> import numpy as np, scipy.sparse as sp
+    >>> from halfedge.solvers import factorize
+    >>> A = sp.diags([[-1.0] * 3, [4.0] * 4, [-1.0] * 3], [-1, 0, 1]).tocsr()
+    >>> fac = factorize(A, backend="scipy")
+    >>> x = fac.solve(np.ones(4))
+    >>> bool(np.abs(A @ x - 1.0).max() < 1e-14)
+    True
     """
     M = _as_square_csr(A, check_symmetric=check_symmetric)
     name = _resolve_backend(backend, M.shape[0])

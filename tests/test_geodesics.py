@@ -13,9 +13,10 @@ import pytest
 from hypothesis import given, settings
 
 import halfedge as he
+from conftest import missing, require_package
 from halfedge import operators as ops
-from halfedge.solvers import (HeatGeodesics, HeatUnderflowError, HeatUnderflowWarning, available_backends,
-                              geodesic_distance, linear)
+from halfedge.solvers import (HeatGeodesics, HeatUnderflowError, HeatUnderflowWarning, _heat_engine, available_backends,
+                              geodesic_distance, heat, linear)
 from halfedge.testing import convex_hull_spheres, delaunay_disks
 
 SOURCE = 0  # the fixed source vertex of the accuracy tests
@@ -30,7 +31,7 @@ def arrays(mesh):
 
 
 def exact_distance(mesh, sources):
-    pygeodesic = pytest.importorskip("pygeodesic.geodesic")
+    pygeodesic = require_package("pygeodesic.geodesic")
     V, F = arrays(mesh)
     d, _ = pygeodesic.PyGeodesicAlgorithmExact(V, F).geodesicDistances(np.atleast_1d(sources))
     return d
@@ -69,7 +70,7 @@ def test_bunnyhead_against_exact_geodesics(bunnyhead, bunnyhead_exact):
 
 @pytest.mark.parametrize("name", ["spot", "bunnyhead"])
 def test_agrees_with_potpourri3d_at_the_same_t(name, request):
-    pp3d = pytest.importorskip("potpourri3d")
+    pp3d = require_package("potpourri3d")
     mesh = request.getfixturevalue(name)
     V, F = arrays(mesh)
     ours = HeatGeodesics(mesh, t_coef=1.0, boundary="neumann", intrinsic_delaunay=False)
@@ -81,7 +82,7 @@ def test_agrees_with_potpourri3d_at_the_same_t(name, request):
 
 
 def test_average_boundary_with_voronoi_mass_equals_libigl(bunnyhead):
-    igl = pytest.importorskip("igl")
+    igl = require_package("igl")
     V, F = arrays(bunnyhead)
     ours = HeatGeodesics(bunnyhead, boundary="average", mass="voronoi", intrinsic_delaunay=False)
     data = igl.HeatGeodesicsData()
@@ -180,8 +181,8 @@ def test_lazy_precompute_and_repr():
     assert "none yet" in repr(solver)
     solver.precompute()
     assert set(solver.factorizations) == {"heat_neumann", "heat_dirichlet", "poisson"}
-    assert np.isclose(solver.t, solver.mean_edge_length ** 2)
-    assert np.isclose(HeatGeodesics(mesh, t_coef=3.0).t, 3.0 * solver.t)
+    assert np.isclose(solver.t, solver.mean_edge_length ** 2, rtol=1e-15, atol=0.0)
+    assert np.isclose(HeatGeodesics(mesh, t_coef=3.0).t, 3.0 * solver.t, rtol=1e-15, atol=0.0)
     # on a closed mesh the boundary condition does not matter: one heat factorization
     closed = HeatGeodesics(he.shapes.icosphere(1), boundary="average").precompute()
     assert set(closed.factorizations) == {"heat_neumann", "poisson"}
@@ -197,12 +198,11 @@ def test_distances_equal_separate_calls(spot):
 
 
 def test_distances_batches_agree(monkeypatch):
-    from halfedge.solvers import heat
     mesh = he.shapes.icosphere(2)
     solver = HeatGeodesics(mesh)
     full = solver.distances(list(range(7)))
-    monkeypatch.setattr(heat, "_BATCH_BYTES", 1)             # one column per batch
-    monkeypatch.setattr(heat, "_BATCH_MIN", 1)
+    monkeypatch.setattr(_heat_engine, "BATCH_BYTES", 1)      # one column per batch
+    monkeypatch.setattr(_heat_engine, "BATCH_MIN", 1)
     assert np.abs(solver.distances(list(range(7))) - full).max() < 1e-12
 
 
@@ -214,9 +214,8 @@ BATCH_BACKENDS = [b for b in ("scipy", "cholespy", "pardiso") if b in available_
 def test_batches_reuse_their_work_arrays(monkeypatch, bunnyhead, backend, boundary):
     """Batches of 3 share one set of work arrays (right-hand sides cleared between batches): every
     field still equals its own distance() call, for vertex, set and point sources."""
-    from halfedge.solvers import heat
-    monkeypatch.setattr(heat, "_BATCH_MIN", 1)
-    monkeypatch.setattr(heat, "_BATCH_MAX", 3)
+    monkeypatch.setattr(_heat_engine, "BATCH_MIN", 1)
+    monkeypatch.setattr(_heat_engine, "BATCH_MAX", 3)
     solver = HeatGeodesics(bunnyhead, boundary=boundary, backend=backend)
     interior = np.flatnonzero(~np.asarray(bunnyhead.boundary_vertex_mask()))
     face = int(np.flatnonzero(~np.asarray(bunnyhead.boundary_vertex_mask())[bunnyhead.fv_indices()].any(1))[0])
@@ -232,18 +231,18 @@ def test_batches_reuse_their_work_arrays(monkeypatch, bunnyhead, backend, bounda
 def test_batches_are_equal_and_no_wider_than_the_backend_solves_best(monkeypatch, spot, backend):
     solver = HeatGeodesics(spot, backend=backend)
     widths = []
-    fields = solver._fields
-    monkeypatch.setattr(solver, "_fields", lambda chunk, *a: widths.append(len(chunk)) or fields(chunk, *a))
-    solver.distances(list(range(100)))
-    best = min(f._best_columns for f in solver.factorizations.values())
+    store = heat.store_fields
+    monkeypatch.setattr(heat, "store_fields", lambda out, start, D: widths.append(D.shape[1]) or store(out, start, D))
+    D = solver.distances(list(range(100)))
+    best = min(f.best_columns for f in solver.factorizations.values())
+    assert np.abs(D[37] - solver.distance(37)).max() <= 1e-12 * D[37].max()
     assert sum(widths) == 100 and max(widths) <= best and max(widths) - min(widths) <= 1
     assert best == (20 if backend == "cholespy" else 32)
 
 
 def test_batches_on_two_components(monkeypatch):
-    from halfedge.solvers import heat
-    monkeypatch.setattr(heat, "_BATCH_MIN", 1)
-    monkeypatch.setattr(heat, "_BATCH_MAX", 2)
+    monkeypatch.setattr(_heat_engine, "BATCH_MIN", 1)
+    monkeypatch.setattr(_heat_engine, "BATCH_MAX", 2)
     mesh, one = two_components()
     solver = HeatGeodesics(mesh)
     sources = [0, one.n_vertices + 3, [1, one.n_vertices + 7], 5, one.n_vertices]
@@ -258,7 +257,7 @@ def test_batches_on_two_components(monkeypatch):
 @pytest.mark.parametrize("backend", linear.BACKENDS)
 def test_every_backend_gives_the_same_distance(bunnyhead, backend):
     if backend not in available_backends():
-        pytest.skip(f"backend {backend} not installed")
+        missing(f"linear solver backend {backend} is not installed (the README's install brings it)")
     ref = HeatGeodesics(bunnyhead, boundary="average", backend="scipy").distances([SOURCE, 700])
     d = HeatGeodesics(bunnyhead, boundary="average", backend=backend).distances([SOURCE, 700])
     assert np.abs(d - ref).max() <= 1e-8 * ref.max()
@@ -335,11 +334,12 @@ def test_intermediate_fields(spot):
     assert u.argmax() == SOURCE and u.shape == (spot.n_vertices,)
     X = solver.normalized_gradient(SOURCE)
     assert X.shape == (spot.n_faces, 3)
-    assert np.allclose(np.linalg.norm(X, axis=1), 1.0)
-    assert np.allclose(X, -ops.gradient(spot, u) / np.linalg.norm(ops.gradient(spot, u), axis=1)[:, None])
+    assert np.allclose(np.linalg.norm(X, axis=1), 1.0, rtol=1e-14, atol=0.0)
+    grad_u = ops.gradient(spot, u)
+    assert np.allclose(X, -grad_u / np.linalg.norm(grad_u, axis=1)[:, None], rtol=0.0, atol=1e-13)
     assert np.abs((X * ops.face_normals(spot)).sum(1)).max() < 1e-12    # tangent
     div = solver.divergence_of_x(SOURCE)
-    assert np.allclose(div, ops.divergence(spot, X))
+    assert np.allclose(div, ops.divergence(spot, X), rtol=0.0, atol=1e-13 * np.abs(div).max())
     assert abs(div.sum()) < 1e-10 and div[SOURCE] > 0                   # a source: X diverges
     # the distance solves the Poisson step L phi = -div(X) / 2 (up to the pinned vertex)
     d = solver.distance(SOURCE)
@@ -373,11 +373,10 @@ def test_underflow_fallback_is_accurate(spot, spot_exact, monkeypatch):
     # pretend that u < 1e-11 underflowed (16% of spot's vertices): X there comes from the heat at 2t.
     # On this coarse mesh the distances at t and 2t differ by 2.5% of the maximum; the patched field
     # stays closer to the one at t.
-    from halfedge.solvers import heat
     ref = HeatGeodesics(spot, intrinsic_delaunay=False).distance(SOURCE)
     at_2t = HeatGeodesics(spot, t_coef=2.0, intrinsic_delaunay=False).distance(SOURCE)
     solver = HeatGeodesics(spot, intrinsic_delaunay=False)
-    monkeypatch.setattr(heat, "_LOST_HEAT", 1e-11)
+    monkeypatch.setattr(_heat_engine, "LOST_HEAT", 1e-11)
     lost = (solver.heat(SOURCE) < 1e-11).mean()
     assert 0.1 < lost < 0.3
     with pytest.warns(HeatUnderflowWarning):
@@ -479,7 +478,7 @@ def test_intrinsic_delaunay_cures_obtuse_meshes(shear):
     intrinsic = rel_error(HeatGeodesics(mesh, intrinsic_delaunay=True).distance(s), exact)
     assert extrinsic > 0.1
     assert intrinsic < 0.01 and intrinsic < extrinsic / 10
-    pp3d = pytest.importorskip("potpourri3d")
+    pp3d = require_package("potpourri3d")
     robust = rel_error(pp3d.MeshHeatMethodDistanceSolver(*arrays(mesh)).compute_distance(s), exact)
     assert intrinsic <= robust * 1.05
 
@@ -488,7 +487,7 @@ def test_intrinsic_delaunay_cures_obtuse_meshes(shear):
 def test_intrinsic_delaunay_agrees_with_potpourri3d_robust(make, request):
     """Same method (tufted intrinsic Delaunay, t from its mean edge length, Neumann): measured
     1.3e-5 (disk) .. 2.2e-4 (sheared grid) of the maximum; the rest is potpourri3d's L + 1e-6 I."""
-    pp3d = pytest.importorskip("potpourri3d")
+    pp3d = require_package("potpourri3d")
     mesh = request.getfixturevalue(make) if isinstance(make, str) else make()
     ours = HeatGeodesics(mesh, intrinsic_delaunay=True)
     theirs = pp3d.MeshHeatMethodDistanceSolver(*arrays(mesh))
@@ -519,10 +518,10 @@ def test_intrinsic_solver_reuses_factorizations_and_keeps_x_on_its_triangles():
     solver.distance(7)
     assert solver.factorizations == first and solver.intrinsic.n_flips == 0
     # an icosphere is already Delaunay: the intrinsic result equals the extrinsic one
-    assert np.allclose(d, HeatGeodesics(mesh).distance(0), atol=1e-10)
+    assert np.allclose(d, HeatGeodesics(mesh).distance(0), rtol=0.0, atol=1e-10)
     # X is shown on the mesh's faces, from the same heat: here it is the extrinsic field
     X = solver.normalized_gradient(0)
-    assert np.allclose(X, HeatGeodesics(mesh, intrinsic_delaunay=False).normalized_gradient(0), atol=1e-10)
+    assert np.allclose(X, HeatGeodesics(mesh, intrinsic_delaunay=False).normalized_gradient(0), rtol=0.0, atol=1e-10)
 
 
 def test_solve_laplace_on_intrinsic_delaunay_obeys_the_maximum_principle(bunnyhead):

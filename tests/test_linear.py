@@ -1,9 +1,13 @@
 """Tests of halfedge.solvers.linear: every installed backend, Dirichlet elimination, errors."""
 
+import subprocess
+import sys
+
 import numpy as np
 import pytest
 import scipy.sparse as sp
 
+from conftest import missing, require_package
 from halfedge.solvers import linear
 from halfedge.solvers.linear import (
     DirichletSolver,
@@ -14,14 +18,15 @@ from halfedge.solvers.linear import (
     solve_dirichlet,
 )
 
-_IMPORT = {"cholespy": "cholespy", "pardiso": "pypardiso", "cholmod": "sksparse.cholmod", "amg": "pyamg"}
+_IMPORT = {"cholespy": "cholespy", "pardiso": "pypardiso", "amg": "pyamg"}
 
 
 def _need(backend):
+    """Skip (fail under CI) unless ``backend`` works here: the README's install brings every backend."""
     if backend != "scipy":
-        pytest.importorskip(_IMPORT[backend])
+        require_package(_IMPORT[backend], "all")
     if backend not in available_backends():
-        pytest.skip(f"{backend} importable but not usable here")
+        missing(f"linear solver backend {backend} is importable but not usable here")
 
 
 ALL = list(linear.BACKENDS)
@@ -179,7 +184,7 @@ def test_dense_and_sparse_array_inputs(spd):
     x = factorize(dense, "scipy").solve(b)
     assert relres(spd, x, b) < 1e-10
     x2 = factorize(sp.csr_array(spd), "scipy").solve(b)
-    np.testing.assert_allclose(x2, x, rtol=1e-12)
+    np.testing.assert_allclose(x2, x, rtol=1e-12, atol=0.0)
 
 
 def test_complex_rhs(spd):
@@ -192,7 +197,7 @@ def test_complex_rhs(spd):
 
 def test_tiny_and_empty_systems():
     fac = factorize(sp.csr_matrix(np.array([[4.0]])), "scipy")
-    np.testing.assert_allclose(fac.solve(np.array([2.0])), [0.5])
+    np.testing.assert_allclose(fac.solve(np.array([2.0])), [0.5], rtol=1e-15, atol=0.0)
     fac0 = factorize(sp.csr_matrix((0, 0)), "scipy")
     assert fac0.solve(np.zeros(0)).shape == (0,)
     assert fac0.solve(np.zeros((0, 3))).shape == (0, 3)
@@ -258,7 +263,7 @@ def test_dirichlet_laplace_reproduces_linear_function(backend, lap):
     x = solve_dirichlet(L, np.zeros(n), bnd, u_true[bnd], backend=backend)
     assert x.shape == (n,)
     np.testing.assert_array_equal(x[bnd], u_true[bnd])
-    np.testing.assert_allclose(x, u_true, atol=1e-9)
+    np.testing.assert_allclose(x, u_true, rtol=0.0, atol=1e-9)
     free = np.setdiff1d(np.arange(n), bnd)
     r = (L @ x)[free]          # free rows of L x = 0 hold
     assert np.abs(r).max() <= 1e-9 * abs(L).max()
@@ -297,7 +302,7 @@ def test_dirichlet_solver_reuse_and_shapes(backend, lap):
     X3 = ds.solve(B, Vk[:, 0])
     assert X3.shape == (n, 3) and np.all(X3[fixed] == Vk[:, :1])
     x0 = ds.solve(None, 1.0)
-    np.testing.assert_allclose(x0, 1.0, atol=1e-9)  # harmonic with constant data is constant
+    np.testing.assert_allclose(x0, 1.0, rtol=0.0, atol=1e-9)  # harmonic with constant data is constant
     assert ds(B[:, 0]).shape == (n,)
 
 
@@ -363,9 +368,29 @@ def test_unknown_backend_lists_available(spd):
         factorize(spd, backend=3)
 
 
-def test_uninstalled_backend(spd, monkeypatch):
-    monkeypatch.setitem(linear._MODULES, "cholmod", None)
-    with pytest.raises(ValueError, match="'cholmod' is not installed.*installed backends: scipy"):
+UNINSTALLED = """
+import sys
+sys.modules["pyamg"] = None                   # as if pyamg were not installed
+import scipy.sparse as sp
+from halfedge.solvers import available_backends, factorize
+assert "amg" not in available_backends()
+try:
+    factorize(sp.identity(3, format="csr"), backend="amg")
+except ValueError as exc:
+    print(exc)
+"""
+
+
+def test_uninstalled_backend():
+    out = subprocess.run([sys.executable, "-c", UNINSTALLED], capture_output=True, text=True, check=True,
+                         timeout=120).stdout
+    assert "'amg' is not installed (pip install pyamg)" in out and "installed backends: scipy" in out
+
+
+def test_cholmod_is_gone(spd):
+    """scikit-sparse has no wheels and nothing installs it: the backend was removed."""
+    assert "cholmod" not in linear.BACKENDS and "cholmod" not in linear.AUTO_ORDER
+    with pytest.raises(ValueError, match="unknown linear solver backend 'cholmod'"):
         factorize(spd, backend="cholmod")
 
 
@@ -446,11 +471,14 @@ def test_bad_fixed(spd):
 
 def test_scipy_backend_nested_dissection_path(spd, lap, monkeypatch):
     """Large systems use nested dissection + NATURAL: force that path on small ones."""
-    monkeypatch.setattr(linear, "_SCIPY_MMD_MAX_N", 0)
+    monkeypatch.setattr(linear, "SCIPY_MMD_MAX_N", 0)
+    orderings = []
+    ordering = linear.nested_dissection_ordering
+    monkeypatch.setattr(linear, "nested_dissection_ordering", lambda A: orderings.append(A.shape) or ordering(A))
     V, F, L, M = lap
     for A in (spd, (M + 1e-3 * L).tocsr()):
         fac = factorize(A, "scipy")
-        assert fac._perm is not None
+        assert orderings[-1] == A.shape
         B = np.random.default_rng(0).standard_normal((A.shape[0], 2))
         assert relres(A, fac.solve(B), B) < 1e-10
         assert relres(A, fac.solve(B[:, 0]), B[:, 0]) < 1e-10
@@ -460,3 +488,54 @@ def test_scipy_backend_nested_dissection_path(spd, lap, monkeypatch):
     rhs = np.random.default_rng(1).standard_normal(len(V))
     x = ds.solve(rhs)
     assert np.linalg.norm((L @ x - rhs)[1:]) <= 1e-10 * np.linalg.norm(rhs)
+
+
+# ---------------------------------------------------------------------------------------------
+# the batch interface: solve_into, rhs_order, best_columns
+# ---------------------------------------------------------------------------------------------
+
+@pytest.mark.parametrize("backend", ALL)
+def test_solve_into_equals_solve_and_writes_into_x(backend, spd):
+    _need(backend)
+    fac = factorize(spd, backend)
+    assert fac.rhs_order in ("C", "F") and isinstance(fac.best_columns, int) and fac.best_columns >= 1
+    n = spd.shape[0]
+    B = np.asarray(np.random.default_rng(3).standard_normal((n, 4)), order=fac.rhs_order)
+    B0 = B.copy(order="K")
+    X = np.full((n, 4), np.nan, order=fac.rhs_order)
+    assert fac.solve_into(B, X) is X
+    np.testing.assert_allclose(X, fac.solve(B), rtol=1e-12, atol=1e-14)
+    assert np.array_equal(B, B0)                                   # b is not modified
+    assert relres(spd, X, B) < 1e-10
+    x = fac.solve_into(B[:, 0].copy())                             # (n,): a new array
+    np.testing.assert_allclose(x, X[:, 0], rtol=1e-12, atol=1e-14)
+    col = np.empty((n, 1))                                         # (n, 1) is in both orders
+    np.testing.assert_allclose(fac.solve_into(B[:, :1].copy(order="K"), col)[:, 0], X[:, 0], rtol=1e-12,
+                               atol=1e-14)
+
+
+def test_solve_into_refuses_what_it_would_have_to_copy(spd):
+    for name in available_backends():
+        fac = factorize(spd, name)
+        n = spd.shape[0]
+        other = "C" if fac.rhs_order == "F" else "F"
+        good = np.ones((n, 3), order=fac.rhs_order)
+        with pytest.raises(ValueError, match=f"memory order '{fac.rhs_order}'"):
+            fac.solve_into(np.ones((n, 3), order=other))
+        with pytest.raises(ValueError, match="x must be contiguous"):
+            fac.solve_into(good, np.empty((n, 3), order=other))
+        with pytest.raises(ValueError, match="x has shape"):
+            fac.solve_into(good, np.empty((n, 2), order=fac.rhs_order))
+        with pytest.raises(ValueError, match="float64 array of shape"):
+            fac.solve_into(good.astype(np.float32))
+        with pytest.raises(ValueError, match="float64 array of shape"):
+            fac.solve_into(np.ones(n + 1))
+        with pytest.raises(ValueError, match="got a list"):
+            fac.solve_into([1.0] * n)
+
+
+def test_rhs_order_and_best_columns_per_backend(spd):
+    expected = {"scipy": ("F", 32), "cholespy": ("C", 20), "pardiso": ("F", 32), "amg": ("F", 32)}
+    for name in available_backends():
+        fac = factorize(spd, name)
+        assert (fac.rhs_order, fac.best_columns) == expected[name], name

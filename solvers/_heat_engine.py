@@ -1,0 +1,723 @@
+"""The fast machinery under :class:`halfedge.solvers.HeatGeodesics` (private module, public names).
+
+:mod:`halfedge.solvers.heat` shows the heat method as its steps; this
+module holds what makes them fast and robust, tested equal to the readable
+reference :func:`halfedge.solvers.geodesics_in_heat`:
+
+* :class:`HeatOperators`: ``L``, ``M``, the gradient ``G`` in an orthonormal
+  frame of each face's plane (2F, V) and ``Dh = -div / 2 = G^T diag(area)``
+  (V, 2F), with their products for one column (scipy) or a batch of columns
+  (MKL's sparse BLAS when installed, :mod:`halfedge.solvers._mkl`), and the
+  stable normalisation of ``grad u``;
+* :func:`parse_sources`, :func:`heat_rhs`: source sets (vertex ids and
+  points in faces) and their integrated Dirac deltas;
+* :func:`lost_heat`, :func:`patch_underflow`: where the heat underflows to
+  0, the direction field is taken from the heat at 2t, 4t, ...;
+* :func:`shift_to_sources`: one constant per component and field;
+* :class:`Workspace`, :func:`batch_width`, :func:`store_fields`: the work
+  arrays and batches of :meth:`HeatGeodesics.distances`;
+* :class:`Report`: the warnings of one public call.
+
+The measurements behind every constant here are in ``docs/heat-method.md``
+and ``docs/design/solvers.md``.
+"""
+
+from __future__ import annotations
+
+import numbers
+import warnings
+
+import numpy as np
+import scipy.sparse as sp
+
+from halfedge.errors import IndexOutOfRangeError
+
+from ._mkl import SparseProduct
+
+__all__ = [
+    "HeatUnderflowWarning", "HeatUnderflowError", "HeatOperators", "mesh_operators", "intrinsic_operators",
+    "decouple", "fortran_copy", "Workspace", "batch_width", "store_fields", "Sources", "parse_sources",
+    "heat_rhs", "clear_rhs", "unit_rescaled", "lost_heat", "patch_underflow", "shift_to_sources",
+    "negative_heat", "negative_distance", "Report",
+]
+
+#: Right-hand-side columns per batch of ``distances()`` are chosen so that the (2F, k) and (V, k) work
+#: arrays stay within about this many bytes ...
+BATCH_BYTES = 256 * 2**20
+#: ... with at least BATCH_MIN columns (a many-right-hand-side solve costs much less per column than
+#: one column at a time) and at most BATCH_MAX (wider batches no longer stay in cache).
+BATCH_MIN, BATCH_MAX = 16, 32
+
+#: ``|grad u|^2`` outside [SMALL_SQUARED_NORM, 1 / SMALL_SQUARED_NORM] loses precision, underflows or
+#: overflows: such gradients are rescaled before their norm is taken.
+SMALL_SQUARED_NORM = 1e-200
+#: Entries (faces x columns) per block of the normalisation: its temporaries stay in cache.
+NORMALIZE_BLOCK = 65536
+#: A one-column divergence uses the CSR ``Dh`` below this many faces (X then fits in cache), the CSC
+#: ``Dh`` above (it reads X in order).
+CSR_DIVERGENCE_MAX_FACES = 65536
+
+#: ``|u|`` below this is 0 or subnormal with fewer than 16 significant bits: lost to underflow.
+LOST_HEAT = 1e-318
+#: The underflow fallback tries the heat at 2t, 4t, ..., 2**MAX_DOUBLINGS t.
+MAX_DOUBLINGS = 10
+
+#: Warn when min(d) < -NEGATIVE_TOLERANCE * max(d): far more than the method's own error near a source.
+NEGATIVE_TOLERANCE = 0.05
+#: Warn when min(u) < -NEGATIVE_HEAT_TOLERANCE * max(u): the heat step oscillates (negative cotan
+#: weights) and the distance is unreliable; tiny negative values are harmless.
+NEGATIVE_HEAT_TOLERANCE = 5e-3
+
+
+class HeatUnderflowWarning(RuntimeWarning):
+    """The heat ``u`` underflowed to 0 far from the sources; the fallback was used.
+
+    The heat of one backward Euler step decays exponentially with the
+    distance (like ``exp(-d / sqrt(t))``), so on a large mesh with a small
+    ``t`` it falls below the smallest double and its gradient is lost
+    there.  On those faces the direction field is then taken from the heat
+    at time 2t (4t, ... if needed); the distance stays accurate
+    (docs/heat-method.md), but a larger ``t_coef`` avoids the extra
+    factorization.
+    """
+
+
+class HeatUnderflowError(ArithmeticError):
+    """The heat underflowed even at time ``2**10 t``: ``t_coef`` is far too small."""
+
+
+# ------------------------------------------------------------------------------ operators
+
+def decouple(A, fixed):
+    """A with the rows and columns of ``fixed`` replaced by (scaled) identity rows.
+
+    For a right-hand side that is 0 on ``fixed`` the solution is 0 there and
+    the free rows solve ``A_ff x_f = b_f``: the same as eliminating the
+    fixed rows and columns (Dirichlet value 0), without gathering the free
+    rows at every solve.  The identity entries get the mean diagonal of the
+    free block, so that pivot-based checks see no scale change.
+
+    Parameters
+    ----------
+    A : sparse matrix, shape (n, n)
+    fixed : ndarray of bool, shape (n,)
+
+    Returns
+    -------
+    scipy.sparse.csr_matrix, shape (n, n)
+        A new matrix (``A`` itself, as CSR, when nothing is fixed).
+    """
+    A = sp.csr_matrix(A)
+    if not fixed.any():
+        return A
+    n = A.shape[0]
+    rows = np.repeat(np.arange(n), np.diff(A.indptr))
+    keep = ~(fixed[rows] | fixed[A.indices])
+    d = A.diagonal()
+    scale = float(d[~fixed].mean()) if (~fixed).any() else 1.0
+    counts = np.bincount(rows[keep], minlength=n)
+    # a fixed row keeps no entry: insert its diagonal where the row starts
+    fixed_rows = np.flatnonzero(fixed)
+    at = (np.cumsum(counts) - counts)[fixed_rows]
+    data = np.insert(A.data[keep], at, scale)
+    indices = np.insert(A.indices[keep], at, fixed_rows)
+    counts[fixed_rows] += 1
+    indptr = np.zeros(n + 1, dtype=A.indptr.dtype)
+    np.cumsum(counts, out=indptr[1:])
+    return sp.csr_matrix((data, indices, indptr), shape=A.shape)
+
+
+def face_frames(P, fv, normals):
+    """(2, F, 3): orthonormal in-plane axes e1 = unit(p1 - p0), e2 = n x e1 of every face."""
+    e1 = P[fv[:, 1]] - P[fv[:, 0]]
+    e1 /= np.linalg.norm(e1, axis=1, keepdims=True)
+    e2 = np.cross(normals, e1)
+    e2 /= np.linalg.norm(e2, axis=1, keepdims=True)
+    return np.stack([e1, e2])
+
+
+def in_plane_gradient(G3, frame):
+    """(2F, V) in-plane gradient from the (3F, V) one (rows 3 f + c): row a F + f = e_a(f) . grad."""
+    nf = frame.shape[1]
+    if G3.nnz == 9 * nf and np.array_equal(G3.indptr, np.arange(0, 9 * nf + 1, 3)):
+        data = G3.data.reshape(nf, 3, 3)             # (face, component c, corner)
+        idx = G3.indices.reshape(nf, 3, 3)
+        if (idx[:, 1] == idx[:, 0]).all() and (idx[:, 2] == idx[:, 0]).all():
+            data2 = (frame[:, :, 0, None] * data[None, :, 0, :] + frame[:, :, 1, None] * data[None, :, 1, :]
+                     + frame[:, :, 2, None] * data[None, :, 2, :])
+            indices = np.broadcast_to(idx[:, 0], (2, nf, 3))
+            return sp.csr_matrix((data2.ravel(), indices.ravel(), np.arange(0, 6 * nf + 1, 3)),
+                                 shape=(2 * nf, G3.shape[1]))
+    rows = np.repeat(np.arange(2 * nf), 3)
+    cols = (3 * np.arange(nf)[None, :, None] + np.arange(3)[None, None, :]).repeat(2, axis=0).ravel()
+    B = sp.csr_matrix((frame.ravel(), (rows, cols)), shape=(2 * nf, 3 * nf))
+    return (B @ G3).tocsr()
+
+
+def mesh_operators(mesh, mass):
+    """:class:`HeatOperators` of the mesh's own triangles (the practical's operators).
+
+    The gradient is kept in an orthonormal frame (e1, e2) of each face's
+    plane: ``grad u`` is tangent, so its two in-plane components carry it
+    exactly, and the gradient, the normalisation and the divergence cost
+    2/3 of the work in 3-D.  The practical's divergence is
+    ``D = -2 G3^T diag(area)`` (``grad phi_i = n x e_jk / (2 area)``), so the
+    Poisson right-hand side ``-div(X) / 2`` is ``G^T diag(area) X``: a
+    transpose of ``G``, cheaper than assembling ``divergence_matrix`` (the
+    tests check that it equals ``-D / 2``).
+    """
+    import halfedge.operators as ops
+    L = sp.csr_matrix(ops.cotan_laplacian(mesh))
+    M = sp.csr_matrix(ops.mass_matrix(mesh, kind=mass))
+    frame = face_frames(np.asarray(mesh.positions), mesh.fv_indices(),
+                        np.asarray(ops.face_normals(mesh), dtype=float))
+    G = in_plane_gradient(sp.csr_matrix(ops.gradient_matrix(mesh)), frame)
+    area = np.tile(np.asarray(ops.face_areas(mesh), dtype=float), 2)
+    Dh = G.T.tocsr()
+    Dh.data *= area[Dh.indices]
+    return HeatOperators(L, M, G, Dh, np.asarray(mesh.fv_indices()), frame)
+
+
+def intrinsic_operators(idt, mass):
+    """:class:`HeatOperators` of an intrinsic triangulation, from edge lengths only.
+
+    On a mesh with boundary the triangulation is that of the tufted cover
+    (mesh and mirror image glued along the boundary), folded back onto the
+    mesh's vertices, so that boundary edges get non-negative weights too
+    (Sharp and Crane 2020; what potpourri3d's robust mode solves).  Its
+    faces are not the mesh's, so the gradient lives in the 2D frame of each
+    intrinsic triangle (:func:`halfedge.intrinsic.face_layouts_from_lengths`)
+    and there is no frame to map X back onto the mesh's faces.  Of each
+    mirror pair of triangles only one is kept, counted twice: the same
+    folded fields for half the work.
+    """
+    from halfedge.intrinsic import face_layouts_from_lengths
+    layout = face_layouts_from_lengths(idt.lengths)
+    area = np.tile(0.5 * layout[:, 1, 0] * layout[:, 2, 1], 2)
+    G = idt.gradient_matrix()                                   # (2F', V)
+    faces = idt.faces if idt.cover_vertex_of is None else idt.cover_vertex_of[idt.faces]
+    weight = area if idt.cover_vertex_of is None else 0.5 * area   # L = G^T diag(A) G / 2 on a cover
+    multiplicity = idt.mirror_multiplicity()
+    if multiplicity is not None:
+        kept = np.flatnonzero(multiplicity)
+        rows = np.concatenate([kept, kept + idt.faces.shape[0]])
+        G, weight, faces = G[rows], np.tile(multiplicity[kept], 2) * weight[rows], faces[kept]
+    Dh = G.T.tocsr()
+    Dh.data *= weight[Dh.indices]
+    return HeatOperators(idt.laplacian(), idt.mass_matrix(mass), G, Dh, faces, None)
+
+
+class HeatOperators:
+    """The matrices of the heat method and their products with one or many columns.
+
+    Attributes
+    ----------
+    L, M : scipy.sparse.csr_matrix, shape (V, V)
+        Cotan Laplacian (positive semi-definite) and lumped mass matrix.
+    G : scipy.sparse.csr_matrix, shape (2F, V)
+        In-plane gradient: row ``a F + f`` is component ``a`` on face ``f``.
+    Dh, Dh_csc : sparse matrix, shape (V, 2F)
+        ``-div / 2 = G^T diag(area)`` as CSR and CSC (the same products,
+        summed in the same order).
+    faces : ndarray, shape (F, 3)
+        The vertices of each triangle of ``G``'s rows.
+    frame : ndarray, shape (2, F, 3), or None
+        The in-plane axes of the mesh's faces (None on an intrinsic
+        triangulation, whose triangles are not the mesh's).
+    """
+
+    def __init__(self, L, M, G, Dh, faces, frame):
+        self.L, self.M, self.G, self.Dh, self.faces, self.frame = L, M, G, Dh, faces, frame
+        # column by column, for many columns or a large X: the product then reads X (2F, k) in order
+        # and scatters into the much smaller (V, k) result
+        self.Dh_csc = Dh.tocsc()
+        self.n_faces = G.shape[0] // 2
+        self._products = {}
+
+    def product(self, name):
+        """:class:`~halfedge.solvers._mkl.SparseProduct` of ``"G"`` or ``"Dh"`` for batches, made once."""
+        prod = self._products.get(name)
+        if prod is None:
+            prod = self._products[name] = SparseProduct(getattr(self, name), expected_columns=BATCH_MAX)
+        return prod
+
+    def normalized_gradient(self, U, ws=None):
+        """X = -grad u / |grad u| per face, in the faces' in-plane frames: (2, F, k).
+
+        Stable: where ``|grad u|^2`` would lose precision, underflow or
+        overflow (outside [1e-200, 1e200], e.g. grad u ~ 1e-160 far from the
+        source on a large mesh), the gradient is first divided by its
+        largest absolute component, as libigl does.  Faces where ``grad u``
+        is exactly 0 get ``X = 0``.
+
+        Parameters
+        ----------
+        U : ndarray, shape (V, k)
+            Heat, any memory order (not modified).
+        ws : Workspace, optional
+            Work arrays for the gradient of a batch.
+        """
+        nf, k = self.n_faces, U.shape[1]
+        if k == 1:
+            g = self.G @ U[:, 0]
+            if normalize_one_column(g.reshape(2, nf)):
+                return g.reshape(2, nf, 1)
+            g = g.reshape(2, nf, 1)                    # tiny, huge or zero norms somewhere
+        elif self.product("G").uses_mkl:
+            if not U.flags.c_contiguous:               # PARDISO's Fortran-ordered solution (k > 1)
+                U = fortran_copy(U, out=None if ws is None else ws.array("heat_c", k), order="C")
+            g = self.product("G").matmul(U, None if ws is None else ws.array("grad", k)).reshape(2, nf, k)
+        else:
+            g = (self.G @ U).reshape(2, nf, k)
+        normalize_blocks(g)
+        return g
+
+    def half_divergence(self, X, order, ws=None):
+        """``-div(X) / 2 = Dh X`` for X (2, F, k): (V, k) in memory order ``order`` ("C" or "F")."""
+        k = X.shape[2]
+        if k > 1 and self.product("Dh").uses_mkl:
+            b = self.product("Dh").matmul(X.reshape(-1, k), None if ws is None else ws.array("div", k))
+        elif k == 1:
+            Dh = self.Dh if self.n_faces < CSR_DIVERGENCE_MAX_FACES else self.Dh_csc
+            return (Dh @ X.reshape(-1))[:, None]       # (V, 1): in both orders
+        else:
+            b = self.Dh_csc @ X.reshape(-1, k)
+        if order == "F":
+            b = fortran_copy(b, out=None if ws is None else ws.array("div_f", k, "F"))
+        return b
+
+    def to_3d(self, X):
+        """(F, 3) vectors from (2, F) in-plane components on the mesh's faces."""
+        if self.frame is None:
+            raise ValueError("with intrinsic_delaunay=True, X lives on the intrinsic triangles, not on the "
+                             "mesh's faces: use intrinsic_delaunay=False to get it per mesh face")
+        return X[0][:, None] * self.frame[0] + X[1][:, None] * self.frame[1]
+
+
+def normalize_one_column(planes):
+    """Normalise the (2, F) gradient of one column in place to ``-g / |g|``; False if a norm is out of range.
+
+    The same arithmetic as :func:`normalize_blocks` in fewer numpy calls
+    (one query pays for every call with cold caches).  Nothing is written
+    when it returns False.
+    """
+    n2 = np.einsum("ij,ij->j", planes, planes)
+    if not (n2.min() >= SMALL_SQUARED_NORM and n2.max() <= 1.0 / SMALL_SQUARED_NORM):   # (or NaN)
+        return False
+    np.sqrt(n2, out=n2)
+    np.divide(-1.0, n2, out=n2)
+    np.multiply(planes, n2, out=planes)
+    return True
+
+
+def normalize_blocks(g):
+    """Normalise the (2, F, k) gradients ``g`` in place to ``-g / |g|``, in blocks of faces.
+
+    A block whose squared norms are all in range (two reductions tell)
+    skips the per-entry test; out-of-range entries go through
+    :func:`unit_rescaled_pair`.
+    """
+    nf, k = g.shape[1], g.shape[2]
+    block = max(1024, NORMALIZE_BLOCK // k)
+    n2_buf = np.empty((min(block, nf), k))
+    tmp_buf = np.empty_like(n2_buf)
+    lo, hi = SMALL_SQUARED_NORM, 1.0 / SMALL_SQUARED_NORM
+    # (entries flagged small are overwritten below: their inf / nan products are harmless)
+    with np.errstate(over="ignore", under="ignore", invalid="ignore", divide="ignore"):
+        for a in range(0, nf, block):
+            gb = g[:, a:a + block]
+            n2, tmp = n2_buf[:gb.shape[1]], tmp_buf[:gb.shape[1]]
+            np.multiply(gb[0], gb[0], out=n2)
+            np.multiply(gb[1], gb[1], out=tmp)
+            n2 += tmp
+            small = None
+            if not (n2.min() >= lo and n2.max() <= hi):
+                small = np.flatnonzero(~((n2 >= lo) & (n2 <= hi)))   # flat, in the (rows, k) planes
+            np.sqrt(n2, out=n2)
+            np.divide(-1.0, n2, out=n2)          # (inf or nan at the small entries, replaced below)
+            if small is not None:
+                g0, g1 = gb[0].reshape(-1), gb[1].reshape(-1)           # views: gb[a] is contiguous
+                g0[small], g1[small] = unit_rescaled_pair(g0[small], g1[small])   # already -g / |g|
+                n2.reshape(-1)[small] = 1.0
+            np.multiply(gb, n2, out=gb)
+
+
+def unit_rescaled(g):
+    """-g / |g| for a (d, n) array of tiny or huge vectors: divide by the largest component first."""
+    ma = np.abs(g).max(axis=0)
+    ma[ma == 0] = 1.0
+    g = g / ma
+    nrm = np.sqrt((g * g).sum(axis=0))
+    nrm[nrm == 0] = 1.0          # grad u == 0 exactly: X = 0 there
+    return g / -nrm
+
+
+def unit_rescaled_pair(g0, g1):
+    """:func:`unit_rescaled` of 2-D vectors given as two (n,) component arrays (same arithmetic)."""
+    ma = np.maximum(np.abs(g0), np.abs(g1))
+    ma[ma == 0] = 1.0
+    g0 = g0 / ma
+    g1 = g1 / ma
+    nrm = np.sqrt(g0 * g0 + g1 * g1)
+    nrm[nrm == 0] = 1.0
+    nrm = -nrm
+    return g0 / nrm, g1 / nrm
+
+
+# ------------------------------------------------------------------------------ batches
+
+def fortran_copy(a, rows=256, out=None, order="F"):
+    """A Fortran-ordered copy of the C-ordered (n, k) array ``a``, a block of rows at a time.
+
+    ``np.asfortranarray`` transposes the whole array in one strided pass,
+    much slower on tall arrays than blocks of rows that stay in cache.
+    ``out``: an (n, k) Fortran-ordered destination (e.g. the transpose of a
+    C-ordered (k, n) block) instead of a new array; the same blocks copy a
+    Fortran-ordered ``a`` into a C-ordered ``out`` (or a new one with
+    ``order="C"``).
+    """
+    if out is None:
+        out = np.empty(a.shape, order=order)
+    for i in range(0, a.shape[0], rows):
+        out[i:i + rows] = a[i:i + rows]
+    return out
+
+
+class Workspace:
+    """Work arrays of :meth:`HeatGeodesics.distances`, reused by every batch of one call.
+
+    A fresh (V, k) or (2F, k) array per step and batch would pay for the
+    first touch of its fresh pages every time.  Each array here is flat,
+    sized for the largest batch; a batch of k columns uses its first
+    ``rows * k`` entries, contiguous in the order the consumer wants.  The
+    right-hand-side array is kept zero between batches: only the source
+    entries are set, then cleared (:func:`clear_rhs`).
+    """
+
+    def __init__(self, n_vertices, n_gradient_rows, k_max):
+        self.k_max = k_max
+        self._rows = {"rhs": n_vertices, "heat": n_vertices, "heat_c": n_vertices, "grad": n_gradient_rows,
+                      "div": n_vertices, "div_f": n_vertices, "phi": n_vertices}
+        self._flat = {}
+
+    def array(self, name, k, order="C"):
+        """The (rows, k) work array ``name`` in memory order ``order`` (zeros for "rhs")."""
+        flat = self._flat.get(name)
+        rows = self._rows[name]
+        if flat is None:
+            flat = self._flat[name] = (np.zeros if name == "rhs" else np.empty)(rows * self.k_max)
+        return flat[:rows * k].reshape((rows, k), order=order)
+
+
+def batch_width(n_sets, n_vertices, n_faces, best_columns):
+    """Columns per batch for ``n_sets`` source sets: equal batches within the limits above.
+
+    At most :data:`BATCH_MAX` and the narrowest ``best_columns`` of the
+    factorizations used, at least :data:`BATCH_MIN` (unless that is wider),
+    fewer where the work arrays would pass :data:`BATCH_BYTES`; then evened
+    out (100 sets: 4 x 25, not 3 x 32 + 4: a narrow last batch costs nearly
+    a full one).
+    """
+    widest = min(BATCH_MAX, best_columns)
+    batch = int(np.clip(BATCH_BYTES // (8 * (3 * n_faces + 5 * n_vertices)), min(BATCH_MIN, widest), widest))
+    n_batches = -(-n_sets // batch)
+    return -(-n_sets // n_batches)
+
+
+def store_fields(out, start, fields):
+    """``out[start:start + k] = fields.T`` for (V, k) fields (the transpose in cache-sized blocks)."""
+    if fields.flags.c_contiguous:
+        fortran_copy(fields, out=out[start:start + fields.shape[1]].T)
+    else:
+        out[start:start + fields.shape[1]] = fields.T
+
+
+# ------------------------------------------------------------------------------ sources
+
+class Sources:
+    """Parsed source set: corner vertices with weights, and expected distances for the shift."""
+
+    __slots__ = ("verts", "weights", "expected", "text", "vertex")
+
+    def __init__(self, verts, weights, expected, text, vertex=None):
+        self.verts = verts          # (n,) int64 vertex ids (three per point source)
+        self.weights = weights      # (n,) float heat injected at each (barycentric coordinates)
+        self.expected = expected    # (n,) exact distance from the source point to that vertex
+        self.text = text
+        # the vertex id when the set is that one vertex (weight 1, expected distance 0): the
+        # right-hand side is a unit column and the shift is phi at that vertex (the fast paths)
+        self.vertex = vertex
+
+
+# weights and expected distances of a one-vertex source set, shared by all of them (read-only)
+_ONE = np.ones(1)
+_ZERO = np.zeros(1)
+_ONE.flags.writeable = _ZERO.flags.writeable = False
+
+
+def _is_int(x):
+    return isinstance(x, (numbers.Integral, np.integer)) and not isinstance(x, (bool, np.bool_))
+
+
+def _is_point(x):
+    """A (face, barycentric) pair: a 2-sequence whose second item is a 3-sequence."""
+    if isinstance(x, (tuple, list)) and len(x) == 2 and _is_int(x[0]):
+        b = x[1]
+        return isinstance(b, (tuple, list, np.ndarray)) and np.ndim(b) == 1 and len(b) == 3
+    return False
+
+
+def _source_vertex(v, nv):
+    v = int(v)
+    if not 0 <= v < nv:
+        raise IndexOutOfRangeError(f"source vertex {v} is out of range (mesh has {nv} vertices)")
+    return v
+
+
+def _point_corners(mesh, item):
+    """(corners, barycentric weights, distances from the point to the corners) of a (face, b) source."""
+    nf = mesh.n_faces
+    f = int(item[0])
+    if not 0 <= f < nf:
+        raise IndexOutOfRangeError(f"source face {f} is out of range (mesh has {nf} faces)")
+    b = np.asarray(item[1], dtype=float)
+    if not np.isfinite(b).all() or (b < -1e-12).any() or abs(b.sum() - 1.0) > 1e-9:
+        raise ValueError(f"barycentric coordinates {b.tolist()} of the source in face {f} must "
+                         "be in [0, 1] and sum to 1")
+    b = np.clip(b, 0.0, None)
+    b = b / b.sum()
+    corners = mesh.fv_indices()[f, :3]
+    P = np.asarray(mesh.positions)[corners]
+    return corners, b, np.linalg.norm(P - b @ P, axis=1)
+
+
+def parse_sources(mesh, sources):
+    """A :class:`Sources` from a vertex id, a sequence of ids and/or (face, barycentric) points.
+
+    Raises
+    ------
+    IndexOutOfRangeError
+        A vertex or face id out of range (the message names it).
+    ValueError
+        An empty set, bad barycentric coordinates, or an item of another type.
+    """
+    nv = mesh.n_vertices
+    if _is_int(sources):                       # the common case, without the generic machinery
+        v = _source_vertex(sources, nv)
+        return Sources(np.array([v], np.int64), _ONE, _ZERO, repr(sources), v)
+    if _is_point(sources):
+        items = [sources]
+    elif isinstance(sources, np.ndarray):
+        if sources.ndim != 1 or not np.issubdtype(sources.dtype, np.integer):
+            raise ValueError("a source array must be a 1-D array of vertex ids, got "
+                             f"shape {sources.shape} dtype {sources.dtype}")
+        items = sources.tolist()
+    elif isinstance(sources, (list, tuple)):
+        items = list(sources)
+    else:
+        raise ValueError(f"sources must be a vertex id, a sequence of vertex ids or (face, barycentric) "
+                         f"pairs, got {type(sources).__name__}")
+    if len(items) == 0:
+        raise ValueError("empty source set: give at least one source vertex or point")
+    verts, weights, expected = [], [], []
+    for item in items:
+        if _is_int(item):
+            verts.append(_source_vertex(item, nv))
+            weights.append(1.0)
+            expected.append(0.0)
+        elif _is_point(item):
+            corners, b, dist = _point_corners(mesh, item)
+            verts.extend(int(c) for c in corners)
+            weights.extend(b.tolist())
+            expected.extend(dist.tolist())
+        else:
+            raise ValueError(f"invalid source {item!r}: expected a vertex id or a (face, (b0, b1, b2)) pair")
+    vertex = verts[0] if len(items) == 1 and _is_int(items[0]) else None
+    return Sources(np.array(verts, np.int64), np.array(weights), np.array(expected), repr(sources), vertex)
+
+
+def heat_rhs(parsed, n_vertices, order="C", out=None):
+    """(V, k) integrated Dirac deltas of the source sets, in memory order ``order``.
+
+    1 at a source vertex, the barycentric coordinates at a point's three
+    corners.  ``out``: a zero (V, k) array to write them into (then
+    :func:`clear_rhs` makes it zero again).
+    """
+    B = np.zeros((n_vertices, len(parsed)), order=order) if out is None else out
+    for j, s in enumerate(parsed):
+        if s.vertex is not None:
+            B[s.vertex, j] = 1.0
+        else:
+            np.add.at(B[:, j], s.verts, s.weights)
+    return B
+
+
+def clear_rhs(B, parsed):
+    """Zero the entries :func:`heat_rhs` set, leaving ``B`` all zero again."""
+    for j, s in enumerate(parsed):
+        B[s.verts, j] = 0.0
+
+
+def shift_to_sources(phi, parsed, labels, n_components):
+    """phi shifted per (component, field) to ~0 on the sources; inf on components without one: (V, k).
+
+    The constant makes the weighted mean of ``phi - expected`` over the
+    source corners 0: for one source vertex that is ``phi`` there.  ``phi``
+    is shifted in place when the mesh has one component.
+    """
+    k = phi.shape[1]
+    if n_components == 1 and all(s.vertex is not None for s in parsed):
+        # one vertex per source set (weight 1, expected 0): the general formula below gives this value
+        phi -= phi[parsed[0].vertex, 0] if k == 1 else phi[[s.vertex for s in parsed], np.arange(k)]
+        return phi
+    shift = np.zeros((n_components, k))
+    wsum = np.zeros((n_components, k))
+    for j, s in enumerate(parsed):
+        c = labels[s.verts]
+        np.add.at(shift[:, j], c, s.weights * (phi[s.verts, j] - s.expected))
+        np.add.at(wsum[:, j], c, s.weights)
+    sourced = wsum > 0
+    shift = np.where(sourced, shift / np.where(sourced, wsum, 1.0), 0.0)
+    if n_components == 1:
+        phi -= shift[0]
+        return phi
+    return np.where(sourced[labels], phi - shift[labels], np.inf)
+
+
+# ------------------------------------------------------------------------------ underflow and checks
+
+def lost_heat(U, parsed, labels, n_components, exempt, u_min=None):
+    """(V, k) bool: heat lost to underflow (|u| < LOST_HEAT) where a source should reach; None if none.
+
+    ``exempt``: (V,) vertices whose heat is 0 by construction (isolated
+    vertices, the boundary under ``boundary="dirichlet"``).
+    """
+    if (U.min() if u_min is None else u_min) >= LOST_HEAT:   # the usual case, no temporary
+        return None
+    sourced = np.zeros((n_components, len(parsed)), bool)     # component c holds a source of field j
+    for j, s in enumerate(parsed):
+        sourced[labels[s.verts[s.weights > 0]], j] = True
+    lost = (np.abs(U) < LOST_HEAT) & sourced[labels] & ~exempt[:, None]
+    return lost if lost.any() else None
+
+
+def patch_underflow(X, lost, parsed, faces, directions_at, report):
+    """Replace X on faces whose heat underflowed by X from the heat at 2t, 4t, ... (in place).
+
+    Far from the source the heat of one backward Euler step falls below
+    the smallest double (subnormal values with 16 or more bits are used as
+    they are).  On the faces with a corner lost to underflow ``grad u`` has
+    no information; setting X = 0 there (as libigl does) is much less
+    accurate than taking X from the heat at a longer time, which decays
+    more slowly (docs/heat-method.md).  Each longer time costs one more
+    factorization, made once by the caller.
+
+    Parameters
+    ----------
+    X : ndarray, shape (2, F, k)
+        Normalised gradients, patched in place.
+    lost : ndarray of bool, shape (V, k)
+        From :func:`lost_heat`.
+    parsed : list of Sources
+    faces : ndarray, shape (F, 3)
+    directions_at : callable
+        ``directions_at(sub, scale) -> (X2, lost2)``: the normalised
+        gradients (2, F, len(sub)) of the heat at ``scale * t`` for the
+        source sets ``sub`` and their lost heat (or None).
+    report : Report
+    """
+    cols = np.flatnonzero(lost.any(axis=0))
+    sub = [parsed[j] for j in cols]
+    to_fix = lost[:, cols][faces].any(axis=1)              # (F, kc): faces still to fix
+    n_lost = lost.sum(axis=0)[cols]
+    scale = 1
+    while to_fix.any():
+        scale *= 2
+        if scale > 2 ** MAX_DOUBLINGS:
+            s = report.solver
+            j = int(np.flatnonzero(to_fix.any(axis=0))[0])
+            raise HeatUnderflowError(
+                f"heat method: u underflowed to 0 at {int(n_lost[j])} vertices for source {sub[j].text}, "
+                f"even at time {scale // 2} t (t = {s.t:.3g}, t_coef={s.t_coef:g}): "
+                f"use a larger t_coef (e.g. t_coef={scale * s.t_coef:g})")
+        X2, lost2 = directions_at(sub, scale)
+        still = lost2[faces].any(axis=1) if lost2 is not None else np.zeros_like(to_fix)
+        f_idx, c_idx = np.nonzero(to_fix & ~still)
+        X[:, f_idx, cols[c_idx]] = X2[:, f_idx, c_idx]
+        to_fix &= still
+    report.underflow += [(int(n), p.text) for n, p in zip(n_lost, sub)]
+    report.scale = max(report.scale, scale)
+
+
+def negative_heat(U, parsed, report, u_min):
+    """Record the source sets whose heat goes below ``-NEGATIVE_HEAT_TOLERANCE`` times its maximum.
+
+    Impossible with non-negative cotan weights (``M + t L`` is then an
+    M-matrix), so ``u_min < 0`` is rare and this costs nothing otherwise.
+    """
+    if u_min < 0:
+        lo, hi = U.min(axis=0), U.max(axis=0)
+        report.negative_heat += [(float(lo[j] / hi[j]), parsed[j].text)
+                                 for j in np.flatnonzero(lo < -NEGATIVE_HEAT_TOLERANCE * hi)]
+
+
+def negative_distance(D, parsed, n_components, report):
+    """Record the fields that go far below 0 (the heat step broke down, typically negative weights)."""
+    if n_components == 1 and D.shape[1] == 1:
+        lo, hi = D.min(), D.max()
+        if not lo < -NEGATIVE_TOLERANCE * max(hi, 0.0):       # the usual case, in two reductions
+            return
+        lo, hi = np.array([lo]), np.array([hi])
+    elif n_components == 1:
+        lo, hi = D.min(axis=0), D.max(axis=0)
+    else:
+        finite = np.isfinite(D)
+        lo = np.where(finite, D, np.inf).min(axis=0)
+        hi = np.where(finite, D, -np.inf).max(axis=0)
+    bad = np.flatnonzero(lo < -NEGATIVE_TOLERANCE * np.maximum(hi, 0.0))
+    report.negative += [(float(lo[j]), float(hi[j]), parsed[j].text) for j in bad]
+
+
+class Report:
+    """Problems met while computing distance fields, reported once per public call as warnings.
+
+    ``solver``: the :class:`HeatGeodesics` (its public ``t``, ``t_coef`` and
+    ``intrinsic_delaunay`` go into the messages).
+    """
+
+    def __init__(self, solver):
+        self.solver = solver
+        self.underflow = []     # (vertices lost, source text)
+        self.negative = []      # (min d, max d, source text)
+        self.negative_heat = []  # (min u / max u, source text)
+        self.scale = 1
+
+    def emit(self, total, stacklevel=3):
+        """Warn once per kind of problem; ``total``: the number of source sets of the call."""
+        s = self.solver
+        if self.underflow:
+            n, text = max(self.underflow)
+            many = f"{len(self.underflow)} of {total} source sets, e.g. " if total > 1 else ""
+            warnings.warn(
+                f"heat method: u underflowed to 0 far from the sources ({many}{n} vertices for source {text}; "
+                f"t = {s.t:.3g}, t_coef={s.t_coef:g}); there the direction field was taken from the heat at "
+                f"time up to {self.scale} t. A larger t_coef avoids it.", HeatUnderflowWarning, stacklevel=stacklevel)
+        if self.negative_heat:
+            ratio, text = min(self.negative_heat)
+            many = f"{len(self.negative_heat)} of {total} source sets, e.g. " if total > 1 else ""
+            fix = "" if s.intrinsic_delaunay else "intrinsic_delaunay=True (the default) or "
+            warnings.warn(
+                f"heat method: the heat u goes negative ({many}down to {ratio:.3g} times its maximum for source "
+                f"{text}), which the heat step cannot do with non-negative cotan weights: the direction field "
+                f"is unreliable there. Use {fix}a larger t_coef (e.g. t_coef={2 * s.t_coef:g}).",
+                RuntimeWarning, stacklevel=stacklevel)
+        if self.negative:
+            lo, hi, text = min(self.negative)
+            many = f"{len(self.negative)} of {total} source sets, e.g. " if total > 1 else ""
+            warnings.warn(
+                f"heat method: the distance goes far below 0 ({many}down to {lo:.3g} with maximum {hi:.3g} "
+                f"from source {text}); the heat step is unreliable there, typically because of negative "
+                f"cotan weights (obtuse triangles) next to the source. Use a larger t_coef "
+                f"(e.g. t_coef={2 * s.t_coef:g}) or "
+                + ("a better triangulation." if s.intrinsic_delaunay else "intrinsic_delaunay=True (the default)."),
+                RuntimeWarning, stacklevel=stacklevel)
