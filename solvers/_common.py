@@ -5,14 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from halfedge.errors import IndexOutOfRangeError, NotATriangleMeshError
-
-MASS_KINDS = ("barycentric", "voronoi")
-
-
-def operators():
-    """The operators package, imported on first use (it imports scipy.sparse)."""
-    import halfedge.operators as ops
-    return ops
+from halfedge.operators import MASS_KINDS
 
 
 def check_triangle_mesh(mesh, what):
@@ -26,6 +19,7 @@ def check_triangle_mesh(mesh, what):
 
 
 def check_mass_kind(mass):
+    """``mass`` if it is one of :data:`halfedge.operators.MASS_KINDS`, else ValueError."""
     if mass not in MASS_KINDS:
         raise ValueError(f"mass must be one of {MASS_KINDS}, got {mass!r}")
     return mass
@@ -70,6 +64,7 @@ def component_first_vertices(labels):
 
 
 def describe_component(labels, c, mesh):
+    """Component ``c`` in words for an error message: "vertex 7 is isolated", "component 2 (...)"."""
     verts = np.flatnonzero(labels == c)
     if verts.size == 1 and mesh.vertex_halfedge[verts[0]] < 0:
         return f"vertex {int(verts[0])} is isolated (in no face)"

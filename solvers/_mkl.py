@@ -2,13 +2,12 @@
 
 The heat method's batches multiply fixed sparse matrices (the gradient
 ``G``, 2F x V, and ``-div / 2``, V x 2F) by blocks of 16 to 32 columns.
-scipy's ``csr @ dense`` runs about 1 GFlop/s there and returns a fresh
-array every call; MKL's inspector-executor routine ``mkl_sparse_d_mm``
-writes into a given array and took 0.53 instead of 1.39 ms for the
-gradient of 16 columns at 11.7k vertices (one thread).  MKL comes with
-pypardiso (the default install on x86_64); without it, or with MKL's
-64-bit-integer interface selected, :class:`SparseProduct` falls back to
-scipy.  Both give the same sums up to rounding (1e-16 relative).
+scipy's ``csr @ dense`` is single-threaded and returns a fresh array every
+call; MKL's inspector-executor routine ``mkl_sparse_d_mm`` writes into a
+given array and is several times faster there (docs/design/solvers.md).
+MKL comes with pypardiso (the default install on x86_64); without it, or
+with MKL's 64-bit-integer interface selected, :class:`SparseProduct` falls
+back to scipy.  Both give the same sums up to rounding (1e-16 relative).
 """
 
 from __future__ import annotations
@@ -21,7 +20,7 @@ import sys
 import numpy as np
 import scipy.sparse as sp
 
-__all__ = ["SparseProduct", "mkl_library", "quiet_openmp"]
+__all__ = ["SparseProduct", "mkl_library", "load_mkl_runtime", "openmp_runtime", "quiet_openmp"]
 
 _SPARSE_INDEX_BASE_ZERO = 0
 _SPARSE_OPERATION_NON_TRANSPOSE = 10
@@ -60,7 +59,8 @@ def _candidate_paths():
         yield found
 
 
-def _load():
+def load_mkl_runtime():
+    """MKL's runtime library as a fresh ``ctypes.CDLL``, or None (absent, or its ILP64 interface selected)."""
     if "ILP64" in os.environ.get("MKL_INTERFACE_LAYER", "").upper():
         return None                     # 64-bit MKL_INT: the int32 arrays below would be misread
     for path in _candidate_paths():
@@ -84,7 +84,7 @@ def mkl_library():
     """
     global _LIB
     if _LIB is None:
-        lib = _load()
+        lib = load_mkl_runtime()
         try:
             i32, vp = ctypes.c_int32, ctypes.c_void_p
             lib.mkl_sparse_d_create_csr.argtypes = [ctypes.POINTER(vp), ctypes.c_int, i32, i32, vp, vp, vp, vp]
@@ -102,7 +102,7 @@ def mkl_library():
 _IOMP = None          # not found (yet): MKL loads its OpenMP runtime on its first threaded call
 
 
-def _openmp_runtime():
+def openmp_runtime():
     """Intel's OpenMP runtime if MKL has loaded it (never loads it), with the blocktime calls; or None.
 
     Looked up again on every call until found (a failed lookup costs a few
@@ -129,10 +129,9 @@ class quiet_openmp:
     """Context: OpenMP regions that this thread starts inside let their workers sleep at once.
 
     After a parallel region, Intel's OpenMP workers spin for ``KMP_BLOCKTIME``
-    (200 ms) before sleeping, which slows whatever runs next on the other
-    cores: 25 columns at 11.7k vertices solved by cholespy in 15.7 ms right
-    after a threaded PARDISO factorization, 9.1 ms without the spinning
-    worker.  Inside this context the blocktime is 0 (the regions' workers
+    (200 ms by default) before sleeping, which slows whatever runs next on
+    the other cores (e.g. cholespy's solves right after a threaded PARDISO
+    factorization).  Inside this context the blocktime is 0 (the regions' workers
     read it when the region starts); the caller's own setting is restored
     on exit.  Used around PARDISO's threaded phases (one-off), not around
     the products of a batch, whose workers are better kept spinning.  Does
@@ -142,7 +141,7 @@ class quiet_openmp:
     __slots__ = ("_lib", "_before")
 
     def __enter__(self):
-        self._lib = lib = _openmp_runtime()
+        self._lib = lib = openmp_runtime()
         if lib is not None:
             self._before = lib.kmp_get_blocktime()
             lib.kmp_set_blocktime(0)
@@ -168,8 +167,7 @@ class SparseProduct:
     -----
     MKL runs the product on its own threads (``MKL_NUM_THREADS``; all
     cores by default: ``MKL_Set_Num_Threads_Local(1)`` did not make it
-    sequential).  At 46.8k vertices, 25 columns: 1.2 ms against scipy's
-    10.9 ms.
+    sequential).
 
     Attributes
     ----------
@@ -226,9 +224,8 @@ class SparseProduct:
             raise ValueError(f"shape mismatch: A is {self.shape}, B is {B.shape}")
         if out is None or out.shape != (self.shape[0], k) or not out.flags.c_contiguous:
             out = np.empty((self.shape[0], k))
-        # (MKL's workers keep spinning between the products of a batch, which keeps them ready:
-        # with quiet_openmp() around each product, 100 sources took 13.6 instead of 10.7 ms on
-        # bunnyhead and 99.7 instead of 95.4 ms at 11.7k vertices)
+        # (no quiet_openmp() here: MKL's workers spinning between the products of a batch are
+        # ready for the next one, which is faster; docs/design/solvers.md)
         status = self._lib.mkl_sparse_d_mm(_SPARSE_OPERATION_NON_TRANSPOSE, 1.0, self._handle, _GENERAL,
                                            _SPARSE_LAYOUT_ROW_MAJOR, B.ctypes.data, k, k, 0.0, out.ctypes.data, k)
         if status != _SPARSE_STATUS_SUCCESS:       # pragma: no cover - out of memory inside MKL

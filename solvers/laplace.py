@@ -26,13 +26,14 @@ from __future__ import annotations
 import numpy as np
 import scipy.sparse as sp
 
+import halfedge.operators as ops
+
 from . import linear
 from ._common import (
     check_mass_kind,
     check_triangle_mesh,
     component_first_vertices,
     describe_component,
-    operators,
     vertex_index_array,
 )
 
@@ -99,12 +100,11 @@ def solve_laplace(mesh, fixed=None, values=None, *, backend="auto", intrinsic_de
         weights are all >= 0, so that ``u`` obeys the maximum principle
         whenever the boundary is fixed. (Not the tufted cover: it couples
         vertices across the boundary, a reflection that suits Neumann
-        problems and costs 100x accuracy here.) Default False: the mesh's own
-        cotan Laplacian (the practical's), which is also the more accurate
-        one for smooth data (measured on flat grids of obtuse triangles,
-        Dirichlet data of the harmonic ``x^2 - y^2``: max error 6e-15 against
-        8e-5 of the maximum, ``exp(x) cos(y)``: 5e-5 against 9e-5; equal on
-        Delaunay meshes).
+        problems and is much less accurate for Dirichlet data.) Default
+        False: the mesh's own cotan Laplacian (the practical's), which is
+        also the more accurate one for smooth Dirichlet data on meshes of
+        obtuse triangles, and equal on Delaunay meshes (measurements:
+        docs/heat-method.md).
 
     Returns
     -------
@@ -149,10 +149,10 @@ def solve_laplace(mesh, fixed=None, values=None, *, backend="auto", intrinsic_de
             "harmonic function is only defined up to a constant there; fix at least one vertex "
             "per connected component")
     if intrinsic_delaunay:
-        from ..intrinsic import intrinsic_delaunay as build_intrinsic
+        from halfedge.intrinsic import intrinsic_delaunay as build_intrinsic
         L = build_intrinsic(mesh).laplacian()
     else:
-        L = operators().cotan_laplacian(mesh)
+        L = ops.cotan_laplacian(mesh)
     return linear.DirichletSolver(L, fixed, backend=backend, check_symmetric=False).solve(None, vals)
 
 
@@ -219,7 +219,6 @@ def solve_poisson(mesh, f, fixed=None, values=None, *, mass="barycentric", backe
     ncomp = int(labels.max()) + 1 if n else 0
     has_fixed = np.zeros(ncomp, bool)
     has_fixed[labels[fixed]] = True
-    ops = operators()
     L = ops.cotan_laplacian(mesh)
     m = np.asarray(ops.mass_matrix(mesh, kind=mass).diagonal(), dtype=float)
     free_comp = np.flatnonzero(~has_fixed)
@@ -301,7 +300,6 @@ def heat_diffusion(mesh, u0, t, steps=1, *, mass="barycentric", backend="auto"):
         raise ValueError(f"t must be a positive finite time step, got {t}")
     if int(steps) != steps or steps < 1:
         raise ValueError(f"steps must be an integer >= 1, got {steps!r}")
-    ops = operators()
     L = ops.cotan_laplacian(mesh)
     M = ops.mass_matrix(mesh, kind=mass)
     m = np.asarray(M.diagonal(), dtype=float)

@@ -98,11 +98,11 @@ def test_laplace_several_fields_and_explicit_fixed():
     vals = np.stack([P[:, 0], P[:, 1], np.ones(len(fixed))], 1)
     U = solve_laplace(mesh, fixed=fixed, values=vals)
     assert U.shape == (mesh.n_vertices, 3)
-    assert np.allclose(U[:, 0], mesh.positions[:, 0], atol=1e-12)
-    assert np.allclose(U[:, 2], 1.0, atol=1e-12)
+    assert np.allclose(U[:, 0], mesh.positions[:, 0], rtol=0.0, atol=1e-12)
+    assert np.allclose(U[:, 2], 1.0, rtol=0.0, atol=1e-12)
     # a boolean mask is the same as the indices
     u = solve_laplace(mesh, fixed=mesh.boundary_vertex_mask(), values=P[:, 0] ** 2)
-    assert np.allclose(u, solve_laplace(mesh, values=P[:, 0] ** 2))
+    assert np.allclose(u, solve_laplace(mesh, values=P[:, 0] ** 2), rtol=0.0, atol=1e-14)
 
 
 def test_laplace_errors():
@@ -179,7 +179,7 @@ def test_poisson_compatible_data_unchanged_and_components():
     f = P[:, 2].copy()                                # odd in z on each sphere: mean 0 already
     u = solve_poisson(mesh, np.stack([f, f + 1.0], 1))
     assert u.shape == (mesh.n_vertices, 2)
-    assert np.allclose(u[:, 0], u[:, 1], atol=1e-12)  # a constant shift of f is removed
+    assert np.allclose(u[:, 0], u[:, 1], rtol=0.0, atol=1e-12)  # a constant shift of f is removed
     half = mesh.connected_components() == 0
     assert abs(m[half] @ u[half, 0]) < 1e-12 and abs(m[~half] @ u[~half, 0]) < 1e-12
     # on the unit sphere z is an eigenfunction: -Delta z = 2 z, so u ~ z / 2 (discretisation error)
@@ -234,7 +234,7 @@ def test_heat_diffusion_steps_and_columns():
     u0 = rng.uniform(0, 1, (mesh.n_vertices, 2))
     one = heat_diffusion(mesh, u0, 0.01)
     two = heat_diffusion(mesh, u0, 0.01, steps=2)
-    assert np.allclose(heat_diffusion(mesh, one, 0.01), two, atol=1e-14)
+    assert np.allclose(heat_diffusion(mesh, one, 0.01), two, rtol=0.0, atol=1e-14)
     M = ops.mass_matrix(mesh)
     L = ops.cotan_laplacian(mesh)
     assert np.abs((M + 0.01 * L) @ one - M @ u0).max() < 1e-14
@@ -249,7 +249,7 @@ def test_heat_diffusion_isolated_vertex_and_errors():
     u0 = np.ones(mesh.n_vertices)
     u0[-1] = 7.0
     U = heat_diffusion(mesh, u0, 0.1)
-    assert U[-1] == 7.0 and np.allclose(U[:-1], 1.0)
+    assert U[-1] == 7.0 and np.allclose(U[:-1], 1.0, rtol=0.0, atol=1e-14)
     with pytest.raises(ValueError, match="t must be"):
         heat_diffusion(g, np.ones(16), -1.0)
     with pytest.raises(ValueError, match="steps"):

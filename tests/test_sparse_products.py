@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 import scipy.sparse as sp
 
+from conftest import missing
 from halfedge.solvers import _mkl
 from halfedge.solvers._mkl import SparseProduct
 
@@ -47,13 +48,14 @@ def test_fortran_ordered_input_and_a_wrong_out():
 def test_shape_mismatch_is_an_error():
     P = SparseProduct(random_sparse(10, 12, 0.3, seed=5))
     if not P.uses_mkl:
-        pytest.skip("the scipy fallback raises scipy's own error")
+        missing("MKL (brought by pypardiso, in the README's install) is not loadable here; "
+                "the scipy fallback raises scipy's own error")
     with pytest.raises(ValueError, match="shape mismatch"):
         P.matmul(np.zeros((11, 3)))
 
 
 def test_without_mkl_falls_back_to_scipy(monkeypatch):
-    monkeypatch.setattr(_mkl, "_LIB", False)                # as if MKL were not installed
+    monkeypatch.setattr(_mkl, "mkl_library", lambda: None)  # as if MKL were not installed
     A = random_sparse(25, 25, 0.2, seed=6)
     B = np.random.default_rng(0).standard_normal((25, 3))
     P = SparseProduct(A)
@@ -63,7 +65,7 @@ def test_without_mkl_falls_back_to_scipy(monkeypatch):
 
 def test_ilp64_interface_is_not_used(monkeypatch):
     monkeypatch.setenv("MKL_INTERFACE_LAYER", "ILP64")
-    assert _mkl._load() is None
+    assert _mkl.load_mkl_runtime() is None
 
 
 QUIET_CHECK = """
@@ -71,7 +73,7 @@ import numpy as np, scipy.sparse as sp
 from halfedge.solvers import _mkl
 P = _mkl.SparseProduct(sp.random(300, 300, density=0.05, format="csr", random_state=0))
 P.matmul(np.ones((300, 8)))                  # MKL has loaded its OpenMP runtime now
-runtime = _mkl._openmp_runtime()
+runtime = _mkl.openmp_runtime()
 if runtime is None:
     print("no-runtime")
 else:
@@ -88,7 +90,7 @@ def test_quiet_openmp_restores_the_callers_blocktime():
     import subprocess
     import sys
     if _mkl.mkl_library() is None:
-        pytest.skip("MKL is not installed")
+        missing("MKL (brought by pypardiso, in the README's install) is not loadable here")
     out = subprocess.run([sys.executable, "-c", QUIET_CHECK], capture_output=True, text=True, check=True,
                          timeout=120).stdout.split()
     if out == ["no-runtime"]:
@@ -97,6 +99,6 @@ def test_quiet_openmp_restores_the_callers_blocktime():
 
 
 def test_quiet_openmp_without_the_runtime_does_nothing(monkeypatch):
-    monkeypatch.setattr(_mkl, "_openmp_runtime", lambda: None)
+    monkeypatch.setattr(_mkl, "openmp_runtime", lambda: None)
     with _mkl.quiet_openmp():
         pass
