@@ -316,87 +316,150 @@ def nested_dissection_ordering(A, leaf_size=16):
     n = A.shape[0]
     if A.shape != (n, n):
         raise ValueError(f"A must be square, got shape {A.shape}")
+    indptr, indices = _symmetric_pattern(A)
+    perm = np.full(n, -1, np.int64)
+    active = np.arange(n)            # global ids of the vertices still to be placed
+    lo = np.zeros(n, np.int64)       # first position of the region each active vertex belongs to
+    leaf_size = max(int(leaf_size), 1)
+    while active.size:               # one depth of the dissection: every piece at once
+        m = active.size
+        pieces = _place_pieces(indptr, indices, lo)
+        lab, start, size = pieces.labels, pieces.start, pieces.size
+        leaf = size[lab] <= leaf_size
+        perm[start[lab[leaf]] + pieces.rank[leaf]] = active[leaf]
+        if leaf.all():
+            break
+        # Split every piece (the small ones too: cheaper than extracting the big ones first; the
+        # results for the small ones are discarded).
+        d, maxd = _peripheral_levels(indptr, indices, pieces)
+        sv = _separator_levels(d, maxd, pieces)
+        inS = _thin_separator(indptr, indices, d, sv, pieces) & ~leaf
+        # numbering: side A (levels <= sv) first, then side B, the separator last
+        inA = (d <= sv) & ~inS
+        nA = np.bincount(lab, inA, minlength=pieces.count).astype(np.int64)
+        nS = np.bincount(lab, inS, minlength=pieces.count).astype(np.int64)
+        sl = lab[inS]
+        srank, _, _, _ = _group_rank(sl, pieces.count)
+        perm[start[sl] + size[sl] - nS[sl] + srank] = active[inS]
+        keep = ~inS & ~leaf
+        lo = np.where(inA, start[lab], start[lab] + nA[lab])[keep]
+        active = active[keep]
+        indptr, indices = _subgraph(indptr, indices, keep, np.repeat(np.arange(m), np.diff(indptr)))
+    return perm
+
+
+def _symmetric_pattern(A):
+    """int32 (indptr, indices) of the pattern of ``A + A^T`` without its diagonal, sorted."""
+    n = A.shape[0]
     G = sp.csr_matrix((np.ones(A.nnz, np.int8), A.indices, A.indptr), shape=(n, n))
     G = (G + G.T).tocsr()
     G.setdiag(0)
     G.eliminate_zeros()
     G.sort_indices()
-    indptr, indices = G.indptr.astype(np.int32), G.indices.astype(np.int32)
-    perm = np.full(n, -1, np.int64)
-    active = np.arange(n)            # global ids of the vertices still to be placed
-    lo = np.zeros(n, np.int64)       # first position of the region each active vertex belongs to
-    leaf_size = max(int(leaf_size), 1)
-    while active.size:
-        m = active.size
-        H = sp.csr_matrix((np.ones(indices.size), indices, indptr), shape=(m, m))
-        # H is symmetric: its strong components are its components (and need no transpose)
-        ncomp, lab = connected_components(H, directed=True, connection="strong")
-        rank, size, corder, cfirst = _group_rank(lab, ncomp)
-        # the components of one region get consecutive sub-intervals of the region's interval
-        clo = np.zeros(ncomp, np.int64)
-        clo[lab] = lo
-        co = np.lexsort((np.arange(ncomp), clo))
-        cs = size[co]
-        cum = np.cumsum(cs) - cs
-        rstart = clo[co]
-        newreg = np.r_[True, rstart[1:] != rstart[:-1]]
-        base = np.maximum.accumulate(np.where(newreg, cum, 0))
-        start = np.empty(ncomp, np.int64)
-        start[co] = rstart + cum - base
-        leaf = size[lab] <= leaf_size
-        perm[start[lab[leaf]] + rank[leaf]] = active[leaf]
-        if leaf.all():
-            break
-        # Split every component (the small ones too: cheaper than extracting the big ones first;
-        # the results for the small ones are discarded).
-        deg = np.diff(indptr)
-        # pseudo-peripheral sources: sweeps of "farthest vertex from the last source"
-        src = corder[cfirst]
-        for sweep in range(_ND_SWEEPS + 1):
-            d = _bfs_levels(indptr, indices, src)
-            maxd = np.maximum.reduceat(d[corder], cfirst)
-            if sweep < _ND_SWEEPS:
-                far = np.flatnonzero(d == maxd[lab])
-                _, fi = np.unique(lab[far], return_index=True)
-                src = far[fi]
-        # histogram of levels per component; pick the smallest level within 35-65 % of the vertices
-        off = np.cumsum(maxd + 1) - (maxd + 1)
-        cnt = np.bincount(off[lab] + d, minlength=int(off[-1] + maxd[-1] + 1))
-        kcomp = np.repeat(np.arange(ncomp), maxd + 1)
-        ccum = np.cumsum(cnt) - cnt
-        before = ccum - ccum[off][kcomp]
-        lvl = np.arange(cnt.size) - off[kcomp]
-        half = size[kcomp] // 2
-        frac = (before + 0.5 * cnt) / size[kcomp]
-        ok = (np.abs(frac - 0.5) <= 0.15) & (lvl > 0)
-        med = (before <= half) & (before + cnt > half)
-        has = np.bincount(kcomp, ok, minlength=ncomp) > 0
-        ok |= med & ~has[kcomp]
-        cand = np.flatnonzero(ok)
-        cand = cand[np.lexsort((cnt[cand], kcomp[cand]))]
-        sel = cand[np.r_[True, kcomp[cand][1:] != kcomp[cand][:-1]]]
-        sv = lvl[sel][lab]  # separator level of each vertex's component
-        inS = d == sv
-        # thin the separator: a level-s vertex without a level-(s+1) neighbour can join A
-        sidx = np.flatnonzero(inS)
-        sdeg = deg[sidx]
-        ent = np.repeat(indptr[sidx] - (np.cumsum(sdeg) - sdeg), sdeg) + np.arange(sdeg.sum())
-        srow = np.repeat(sidx, sdeg)
-        thin = np.zeros(m, bool)
-        thin[srow[d[indices[ent]] == sv[srow] + 1]] = True
-        emptyS = np.bincount(lab, thin, minlength=ncomp) == 0
-        inS = (thin | (emptyS[lab] & inS)) & ~leaf
-        inA = (d <= sv) & ~inS
-        nA = np.bincount(lab, inA, minlength=ncomp).astype(np.int64)
-        nS = np.bincount(lab, inS, minlength=ncomp).astype(np.int64)
-        sl = lab[inS]
-        srank, _, _, _ = _group_rank(sl, ncomp)
-        perm[start[sl] + size[sl] - nS[sl] + srank] = active[inS]
-        keep = ~inS & ~leaf
-        lo = np.where(inA, start[lab], start[lab] + nA[lab])[keep]
-        active = active[keep]
-        indptr, indices = _subgraph(indptr, indices, keep, np.repeat(np.arange(m), deg))
-    return perm
+    return G.indptr.astype(np.int32), G.indices.astype(np.int32)
+
+
+class _Pieces:
+    """The connected pieces of one depth of the dissection and where their numbers go."""
+
+    __slots__ = ("count", "labels", "rank", "size", "order", "first", "start")
+
+    def __init__(self, count, labels, rank, size, order, first, start):
+        self.count = count        # number of pieces
+        self.labels = labels      # (m,) piece of each active vertex
+        self.rank = rank          # (m,) rank of the vertex inside its piece (original order)
+        self.size = size          # (count,) vertices per piece
+        self.order = order        # (m,) vertices grouped by piece
+        self.first = first        # (count,) start of each piece in ``order``
+        self.start = start        # (count,) first position of each piece in the permutation
+
+
+def _place_pieces(indptr, indices, lo):
+    """Connected pieces of the active graph, each given a sub-interval of its region's interval.
+
+    ``lo``: (m,) first position of the region each active vertex belongs to;
+    the pieces of one region get consecutive sub-intervals, in order of
+    their labels.
+    """
+    m = indptr.size - 1
+    H = sp.csr_matrix((np.ones(indices.size), indices, indptr), shape=(m, m))
+    # H is symmetric: its strong components are its components (and need no transpose)
+    count, lab = connected_components(H, directed=True, connection="strong")
+    rank, size, order, first = _group_rank(lab, count)
+    clo = np.zeros(count, np.int64)
+    clo[lab] = lo
+    co = np.lexsort((np.arange(count), clo))
+    cs = size[co]
+    cum = np.cumsum(cs) - cs
+    rstart = clo[co]
+    newreg = np.r_[True, rstart[1:] != rstart[:-1]]
+    base = np.maximum.accumulate(np.where(newreg, cum, 0))
+    start = np.empty(count, np.int64)
+    start[co] = rstart + cum - base
+    return _Pieces(count, lab, rank, size, order, first, start)
+
+
+def _peripheral_levels(indptr, indices, pieces):
+    """BFS levels (m,) from a pseudo-peripheral vertex of every piece, and each piece's depth (count,).
+
+    Sweeps of "the farthest vertex from the last source", from each piece's
+    first vertex.
+    """
+    lab, order, first = pieces.labels, pieces.order, pieces.first
+    src = order[first]
+    for sweep in range(_ND_SWEEPS + 1):
+        d = _bfs_levels(indptr, indices, src)
+        maxd = np.maximum.reduceat(d[order], first)
+        if sweep < _ND_SWEEPS:
+            far = np.flatnonzero(d == maxd[lab])
+            _, fi = np.unique(lab[far], return_index=True)
+            src = far[fi]
+    return d, maxd
+
+
+def _separator_levels(d, maxd, pieces):
+    """(m,) the separating level of each vertex's piece.
+
+    From the histogram of levels per piece: the level with the fewest
+    vertices among those whose middle lies within 35-65 % of the piece (not
+    level 0), else the median level.
+    """
+    lab, size, count = pieces.labels, pieces.size, pieces.count
+    off = np.cumsum(maxd + 1) - (maxd + 1)
+    cnt = np.bincount(off[lab] + d, minlength=int(off[-1] + maxd[-1] + 1))
+    kcomp = np.repeat(np.arange(count), maxd + 1)
+    ccum = np.cumsum(cnt) - cnt
+    before = ccum - ccum[off][kcomp]
+    lvl = np.arange(cnt.size) - off[kcomp]
+    half = size[kcomp] // 2
+    frac = (before + 0.5 * cnt) / size[kcomp]
+    ok = (np.abs(frac - 0.5) <= 0.15) & (lvl > 0)
+    med = (before <= half) & (before + cnt > half)
+    has = np.bincount(kcomp, ok, minlength=count) > 0
+    ok |= med & ~has[kcomp]
+    cand = np.flatnonzero(ok)
+    cand = cand[np.lexsort((cnt[cand], kcomp[cand]))]
+    sel = cand[np.r_[True, kcomp[cand][1:] != kcomp[cand][:-1]]]
+    return lvl[sel][lab]
+
+
+def _thin_separator(indptr, indices, d, sv, pieces):
+    """(m,) bool: the separator, thinned to the level-sv vertices that touch level sv + 1.
+
+    A level-sv vertex without a level-(sv + 1) neighbour can join side A; a
+    piece whose thinned separator would be empty keeps its whole level.
+    """
+    lab = pieces.labels
+    deg = np.diff(indptr)
+    inS = d == sv
+    sidx = np.flatnonzero(inS)
+    sdeg = deg[sidx]
+    ent = np.repeat(indptr[sidx] - (np.cumsum(sdeg) - sdeg), sdeg) + np.arange(sdeg.sum())
+    srow = np.repeat(sidx, sdeg)
+    thin = np.zeros(d.size, bool)
+    thin[srow[d[indices[ent]] == sv[srow] + 1]] = True
+    empty = np.bincount(lab, thin, minlength=pieces.count) == 0
+    return thin | (empty[lab] & inS)
 
 
 #: Up to this many unknowns the scipy backend lets SuperLU order (MMD on A + A^T), beyond it uses
