@@ -503,7 +503,9 @@ def parse_sources(mesh, sources):
     """
     nv = mesh.n_vertices
     if _is_int(sources):                       # the common case, without the generic machinery
-        v = _source_vertex(sources, nv)
+        v = int(sources)
+        if not 0 <= v < nv:
+            raise IndexOutOfRangeError(f"source vertex {v} is out of range (mesh has {nv} vertices)")
         return Sources(np.array([v], np.int64), _ONE, _ZERO, repr(sources), v)
     if _is_point(sources):
         items = [sources]

@@ -249,6 +249,8 @@ class HeatGeodesics:
         self._isolated = np.asarray(mesh.vertex_halfedge) < 0
         self._boundary_mask = np.asarray(mesh.boundary_vertex_mask())
         self._has_boundary = bool(self._boundary_mask.any())
+        # vertices whose heat is 0 by construction (isolated; the boundary for Dirichlet): never "lost"
+        self._no_heat = self._isolated | (self._boundary_mask if boundary == "dirichlet" else False)
         # Poisson regularisation: one pinned vertex (phi = 0) per component
         self._pins = np.zeros(mesh.n_vertices, bool)
         self._pins[component_first_vertices(self._labels)] = True
@@ -362,7 +364,7 @@ class HeatGeodesics:
         X = self._operators().normalized_gradient(U, ws)
         u_min = U.min()
         negative_heat(U, sources, report, u_min)
-        lost = lost_heat(U, sources, self._labels, self._n_components, self._no_heat(), u_min)
+        lost = lost_heat(U, sources, self._labels, self._n_components, self._no_heat, u_min)
         if lost is not None:
             patch_underflow(X, lost, sources, self._operators().faces, self._directions_at, report)
         return X
@@ -380,11 +382,7 @@ class HeatGeodesics:
         """Steps 1-2 at time ``scale * t`` for the underflow fallback: X and the heat still lost."""
         U = self._solve_heat_flow(sources, scale)
         X = self._operators().normalized_gradient(U)
-        return X, lost_heat(U, sources, self._labels, self._n_components, self._no_heat())
-
-    def _no_heat(self):
-        """(V,) bool: vertices whose heat is 0 by construction (isolated; boundary for Dirichlet)."""
-        return self._isolated | (self._boundary_mask if self.boundary == "dirichlet" else False)
+        return X, lost_heat(U, sources, self._labels, self._n_components, self._no_heat)
 
     # ------------------------------------------------------------------ public queries
     def distance(self, sources):

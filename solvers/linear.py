@@ -609,12 +609,14 @@ class Factorization:
         >>> bool(np.allclose(x[:, 0], [0.5, 0.25, 0.125], rtol=1e-14, atol=0.0))
         True
         """
-        _check_solve_into(self, b, "b")
+        if not _takes(self, b):
+            _refuse(self, b, "b")
         if x is None:
             return self._solve_real(b) if b.size else np.zeros(b.shape, order=self.rhs_order)
         if x.shape != b.shape:
             raise ValueError(f"solve_into: x has shape {x.shape}, b has {b.shape}")
-        _check_solve_into(self, x, "x")
+        if not _takes(self, x):
+            _refuse(self, x, "x")
         if b.size == 0:
             return x
         return self._solve_into(b, x)
@@ -631,15 +633,23 @@ class Factorization:
         return f"<Factorization backend={self.backend!r} n={self.n} factor_seconds={self.factor_seconds:.3g}>"
 
 
-def _check_solve_into(fac, a, what):
-    """The O(1) checks of :meth:`Factorization.solve_into` for ``b`` or ``x``."""
-    if not isinstance(a, np.ndarray) or a.dtype != np.float64 or a.ndim not in (1, 2) or a.shape[0] != fac.n:
+_FLOAT64 = np.dtype(np.float64)
+
+
+def _takes(fac, a):
+    """Whether :meth:`Factorization.solve_into` takes ``a`` as ``b`` or ``x`` (O(1) checks)."""
+    return (isinstance(a, np.ndarray) and a.dtype == _FLOAT64 and 1 <= a.ndim <= 2 and a.shape[0] == fac.n
+            and (a.flags.f_contiguous if fac.rhs_order == "F" else a.flags.c_contiguous))
+
+
+def _refuse(fac, a, what):
+    """Raise the ValueError that says why :meth:`Factorization.solve_into` does not take ``a``."""
+    if not isinstance(a, np.ndarray) or a.dtype != _FLOAT64 or a.ndim not in (1, 2) or a.shape[0] != fac.n:
         desc = f"{a.dtype} array of shape {a.shape}" if isinstance(a, np.ndarray) else type(a).__name__
         raise ValueError(f"solve_into: {what} must be a float64 array of shape ({fac.n},) or ({fac.n}, k), "
                          f"got a {desc}")
-    if not (a.flags.f_contiguous if fac.rhs_order == "F" else a.flags.c_contiguous):
-        raise ValueError(f"solve_into: {what} must be contiguous in memory order {fac.rhs_order!r} "
-                         f"(Factorization.rhs_order of backend {fac.backend!r})")
+    raise ValueError(f"solve_into: {what} must be contiguous in memory order {fac.rhs_order!r} "
+                     f"(Factorization.rhs_order of backend {fac.backend!r})")
 
 
 class _ScipyFactorization(Factorization):
