@@ -180,8 +180,8 @@ class HeatGeodesics:
     face's contributions cancel), so this is an exact solution, defined up
     to the constant that the shift below fixes (the same solution as
     libigl's mean-zero constraint: with libigl's settings,
-    ``boundary="average", mass="voronoi"``, the distances agree with
-    ``igl.heat_geodesics_solve`` to about 1e-13).  Dirichlet rows of the
+    ``boundary="average", mass="voronoi"``, the distances equal
+    ``igl.heat_geodesics_solve``'s up to rounding).  Dirichlet rows of the
     heat step are handled the same way.
 
     **Shift.** On every component with sources, ``phi`` is shifted by one
@@ -422,9 +422,12 @@ class HeatGeodesics:
         Examples
         --------
         >>> import halfedge as he
-        >>> d = HeatGeodesics(he.shapes.icosphere(2)).distance([0, 7])
-        >>> float(d[0]), float(d[7])
-        (0.0, 0.0)
+        >>> solver = HeatGeodesics(he.shapes.icosphere(2))
+        >>> float(solver.distance(0)[0])                        # one source: exactly 0 there
+        0.0
+        >>> d = solver.distance([0, 7])                         # several: ~0 at each
+        >>> bool(abs(d[[0, 7]]).max() < 1e-3 * d.max())
+        True
         """
         report = Report(self)
         d = self._fields([parse_sources(self.mesh, sources)], report)[:, 0]
@@ -439,9 +442,8 @@ class HeatGeodesics:
         factorizations solve best (``Factorization.best_columns``, at most
         32) and narrower where the work arrays would pass about 256 MB, all
         batches sharing one set of work arrays.  The results equal separate
-        :meth:`distance` calls up to rounding (about 1e-15 of the maximum:
-        with MKL installed the batches' sparse products sum in another
-        order).
+        :meth:`distance` calls up to rounding (with MKL installed the
+        batches' sparse products sum in another order).
 
         Parameters
         ----------

@@ -246,7 +246,8 @@ def test_nested_dissection_is_a_permutation_and_reduces_fill(lap):
 # Dirichlet
 # ---------------------------------------------------------------------------------------------
 
-def boundary_vertices(F, n):
+def boundary_vertices(F):
+    """Vertex ids on edges that belong to one face only."""
     E = np.sort(np.concatenate([F[:, [0, 1]], F[:, [1, 2]], F[:, [2, 0]]]), axis=1)
     u, c = np.unique(E, axis=0, return_counts=True)
     return np.unique(u[c == 1])
@@ -258,7 +259,7 @@ def test_dirichlet_laplace_reproduces_linear_function(backend, lap):
     _need(backend)
     V, F, L, M = lap
     n = len(V)
-    bnd = boundary_vertices(F, n)
+    bnd = boundary_vertices(F)
     u_true = 2.0 * V[:, 0] - 3.0 * V[:, 1] + 0.5
     x = solve_dirichlet(L, np.zeros(n), bnd, u_true[bnd], backend=backend)
     assert x.shape == (n,)

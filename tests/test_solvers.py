@@ -256,3 +256,16 @@ def test_heat_diffusion_isolated_vertex_and_errors():
         heat_diffusion(g, np.ones(16), 0.1, steps=0)
     with pytest.raises(ValueError, match="u0 must have shape"):
         heat_diffusion(g, np.ones(3), 0.1)
+
+
+# ---------------------------------------------------------------------------------------------
+# the docstring examples
+# ---------------------------------------------------------------------------------------------
+
+@pytest.mark.parametrize("name", ["linear", "laplace", "heat", "heat_reference"])
+def test_docstring_examples(name):
+    import doctest
+    import importlib
+    module = importlib.import_module(f"halfedge.solvers.{name}")
+    failed, tried = doctest.testmod(module, optionflags=doctest.NORMALIZE_WHITESPACE)
+    assert tried > 0 and failed == 0
