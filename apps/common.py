@@ -209,7 +209,7 @@ def add_heat_arguments(p) -> None:
     p.add_argument("--boundary", choices=solvers.BOUNDARY_CONDITIONS, default="neumann",
                    help="heat boundary condition on meshes with boundary (default neumann, as the library)")
     p.add_argument("--solver", default="auto",
-                   help="linear solver backend: auto, scipy, cholespy, pardiso, cholmod, amg (default auto)")
+                   help="linear solver backend: auto, scipy, cholespy, pardiso, amg (default auto)")
     p.add_argument("--cotan", action="store_true",
                    help="use the mesh's own cotan Laplacian (the practical's method) instead of the default "
                         "intrinsic Delaunay one (robust to obtuse triangles)")
