@@ -144,14 +144,21 @@ def run_accuracy(cfg, peers, log):
                         rec["mean"].append(mean)
                         rec["max"].append(mx)
                     vals = np.array(rec["mean"])
-                    rec["mean_of_mean"] = float(np.nanmean(vals)) if np.isfinite(vals).any() else None
-                    rec["max_of_max"] = float(np.nanmax(rec["max"])) if np.isfinite(vals).any() else None
-                    rec["failed_sources"] = int((~np.isfinite(vals)).sum())
+                    ok = np.isfinite(vals)
+                    # a source where the method raised or returned non-finite values is a failure of the
+                    # method: no mean over the others stands for the row (mean_of_succeeded is information)
+                    rec["n_sources"] = int(vals.size)
+                    rec["failed_sources"] = int((~ok).sum())
+                    complete = bool(ok.all()) and vals.size > 0
+                    rec["mean_of_mean"] = float(vals.mean()) if complete else None
+                    rec["max_of_max"] = float(np.max(rec["max"])) if complete else None
+                    rec["mean_of_succeeded"] = float(vals[ok].mean()) if ok.any() else None
                     entry["methods"].setdefault(label, {})[tc_key(tc)] = rec
         result["cases"][name] = entry
         log(f"accuracy {name} (V = {mesh.n_vertices}, {len(srcs)} sources): "
-            + ", ".join(f"{k} {100 * v['1']['mean_of_mean']:.2f}%" for k, v in entry["methods"].items()
-                        if "1" in v and v["1"]["mean_of_mean"] is not None)
+            + ", ".join(f"{k} {100 * v['1']['mean_of_mean']:.2f}%" if v["1"]["mean_of_mean"] is not None else
+                        f"{k} failed on {v['1']['failed_sources']}/{v['1']['n_sources']} sources"
+                        for k, v in entry["methods"].items() if "1" in v)
             + f"  [{time.perf_counter() - t0:.1f} s]")
     return result
 

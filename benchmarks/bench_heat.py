@@ -7,8 +7,9 @@ machine has 2 cores shared with other jobs: compare only within a run):
    ``--mesh icosphere`` for icospheres of 10k .. 655k), interleaved over
    ``--repeat`` rounds, median reported:
 
-   * ours, per linear-solver backend: precompute = operator assembly on a
-     fresh mesh (nothing cached) + every factorization; per-source =
+   * ours, per linear-solver backend: precompute from (V, F) =
+     ``SurfaceMesh(V, F)`` + operator assembly + every factorization (the
+     work of the peers, which take arrays); per-source =
      ``distance(s)``; batch = ``distances(100 sources)``;
    * potpourri3d ``MeshHeatMethodDistanceSolver(V, F)`` (its default
      ``use_robust=True``, as in the issue's anchors): construction,
@@ -114,8 +115,8 @@ def bench_size(mesh, backends, repeat, n_sources, n_batch, pp_calls):
     for rnd in range(repeat):
         for backend in backends:
             impl = f"ours[{backend}]"
-            fresh = mesh.with_positions(mesh.positions)      # empty cache: assembly is timed
-            t, solver = clock(lambda: HeatGeodesics(fresh, backend=backend).precompute(), True)
+            # from (V, F), as potpourri3d and libigl: the mesh build and the assembly are timed
+            t, solver = clock(lambda: HeatGeodesics(he.SurfaceMesh(V, F), backend=backend).precompute(), True)
             add(impl, "precompute", t)
             solver.distance(singles[0])                      # warm
             for s in singles:
@@ -125,7 +126,7 @@ def bench_size(mesh, backends, repeat, n_sources, n_batch, pp_calls):
                 t, _ = clock(lambda: solver.distances(batch))
                 add(impl, "batch", t)
             results[impl] = solver.distance(0)
-            del solver
+            solver = None
         if pp3d is not None:
             t, ref = clock(lambda: pp3d.MeshHeatMethodDistanceSolver(V, F), True)
             add("potpourri3d", "precompute", t)
@@ -137,7 +138,7 @@ def bench_size(mesh, backends, repeat, n_sources, n_batch, pp_calls):
                 t, _ = clock(lambda: [ref.compute_distance(s) for s in batch[:pp_calls]])
                 add("potpourri3d", "batch", t * len(batch) / min(pp_calls, len(batch)))
             results["potpourri3d"] = ref.compute_distance(0)
-            del ref
+            ref = None
         if igl is not None:
             data = igl.HeatGeodesicsData()
             t, _ = clock(lambda: igl.heat_geodesics_precompute(V, F, t_h2, data), True)
@@ -146,7 +147,7 @@ def bench_size(mesh, backends, repeat, n_sources, n_batch, pp_calls):
                 t, _ = clock(lambda: igl.heat_geodesics_solve(data, np.array([s], dtype=np.int64)))
                 add("libigl", "per-source", t)
             results["libigl"] = igl.heat_geodesics_solve(data, np.array([0], dtype=np.int64))
-            del data
+            data = None
     # libigl's discretisation (Neumann/Dirichlet average, Voronoi mass): should match it to rounding
     results["ours[libigl settings]"] = HeatGeodesics(mesh, boundary="average", mass="voronoi").distance(0)
     med = {k: statistics.median(v) for k, v in times.items()}

@@ -156,7 +156,7 @@ def bench_backend(lin, name, A, L, repeat, nrhs, rng):
         return fl.solve(div)
     per_source()
     row["heat_solve"], _, _ = timed(per_source, max(repeat, 3))
-    del fac, fa, fl
+    fac = fa = fl = None     # free the factorizations before the next backend
     return row
 
 

@@ -3,8 +3,8 @@
 Run from the repository root::
 
     python -m benchmarks                          # --sizes small (a few minutes)
-    python -m benchmarks --sizes medium --out docs   # the committed docs/benchmarks.md (~10-15 min)
-    python -m benchmarks --sizes large            # adds 1.3M-face circulation and timed 750k heat rows
+    python -m benchmarks --sizes medium --out docs   # the committed docs/benchmarks.md (~15-20 min)
+    python -m benchmarks --sizes large            # adds timed heat rows at 750k vertices
     python -m benchmarks --quick                  # smoke test, well under two minutes
 
 Meshes are generated here: icospheres (``shapes.icosphere(level)``, 20 * 4^level
@@ -17,6 +17,14 @@ round, so that load from other jobs on the machine hits both sides alike.
 Each time is the median of the rounds after one warm-up run (runs slower than
 ``--slow`` seconds are not warmed up: the first run counts, and the number of
 runs is capped by ``--budget`` seconds per implementation and stage).
+
+Same work as the peer: where a peer starts from arrays (libigl, gpytoolbox,
+potpourri3d, robust_laplacian), our goal column is timed **from (V, F)**,
+``SurfaceMesh(V, F)`` included; **on a built mesh** (a fresh
+``SurfaceMesh(V, F)`` built before the timer starts, nothing derived cached)
+is reported beside it.  Circulation is timed **cold** (the first traversal of
+a fresh mesh, whatever the circulators build on first use included) and
+warm; the mesh build on the natural vertex order and on a shuffled one.
 
 Output (``--out DIR``, default ``benchmark-report``): ``DIR/benchmarks.md``
 (tables with ratios, goals met / missed, accuracy tables), and
@@ -64,67 +72,88 @@ PEERS = {
     "robust_laplacian": ("robust_laplacian", "robust-laplacian"),
 }
 
+#: seed of the vertex permutation of the shuffled build
+SHUFFLE_SEED = 0
+
+#: the scopes of our timings (the "group" of a contestant; a peer lists the groups it is compared with)
+VF = "from (V, F)"            # SurfaceMesh(V, F) inside the timed region, as the peers that take arrays
+BUILT = "on a built mesh"     # a fresh SurfaceMesh(V, F) built before the timer starts, nothing derived cached
+
 #: stage key -> (title, size axis, what is timed)
 STAGES = {
     "obj_read": ("OBJ read", "faces",
-                 "ours: `halfedge.read_obj(path)` (parse + build the SurfaceMesh); ours (arrays): "
-                 "`halfedge.io.read_obj_arrays` (parse only); openmesh `read_trimesh`; libigl "
-                 "`read_triangle_mesh`; gpytoolbox `read_mesh`. The files are written by `write_obj` "
-                 "(full `repr` precision)."),
+                 "ours: `halfedge.read_obj(path)` (parse + build the SurfaceMesh, the work of openmesh's "
+                 "`read_trimesh`); ours (arrays): `halfedge.io.read_obj_arrays` (parse only, the work of libigl's "
+                 "`read_triangle_mesh` and gpytoolbox's `read_mesh`, which return arrays). The files are "
+                 "written by `write_obj` (full `repr` precision)."),
     "build": ("Mesh build from (V, F)", "faces",
-              "ours: `SurfaceMesh(V, F)`; openmesh: `TriMesh(V, F)`."),
+              "ours: `SurfaceMesh(V, F)`; openmesh: `TriMesh(V, F)`; on the vertex order as generated "
+              "(\"natural\") and on the same mesh with its vertex ids randomly permuted and the faces remapped "
+              f"(\"shuffled\", seed {SHUFFLE_SEED}): a numpy build sorts the corners and is insensitive to the order, "
+              "openmesh loses locality. The goal counts the worse of the two ratios."),
     "loop": ("Python loop over all vertex one-rings", "faces",
              "ours: `for v in range(n): for w in mesh.adjacent_vertices(v)`; openmesh: "
-             "`for vh in m.vertices(): for wh in m.vv(vh)`. Same mesh object every round "
-             "(the warm-up builds our circulators' per-mesh lists once)."),
+             "`for vh in m.vertices(): for wh in m.vv(vh)`. **Cold** (the goal): the first traversal of a "
+             "fresh mesh built before the timer starts (ours `SurfaceMesh(V, F)`, openmesh `TriMesh(V, F)`), "
+             "so whatever our circulators build on first use is timed; **warm**: the same mesh object every "
+             "round, traversed once before timing."),
     "bulk": ("Bulk neighbourhood arrays (vv + vf)", "faces",
-             "ours: `vv_indices()` + `vf_indices()` on `mesh.with_positions(V)` (same connectivity, "
-             "empty cache); openmesh: `vv_indices()` + `vf_indices()`."),
+             "ours: `vv_indices()` + `vf_indices()` on a fresh `SurfaceMesh(V, F)` built before the timer "
+             "starts (nothing cached); openmesh: `vv_indices()` + `vf_indices()` of a built `TriMesh`. "
+             "Both on a built mesh."),
     "lm_voronoi": ("L + M (Voronoi mass), vectorized", "faces",
-                   "ours: `cotan_laplacian(m)` + `mass_matrix(m, 'voronoi')` on a fresh mesh (nothing "
-                   "cached); libigl: `cotmatrix` + `massmatrix(VORONOI)`; gpytoolbox: "
-                   "`cotangent_laplacian` + `massmatrix(type='voronoi')`."),
+                   "ours: `cotan_laplacian(m)` + `mass_matrix(m, 'voronoi')`, **from (V, F)** (`m = "
+                   "SurfaceMesh(V, F)` timed too: the work of the peers, which take arrays) and **on a built "
+                   "mesh** (a fresh mesh built before the timer starts, nothing cached); libigl: `cotmatrix` + "
+                   "`massmatrix(VORONOI)`; gpytoolbox: `cotangent_laplacian` + `massmatrix(type='voronoi')`."),
     "lm_barycentric": ("L + M (barycentric mass), vectorized", "faces",
                        "as above with the barycentric lumped mass (libigl `MASSMATRIX_TYPE_BARYCENTRIC`, "
-                       "gpytoolbox `type='barycentric'`)."),
+                       "gpytoolbox `type='barycentric'`), from (V, F) and on a built mesh."),
     "lm_circulation": ("L + M (Voronoi mass) by circulation", "faces",
                        "ours: `cotan_laplacian(m, method='circulation')` + `mass_matrix(m, 'voronoi', "
-                       "method='circulation')` (Python loops over the half-edges) against libigl's C++ "
-                       "(small sizes only)."),
+                       "method='circulation')` (Python loops over the half-edges), from (V, F) and on a built "
+                       "mesh, against libigl's C++ (small sizes only)."),
     "gradient": ("Gradient matrix", "faces",
-                 "ours: `gradient_matrix(m)` on a fresh mesh; libigl: `grad(V, F)`; gpytoolbox: `grad(V, F)`."),
+                 "ours: `gradient_matrix(m)` from (V, F) and on a built mesh; libigl: `grad(V, F)`; "
+                 "gpytoolbox: `grad(V, F)`."),
     "intrinsic": ("Intrinsic Delaunay cotan Laplacian", "faces",
-                  "ours: `intrinsic_delaunay(m).laplacian()` on a fresh mesh (edge lengths, the Delaunay test "
-                  "and the flips, assembly); libigl: `intrinsic_delaunay_cotmatrix(V, F)`; robust_laplacian: "
-                  "`mesh_laplacian(V, F)` (geometry-central: mollified intrinsic Delaunay, L and M). The flip "
-                  "counts are in the notes."),
+                  "Two equal-work pairs. **Plain** (L only, exact lengths): ours `intrinsic_delaunay(m)"
+                  ".laplacian()` against libigl `intrinsic_delaunay_cotmatrix(V, F)`. **Tufted + mollified** "
+                  "(L and M): ours `T = intrinsic_delaunay(m, tufted=True, mollify_factor=1e-5)`, "
+                  "`T.laplacian()`, `T.mass_matrix()` against robust_laplacian `mesh_laplacian(V, F)` at its "
+                  "defaults (geometry-central: tufted cover, mollification 1e-5, L and M). Ours from (V, F) "
+                  "(the build timed) and on a built mesh. The flip counts and the agreement of the tufted "
+                  "pair are in the notes."),
     "heat_precompute": ("Heat method: precompute", "vertices",
-                        "ours: `HeatGeodesics(fresh_mesh, backend=b).precompute()` (operator assembly from "
-                        "positions + every factorization) per installed direct backend; potpourri3d: "
-                        "`MeshHeatMethodDistanceSolver(V, F)` (its defaults, `use_robust=True`); libigl: "
-                        "`heat_geodesics_precompute(V, F, t)` with its own t = h^2 (h of the mesh)."),
+                        "ours[b]: `HeatGeodesics(SurfaceMesh(V, F), backend=b).precompute()` **from (V, F)** "
+                        "(mesh build, operator assembly from positions and every factorization) per installed "
+                        "direct backend, and the default backend **on a built mesh** (a fresh mesh built before "
+                        "the timer starts); potpourri3d: `MeshHeatMethodDistanceSolver(V, F)` (its defaults, "
+                        "`use_robust=True`); libigl: `heat_geodesics_precompute(V, F, t)` with its own t = h^2 "
+                        "(h of the mesh)."),
     "heat_source": ("Heat method: per-source solve", "vertices",
-                    "ours: `solver.distance(s)`; potpourri3d: `compute_distance(s)`; libigl: "
-                    "`heat_geodesics_solve(data, [s])`; one timed run is 10 consecutive queries (random "
-                    "sources, cycled), reported per query: a user's loop over sources."),
+                    "On the prefactored solvers of the precompute stage (from (V, F)). ours: `solver.distance(s)`; "
+                    "potpourri3d: `compute_distance(s)`; libigl: `heat_geodesics_solve(data, [s])`; one timed run "
+                    "is 10 consecutive queries (random sources, cycled), reported per query: a user's loop over "
+                    "sources."),
     "heat_source_cold": ("Heat method: one cold query", "vertices",
                          "The same calls as the per-source solve, one query per timed run right after the "
                          "harness's `gc.collect()`, which evicts the caches: what a single query costs "
                          "when nothing of the solver is cached (information, no goal)."),
     "heat_100": ("Heat method: 100 sources", "vertices",
-                 "ours: `solver.distances(sources)` (many-right-hand-side solves); potpourri3d and "
-                 "libigl: 100 separate single-source calls."),
+                 "On the prefactored solvers. ours: `solver.distances(sources)` (many-right-hand-side solves); "
+                 "potpourri3d and libigl: 100 separate single-source calls."),
     "laplace": ("Laplace Dirichlet solve", "vertices",
-                "ours: `solve_laplace(fresh_mesh, fixed, values)` (assembly + elimination + factor + solve); "
-                "libigl: `harmonic(V, F, b, bc, 1)`. Fixed: the 2% lowest (value 0) and 2% highest "
-                "(value 1) vertices along the longest bounding-box axis."),
+                "ours: `solve_laplace(m, fixed, values)` (assembly + elimination + factor + solve) from (V, F) "
+                "and on a built mesh; libigl: `harmonic(V, F, b, bc, 1)`. Fixed: the 2% lowest (value 0) and 2% "
+                "highest (value 1) vertices along the longest bounding-box axis."),
 }
 
 NOTES: list = []   # notes raised while running the stages (shown in the report)
 
 CORE = ("obj_read", "build", "loop", "bulk", "lm_voronoi", "lm_barycentric", "lm_circulation", "gradient",
         "intrinsic")
-CHEAP = ("obj_read", "build", "bulk", "lm_voronoi", "lm_barycentric", "gradient", "intrinsic")
+CHEAP = ("obj_read", "build", "loop", "bulk", "lm_voronoi", "lm_barycentric", "gradient", "intrinsic")
 HEAT = ("heat_precompute", "heat_source", "heat_source_cold", "heat_100", "laplace")
 
 
@@ -160,7 +189,8 @@ PRESETS = {
     "small": dict(ico_all=(3, 4, 5, 6), ico_cheap=(), spot_heat=(0, 1, 2), bunnyhead=True, repeat=5,
                   slow=3.0, budget=8.0, n_sources=5, sheared=(50, 100, 224)),
     "medium": dict(ico_all=(3, 4, 5, 6, 7), ico_cheap=(8,), spot_heat=(0, 1, 2, 3), bunnyhead=True, repeat=5,
-                   slow=3.0, budget=12.0, n_sources=5, check_750k=True, sheared=(50, 100, 224, 448, 708)),
+                   slow=3.0, budget=12.0, n_sources=5, check_750k=True, sheared=(50, 100, 224, 448, 708),
+                   loop_max_faces=1_500_000),
     "large": dict(ico_all=(3, 4, 5, 6, 7, 8), ico_cheap=(), spot_heat=(0, 1, 2, 3, 4), bunnyhead=True,
                   repeat=5, slow=3.0, budget=30.0, n_sources=5, check_750k=True, loop_max_faces=10 ** 9,
                   sheared=(50, 100, 224, 448, 708, 1000)),
@@ -291,10 +321,9 @@ def machine_info() -> dict:
     except Exception:
         pass
     from halfedge.solvers import linear
-    import scipy.sparse as sp
     versions = {"python": platform.python_version()}
     for dist in ("numpy", "scipy", "pyhalfedge", "openmesh", "libigl", "potpourri3d", "gpytoolbox",
-                 "pygeodesic", "pypardiso", "mkl", "cholespy", "scikit-sparse", "pyamg", "matplotlib"):
+                 "pygeodesic", "pypardiso", "mkl", "cholespy", "pyamg", "matplotlib"):
         versions[dist] = _version(dist)
     return {
         "date": datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d %H:%M UTC"),
@@ -326,6 +355,8 @@ class Contestant:
     keep: bool = False                         # keep the last result (e.g. a prefactored solver)
     peer: bool = False
     per_run: int = 1                           # operations per timed run: the record is per operation
+    group: str | None = None                   # ours: the scope of the timing (VF, BUILT, "cold", ...)
+    vs: tuple | None = None                    # a peer: the groups of ours it is compared with (None: all)
 
 
 def _timed(contestant):
@@ -413,7 +444,7 @@ class Context:
         n = self.mesh.n_vertices
         self.singles = rng.choice(n, min(cfg.n_sources, n), replace=False).tolist()
         self.batch = rng.choice(n, min(cfg.n_batch, n), replace=False).tolist()
-        backends = [b for b in available_backends() if b != "amg"]
+        backends = [b for b in available_backends() if b not in ("amg", "cholmod")]
         self.auto = auto_backend(n)           # what backend="auto" takes at this size
         self.backends = [self.auto] + [b for b in backends if b != self.auto]
         self.default_name = f"ours[{self.auto}]"
@@ -433,8 +464,15 @@ class Context:
         return self._om
 
     def fresh(self):
-        """A mesh with this connectivity and positions but an empty cache."""
-        return self.mesh.with_positions(self.mesh.positions)
+        """A new ``SurfaceMesh(V, F)``: nothing shared with another mesh object, nothing derived cached."""
+        return he.SurfaceMesh(self.V, self.F)
+
+    def shuffled(self):
+        """(V, F) with the vertex ids randomly permuted (seed ``SHUFFLE_SEED``) and the faces remapped."""
+        perm = np.random.default_rng(SHUFFLE_SEED).permutation(len(self.V))
+        V = np.empty_like(self.V)
+        V[perm] = self.V
+        return V, np.ascontiguousarray(perm[self.F])
 
     def close(self):
         if self.case.path is None and self._path is not None:
@@ -445,17 +483,35 @@ class Context:
         self.solvers.clear()
 
 
+def scoped(ctx, name, op, keep=False, scopes=(VF, BUILT), suffix=""):
+    """Our contestants running ``op(mesh)`` from (V, F) (build timed) and on a built mesh (build untimed).
+
+    ``name`` is the base name: ``"ours"`` gives ``"ours from (V, F)"`` and ``"ours on a built mesh"``;
+    ``suffix`` extends the group (e.g. ``", tufted + mollified"``).
+    """
+    V, F = ctx.V, ctx.F
+    out = []
+    if VF in scopes:
+        out.append(Contestant(f"{name} {VF}", lambda _: op(he.SurfaceMesh(V, F)), keep=keep, group=VF + suffix))
+    if BUILT in scopes:
+        out.append(Contestant(f"{name} {BUILT}", op, prepare=ctx.fresh, keep=keep, group=BUILT + suffix))
+    return out
+
+
 def stage_obj_read(ctx):
     path = ctx.path
-    out = [Contestant("ours", lambda _: he.read_obj(path)),
-           Contestant("ours (arrays)", lambda _: he.io.read_obj_arrays(path))]
+    mesh, arrays = "parse + build", "parse only"
+    out = [Contestant("ours", lambda _: he.read_obj(path), group=mesh),
+           Contestant("ours (arrays)", lambda _: he.io.read_obj_arrays(path), group=arrays)]
     p = ctx.peers
     if "openmesh" in p:
-        out.append(Contestant("openmesh", lambda _: p["openmesh"].read_trimesh(str(path)), peer=True))
+        out.append(Contestant("openmesh", lambda _: p["openmesh"].read_trimesh(str(path)), peer=True, vs=(mesh,)))
     if "igl" in p:
-        out.append(Contestant("libigl", lambda _: p["igl"].read_triangle_mesh(str(path)), peer=True))
+        out.append(Contestant("libigl", lambda _: p["igl"].read_triangle_mesh(str(path)), peer=True,
+                              vs=(mesh, arrays)))
     if "gpytoolbox" in p and _gpytoolbox_reader_works(p["gpytoolbox"], path):
-        out.append(Contestant("gpytoolbox", lambda _: p["gpytoolbox"].read_mesh(str(path)), peer=True))
+        out.append(Contestant("gpytoolbox", lambda _: p["gpytoolbox"].read_mesh(str(path)), peer=True,
+                              vs=(mesh, arrays)))
     return out
 
 
@@ -475,42 +531,61 @@ def _gpytoolbox_reader_works(gpy, path):
     return _GPY_READER["ok"]
 
 
+NATURAL, SHUFFLED = "natural order", "shuffled order"
+
+
 def stage_build(ctx):
     V, F = ctx.V, ctx.F
-    out = [Contestant("ours", lambda _: he.SurfaceMesh(V, F))]
+    Vs, Fs = ctx.shuffled()
+    out = [Contestant("ours", lambda _: he.SurfaceMesh(V, F), group=NATURAL),
+           Contestant("ours (shuffled)", lambda _: he.SurfaceMesh(Vs, Fs), group=SHUFFLED)]
     if "openmesh" in ctx.peers:
         om = ctx.peers["openmesh"]
-        out.append(Contestant("openmesh", lambda _: om.TriMesh(V, F), peer=True))
+        out.append(Contestant("openmesh", lambda _: om.TriMesh(V, F), peer=True, vs=(NATURAL,)))
+        out.append(Contestant("openmesh (shuffled)", lambda _: om.TriMesh(Vs, Fs), peer=True, vs=(SHUFFLED,)))
     return out
+
+
+COLD, WARM = "cold", "warm"
+
+
+def one_rings(mesh):
+    """Our loop: every neighbour of every vertex through the circulator."""
+    count = 0
+    for v in range(mesh.n_vertices):
+        for _w in mesh.adjacent_vertices(v):
+            count += 1
+    return count
+
+
+def om_one_rings(m):
+    """openmesh-python's loop: every neighbour of every vertex through ``vv``."""
+    count = 0
+    for vh in m.vertices():
+        for _w in m.vv(vh):
+            count += 1
+    return count
 
 
 def stage_loop(ctx):
     if ctx.mesh.n_faces > ctx.cfg.loop_max_faces:
         return []
-    mesh = ctx.mesh
-
-    def ours(_):
-        count = 0
-        for v in range(mesh.n_vertices):
-            for _w in mesh.adjacent_vertices(v):
-                count += 1
-        return count
-    out = [Contestant("ours", ours)]
+    warm = ctx.fresh()
+    one_rings(warm)                        # what the circulators build on first use, before any timing
+    out = [Contestant("ours (cold)", one_rings, prepare=ctx.fresh, group=COLD),
+           Contestant("ours (warm)", lambda _: one_rings(warm), group=WARM)]
     if "openmesh" in ctx.peers:
+        om, V, F = ctx.peers["openmesh"], ctx.V, ctx.F
         m = ctx.om_mesh()
-
-        def theirs(_):
-            count = 0
-            for vh in m.vertices():
-                for _w in m.vv(vh):
-                    count += 1
-            return count
-        out.append(Contestant("openmesh", theirs, peer=True))
+        om_one_rings(m)
+        out.append(Contestant("openmesh (cold)", om_one_rings, prepare=lambda: om.TriMesh(V, F), peer=True,
+                              vs=(COLD,)))
+        out.append(Contestant("openmesh (warm)", lambda _: om_one_rings(m), peer=True, vs=(WARM,)))
     return out
 
 
 def stage_bulk(ctx):
-    out = [Contestant("ours", lambda m: (m.vv_indices(), m.vf_indices()), prepare=lambda: ctx.mesh.with_positions(ctx.V))]
+    out = [Contestant("ours", lambda m: (m.vv_indices(), m.vf_indices()), prepare=ctx.fresh, group=BUILT)]
     if "openmesh" in ctx.peers:
         m = ctx.om_mesh()
         out.append(Contestant("openmesh", lambda _: (m.vv_indices(), m.vf_indices()), peer=True))
@@ -519,8 +594,8 @@ def stage_bulk(ctx):
 
 def _stage_lm(ctx, kind, method="vectorized"):
     V, F, p = ctx.V, ctx.F, ctx.peers
-    out = [Contestant("ours", lambda m: (ops.cotan_laplacian(m, method=method), ops.mass_matrix(m, kind, method=method)),
-                      prepare=ctx.fresh)]
+    out = scoped(ctx, "ours", lambda m: (ops.cotan_laplacian(m, method=method),
+                                         ops.mass_matrix(m, kind, method=method)))
     if "igl" in p:
         igl = p["igl"]
         mtype = igl.MASSMATRIX_TYPE_VORONOI if kind == "voronoi" else igl.MASSMATRIX_TYPE_BARYCENTRIC
@@ -548,7 +623,7 @@ def stage_lm_circulation(ctx):
 
 def stage_gradient(ctx):
     V, F, p = ctx.V, ctx.F, ctx.peers
-    out = [Contestant("ours", lambda m: ops.gradient_matrix(m), prepare=ctx.fresh)]
+    out = scoped(ctx, "ours", ops.gradient_matrix)
     if "igl" in p:
         out.append(Contestant("libigl", lambda _: p["igl"].grad(V, F), peer=True))
     if "gpytoolbox" in p:
@@ -557,9 +632,18 @@ def stage_gradient(ctx):
 
 
 def stage_heat_precompute(ctx, backends=None):
+    """Ours per backend from (V, F) (kept for the query stages), the default one also on a built mesh."""
     V, F, p, t = ctx.V, ctx.F, ctx.peers, ctx.t
-    out = [Contestant(f"ours[{b}]", lambda m, b=b: HeatGeodesics(m, backend=b).precompute(), prepare=ctx.fresh,
-                      keep=True) for b in (backends or ctx.backends)]
+    out = []
+    for b in (backends or ctx.backends):
+        def op(m, b=b):
+            return HeatGeodesics(m, backend=b).precompute()
+        out += scoped(ctx, f"ours[{b}]", op, scopes=(VF,), keep=True)
+        if b == ctx.auto:
+            out += scoped(ctx, f"ours[{b}]", op, scopes=(BUILT,))
+    for c in out:
+        if c.group == VF:
+            c.name = c.name[:-len(VF) - 1]     # "ours[pardiso]": the solvers the query stages use
     if "potpourri3d" in p:
         pp3d = p["potpourri3d"]
         out.append(Contestant("potpourri3d", lambda _: pp3d.MeshHeatMethodDistanceSolver(V, F), keep=True, peer=True))
@@ -588,6 +672,7 @@ def _query(ctx, name, solver):
 # well under a millisecond, and timing it alone right after the harness's gc.collect() measures the
 # refill of the caches that the collection evicted (stage heat_source_cold reports that)
 QUERIES_PER_RUN = 10
+PREFACTORED = "prefactored solver"
 
 
 def stage_heat_source(ctx, per_run=QUERIES_PER_RUN):
@@ -603,7 +688,9 @@ def stage_heat_source(ctx, per_run=QUERIES_PER_RUN):
             for s in batch:
                 q(s)
 
-        out.append(Contestant(name, run, prepare=prepare, peer=not name.startswith("ours"), per_run=per_run))
+        ours = name.startswith("ours")
+        out.append(Contestant(name, run, prepare=prepare, peer=not ours, per_run=per_run,
+                              group=PREFACTORED if ours else None))
     return out
 
 
@@ -616,7 +703,7 @@ def stage_heat_100(ctx):
     batch = ctx.batch
     for name, solver in ctx.solvers.items():
         if name.startswith("ours"):
-            out.append(Contestant(name, lambda _, s=solver: s.distances(batch)))
+            out.append(Contestant(name, lambda _, s=solver: s.distances(batch), group=PREFACTORED))
         else:
             query = _query(ctx, name, solver)
             out.append(Contestant(name, lambda _, q=query: [q(s) for s in batch], peer=True))
@@ -635,25 +722,62 @@ def laplace_problem(V):
 def stage_laplace(ctx):
     V, F, p = ctx.V, ctx.F, ctx.peers
     fixed, values = laplace_problem(V)
-    out = [Contestant("ours", lambda m: solve_laplace(m, fixed, values), prepare=ctx.fresh)]
+    out = scoped(ctx, "ours", lambda m: solve_laplace(m, fixed, values))
     if "igl" in p:
         bc = values[:, None].copy()
         out.append(Contestant("libigl", lambda _: p["igl"].harmonic(V, F, fixed, bc, 1), peer=True))
     return out
 
 
+TUFTED = ", tufted + mollified"
+MOLLIFY = 1e-5     # robust_laplacian.mesh_laplacian's default mollify_factor
+
+
+def _tufted_lm(m):
+    from halfedge.intrinsic import intrinsic_delaunay
+    triangulation = intrinsic_delaunay(m, tufted=True, mollify_factor=MOLLIFY)
+    return triangulation.laplacian(), triangulation.mass_matrix()
+
+
 def stage_intrinsic(ctx):
     from halfedge.intrinsic import intrinsic_delaunay
     V, F, p = ctx.V, ctx.F, ctx.peers
-    n_flips = intrinsic_delaunay(ctx.mesh).n_flips
+    plain = intrinsic_delaunay(ctx.mesh).n_flips
+    tufted = intrinsic_delaunay(ctx.mesh, tufted=True, mollify_factor=MOLLIFY).n_flips
     NOTES.append(f"{ctx.case.name} ({ctx.mesh.n_faces} faces): the intrinsic Delaunay triangulation takes "
-                 f"{n_flips} flips")
-    out = [Contestant("ours", lambda m: intrinsic_delaunay(m).laplacian(), prepare=ctx.fresh)]
+                 f"{plain} flips (tufted cover, mollified: {tufted})")
+    out = scoped(ctx, "ours", lambda m: intrinsic_delaunay(m).laplacian())
+    out += scoped(ctx, "ours (tufted, mollified)", _tufted_lm, suffix=TUFTED)
+    out[2].keep = True                     # compared with robust_laplacian's result after the stage
+    plain_groups, tufted_groups = (VF, BUILT), (VF + TUFTED, BUILT + TUFTED)
     if "igl" in p:
-        out.append(Contestant("libigl", lambda _: p["igl"].intrinsic_delaunay_cotmatrix(V, F), peer=True))
+        out.append(Contestant("libigl", lambda _: p["igl"].intrinsic_delaunay_cotmatrix(V, F), peer=True,
+                              vs=plain_groups))
     if "robust_laplacian" in p:
-        out.append(Contestant("robust_laplacian", lambda _: p["robust_laplacian"].mesh_laplacian(V, F), peer=True))
+        out.append(Contestant("robust_laplacian", lambda _: p["robust_laplacian"].mesh_laplacian(V, F), peer=True,
+                              vs=tufted_groups, keep=True))
     return out
+
+
+def _relative_difference(a, b):
+    scale = abs(b).max()
+    return float(abs(a - b).max() / scale) if scale else float(abs(a - b).max())
+
+
+def agreement_note(stage, ctx, kept):
+    """A note on whether the equal-work pairs of ``stage`` computed the same thing (from their kept results)."""
+    if stage != "intrinsic":
+        return None
+    ours = kept.get(f"ours (tufted, mollified) {VF}")
+    theirs = kept.get("robust_laplacian")
+    if ours is None or theirs is None:
+        return None
+    try:
+        dl, dm = (_relative_difference(a, b) for a, b in zip(ours, theirs))
+    except Exception as exc:             # shapes differ, ...: say so
+        return f"{ctx.case.name}: ours (tufted, mollified) and robust_laplacian could not be compared ({exc})"
+    return (f"{ctx.case.name}: ours (tufted, mollified) against robust_laplacian.mesh_laplacian: max |dL| / max |L| "
+            f"= {dl:.1e}, max |dM| / max |M| = {dm:.1e}")
 
 
 STAGE_FUNCS = {
@@ -666,8 +790,20 @@ STAGE_FUNCS = {
 }
 
 
-def primary_name(stage, ctx):
-    return ctx.default_name if stage.startswith("heat") else "ours"
+def row_groups(contestants, ctx):
+    """(group of each of ours, groups each peer is compared with, primary of each group in order)."""
+    group = {c.name: c.group for c in contestants if not c.peer}
+    vs = {c.name: (list(c.vs) if c.vs is not None else None) for c in contestants if c.peer}
+    scopes = {}
+    for c in contestants:
+        if not c.peer and c.group not in scopes:
+            scopes[c.group] = c.name
+    for g in scopes:                       # the heat method: the default backend is the group's primary
+        for c in contestants:
+            if not c.peer and c.group == g and c.name.startswith(ctx.default_name):
+                scopes[g] = c.name
+                break
+    return group, vs, scopes
 
 
 def run_case(case, cfg, peers, tmpdir, log):
@@ -686,10 +822,17 @@ def run_case(case, cfg, peers, tmpdir, log):
             t0 = time.perf_counter()
             records, kept = interleave(contestants, repeat, cfg.slow, cfg.budget)
             if stage == "heat_precompute":
-                ctx.solvers = kept
+                ctx.solvers = {name: kept[name] for c in contestants for name in [c.name]
+                               if name in kept and (c.peer or c.group == VF)}
+            else:
+                note = agreement_note(stage, ctx, kept)
+                if note:
+                    NOTES.append(note)
+            del kept
+            group, vs, scopes = row_groups(contestants, ctx)
             row = {"case": case.name, "family": case.family, "level": case.level, "stage": stage,
                    "n_vertices": ctx.mesh.n_vertices, "n_faces": ctx.mesh.n_faces,
-                   "primary": primary_name(stage, ctx),
+                   "primary": next(iter(scopes.values())), "scopes": scopes, "group": group, "vs": vs,
                    "peers": [c.name for c in contestants if c.peer],
                    "ours": [c.name for c in contestants if not c.peer],
                    "contestants": records}
@@ -768,6 +911,17 @@ def make_config(args) -> Config:
     return cfg
 
 
+def progress_bar(total, desc):
+    """A tqdm bar on stderr when it is a terminal and tqdm is installed, else None (log lines only)."""
+    if not sys.stderr.isatty():
+        return None
+    try:
+        from tqdm import tqdm
+    except ImportError:
+        return None
+    return tqdm(total=total, desc=desc, unit="mesh", file=sys.stderr, leave=False)
+
+
 def main(argv=None):
     from . import accuracy as acc
     from . import report
@@ -778,8 +932,14 @@ def main(argv=None):
     cfg = make_config(args)
     start = time.perf_counter()
 
+    progress = {"bar": None}
+
     def log(msg):
-        print(f"[{time.perf_counter() - start:7.1f} s] {msg}", flush=True)
+        line = f"[{time.perf_counter() - start:7.1f} s] {msg}"
+        if progress["bar"] is not None:
+            progress["bar"].write(line)
+        else:
+            print(line, flush=True)
 
     peers, missing = load_peers(tuple(s for s in args.skip_peers.split(",") if s))
     meta = machine_info()
@@ -794,9 +954,15 @@ def main(argv=None):
     for note in notes:
         log(note)
     rows = []
+    progress["bar"] = progress_bar(len(cases), "meshes")
     with tempfile.TemporaryDirectory(prefix="halfedge-bench-") as tmpdir:
         for case in cases:
             rows += run_case(case, cfg, peers, tmpdir, log)
+            if progress["bar"] is not None:
+                progress["bar"].update(1)
+    if progress["bar"] is not None:
+        progress["bar"].close()
+        progress["bar"] = None
     for note in NOTES:
         log(note)
     meta["notes"] = notes + NOTES
@@ -818,6 +984,9 @@ def render_only(out: Path):
     from . import report
 
     data = json.loads((out / "benchmarks" / "results.json").read_text())
+    if any("scopes" not in r for r in data["rows"]):
+        raise SystemExit(f"{out}/benchmarks/results.json was written by an older harness (no timing scopes): "
+                         "run the benchmarks again")
     meta = data["meta"]
     cfg = Config(**meta["config"])
     goals = report.evaluate_goals(data["rows"], data["accuracy"], data["check_750k"], meta)

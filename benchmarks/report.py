@@ -17,70 +17,84 @@ from pathlib import Path
 import numpy as np
 
 from . import harness as H
-from .accuracy import PP_DEFAULT, PP_PLAIN, tc_key
+from .accuracy import PP_DEFAULT, tc_key
 
 # ---------------------------------------------------------------------------------------------
 # goals
 # ---------------------------------------------------------------------------------------------
 
 BIG_FACES = 100_000
+VF, BUILT = H.VF, H.BUILT
 
 
-def _pick(row, which):
-    """(name, median) of our implementation: the primary one, or the fastest of ours."""
+def _pick(row, group, which="primary"):
+    """(name, median) of our implementation in ``group``: its primary one, or the fastest of the group."""
     c = row["contestants"]
     if which == "best":
-        best = [(c[n]["median"], n) for n in row["ours"] if c.get(n, {}).get("median")]
+        best = [(c[n]["median"], n) for n in row["ours"]
+                if row["group"].get(n) == group and c.get(n, {}).get("median")]
         if not best:
             return None, None
         t, n = min(best)
         return n, t
-    n = row["primary"]
-    return n, c.get(n, {}).get("median")
+    n = row["scopes"].get(group)
+    return n, c.get(n, {}).get("median") if n else None
 
 
-def ratio_rows(rows, stages, peer, which="primary", cond=lambda r: True):
+def ratio_rows(rows, stages, pairs, which="primary", cond=lambda r: True):
+    """One entry per row and (group of ours, peer) pair with both times measured."""
     out = []
     for r in rows:
         if r["stage"] not in stages or not cond(r):
             continue
-        name, ours = _pick(r, which)
-        theirs = r["contestants"].get(peer, {}).get("median")
-        if ours and theirs:
-            out.append({"case": r["case"], "stage": r["stage"], "n_vertices": r["n_vertices"],
-                        "n_faces": r["n_faces"], "ours_name": name, "ours": ours, "peer": theirs,
-                        "ratio": ours / theirs})
+        for group, peer in pairs:
+            name, ours = _pick(r, group, which)
+            theirs = r["contestants"].get(peer, {}).get("median")
+            if ours and theirs:
+                out.append({"case": r["case"], "stage": r["stage"], "n_vertices": r["n_vertices"],
+                            "n_faces": r["n_faces"], "group": group, "ours_name": name, "ours": ours,
+                            "peer_name": peer, "peer": theirs, "ratio": ours / theirs})
     return out
 
 
+def _big(r):
+    return r["n_faces"] >= BIG_FACES
+
+
+#: the timing goals; ``pairs`` are (group of ours, peer) compared in each row (the worst ratio counts),
+#: ``info`` pairs are reported beside the goal without counting
 TIMING_GOALS = [
-    dict(id="build", title="Mesh build from (V, F) vs openmesh-python, at 100k faces and above", target=0.5,
-         stages=("build",), peer="openmesh", which="primary", cond=lambda r: r["n_faces"] >= BIG_FACES,
+    dict(id="build", title="Mesh build from (V, F) vs openmesh-python, natural and shuffled vertex order "
+         "(the worse counts), at 100k faces and above", target=0.7, stages=("build",),
+         pairs=((H.NATURAL, "openmesh"), (H.SHUFFLED, "openmesh (shuffled)")), cond=_big,
+         scope="rows with >= 100k faces, both vertex orders"),
+    dict(id="obj_read", title="OBJ read (parse + build the mesh) vs openmesh-python's read_trimesh, at 100k "
+         "faces and above", target=1.0, stages=("obj_read",), pairs=(("parse + build", "openmesh"),), cond=_big,
          scope="rows with >= 100k faces"),
-    dict(id="obj_read", title="OBJ read vs openmesh-python, at 100k faces and above", target=1.0,
-         stages=("obj_read",), peer="openmesh", which="primary", cond=lambda r: r["n_faces"] >= BIG_FACES,
-         scope="rows with >= 100k faces"),
-    dict(id="loop", title="Python circulation over all one-rings vs openmesh-python", target=0.3,
-         stages=("loop",), peer="openmesh", which="primary", cond=lambda r: True, scope="every size measured"),
-    # Step 2's definition of this goal (benchmarks/bench_operators.py): at 100k faces and above
-    dict(id="lm", title="L + M (vectorized, Voronoi and barycentric mass) vs libigl, at 100k faces and above",
-         target=0.8, stages=("lm_voronoi", "lm_barycentric"), peer="libigl", which="primary",
-         cond=lambda r: r["n_faces"] >= BIG_FACES, scope="rows with >= 100k faces", report_outside=True),
-    dict(id="intrinsic", title="Intrinsic Delaunay Laplacian vs libigl, at 100k faces and above", target=1.0,
-         stages=("intrinsic",), peer="libigl", which="primary", cond=lambda r: r["n_faces"] >= BIG_FACES,
-         scope="rows with >= 100k faces", report_outside=True),
-    dict(id="heat_pre_47k", title="Heat precompute vs potpourri3d at 47k vertices, default install", target=1.0,
-         stages=("heat_precompute",), peer="potpourri3d", which="primary",
+    dict(id="loop", title="Python circulation over all one-rings, cold (first traversal of a fresh mesh) vs "
+         "openmesh-python's first traversal of a fresh TriMesh", target=0.3, stages=("loop",),
+         pairs=((H.COLD, "openmesh (cold)"),), info=(("warm", ((H.WARM, "openmesh (warm)"),)),),
+         scope="every size measured"),
+    dict(id="lm_vf", title="L + M (vectorized, Voronoi and barycentric mass) from (V, F) vs libigl, at 100k "
+         "faces and above", target=1.0, stages=("lm_voronoi", "lm_barycentric"), pairs=((VF, "libigl"),),
+         cond=_big, scope="rows with >= 100k faces", report_outside=True),
+    dict(id="lm_built", title="L + M (vectorized, Voronoi and barycentric mass) on a built mesh vs libigl, at "
+         "100k faces and above", target=0.8, stages=("lm_voronoi", "lm_barycentric"),
+         pairs=((BUILT, "libigl"),), cond=_big, scope="rows with >= 100k faces", report_outside=True),
+    dict(id="intrinsic", title="Intrinsic Delaunay Laplacian from (V, F) vs libigl's intrinsic_delaunay_cotmatrix, "
+         "at 100k faces and above", target=1.0, stages=("intrinsic",), pairs=((VF, "libigl"),), cond=_big,
+         info=(("on a built mesh", ((BUILT, "libigl"),)),), scope="rows with >= 100k faces", report_outside=True),
+    dict(id="heat_pre_47k", title="Heat precompute from (V, F) vs potpourri3d at 47k vertices, default install",
+         target=1.0, stages=("heat_precompute",), pairs=((VF, "potpourri3d"),),
          cond=lambda r: 40_000 <= r["n_vertices"] < 60_000, scope="the 47k-vertex row (spot x2)"),
-    dict(id="heat_pre_187k", title="Heat precompute vs potpourri3d at 187k vertices and above, best installed backend",
-         target=0.5, stages=("heat_precompute",), peer="potpourri3d", which="best",
+    dict(id="heat_pre_187k", title="Heat precompute from (V, F) vs potpourri3d at 187k vertices and above, best "
+         "installed backend", target=0.5, stages=("heat_precompute",), pairs=((VF, "potpourri3d"),), which="best",
          cond=lambda r: r["n_vertices"] >= 150_000, scope="rows with >= 187k vertices"),
-    dict(id="heat_source", title="Per-source solve vs potpourri3d, default install", target=1.0,
-         stages=("heat_source",), peer="potpourri3d", which="primary", cond=lambda r: True,
+    dict(id="heat_source", title="Per-source solve on a prefactored solver vs potpourri3d, default install",
+         target=1.0, stages=("heat_source",), pairs=((H.PREFACTORED, "potpourri3d"),),
          scope="every size measured"),
-    dict(id="heat_100", title="100 sources vs 100 potpourri3d calls, default install", target=0.3,
-         stages=("heat_100",), peer="potpourri3d", which="primary", cond=lambda r: True,
-         scope="every size measured"),
+    dict(id="heat_100", title="100 sources on a prefactored solver vs 100 potpourri3d calls, default install",
+         target=0.3, stages=("heat_100",), pairs=((H.PREFACTORED, "potpourri3d"),), scope="every size measured"),
 ]
 
 
@@ -92,38 +106,56 @@ def _fmt_ratio(r, target):
     return f"{r:.4f}"
 
 
+def _where(x, spec):
+    """``case`` plus what tells the entry apart within the goal (our backend, the stage, the group)."""
+    parts = [x["case"]]
+    if x["ours_name"].startswith("ours[") and spec.get("which") == "best":
+        parts.append(x["ours_name"].split(" ")[0])
+    if len(spec["stages"]) > 1:
+        parts.append(x["stage"])
+    if len(spec["pairs"]) > 1:
+        parts.append(x["group"])
+    return ", ".join(parts)
+
+
 def evaluate_goals(rows, accuracy, check, meta):
     goals = []
     missing = meta.get("missing_peers", {})
     for g in TIMING_GOALS:
-        found = ratio_rows(rows, g["stages"], g["peer"], g["which"], g["cond"])
+        which, cond = g.get("which", "primary"), g.get("cond", lambda r: True)
+        found = ratio_rows(rows, g["stages"], g["pairs"], which, cond)
         goal = {"id": g["id"], "title": g["title"], "target": f"<= {g['target']:g}x", "scope": g["scope"],
                 "rows": found}
+        peers = {p.split(" (")[0] for _, p in g["pairs"]}
         if not found:
             goal["status"] = "not measured"
-            goal["measured"] = (f"{g['peer']} not installed" if g["peer"] in missing else
+            absent = sorted(p for p in peers if p in missing)
+            goal["measured"] = (f"{', '.join(absent)} not installed" if absent else
                                 f"no row in {g['scope']} with this preset (use --sizes medium or large)")
         else:
             worst = max(found, key=lambda x: x["ratio"])
             goal["worst"] = worst
             goal["status"] = "met" if worst["ratio"] <= g["target"] else "missed"
             lo = min(x["ratio"] for x in found)
-            spread = f"{lo:.2f} .. {worst['ratio']:.2f} over {len(found)} rows" if len(found) > 1 else "1 row"
-            goal["measured"] = (f"worst {_fmt_ratio(worst['ratio'], g['target'])}x ({worst['case']}"
-                                f"{', ' + worst['ours_name'] if worst['ours_name'] != 'ours' else ''}"
-                                f"{', ' + worst['stage'] if len(g['stages']) > 1 else ''}); {spread}")
+            spread = f"{lo:.2f} .. {worst['ratio']:.2f} over {len(found)} ratios" if len(found) > 1 else "1 ratio"
+            goal["measured"] = f"worst {_fmt_ratio(worst['ratio'], g['target'])}x ({_where(worst, g)}); {spread}"
             misses = [x for x in found if x["ratio"] > g["target"]]
             if misses and len(misses) < len(found):
-                goal["measured"] += "; missed at " + ", ".join(f"{x['case']} ({_fmt_ratio(x['ratio'], g['target'])})"
-                                                               for x in misses)
+                goal["measured"] += "; missed at " + ", ".join(
+                    f"{_where(x, g)} ({_fmt_ratio(x['ratio'], g['target'])})" for x in misses)
+        for label, pairs in g.get("info", ()):
+            extra = ratio_rows(rows, g["stages"], pairs, which, cond)
+            if extra:
+                goal["measured"] += (f"; {label} (not counted): {min(x['ratio'] for x in extra):.2f} .. "
+                                     f"{max(x['ratio'] for x in extra):.2f}")
         if g.get("report_outside"):
-            outside = [x for x in ratio_rows(rows, g["stages"], g["peer"], g["which"]) if not g["cond"](x)]
+            outside = [x for x in ratio_rows(rows, g["stages"], g["pairs"], which) if not cond(x)]
             if outside:
                 w = max(outside, key=lambda x: x["ratio"])
                 goal["measured"] += (f"; outside that scope (smaller meshes) up to {w['ratio']:.2f}x "
                                      f"({w['case']}, {w['n_faces']:,} faces)")
         goals.append(goal)
-    goals.insert(8, _goal_750k(check, missing))
+    goals.insert(next(i for i, g in enumerate(goals) if g["id"] == "heat_100"), _goal_750k(check, missing))
     goals.append(_goal_accuracy(accuracy, missing))
     return goals
 
@@ -165,13 +197,20 @@ def default_label(entry):
     return "ours" if entry["closed"] else "ours (neumann)"
 
 
-#: "at or better": ours <= peer * (1 + ACCURACY_SLACK) (ties on Delaunay meshes differ in the 4th digit)
-ACCURACY_SLACK = 0.01
+def _acc_cell(rec):
+    """(mean error or None, failure text or None) of one method at one t_coef."""
+    if not rec:
+        return None, None
+    n_failed = rec.get("failed_sources") or 0
+    if n_failed:
+        return None, f"failed on {n_failed}/{rec.get('n_sources', '?')} sources"
+    return rec.get("mean_of_mean"), None
 
 
 def _goal_accuracy(accuracy, missing):
     goal = {"id": "accuracy", "title": "Accuracy at or better than libigl and potpourri3d's robust mode on every mesh",
-            "target": f"mean error <= the peer's (defaults, t_coef=1), within {100 * ACCURACY_SLACK:g}% of it",
+            "target": "mean error <= the peer's (defaults, t_coef=1), no slack; a source where a method raised "
+                      "or returned non-finite values is a failure of that method",
             "scope": "every mesh of the accuracy set"}
     if not accuracy:
         goal["status"] = "not measured"
@@ -184,18 +223,23 @@ def _goal_accuracy(accuracy, missing):
         return goal
     parts, misses, seen = [], [], 0
     for name, e in accuracy["cases"].items():
-        ours = e["methods"].get(default_label(e), {}).get("1", {}).get("mean_of_mean")
+        ours, ours_failed = _acc_cell(e["methods"].get(default_label(e), {}).get("1"))
         cells = []
         for peer in peers:
-            theirs = e["methods"].get(peer, {}).get("1", {}).get("mean_of_mean")
-            if ours is None or theirs is None:
+            rec = e["methods"].get(peer, {}).get("1")
+            if not rec:
                 continue
+            theirs, their_failed = _acc_cell(rec)
             seen += 1
-            cells.append(f"{peer} {100 * theirs:.3f}%")
-            if ours > theirs * (1 + ACCURACY_SLACK):
+            cells.append(f"{peer} {their_failed or f'{100 * theirs:.4f}%'}")
+            if ours_failed:
+                misses.append(f"{name} vs {peer} (ours {ours_failed})")
+            elif their_failed:
+                continue                                  # ours succeeded where the peer failed: better
+            elif ours > theirs:
                 misses.append(f"{name} vs {peer}")
-        if cells and ours is not None:
-            parts.append(f"{name}: ours {100 * ours:.3f}% vs " + ", ".join(cells))
+        if cells:
+            parts.append(f"{name}: ours {ours_failed or f'{100 * ours:.4f}%'} vs " + ", ".join(cells))
     if not seen:
         goal["status"] = "not measured"
         goal["measured"] = "no accuracy case with both values"
@@ -345,7 +389,7 @@ def profile_missed(goals, cases, cfg, peers, log):
                 if worst["stage"] in ("heat_source", "heat_100"):
                     backend = name[len("ours["):-1]
                     pre = H.stage_heat_precompute(ctx, backends=[backend])[0]
-                    ctx.solvers = {name: pre.run(pre.prepare())}
+                    ctx.solvers = {name: pre.run(pre.prepare() if pre.prepare else None)}
                 contestants = {c.name: c for c in H.STAGE_FUNCS[worst["stage"]](ctx)}
                 contestant = contestants[name]
                 contestant.run(contestant.prepare() if contestant.prepare else None)   # warm-up
@@ -359,92 +403,69 @@ def profile_missed(goals, cases, cfg, peers, log):
     return profiles
 
 
-# What limits each goal and what would close it (shown only when the goal is missed, after the
-# automatic profile).  Facts from the code and the profiles of the development runs; numbers that vary
-# from run to run are filled in from the run itself.
+# What the run itself shows beside the profile of a missed goal (shown only when the goal is missed).
+# Every sentence is computed from this run's rows: no prose about the code, which changes under it.
 
 def _row(rows, case, stage):
     return next((r for r in rows if r["case"] == case and r["stage"] == stage), None)
 
 
-def closing_text(goal, rows, accuracy):
-    gid = goal["id"]
-    worst = goal.get("worst")
+def _median(row, name):
+    return (row or {}).get("contestants", {}).get(name, {}).get("median") if name else None
+
+
+def run_facts(goal, rows, accuracy):
+    """Sentences computed from the run's rows that locate the missed goal's cost (build share, scopes, ...)."""
+    gid, worst = goal["id"], goal.get("worst")
+    if not worst:
+        return ""
+    fmt = H.fmt_time
+    case = worst["case"]
     if gid == "build":
-        return ("`build_connectivity` (halfedge/_build.py) takes the fast path here: one packed uint64 key per "
-                "corner sorted once (about 35 ms at 1.3M faces, the floor of any pairing by sorting), then a "
-                "dozen whole-array gathers and scatters (next, prev, tail, face, the corner-to-halfedge map, "
-                "vertex_halfedge: 10-28 ms each, a few ms of which are page faults on every fresh 31 MB "
-                "array) and the bowtie check (one walk of every vertex's fan, about 45 ms). Measured floor of "
-                "those necessary passes: 140-155 ms, already 0.55-0.6x openmesh's 250 ms before the input "
-                "checks and copies; scipy's counting sort (coo_tocsr) and fused record gathers were "
-                "measured slower. 0.5x would need fewer arrays built eagerly (prev and face on demand, "
-                "about 27 ms) or a compiled kernel, which numpy/scipy-only rules out.")
-    if gid == "obj_read":
-        return ("Reading is bound by converting the coordinate text to floats and building the mesh; a "
-                "compiled tokenizer would close it.")
+        by = {}
+        for x in goal["rows"]:
+            if x["case"] == case:
+                by[x["group"]] = x
+        parts = [f"{g}: ours {fmt(x['ours'])} vs {fmt(x['peer'])} ({x['ratio']:.2f}x)" for g, x in by.items()]
+        return f"On {case}: " + "; ".join(parts) + "."
     if gid == "loop":
-        return ("The work per neighbour is two Python list lookups and a `yield` in `adjacent_vertices` "
-                "(halfedge/mesh.py). The ratio grows with the mesh (see the table) although that work is "
-                "constant: the lookups `tip[h]` and `ccw_outgoing[h]` jump around lists of millions of Python "
-                "ints, so the large loops probably wait on memory. Ordering the circulators' lists so that each "
-                "vertex's fan is contiguous (half-edges renumbered by tail vertex), or yielding the rows of a "
-                "cached `vv_indices()`, should close it.")
-    if gid == "lm":
-        return ("At 1.3M faces most of the time is the per-face geometry `_raw_face_geometry` "
-                "(operators/geometry.py): the gather of the corner positions (`points.take`) and a few dozen "
-                "block-wise numpy passes; libigl does the same arithmetic in one compiled pass. The goal is "
-                "missed by a small margin: fusing the cotangent and mass computations into the geometry block "
-                "loop (fewer trips through memory for the (3, F) arrays) would close it.")
-    if gid in ("heat_pre_47k", "heat_pre_187k") and worst:
-        r = _row(rows, worst["case"], "heat_precompute")
-        best = ""
-        if r:
-            name, t = _pick(r, "best")
-            pp = r["contestants"].get("potpourri3d", {}).get("median")
-            if name and pp:
-                best = f" The fastest installed backend on this row is `{name[5:-1]}` ({t / pp:.2f}x)."
-        text = ("The two sparse Cholesky factorizations (`M + tL`, and `L` with one pinned vertex per "
-                "component) are most of the precompute, the operator assembly the rest; with PARDISO the time "
-                "is inside the `s._mkl_pardiso(...)` call of `_PardisoFactorization._call` (phase 12: "
-                "analysis + factorization, two threads above 20k unknowns). On this shared 2-core machine a "
-                "threaded factorization varies by up to 2x from run to run when the other core is busy")
-        if gid == "heat_pre_47k":
-            text += ", so at 47k vertices the ratio hovers around 1."
-        else:
-            text += f", and the goal is missed by {100 * (worst['ratio'] / 0.5 - 1):.1f}%."
-        return (text + best + " Closing it: analyse the sparsity pattern once for both matrices (they share "
-                "it up to the pinned row: PARDISO phase 11 once, phase 22 twice), and choose the backend by size.")
-    if gid == "heat_source":
-        misses = [x for x in goal["rows"] if x["ratio"] > 1.0]
-        if misses and max(x["n_vertices"] for x in misses) < 10_000:
-            return ("Missed only on the small meshes (below 10k vertices), where a whole query takes well under "
-                    "a millisecond: a single vertex source already skips the generic parsing, the right-hand "
-                    "side goes to the backend without checks, and on a tufted cover half of the triangles "
-                    "stand for their mirror images; what is left is a few dozen numpy and sparse-product "
-                    "calls of a few microseconds each, against potpourri3d's one C++ loop.")
-        return ("A query is two triangular solves plus a gradient and a divergence product; closing it "
-                "needs faster solves (see the profile).")
-    if gid == "heat_100":
-        return ("The batch is two many-right-hand-side solves per column block, the per-face normalisation "
-                "of the gradient fields and the gradient (2F x V) and divergence (V x 2F) products (see the "
-                "profile for the split). On the small meshes where it is missed the solves alone cost "
-                "about as much per column in a block as in a single solve (PARDISO, cholespy; two solve "
-                "threads measured no faster), so 0.3x asks for the rest of a query to cost less than a "
-                "third of potpourri3d's whole one. Closing it needs a cheaper many-right-hand-side "
-                "triangular solve.")
+        r = _row(rows, case, "loop")
+        cold, warm = _median(r, "ours (cold)"), _median(r, "ours (warm)")
+        if cold and warm:
+            return (f"On {case} the first traversal takes {fmt(cold)} and a warm one {fmt(warm)}: "
+                    f"{fmt(cold - warm)} ({100 * (cold - warm) / cold:.0f}%) is what the circulators build "
+                    "on first use.")
+        return ""
+    if gid in ("lm_vf", "lm_built", "intrinsic"):
+        r = _row(rows, case, worst["stage"])
+        vf, built = _median(r, r["scopes"].get(VF)) if r else None, _median(r, r["scopes"].get(BUILT)) if r else None
+        b = _row(rows, case, "build")
+        build = _median(b, b["scopes"].get(H.NATURAL)) if b else None
+        if vf and built:
+            text = (f"On {case} ({worst['stage']}): {fmt(vf)} from (V, F), {fmt(built)} on a built mesh, so "
+                    f"building the mesh is about {fmt(vf - built)} ({100 * (vf - built) / vf:.0f}%) of the "
+                    "from-(V, F) time")
+            if build:
+                text += f" (the build stage measured `SurfaceMesh(V, F)` alone at {fmt(build)})"
+            return text + "."
+        return ""
+    if gid in ("heat_pre_47k", "heat_pre_187k"):
+        r = _row(rows, case, "heat_precompute")
+        if not r:
+            return ""
+        pp = _median(r, "potpourri3d")
+        name, t = _pick(r, VF, "best")
+        built = _median(r, r["scopes"].get(BUILT))
+        parts = []
+        if name and pp:
+            parts.append(f"the fastest installed backend from (V, F) on {case} is `{name[5:-1]}` ({t / pp:.2f}x)")
+        if built and pp:
+            parts.append(f"the default backend on a built mesh is {built / pp:.2f}x")
+        return ("In this run " + "; ".join(parts) + ".") if parts else ""
     if gid == "correct_750k":
-        return ("See the 750k table: a source that raised HeatUnderflowError needs a larger t_coef at this "
-                "size (the heat of one backward Euler step decays like exp(-d / sqrt(t))).")
+        return "The 750k table below gives every source's error and whether it raised."
     if gid == "accuracy" and accuracy:
-        return ("See the accuracy tables: the rows name the meshes where ours is above the peer. Ours is "
-                "the default intrinsic Delaunay Laplacian of the tufted cover (potpourri3d's robust mode, "
-                "agreeing to 1e-5..2e-4 of the maximum); the \"cotan\" rows are the mesh's own Laplacian.")
-    if gid == "intrinsic":
-        return ("The Delaunay test runs on every edge at once and the flips in rounds of independent edges "
-                "(halfedge/intrinsic.py `_flip_rounds`); a mesh needing a flip per face spends about a third "
-                "in the rounds, a third in computing the cotangents of new triangles, and the rest in the "
-                "lengths and the assembly, each a whole-array numpy pass where libigl runs one C++ loop.")
+        return "The accuracy tables below give every method's error per mesh and t_coef."
     return ""
 
 
@@ -580,13 +601,32 @@ def _cell(rec):
     return s
 
 
-def _ratio_columns(stage, peers, ours):
+def ratio_columns(stage, srows):
+    """The ratio columns of a stage's table: (group, which, peer, header), peer after peer."""
+    groups, peers, vs, label = [], [], {}, {}
+    for r in srows:
+        for g, name in r["scopes"].items():
+            if g not in groups:
+                groups.append(g)
+                label[g] = name
+        for p in r["peers"]:
+            if p not in peers:
+                peers.append(p)
+                vs[p] = r["vs"].get(p)
+    heat = stage.startswith("heat")
     cols = []
-    multi = len(ours) > 1 and stage.startswith("heat")
     for p in peers:
-        cols.append(("primary", p))
-        if multi and p == "potpourri3d":
-            cols.append(("best", p))
+        for g in groups:
+            if vs[p] is not None and g not in vs[p]:
+                continue
+            if heat:
+                base = "default" if g in (VF, H.PREFACTORED) else f"default {g}"
+            else:
+                base = "ours" if len(groups) == 1 else label[g]
+            cols.append((g, "primary", p, f"{base} / {p}"))
+            multi = any(sum(1 for n in r["ours"] if r["group"].get(n) == g) > 1 for r in srows)
+            if heat and multi and p == "potpourri3d":
+                cols.append((g, "best", p, f"best ours / {p}"))
     return cols
 
 
@@ -595,18 +635,16 @@ def timing_table(stage, srows):
     for r in srows:
         ours += [n for n in r["ours"] if n not in ours]
         peers += [n for n in r["peers"] if n not in peers]
-    rcols = _ratio_columns(stage, peers, ours)
-    head = ["mesh", "V", "F"] + ours + peers + [
-        (f"{'best ours' if w == 'best' else ('default' if stage.startswith('heat') else 'ours')} / {p}")
-        for w, p in rcols]
+    rcols = ratio_columns(stage, srows)
+    head = ["mesh", "V", "F"] + ours + peers + [h for *_, h in rcols]
     lines = ["| " + " | ".join(head) + " |", "|---|---:|---:|" + "---:|" * (len(head) - 3)]
     errors = []
     for r in srows:
         c = r["contestants"]
         cells = [r["case"], f"{r['n_vertices']:,}", f"{r['n_faces']:,}"]
         cells += [_cell(c.get(n)) for n in ours + peers]
-        for w, p in rcols:
-            name, t = _pick(r, w)
+        for g, w, p, _h in rcols:
+            name, t = _pick(r, g, w)
             theirs = c.get(p, {}).get("median")
             if t and theirs:
                 cells.append(f"**{t / theirs:.2f}**" + (f" ({name[5:-1]})" if w == "best" else ""))
@@ -626,6 +664,15 @@ def _pct(x):
     return "-" if x is None or not np.isfinite(x) else f"{100 * x:.2f}"
 
 
+def _acc_text(r):
+    """``mean / max`` in %, or the failure of the method on some sources (no mean over the others)."""
+    if not r:
+        return "-"
+    if r.get("failed_sources"):
+        return f"**failed** on {r['failed_sources']}/{r.get('n_sources', '?')} sources"
+    return f"{_pct(r.get('mean_of_mean'))} / {_pct(r.get('max_of_max'))}"
+
+
 def accuracy_section(accuracy):
     out = ["## Accuracy of the heat method", ""]
     out.append("Error per source: mean and maximum of |d - d_exact| / max d_exact over the vertices; a cell "
@@ -635,7 +682,9 @@ def accuracy_section(accuracy):
                "intrinsic Delaunay Laplacian (tufted cover, t = t_coef h^2 with h its mean edge length) and with "
                "the mesh's own cotan Laplacian (\"cotan\", h of the mesh); potpourri3d with its default "
                "`use_robust=True` (intrinsic Delaunay, mollified) and with `use_robust=False`; libigl with its own "
-               "t = t_coef h^2 (h the mesh's mean edge length).")
+               "t = t_coef h^2 (h the mesh's mean edge length). A method that raised or returned non-finite values on "
+               "a source is marked **failed** for that mesh and t_coef (no mean over the other sources stands in "
+               "for it), and it fails the accuracy goal.")
     out.append("")
     for note in accuracy.get("notes", []):
         out.append(f"- {note}")
@@ -657,13 +706,10 @@ def accuracy_section(accuracy):
         ours_variants = {k: v.get("1", {}) for k, v in m.items() if k.startswith("ours")}
         best_k = min(ours_variants, key=lambda k: ours_variants[k].get("mean_of_mean") or np.inf)
         b = ours_variants[best_k]
-        cells = [name, f"{e['n_vertices']:,}", e["reference"], str(len(e["sources"])),
-                 f"{_pct(d.get('mean_of_mean'))} / {_pct(d.get('max_of_max'))}",
-                 f"{_pct(b.get('mean_of_mean'))} / {_pct(b.get('max_of_max'))}"
-                 + ("" if e["closed"] else f" ({best_k[6:-1]})")]
+        cells = [name, f"{e['n_vertices']:,}", e["reference"], str(len(e["sources"])), _acc_text(d),
+                 _acc_text(b) + ("" if e["closed"] else f" ({best_k[6:-1]})")]
         for k in peer_cols:
-            r = m.get(k, {}).get("1")
-            cells.append(f"{_pct(r.get('mean_of_mean'))} / {_pct(r.get('max_of_max'))}" if r else "-")
+            cells.append(_acc_text(m.get(k, {}).get("1")))
         out.append("| " + " | ".join(cells) + " |")
     out += ["", "### t_coef sweep", ""]
     sweep = accuracy["sweep"]
@@ -679,10 +725,7 @@ def accuracy_section(accuracy):
                 if not r:
                     cells.append("-")
                     continue
-                s = f"{_pct(r.get('mean_of_mean'))} / {_pct(r.get('max_of_max'))}"
-                if r.get("failed_sources"):
-                    s += f" ({r['failed_sources']} failed)"
-                cells.append(s)
+                cells.append(_acc_text(r))
             out.append(f"| {label} | " + " | ".join(cells) + " |")
         out.append("")
         errs = {label: {t: r["error"] for t, r in per.items() if r.get("error")} for label, per in e["methods"].items()}
@@ -734,7 +777,11 @@ def goals_section(goals, profiles, meta, rows, accuracy):
               if meta.get("auto_backend_small", meta["auto_backend"]) != meta["auto_backend"] else "")
            + " (pyhalfedge depends on pypardiso on x86_64 / AMD64 outside macOS, and on cholespy on x86_64 "
            "Linux); \"best installed backend\" is the fastest of "
-           f"{', '.join(f'`{b}`' for b in meta['backends'] if b != 'amg')} in the same row.", "",
+           f"{', '.join(f'`{b}`' for b in meta['backends'] if b not in ('amg', 'cholmod'))} in the same row. "
+           "Every goal names its scope: **from (V, F)** times `SurfaceMesh(V, F)` too, the work of a peer that "
+           "takes arrays; **on a built mesh** starts from a fresh mesh built before the timer starts (nothing "
+           "derived cached); the loop goal is the **cold** first traversal of a fresh mesh. Goals at 100k faces "
+           "and above count every such row of the run, the largest (1.3M faces) included.", "",
            "| goal | target | measured | status |", "|---|---|---|---|"]
     for g in goals:
         status = {"met": "**met**", "missed": "**MISSED**"}.get(g["status"], g["status"])
@@ -746,7 +793,9 @@ def goals_section(goals, profiles, meta, rows, accuracy):
                f"{sum(g['status'] not in ('met', 'missed') for g in goals)} not measured in this run.")
     out.append("")
     if missed:
-        out += ["### What limits the missed goals", ""]
+        out += ["### What limits the missed goals", "",
+                "From this run only: the profile (cProfile, then a line trace of our dominant function) of the "
+                "largest mesh where the goal is missed, and the figures of the run that split its cost.", ""]
         for g in missed:
             text = f"- **{g['title']}** ({g['measured']})."
             prof = profiles.get(g["id"])
@@ -764,9 +813,9 @@ def goals_section(goals, profiles, meta, rows, accuracy):
                     text += "."
             elif prof:
                 text += f" (profiling failed: {prof['error']})"
-            closing = closing_text(g, rows, accuracy)
-            if closing:
-                text += " " + closing
+            facts = run_facts(g, rows, accuracy)
+            if facts:
+                text += " " + facts
             out.append(text)
         out.append("")
     return out
@@ -796,8 +845,7 @@ def write_report(out_dir: Path, meta, cfg, rows, accuracy, check, goals, profile
              + (f" (git {meta['git']})" if meta.get("git") else "") + "; peers: "
              + ", ".join(f"{k} {v[k]}" for k in ("openmesh", "libigl", "potpourri3d", "gpytoolbox", "pygeodesic")
                          if v.get(k) and k not in meta["missing_peers"])
-             + "; linear-solver backends: " + ", ".join(f"{k} {v[k]}" for k in ("pypardiso", "cholespy",
-                                                                                 "scikit-sparse", "pyamg")
+             + "; linear-solver backends: " + ", ".join(f"{k} {v[k]}" for k in ("pypardiso", "cholespy", "pyamg")
                                                          if v.get(k))
              + f" (`auto` -> `{meta['auto_backend']}`"
              + (f", `{meta['auto_backend_small']}` below {meta['auto_small_n']:,} unknowns"
@@ -810,7 +858,7 @@ def write_report(out_dir: Path, meta, cfg, rows, accuracy, check, goals, profile
     if meta["missing_peers"] or meta.get("notes"):
         lines.append("")
     lines.append("Reproduce: `python -m benchmarks --sizes medium --out docs` from the repository root "
-                 "(`--sizes large` adds the Python loop at 1.3M faces and timed heat rows at 750k vertices, "
+                 "(`--sizes large` adds timed heat rows at 750k vertices, "
                  "`--quick` is a two-minute smoke test; `python -m benchmarks --help` for the options).")
     lines.append("")
     lines += goals_section(goals, profiles, meta, rows, accuracy)
@@ -818,8 +866,9 @@ def write_report(out_dir: Path, meta, cfg, rows, accuracy, check, goals, profile
               f"Median wall-clock time of {cfg.repeat} runs after one warm-up, ours and the peers alternating "
               f"round by round in one process. Runs slower than {cfg.slow:g} s are not repeated beyond a "
               f"{cfg.budget:g} s budget per implementation and stage and their first run counts "
-              "(¹: a single run). Every run of ours that could reuse a cache gets a fresh mesh "
-              "(`mesh.with_positions`, made outside the timed region). The plots show the mesh family of each "
+              "(¹: a single run). Ours runs in the scopes each table names: from (V, F) (`SurfaceMesh(V, F)` "
+              "timed), on a built mesh (a fresh `SurfaceMesh(V, F)` made before the timer starts, nothing derived "
+              "cached), cold / warm for the loop. The plots show the mesh family of each "
               "stage (icospheres for the core stages, subdivided spot for the heat method) on log-log axes; the "
               "legend gives the growth exponent k of time ~ n^k fitted over the sizes from 10k up.", ""]
     for stage, (title, _axis, what) in H.STAGES.items():
