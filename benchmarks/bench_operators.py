@@ -1,7 +1,6 @@
 """Benchmark of the vectorized operators against libigl, and of the circulation path.
 
-Run from the repository root (takes about a minute, mostly building and
-timing the 1.3M-face sphere)::
+Run from the repository root::
 
     python3 benchmarks/bench_operators.py            # icospheres of 5k .. 1.3M faces
     python3 benchmarks/bench_operators.py --levels 4 5 6
@@ -14,14 +13,14 @@ What is timed (best of ``--repeats`` runs, wall clock):
 * ``G``: ``gradient_matrix(mesh)`` against ``igl.grad(V, F)``;
 * ``circulation L``: ``cotan_laplacian(spot, method="circulation")``.
 
-Every run of ours starts from a fresh mesh (``mesh.with_positions``), so
-nothing cached by an earlier run (face geometry, cotangents, matrices, the
-core's bulk arrays) is reused: the timing includes all the per-mesh work
-from positions and connectivity. Mesh construction and the (V, F) arrays
-given to libigl are prepared outside the timed region. Ours and libigl run
-alternately, so that both see the same machine load. Goals (issue, Step 2): vectorized L+M at
-most 0.8x libigl at 100k faces and above, G at most 1.0x ``igl.grad``,
-circulation L on spot under 1 second.
+Ours is timed in two scopes. **From (V, F)**: ``SurfaceMesh(V, F)`` is built
+inside the timed region, the work libigl does from the same arrays (the goal
+scope). **On a built mesh**: a fresh ``SurfaceMesh(V, F)`` is built before the
+timer starts, so nothing derived (face geometry, cotangents, matrices, bulk
+arrays) is cached. Ours and libigl run alternately, so that both see the same
+machine load. Goals (issue 13): L+M from (V, F) at most 1.0x libigl and on a
+built mesh at most 0.8x, at 100k faces and above; ``python -m benchmarks``
+reports them with every peer.
 """
 
 from __future__ import annotations
@@ -48,19 +47,20 @@ def timed(run, arg=None) -> float:
     return time.perf_counter() - start
 
 
-def best_pair(ours, theirs, mesh, repeats: int) -> tuple:
-    """Best wall times of ``ours(fresh mesh)`` and ``theirs()``, run alternately ``repeats`` times.
+def best_times(ours, theirs, V, F, repeats: int) -> tuple:
+    """Best wall times of ours from (V, F), ours on a built mesh, and ``theirs()``, run alternately.
 
-    Alternating the two keeps them under the same machine load; every run of
-    ours gets a fresh mesh (``mesh.with_positions``: same connectivity, empty
-    cache), made outside the timed region.
+    Alternating keeps them under the same machine load. From (V, F), the
+    ``SurfaceMesh(V, F)`` build is timed; on a built mesh, a fresh mesh is
+    built outside the timed region (nothing derived cached).
     """
-    best_ours = best_theirs = np.inf
+    best_vf = best_built = best_theirs = np.inf
     for _ in range(repeats):
-        best_ours = min(best_ours, timed(ours, mesh.with_positions(mesh.positions)))
+        best_vf = min(best_vf, timed(lambda _: ours(he.SurfaceMesh(V, F))))
+        best_built = min(best_built, timed(ours, he.SurfaceMesh(V, F)))
         if theirs is not None:
             best_theirs = min(best_theirs, timed(lambda _: theirs()))
-    return best_ours, best_theirs
+    return best_vf, best_built, best_theirs
 
 
 def bench_level(level: int, repeats: int, igl) -> dict:
@@ -73,10 +73,10 @@ def bench_level(level: int, repeats: int, igl) -> dict:
         if igl is not None:
             mass_type = getattr(igl, igl_type)
             theirs = lambda: (igl.cotmatrix(V, F), igl.massmatrix(V, F, mass_type))  # noqa: E731
-        row[f"ours LM {kind}"], row[f"igl LM {kind}"] = best_pair(
-            lambda m: (ops.cotan_laplacian(m), ops.mass_matrix(m, kind)), theirs, mesh, repeats)
-    row["ours G"], row["igl G"] = best_pair(
-        lambda m: ops.gradient_matrix(m), None if igl is None else (lambda: igl.grad(V, F)), mesh, repeats)
+        row[f"vf LM {kind}"], row[f"built LM {kind}"], row[f"igl LM {kind}"] = best_times(
+            lambda m: (ops.cotan_laplacian(m), ops.mass_matrix(m, kind)), theirs, V, F, repeats)
+    row["vf G"], row["built G"], row["igl G"] = best_times(
+        ops.gradient_matrix, None if igl is None else (lambda: igl.grad(V, F)), V, F, repeats)
     return row
 
 
@@ -94,35 +94,37 @@ def main(argv=None) -> None:
     print(f"# bench_operators: Python {platform.python_version()}, numpy {np.__version__}, "
           f"{platform.machine()}, best of {args.repeats}")
     print()
-    print("| faces | vertices | L+M voronoi ours / igl (s) | ratio | L+M barycentric ours / igl (s) | ratio "
-          "| G ours / igl (s) | ratio |")
-    print("|---:|---:|---:|---:|---:|---:|---:|---:|")
+    cols = [("LM voronoi", "L+M voronoi"), ("LM barycentric", "L+M barycentric"), ("G", "G")]
+    print("| faces | vertices | " + " | ".join(f"{t} from (V, F) / built / igl (s) | ratios (V, F) / built"
+                                              for _, t in cols) + " |")
+    print("|---:|---:|" + "---:|---:|" * len(cols))
     rows = []
     for level in args.levels:
         r = bench_level(level, args.repeats, igl)
         rows.append(r)
         cells = []
-        for ours, theirs in (("ours LM voronoi", "igl LM voronoi"), ("ours LM barycentric", "igl LM barycentric"),
-                             ("ours G", "igl G")):
+        for key, _ in cols:
+            vf, built, theirs = r[f"vf {key}"], r[f"built {key}"], r[f"igl {key}"]
             if igl is None:
-                cells += [f"{r[ours]:.4f} / -", "-"]
+                cells += [f"{vf:.4f} / {built:.4f} / -", "-"]
             else:
-                cells += [f"{r[ours]:.4f} / {r[theirs]:.4f}", f"{r[ours] / r[theirs]:.2f}"]
+                cells += [f"{vf:.4f} / {built:.4f} / {theirs:.4f}", f"{vf / theirs:.2f} / {built / theirs:.2f}"]
         print(f"| {r['faces']} | {r['vertices']} | " + " | ".join(cells) + " |", flush=True)
     print()
     if igl is not None:
-        big = [r for r in rows if r["faces"] >= 80_000]
-        worst_lm = max((r[f"ours LM {k}"] / r[f"igl LM {k}"] for r in big for k in ("voronoi", "barycentric")),
-                       default=np.nan)
-        worst_g = max((r["ours G"] / r["igl G"] for r in rows), default=np.nan)
-        print(f"goals: L+M <= 0.8x libigl from ~100k faces (worst {worst_lm:.2f} at >= 80k faces); "
-              f"G <= 1.0x igl.grad (worst {worst_g:.2f})")
+        big = [r for r in rows if r["faces"] >= 100_000]
+        kinds = ("voronoi", "barycentric")
+        worst_vf = max((r[f"vf LM {k}"] / r[f"igl LM {k}"] for r in big for k in kinds), default=np.nan)
+        worst_built = max((r[f"built LM {k}"] / r[f"igl LM {k}"] for r in big for k in kinds), default=np.nan)
+        print(f"goals at >= 100k faces: L+M from (V, F) <= 1.0x libigl (worst {worst_vf:.2f}); "
+              f"on a built mesh <= 0.8x (worst {worst_built:.2f})")
     if SPOT.exists():
         spot = he.read_mesh(SPOT)
-        t_circ, _ = best_pair(lambda m: ops.cotan_laplacian(m, method="circulation"), None, spot, args.repeats)
-        t_vec, _ = best_pair(lambda m: ops.cotan_laplacian(m), None, spot, args.repeats)
-        print(f"circulation cotan_laplacian on spot ({spot.n_vertices} vertices, {spot.n_faces} faces): "
-              f"{t_circ:.3f} s (vectorized {t_vec * 1e3:.2f} ms)")
+        V, F = np.ascontiguousarray(spot.positions), np.ascontiguousarray(spot.fv_indices())
+        _, t_circ, _ = best_times(lambda m: ops.cotan_laplacian(m, method="circulation"), None, V, F, args.repeats)
+        _, t_vec, _ = best_times(ops.cotan_laplacian, None, V, F, args.repeats)
+        print(f"circulation cotan_laplacian on spot ({spot.n_vertices} vertices, {spot.n_faces} faces), on a built "
+              f"mesh: {t_circ:.3f} s (vectorized {t_vec * 1e3:.2f} ms)")
     else:
         print(f"{SPOT} not found: circulation timing skipped")
 

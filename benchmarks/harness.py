@@ -127,8 +127,8 @@ STAGES = {
     "heat_precompute": ("Heat method: precompute", "vertices",
                         "ours[b]: `HeatGeodesics(SurfaceMesh(V, F), backend=b).precompute()` **from (V, F)** "
                         "(mesh build, operator assembly from positions and every factorization) per installed "
-                        "direct backend, and the default backend **on a built mesh** (a fresh mesh built before "
-                        "the timer starts); potpourri3d: `MeshHeatMethodDistanceSolver(V, F)` (its defaults, "
+                        "direct backend, and the default backend (`auto`) **on a built mesh** (`ours[default]`: a "
+                        "fresh mesh built before the timer starts); potpourri3d: `MeshHeatMethodDistanceSolver(V, F)` (its defaults, "
                         "`use_robust=True`); libigl: `heat_geodesics_precompute(V, F, t)` with its own t = h^2 "
                         "(h of the mesh)."),
     "heat_source": ("Heat method: per-source solve", "vertices",
@@ -639,8 +639,8 @@ def stage_heat_precompute(ctx, backends=None):
         def op(m, b=b):
             return HeatGeodesics(m, backend=b).precompute()
         out += scoped(ctx, f"ours[{b}]", op, scopes=(VF,), keep=True)
-        if b == ctx.auto:
-            out += scoped(ctx, f"ours[{b}]", op, scopes=(BUILT,))
+        if b == ctx.auto:                  # one column across sizes: the backend changes with the size
+            out += scoped(ctx, "ours[default]", op, scopes=(BUILT,))
     for c in out:
         if c.group == VF:
             c.name = c.name[:-len(VF) - 1]     # "ours[pardiso]": the solvers the query stages use

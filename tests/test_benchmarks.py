@@ -87,7 +87,7 @@ def test_heat_precompute_is_timed_from_arrays(quick):
         vf = [n for n in row["ours"] if row["group"][n] == H.VF]
         built = [n for n in row["ours"] if row["group"][n] == H.BUILT]
         assert len(vf) >= 1 and len(built) == 1
-        assert row["primary"] == row["scopes"][H.VF] and built[0] == f"{row['primary']} {H.BUILT}"
+        assert row["primary"] == row["scopes"][H.VF] and built == [f"ours[default] {H.BUILT}"]
     for row in rows_of(data, "heat_source"):        # the query stages use the from-(V, F) solvers only
         assert all(row["group"][n] == H.PREFACTORED for n in row["ours"])
         assert not any(H.BUILT in n for n in row["ours"])
