@@ -22,7 +22,7 @@ Two paths build the same arrays:
   xor; int32 intermediates, strided copies instead of gathers where faces
   are uniform, and a bowtie check that walks every vertex's fan once and
   compares the total length with H. It only *detects* bad input;
-* the reference path (the ``_checked`` functions): every input (lists,
+* the reference path (the ``*_reference`` functions): every input (lists,
   mixed polygons, padding), and every input the fast path rejects, so that
   every error is raised from one place, naming the offending elements.
   Tests hold the two equal array for array (tests/test_mesh.py).
@@ -61,12 +61,14 @@ class FaceList:
 
 @dataclass(frozen=True)
 class Connectivity:
-    """The arrays of a half-edge mesh (all int64, read-only after construction)."""
+    """The arrays a half-edge mesh is built with (all int64, read-only after construction).
+
+    ``prev`` and ``face`` are not built here: the mesh derives them on first
+    use with :func:`prev_halfedges` and :func:`halfedge_faces`.
+    """
 
     next: np.ndarray             # (H,)
-    prev: np.ndarray             # (H,), inverse of next
     tail: np.ndarray             # (H,)
-    face: np.ndarray             # (H,), -1 for boundary halfedges
     vertex_halfedge: np.ndarray  # (V,), -1 for isolated vertices
     face_halfedge: np.ndarray    # (F,), from corner 0 to corner 1 of the face
     corner_halfedge: np.ndarray  # (C,), halfedge leaving each corner, in FaceList order
@@ -74,7 +76,7 @@ class Connectivity:
 
 # ================================================== the fast path of the common case
 def as_vertices(vertices) -> np.ndarray:
-    """Same as ``_build.as_vertices``; the finiteness test is one sum (exact test only on failure)."""
+    """Same as :func:`as_vertices_reference`; the finiteness test is one sum (exact test only on failure)."""
     if isinstance(vertices, np.ndarray) and vertices.ndim == 2 and vertices.shape[1:] == (3,) \
             and vertices.dtype.kind in "fiu" and vertices.dtype != np.bool_:
         array = np.array(vertices, dtype=np.float64, copy=True)
@@ -82,15 +84,15 @@ def as_vertices(vertices) -> np.ndarray:
         with np.errstate(over="ignore", invalid="ignore"):
             if np.isfinite(np.add.reduce(array, axis=None)):
                 return array
-    return _as_vertices_checked(vertices)
+    return as_vertices_reference(vertices)
 
 
 def as_face_list(faces, n_vertices: int, padding=None) -> FaceList:
-    """Same as ``_build.as_face_list``; fast checks for an (F, k) integer ndarray without padding."""
+    """Same as :func:`as_face_list_reference`; fast checks for an (F, k) integer ndarray without padding."""
     if not (isinstance(faces, np.ndarray) and faces.dtype != object and faces.ndim == 2
             and padding is None and faces.dtype != np.bool_ and np.issubdtype(faces.dtype, np.integer)
             and faces.shape[1] >= 3 and faces.shape[0] > 0):
-        return _as_face_list_checked(faces, n_vertices, padding)
+        return as_face_list_reference(faces, n_vertices, padding)
     array = faces.astype(INDEX, copy=False)
     n_faces, k = array.shape
     corners = array.reshape(-1).copy()
@@ -100,24 +102,24 @@ def as_face_list(faces, n_vertices: int, padding=None) -> FaceList:
     # Range: one unsigned max (negative ids become huge).
     bad = int(corners.view(np.uint64).max()) >= n_vertices
     if not bad:
-        rows = corners.reshape(-1, k)
-        if k == 3:
-            c0, c1, c2 = rows[:, 0], rows[:, 1], rows[:, 2]
-            clash = c0 == c1
-            clash |= c1 == c2
-            clash |= c0 == c2
-            bad = clash.any()
-        elif k <= 6:
-            clash = np.zeros(n_faces, dtype=bool)
-            for i in range(k):
-                for j in range(i + 1, k):
-                    clash |= rows[:, i] == rows[:, j]
-            bad = clash.any()
+        if k <= 6:
+            bad = _repeated_vertex(corners.reshape(-1, k)).any()
         else:
             bad = True  # let the reference check do it
     if bad:
         _check_faces(result, n_vertices)  # raises, or accepts (k > 6)
     return result
+
+
+def _repeated_vertex(rows: np.ndarray) -> np.ndarray:
+    """(F,) bool: True where a row of the (F, k) array repeats a value (k(k-1)/2 column comparisons)."""
+    k = rows.shape[1]
+    clash = rows[:, 0] == rows[:, 1]
+    for i in range(k):
+        for j in range(i + 1, k):
+            if (i, j) != (0, 1):
+                clash |= rows[:, i] == rows[:, j]
+    return clash
 
 
 def _rolled(a: np.ndarray, k: int, shift: int, out: np.ndarray) -> np.ndarray:
@@ -128,125 +130,166 @@ def _rolled(a: np.ndarray, k: int, shift: int, out: np.ndarray) -> np.ndarray:
 
 
 def build_connectivity(faces: FaceList, n_vertices: int) -> Connectivity:
-    """Same as ``_build.build_connectivity`` (same arrays, same errors)."""
+    """Same as :func:`build_connectivity_reference` (same arrays, same errors)."""
     k = faces.uniform
     n_corners = faces.corners.size
     if k < 3 or n_corners < 2 or n_vertices == 0:
-        return _build_connectivity_checked(faces, n_vertices)
+        return build_connectivity_reference(faces, n_vertices)
     cb = int(n_corners - 1).bit_length() + 1  # corner id and direction bit
     if n_corners > _I32_MAX // 4 or n_vertices > _I32_MAX // 2 \
             or (int(n_vertices) * int(n_vertices) - 1).bit_length() + cb > 64:
-        return _build_connectivity_checked(faces, n_vertices)
+        return build_connectivity_reference(faces, n_vertices)
     conn = _build_uniform(faces, n_vertices, k, cb)
     if conn is None:  # something is wrong with the input: the reference raises the right error
-        return _build_connectivity_checked(faces, n_vertices)
+        return build_connectivity_reference(faces, n_vertices)
     return conn
 
 
 def _build_uniform(faces: FaceList, n: int, k: int, cb: int):
+    """The connectivity of ``n`` vertices and uniform k-corner faces, or None if the input is bad.
+
+    The fast path of :func:`build_connectivity`, in whole-array passes:
+
+    1. :func:`_sorted_edge_keys`: one packed key per corner, sorted, so that
+       the corners of an undirected edge are adjacent;
+    2. :func:`_pair_corners`: the two corners of every interior edge; None
+       for a non-manifold edge or an inconsistent orientation;
+    3. :func:`_edge_corners`: edges in order of first appearance (OpenMesh's
+       numbering): the first corner of each edge and the corner of its twin;
+    4. the halfedge arrays: ``corner -> halfedge``, ``tail``, ``next`` (with
+       :func:`_link_boundary` for the boundary loops), one halfedge per vertex;
+    5. :func:`_single_fans`: None if a vertex has several fans (a bowtie).
+
+    ``next`` is built in int32 for the fan walk, whose gathers then read half
+    the memory, and widened at the end. Returns a :class:`Connectivity`.
+    """
     corners = faces.corners
-    C = corners.size
-    c32 = corners.astype(np.int32)
-    t32 = _rolled(c32, k, 1, np.empty(C, dtype=np.int32))
-    # Sort key: (min * n + max) << cb | corner << 1 | (tail > tip).
-    s = np.minimum(c32, t32).astype(np.uint64)  # unsigned: the key may use all 64 bits
-    s *= np.uint64(n)
-    low = np.greater(c32, t32)
-    np.maximum(c32, t32, out=c32)
-    s += c32.view(np.uint32)
-    s <<= np.uint64(cb)
-    np.multiply(np.arange(C, dtype=np.int32), 2, out=c32)
-    c32 += low
-    s |= c32.view(np.uint32)
-    del low
-    s.sort()
-    mask = (1 << (cb - 1)) - 1
-    closed = C % 2 == 0
-    if closed:
-        s0, s1 = s[0::2], s[1::2]
-        x = np.bitwise_xor(s0, s1)
-        x &= np.uint64(~(mask << 1) & (2**64 - 1))
-        x ^= np.uint64(1)
-        closed = not x.any()  # at every (2i, 2i+1): same undirected edge, opposite directions
-    if not closed:
-        ukey = s >> np.uint64(cb)
-        same = ukey[1:] == ukey[:-1]
-        del ukey
-        if C > 2 and (same[1:] & same[:-1]).any():
-            return None  # non-manifold edge
-        pos = np.flatnonzero(same)
-        del same
-        s0, s1 = s[pos], s[pos + 1]
-        del pos
-        if not ((s0 ^ s1) & np.uint64(1)).all():
-            return None  # inconsistent orientation
-    # The two corners of every interior edge, c0 < c1 (pairs are sorted by corner).
-    c0 = s0 >> np.uint64(1)
-    c0 &= np.uint64(mask)
-    c0 = c0.view(np.int64)
-    c1 = s1 >> np.uint64(1)
-    c1 &= np.uint64(mask)
-    c1 = c1.view(np.int64)
-    del s0, s1
-    mate = c32  # mate of every first corner (-1: boundary)
-    mate.fill(-1)
-    mate[c0] = c1.astype(np.int32)  # same-dtype values scatter faster
-    del c0
-    if closed:
-        first = np.flatnonzero(mate >= 0)  # edge e's first corner is first[e]
-        del c1
-    else:
-        is_first = np.ones(C, dtype=bool)
-        is_first[c1] = False
-        del c1
-        first = np.flatnonzero(is_first)
-        del is_first
-    E = first.size
-    H = 2 * E
-    hc = s[:H].view(np.int64) if H <= C else np.empty(H, dtype=np.int64)  # halfedge -> corner (-1: boundary)
-    del s
-    hc[0::2] = first
-    hc[1::2] = mate[first]
-    ch = np.empty(C, dtype=INDEX)  # corner -> halfedge
-    ch[hc] = np.arange(H, dtype=INDEX)
-    if closed:
+    n_corners = corners.size
+    keys, tips = _sorted_edge_keys(corners, n, k, cb)
+    pairs = _pair_corners(keys, cb)
+    if pairs is None:
+        return None  # non-manifold edge or inconsistent orientation
+    first, second, interior = _edge_corners(*pairs, n_corners)
+    del keys, pairs
+    n_halfedges = 2 * first.size
+    # Halfedge 2e leaves edge e's first corner, 2e + 1 its twin's corner (none on the boundary).
+    corner_halfedge = np.empty(n_corners, dtype=INDEX)
+    corner_halfedge[first] = np.arange(0, n_halfedges, 2, dtype=INDEX)
+    if interior is None:
+        corner_halfedge[second] = np.arange(1, n_halfedges, 2, dtype=INDEX)
         boundary = None
     else:
-        boundary = np.flatnonzero(hc < 0)
-        if boundary.size:
-            # hc == -1 wrote into ch[C - 1]: restore it.
-            ch[C - 1] = np.flatnonzero(hc == C - 1)[0]
-        else:
-            boundary = None
-    del mate
-    tail = corners[hc]
-    face = hc // k
-    ch32 = ch.astype(np.int32)
-    nxt = _rolled(ch32, k, 1, t32)[hc].astype(INDEX)
-    if k == 3 and boundary is None:
-        prv = nxt[nxt]  # triangles: prev = next o next
+        corner_halfedge[second[interior]] = 2 * np.flatnonzero(interior) + 1
+        boundary = 2 * np.flatnonzero(~interior) + 1
+    # tail(2e) is the first corner's vertex, tail(2e + 1) = tip(2e) its successor: no gather by halfedge.
+    tail = np.empty(n_halfedges, dtype=INDEX)
+    tail[0::2] = corners[first]
+    tail[1::2] = tips[first]
+    following = _rolled(corner_halfedge, k, 1, tips)  # the halfedge leaving the next corner (int32)
+    nxt = np.empty(n_halfedges, dtype=np.int32)
+    nxt[0::2] = following[first]
+    if boundary is None:
+        nxt[1::2] = following[second]
     else:
-        prv = _rolled(ch32, k, k - 1, t32)[hc].astype(INDEX)
-    del ch32
-    if boundary is not None:
-        twin_corner = hc[boundary ^ 1]
-        face[boundary] = -1
-        tail[boundary] = corners[_rolled_index(twin_corner, k)]  # tail(b) = tip(twin(b))
+        nxt[1::2][interior] = following[second[interior]]
         _link_boundary(nxt, tail, boundary, n, faces)
-        prv[nxt[boundary]] = boundary
+    del following, second
     vertex_halfedge = np.full(n, -1, dtype=INDEX)
-    vertex_halfedge[tail] = np.arange(H, dtype=INDEX)
+    vertex_halfedge[tail] = np.arange(n_halfedges, dtype=INDEX)
     if boundary is not None:
         vertex_halfedge[tail[boundary ^ 1]] = boundary ^ 1
-    if not _single_fans(vertex_halfedge, nxt, H):
+    if not _single_fans(vertex_halfedge, nxt):
         return None  # bowtie vertex
-    conn = Connectivity(
-        next=nxt, prev=prv, tail=tail, face=face, vertex_halfedge=vertex_halfedge,
-        face_halfedge=ch[0::k].copy(), corner_halfedge=ch,
-    )
-    for array in (nxt, prv, tail, face, vertex_halfedge, conn.face_halfedge, ch):
-        array.flags.writeable = False
+    conn = Connectivity(next=nxt.astype(INDEX), tail=tail, vertex_halfedge=vertex_halfedge,
+                        face_halfedge=corner_halfedge[0::k].copy(), corner_halfedge=corner_halfedge)
+    _freeze(conn)
     return conn
+
+
+def _sorted_edge_keys(corners: np.ndarray, n: int, k: int, cb: int):
+    """Sorted packed keys ``(min * n + max) << cb | corner << 1 | (tail > tip)``, one per corner.
+
+    Returns ``(keys, tips)``: the sorted (C,) uint64 keys (unsigned: a key may
+    use all 64 bits) and the (C,) int32 tip of every corner's halfedge (the
+    next corner's vertex). int32 intermediates halve the memory traffic.
+    """
+    n_corners = corners.size
+    c32 = corners.astype(np.int32)
+    tips = _rolled(c32, k, 1, np.empty(n_corners, dtype=np.int32))
+    keys = np.minimum(c32, tips).astype(np.uint64)
+    keys *= np.uint64(n)
+    descending = np.greater(c32, tips)
+    np.maximum(c32, tips, out=c32)
+    keys += c32.view(np.uint32)
+    keys <<= np.uint64(cb)
+    np.multiply(np.arange(n_corners, dtype=np.int32), 2, out=c32)
+    c32 += descending
+    keys |= c32.view(np.uint32)
+    keys.sort()
+    return keys, tips
+
+
+def _pair_corners(keys: np.ndarray, cb: int):
+    """The two corners of every interior edge from the sorted keys, or None if the input is bad.
+
+    Returns ``(c0, c1, closed)``: (E_interior,) int64 corner ids, ``c0 < c1``,
+    one pair per interior edge in key order; ``closed`` when every corner is
+    paired (no boundary), in which case ``c0``, ``c1`` are views of ``keys``
+    (overwritten). None when three corners share an edge (non-manifold) or
+    two corners of an edge run the same direction (orientation).
+    """
+    n_corners = keys.size
+    mask = np.uint64((1 << (cb - 1)) - 1)
+    if n_corners % 2 == 0:
+        # Closed: at every (2i, 2i + 1) the same undirected edge, in opposite directions.
+        x = np.bitwise_xor(keys[0::2], keys[1::2])
+        x &= ~(mask << np.uint64(1))
+        x ^= np.uint64(1)
+        if not x.any():
+            keys >>= np.uint64(1)
+            keys &= mask
+            corner = keys.view(np.int64)
+            return corner[0::2], corner[1::2], True
+        del x
+    edge = keys >> np.uint64(cb)
+    same = edge[1:] == edge[:-1]
+    del edge
+    if n_corners > 2 and (same[1:] & same[:-1]).any():
+        return None  # non-manifold edge
+    at = np.flatnonzero(same)
+    del same
+    k0, k1 = keys[at], keys[at + 1]
+    del at
+    if not ((k0 ^ k1) & np.uint64(1)).all():
+        return None  # inconsistent orientation
+    for pair in (k0, k1):
+        pair >>= np.uint64(1)
+        pair &= mask
+    return k0.view(np.int64), k1.view(np.int64), False
+
+
+def _edge_corners(c0: np.ndarray, c1: np.ndarray, closed: bool, n_corners: int):
+    """Edges in order of first appearance: ``(first, second, interior)``.
+
+    ``first`` (E,) int64, increasing: the corner where edge ``e`` first
+    appears (OpenMesh numbers edges so); ``second`` (E,): the other corner of
+    the edge, -1 on the boundary; ``interior`` (E,) bool, or None when the
+    mesh is closed (every edge interior).
+    """
+    mate = np.full(n_corners, -1, dtype=INDEX)
+    mate[c0] = c1
+    if closed:
+        first = np.flatnonzero(mate >= 0)
+        return first, mate[first], None
+    mate[c1] = -2
+    first = np.flatnonzero(mate != -2)
+    second = mate[first]
+    return first, second, second >= 0
+
+
+def _freeze(conn: Connectivity) -> None:
+    for array in (conn.next, conn.tail, conn.vertex_halfedge, conn.face_halfedge, conn.corner_halfedge):
+        array.flags.writeable = False
 
 
 def _rolled_index(c: np.ndarray, k: int) -> np.ndarray:
@@ -256,42 +299,41 @@ def _rolled_index(c: np.ndarray, k: int) -> np.ndarray:
     return nc
 
 
-def _single_fans(vertex_halfedge, nxt, H) -> bool:
+def _single_fans(vertex_halfedge: np.ndarray, nxt: np.ndarray) -> bool:
     """True when the outgoing halfedges of every vertex form one fan.
 
     Walks ``h -> next(twin(h))`` (the clockwise rotation around ``tail(h)``,
     whose cycles are those of the counter-clockwise one) from
     ``vertex_halfedge[v]`` until back at the start. Each walk is at most as
     long as its vertex's degree, so all walks together cover all H halfedges
-    exactly when every vertex has a single fan.
+    exactly when every vertex has a single fan. ``nxt`` may be int32.
     """
-    vh = vertex_halfedge
-    if vh.min() < 0:
-        vh = vh[vh >= 0]
-    start = vh
-    h = vh ^ 1
-    total = 0
-    steps = 0
+    n_halfedges = nxt.size
+    start = vertex_halfedge if vertex_halfedge.min() >= 0 else vertex_halfedge[vertex_halfedge >= 0]
+    start = start.astype(nxt.dtype)
+    h = start ^ 1                    # twin of the start
+    g = np.empty_like(h)             # next(h): the following outgoing halfedge
+    done = np.empty(h.size, dtype=bool)
+    total = steps = 0
     while True:
-        h = nxt[h]
+        np.take(nxt, h, out=g, mode="clip")  # indices are in range; "clip" skips the check
         steps += 1
-        done = h == start
-        n_done = int(np.count_nonzero(done))
-        if n_done:
+        np.equal(g, start, out=done)
+        if done.any():
+            n_done = int(np.count_nonzero(done))
             total += steps * n_done
-            if n_done == h.size:
-                break
+            if n_done == g.size:
+                return total == n_halfedges
             keep = ~done
-            h = h[keep]
-            start = start[keep]
-        if steps > H:
+            g, start = g[keep], start[keep]
+            h, done = np.empty_like(g), np.empty(g.size, dtype=bool)
+        if steps > n_halfedges:
             return False
-        h ^= 1
-    return total == H
+        np.bitwise_xor(g, 1, out=h)
 
 
 # ================================================== the reference path (every input, exact errors)
-def _as_vertices_checked(vertices) -> np.ndarray:
+def as_vertices_reference(vertices) -> np.ndarray:
     """Check and copy vertex positions into a (V, 3) float64 array (every input; exact messages)."""
     try:
         array = np.array(vertices, dtype=np.float64, copy=True)
@@ -309,7 +351,7 @@ def _as_vertices_checked(vertices) -> np.ndarray:
     return array
 
 
-def _as_face_list_checked(faces, n_vertices: int, padding=None) -> FaceList:
+def as_face_list_reference(faces, n_vertices: int, padding=None) -> FaceList:
     """Check faces (an (F, k) int array or a list of index sequences) and flatten them (every input).
 
     Raises
@@ -495,7 +537,7 @@ def _sort_undirected(corners: np.ndarray, tips: np.ndarray, n_vertices: int):
     return order, key[order]
 
 
-def _build_connectivity_checked(faces: FaceList, n_vertices: int) -> Connectivity:
+def build_connectivity_reference(faces: FaceList, n_vertices: int) -> Connectivity:
     """Pair halfedges into edges, link boundary loops and check manifoldness (every input).
 
     The reference path: :func:`build_connectivity` hands it every input its
@@ -509,7 +551,6 @@ def _build_connectivity_checked(faces: FaceList, n_vertices: int) -> Connectivit
     """
     corners = faces.corners
     n_corners = corners.size
-    n_faces = faces.size.size
     tips = _corner_tips(faces)
     order, sorted_key = _sort_undirected(corners, tips, n_vertices)
 
@@ -553,21 +594,18 @@ def _build_connectivity_checked(faces: FaceList, n_vertices: int) -> Connectivit
     vertex_halfedge[tail] = np.arange(n_halfedges, dtype=INDEX)
     vertex_halfedge[tail[boundary ^ 1]] = boundary ^ 1
 
-    conn = Connectivity(
-        next=nxt, prev=prv, tail=tail, face=face, vertex_halfedge=vertex_halfedge,
-        face_halfedge=corner_halfedge[faces.start], corner_halfedge=corner_halfedge,
-    )
-    bowties = np.flatnonzero(~single_fan(conn, n_vertices))
+    bowties = np.flatnonzero(~single_fan(vertex_halfedge, prv, tail))
     if bowties.size:
         v = int(bowties[0])
-        fans = _fans_of_vertex(conn, v)
+        fans = _fans_of_vertex(prv, tail, face, v)
         raise NonManifoldVertexError(
             f"vertex {v} is non-manifold: its faces form {len(fans)} separate fans: "
             + "; ".join(_few(f) for f in fans)
             + (f" ({bowties.size} such vertices in all)" if bowties.size > 1 else "")
         )
-    for array in (nxt, prv, tail, face, vertex_halfedge, conn.face_halfedge, corner_halfedge):
-        array.flags.writeable = False
+    conn = Connectivity(next=nxt, tail=tail, vertex_halfedge=vertex_halfedge,
+                        face_halfedge=corner_halfedge[faces.start], corner_halfedge=corner_halfedge)
+    _freeze(conn)
     return conn
 
 
@@ -639,18 +677,18 @@ def fan_walk(vertex_halfedge: np.ndarray, prev: np.ndarray, degree: np.ndarray):
     return by_degree, steps()
 
 
-def single_fan(conn: Connectivity, n_vertices: int) -> np.ndarray:
+def single_fan(vertex_halfedge: np.ndarray, prev: np.ndarray, tail: np.ndarray) -> np.ndarray:
     """(V,) bool: True where the outgoing halfedges of a vertex form one fan (isolated: True).
 
     Walks around every vertex for as many steps as it has edges, marking the
     halfedges met: every vertex has one fan exactly when every halfedge is met.
     """
-    tail = conn.tail
+    n_vertices = vertex_halfedge.size
     ok = np.ones(n_vertices, dtype=bool)
     if tail.size == 0:
         return ok
     seen = np.zeros(tail.size, dtype=bool)
-    _, steps = fan_walk(conn.vertex_halfedge, conn.prev, np.bincount(tail, minlength=n_vertices))
+    _, steps = fan_walk(vertex_halfedge, prev, np.bincount(tail, minlength=n_vertices))
     for h in steps:
         seen[h] = True
     if not seen.all():
@@ -663,6 +701,35 @@ def inverse_permutation(perm: np.ndarray) -> np.ndarray:
     inv = np.empty_like(perm)
     inv[perm] = np.arange(perm.size, dtype=perm.dtype)
     return inv
+
+
+def prev_halfedges(nxt: np.ndarray, closed_triangles: bool = False) -> np.ndarray:
+    """(H,) int64 read-only: ``prev``, the inverse permutation of ``next``.
+
+    ``closed_triangles``: every face is a triangle and no halfedge is on the
+    boundary, so that ``prev = next o next`` (one gather instead of a scatter).
+    """
+    prv = nxt[nxt] if closed_triangles else inverse_permutation(nxt)
+    prv.flags.writeable = False
+    return prv
+
+
+def halfedge_faces(corner_halfedge: np.ndarray, faces: FaceList, n_halfedges: int) -> np.ndarray:
+    """(H,) int64 read-only: the face of every halfedge, -1 for boundary halfedges.
+
+    The halfedge leaving corner ``c`` lies in the face of ``c``; halfedges that
+    leave no corner are on the boundary.
+    """
+    face = np.full(n_halfedges, -1, dtype=INDEX)
+    if faces.uniform:
+        k = faces.uniform
+        ids = np.arange(faces.size.size, dtype=INDEX)
+        for j in range(k):
+            face[corner_halfedge[j::k]] = ids
+    else:
+        face[corner_halfedge] = _face_of_corner(faces)
+    face.flags.writeable = False
+    return face
 
 
 def rotation(nxt: np.ndarray) -> np.ndarray:
@@ -691,18 +758,17 @@ def fans_per_vertex(nxt: np.ndarray, tail: np.ndarray, n_vertices: int) -> np.nd
     return np.bincount(tail[label == np.arange(n_halfedges)], minlength=n_vertices)
 
 
-def _fans_of_vertex(conn: Connectivity, v: int) -> list[list[int]]:
+def _fans_of_vertex(prev: np.ndarray, tail: np.ndarray, face: np.ndarray, v: int) -> list[list[int]]:
     """Faces of each separate fan around vertex ``v`` (for error messages only)."""
-    prev = conn.prev
-    remaining = set(np.flatnonzero(conn.tail == v).tolist())
+    remaining = set(np.flatnonzero(tail == v).tolist())
     fans = []
     while remaining:
         start = h = min(remaining)
         fan = []
         while True:
             remaining.discard(h)
-            if conn.face[h] >= 0:
-                fan.append(int(conn.face[h]))
+            if face[h] >= 0:
+                fan.append(int(face[h]))
             h = int(prev[h]) ^ 1
             if h == start or h not in remaining:
                 break

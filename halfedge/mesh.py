@@ -59,23 +59,26 @@ import numpy as np
 
 from ._build import (
     INDEX,
+    Connectivity,
     FaceList,
     as_face_list,
     as_vertices,
     build_connectivity,
     fan_walk,
     fans_per_vertex,
-    inverse_permutation,
+    halfedge_faces,
+    prev_halfedges,
 )
 from .attributes import AttributeStore
-from .errors import IndexOutOfRangeError, InvalidMeshError, MeshError, NotATriangleMeshError
+from .errors import IndexOutOfRangeError, InvalidMeshError, MeshError
 
 __all__ = ["SurfaceMesh"]
 
-# Python lists of the connectivity, for the circulators: indexing a list with
-# an int is several times faster than indexing a numpy array with one.
-_Lists = namedtuple("_Lists", "next prev tail tip face vertex_halfedge face_halfedge ccw_outgoing "
-                              "fan_start fan_ccw fan_tip fan_face fan_halfedge")
+# Memoryviews of the connectivity arrays, for the navigation methods and the circulators:
+# indexing one with an int gives a Python int, several times faster than indexing the numpy
+# array, and making one copies nothing (a Python list would convert every element first).
+# ``ccw[h]`` is ``twin(prev(h))``, the next outgoing halfedge counter-clockwise around tail(h).
+_Views = namedtuple("_Views", "next prev tail tip face ccw vertex_halfedge face_halfedge")
 
 
 def _readonly(array: np.ndarray) -> np.ndarray:
@@ -134,14 +137,15 @@ class SurfaceMesh:
         conn = build_connectivity(face_list, positions.shape[0])
         self._setup(positions, face_list, conn)
 
-    def _setup(self, positions, face_list: FaceList, conn) -> None:
+    def _setup(self, positions, face_list: FaceList, conn, prev=None, face=None) -> None:
+        """Hold the arrays; ``prev`` and ``face`` (None: derive on first use) may come from another mesh."""
         positions.flags.writeable = False
         self._positions = positions
         self._built_faces = face_list
         self._next = conn.next
-        self._prev = conn.prev
+        self._prev_array = prev
         self._tail = conn.tail
-        self._face = conn.face
+        self._face_array = face
         self._vertex_halfedge = conn.vertex_halfedge
         self._face_halfedge = conn.face_halfedge
         self._built_corner_halfedge = conn.corner_halfedge
@@ -156,8 +160,8 @@ class SurfaceMesh:
         self._version = 0
         self._cache: dict = {}
         self._cache_version = 0
-        self._list_cache = None
-        self._list_version = 0
+        self._view_cache = None
+        self._view_version = 0
         # The stores read the counts through a weak reference: a closure over self would make a
         # reference cycle, so a large mesh would wait for the cyclic garbage collector to be freed.
         mesh = weakref.ref(self)
@@ -204,7 +208,9 @@ class SurfaceMesh:
         if positions.shape[0] != self.n_vertices:
             raise MeshError(f"with_positions needs {self.n_vertices} vertices, got {positions.shape[0]}")
         other = object.__new__(SurfaceMesh)
-        other._setup(positions, self._faces, _Conn(self))
+        conn = Connectivity(next=self._next, tail=self._tail, vertex_halfedge=self._vertex_halfedge,
+                            face_halfedge=self._face_halfedge, corner_halfedge=self._corner_halfedge)
+        other._setup(positions, self._faces, conn, self._prev_array, self._face_array)
         self._conn_shared = True  # both meshes now hold the same arrays: an edit copies first
         return other
 
@@ -308,6 +314,31 @@ class SurfaceMesh:
         """(E,) int64: the first halfedge ``2e`` of each edge."""
         return self._cached("edge_halfedge", lambda: _readonly(np.arange(0, self.n_halfedges, 2, dtype=INDEX)))
 
+    @property
+    def _prev(self) -> np.ndarray:
+        """(H,) ``prev``, derived from ``next`` on first use (the build makes ``next`` only)."""
+        if self._prev_array is None:
+            faces = self._built_faces
+            closed_triangles = (not self._edited and faces.uniform == 3
+                                and self.n_halfedges == faces.corners.size)
+            self._prev_array = prev_halfedges(self._next, closed_triangles)
+        return self._prev_array
+
+    @_prev.setter
+    def _prev(self, array: np.ndarray) -> None:
+        self._prev_array = array
+
+    @property
+    def _face(self) -> np.ndarray:
+        """(H,) ``face``, derived from the corner halfedges on first use."""
+        if self._face_array is None:
+            self._face_array = halfedge_faces(self._corner_halfedge, self._faces, self.n_halfedges)
+        return self._face_array
+
+    @_face.setter
+    def _face(self, array: np.ndarray) -> None:
+        self._face_array = array
+
     def _export(self, array: np.ndarray) -> np.ndarray:
         """A read-only view of a connectivity array; the next edit copies the buffers first."""
         self._conn_shared = True
@@ -334,42 +365,17 @@ class SurfaceMesh:
             return np.stack([h0, h1, self._next[h1]], axis=1).reshape(-1)
         return self._cached("corner_halfedge", compute)
 
-    def _lists(self) -> _Lists:
-        """Python-list copies of the connectivity for the circulators (rebuilt after edits).
-
-        Scalar indexing of a list is several times faster than of a numpy
-        array. The ``fan_*`` lists serve the vertex circulators: the same
-        halfedges renumbered so that each vertex's outgoing halfedges are
-        consecutive, in counter-clockwise order (position ``i``: halfedge
-        ``fan_halfedge[i]``). The walk around a vertex is the same
-        ``h = twin(prev(h))``, but it reads neighbouring list slots instead of
-        jumping across lists of millions of entries (4x faster on 1M-face
-        meshes, which wait on memory otherwise).
-        """
-        lists = self._list_cache
-        if lists is None or self._list_version != self._version:
-            ccw_outgoing = self._prev ^ 1                    # the next outgoing halfedge ccw: twin(prev(h))
-            tip = self.halfedge_tip
-            if self.has_garbage() or self.n_halfedges == 0:
-                order = np.arange(self.n_halfedges, dtype=INDEX)   # deleted elements: keep the ids
-                rank = order
-            else:
-                vh = self.vh_indices()
-                order = vh[vh >= 0]                          # every halfedge once, fan after fan
-                rank = np.empty_like(order)
-                rank[order] = np.arange(order.size, dtype=INDEX)
-            start = np.full(self._vertex_halfedge.shape, -1, dtype=INDEX)   # -1: isolated or deleted
-            used = self._vertex_halfedge >= 0
-            start[used] = rank[self._vertex_halfedge[used]]
-            lists = self._list_cache = _Lists(
-                next=self._next.tolist(), prev=self._prev.tolist(), tail=self._tail.tolist(),
-                tip=tip.tolist(), face=self._face.tolist(),
-                vertex_halfedge=self._vertex_halfedge.tolist(), face_halfedge=self._face_halfedge.tolist(),
-                ccw_outgoing=ccw_outgoing.tolist(),
-                fan_start=start.tolist(), fan_ccw=rank[ccw_outgoing[order]].tolist(), fan_tip=tip[order].tolist(),
-                fan_face=self._face[order].tolist(), fan_halfedge=order.tolist())
-            self._list_version = self._version
-        return lists
+    def _views(self) -> _Views:
+        """Memoryviews of the connectivity for the navigation methods and circulators (remade after edits)."""
+        views = self._view_cache
+        if views is None or self._view_version != self._version:
+            views = self._view_cache = _Views(
+                next=memoryview(self._next), prev=memoryview(self._prev), tail=memoryview(self._tail),
+                tip=memoryview(self.halfedge_tip), face=memoryview(self._face),
+                ccw=memoryview(self._prev ^ 1),
+                vertex_halfedge=memoryview(self._vertex_halfedge), face_halfedge=memoryview(self._face_halfedge))
+            self._view_version = self._version
+        return views
 
     # ------------------------------------------------------------ navigation
     def _check(self, kind: str, index, count: int) -> int:
@@ -380,11 +386,11 @@ class SurfaceMesh:
 
     def next(self, h: int) -> int:
         """The next halfedge around the face (or boundary loop) of ``h``."""
-        return self._lists().next[self._check("halfedge", h, self.n_halfedges)]
+        return self._views().next[self._check("halfedge", h, self.n_halfedges)]
 
     def prev(self, h: int) -> int:
         """The previous halfedge around the face (or boundary loop) of ``h``."""
-        return self._lists().prev[self._check("halfedge", h, self.n_halfedges)]
+        return self._views().prev[self._check("halfedge", h, self.n_halfedges)]
 
     def twin(self, h: int) -> int:
         """The opposite halfedge of the same edge: ``h ^ 1``."""
@@ -392,15 +398,15 @@ class SurfaceMesh:
 
     def tail(self, h: int) -> int:
         """The vertex that halfedge ``h`` leaves."""
-        return self._lists().tail[self._check("halfedge", h, self.n_halfedges)]
+        return self._views().tail[self._check("halfedge", h, self.n_halfedges)]
 
     def tip(self, h: int) -> int:
         """The vertex that halfedge ``h`` points to (``tail(twin(h))``)."""
-        return self._lists().tip[self._check("halfedge", h, self.n_halfedges)]
+        return self._views().tip[self._check("halfedge", h, self.n_halfedges)]
 
     def face(self, h: int) -> int:
         """The face to the left of ``h``, or -1 if ``h`` is a boundary halfedge."""
-        return self._lists().face[self._check("halfedge", h, self.n_halfedges)]
+        return self._views().face[self._check("halfedge", h, self.n_halfedges)]
 
     def edge(self, h: int) -> int:
         """The edge of halfedge ``h``: ``h // 2``."""
@@ -412,11 +418,11 @@ class SurfaceMesh:
 
     def halfedge_of_vertex(self, v: int) -> int:
         """The outgoing halfedge that circulation around ``v`` starts from (-1 if isolated)."""
-        return self._lists().vertex_halfedge[self._check("vertex", v, self.n_vertices)]
+        return self._views().vertex_halfedge[self._check("vertex", v, self.n_vertices)]
 
     def halfedge_of_face(self, f: int) -> int:
         """The halfedge from the first to the second vertex of face ``f``."""
-        return self._lists().face_halfedge[self._check("face", f, self.n_faces)]
+        return self._views().face_halfedge[self._check("face", f, self.n_faces)]
 
     def halfedge_of_edge(self, e: int) -> int:
         """The first halfedge ``2e`` of edge ``e``."""
@@ -425,18 +431,18 @@ class SurfaceMesh:
     def edge_vertices(self, e: int) -> tuple[int, int]:
         """The two vertices ``(tail, tip)`` of the halfedge ``2e`` of edge ``e``."""
         h = self.halfedge_of_edge(e)
-        tail = self._lists().tail
+        tail = self._views().tail
         return tail[h], tail[h ^ 1]
 
     def is_boundary_vertex(self, v: int) -> bool:
         """True if ``v`` lies on a boundary loop (False for isolated vertices)."""
         h = self.halfedge_of_vertex(v)
-        return h >= 0 and self._lists().face[h ^ 1] == -1
+        return h >= 0 and self._views().face[h ^ 1] == -1
 
     def is_boundary_edge(self, e: int) -> bool:
         """True if edge ``e`` has a face on one side only."""
         h = self.halfedge_of_edge(e)
-        face = self._lists().face
+        face = self._views().face
         return face[h] == -1 or face[h ^ 1] == -1
 
     def degree(self, v: int) -> int:
@@ -457,14 +463,14 @@ class SurfaceMesh:
         >>> [mesh.tip(h) for h in mesh.outgoing_halfedges(0)]
         [1, 2, 3]
         """
-        lists = self._lists()
-        halfedge, ccw_outgoing = lists.fan_halfedge, lists.fan_ccw   # fan order, see _lists
-        start = h = _start(lists.fan_start, v, "vertex")
+        views = self._views()
+        ccw = views.ccw
+        start = h = _start(views.vertex_halfedge, v, "vertex")
         if h < 0:
             return
         while True:
-            yield halfedge[h]
-            h = ccw_outgoing[h]  # twin(prev(h))
+            yield h
+            h = ccw[h]  # twin(prev(h))
             if h == start:
                 return
 
@@ -478,14 +484,14 @@ class SurfaceMesh:
 
         For a boundary vertex the first and last are its two boundary neighbours.
         """
-        lists = self._lists()
-        tip, ccw_outgoing = lists.fan_tip, lists.fan_ccw   # fan order, see _lists
-        start = h = _start(lists.fan_start, v, "vertex")
+        views = self._views()
+        tip, ccw = views.tip, views.ccw
+        start = h = _start(views.vertex_halfedge, v, "vertex")
         if h < 0:
             return
         while True:
             yield tip[h]
-            h = ccw_outgoing[h]  # twin(prev(h))
+            h = ccw[h]  # twin(prev(h))
             if h == start:
                 return
 
@@ -499,16 +505,16 @@ class SurfaceMesh:
 
         For a boundary vertex the fan runs from one boundary edge to the other.
         """
-        lists = self._lists()
-        face, ccw_outgoing = lists.fan_face, lists.fan_ccw   # fan order, see _lists
-        start = h = _start(lists.fan_start, v, "vertex")
+        views = self._views()
+        face, ccw = views.face, views.ccw
+        start = h = _start(views.vertex_halfedge, v, "vertex")
         if h < 0:
             return
         while True:
             f = face[h]
             if f >= 0:
                 yield f
-            h = ccw_outgoing[h]  # twin(prev(h))
+            h = ccw[h]  # twin(prev(h))
             if h == start:
                 return
 
@@ -517,9 +523,9 @@ class SurfaceMesh:
 
         Starts at the halfedge from ``faces[f][0]`` to ``faces[f][1]``; each step is ``h = next(h)``.
         """
-        lists = self._lists()
-        nxt = lists.next
-        start = h = _start(lists.face_halfedge, f, "face")
+        views = self._views()
+        nxt = views.next
+        start = h = _start(views.face_halfedge, f, "face")
         if h < 0:
             raise MeshError(f"face {f} is deleted (garbage_collection() pending)")
         while True:
@@ -530,7 +536,7 @@ class SurfaceMesh:
 
     def face_vertices(self, f: int) -> Iterator[int]:
         """Vertices of face ``f`` in the order given (counter-clockwise around the outward normal)."""
-        tail = self._lists().tail
+        tail = self._views().tail
         for h in self.face_halfedges(f):
             yield tail[h]
 
@@ -541,7 +547,7 @@ class SurfaceMesh:
 
     def face_faces(self, f: int) -> Iterator[int]:
         """Faces across each edge of ``f``, counter-clockwise, skipping boundary edges."""
-        face = self._lists().face
+        face = self._views().face
         for h in self.face_halfedges(f):
             g = face[h ^ 1]
             if g >= 0:
@@ -555,7 +561,7 @@ class SurfaceMesh:
         clockwise around a hole, seen from outside).
         """
         def compute():
-            nxt = self._lists().next
+            nxt = self._views().next
             loops = []
             seen = np.zeros(self.n_halfedges, dtype=bool)
             for b in np.flatnonzero(self._boundary_halfedges()).tolist():
@@ -582,7 +588,7 @@ class SurfaceMesh:
 
     def boundary_loop_vertices(self) -> list[list[int]]:
         """Boundary loops as lists of vertices (the tails of :meth:`boundary_loops`)."""
-        tail = self._lists().tail
+        tail = self._views().tail
         return [[tail[h] for h in loop] for loop in self.boundary_loops()]
 
     # ------------------------------------------------------------ bulk arrays
@@ -1024,7 +1030,7 @@ def _triangle_face_list(corners: np.ndarray) -> FaceList:
     return FaceList(corners, np.arange(n_faces, dtype=INDEX) * 3, np.full(n_faces, 3, dtype=INDEX), 3)
 
 
-def _start(halfedge_of: list, index, kind: str) -> int:
+def _start(halfedge_of, index, kind: str) -> int:
     """``halfedge_of[index]``, rejecting negative and out-of-range indices with a clear error.
 
     -1 for an isolated or deleted vertex and for a deleted face.
@@ -1035,16 +1041,3 @@ def _start(halfedge_of: list, index, kind: str) -> int:
     except (IndexError, TypeError):
         pass
     raise IndexOutOfRangeError(f"{kind} {index!r} out of range: the mesh has {len(halfedge_of)} {kind}s")
-
-
-class _Conn:
-    """Connectivity of an existing mesh, in the shape ``SurfaceMesh._setup`` expects."""
-
-    def __init__(self, mesh: SurfaceMesh):
-        self.next = mesh._next
-        self.prev = mesh._prev
-        self.tail = mesh._tail
-        self.face = mesh._face
-        self.vertex_halfedge = mesh._vertex_halfedge
-        self.face_halfedge = mesh._face_halfedge
-        self.corner_halfedge = mesh._corner_halfedge

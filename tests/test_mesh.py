@@ -275,15 +275,25 @@ def test_a_mesh_is_freed_without_the_cyclic_garbage_collector():
 def _both_paths(V, F):
     from halfedge import _build
     faces_fast = _build.as_face_list(F, len(V))
-    faces_ref = _build._as_face_list_checked(F, len(V))
+    faces_ref = _build.as_face_list_reference(F, len(V))
     for name in ("corners", "start", "size", "uniform"):
         assert np.array_equal(getattr(faces_fast, name), getattr(faces_ref, name))
     fast = _build.build_connectivity(faces_fast, len(V))
-    ref = _build._build_connectivity_checked(faces_ref, len(V))
-    for name in ("next", "prev", "tail", "face", "vertex_halfedge", "face_halfedge", "corner_halfedge"):
+    ref = _build.build_connectivity_reference(faces_ref, len(V))
+    for name in ("next", "tail", "vertex_halfedge", "face_halfedge", "corner_halfedge"):
         a, b = getattr(fast, name), getattr(ref, name)
-        assert a.dtype == b.dtype and np.array_equal(a, b), name
-    assert np.array_equal(_build.as_vertices(V), _build._as_vertices_checked(V))
+        assert a.dtype == b.dtype == np.int64 and np.array_equal(a, b), name
+        assert not a.flags.writeable and not b.flags.writeable, name
+    assert np.array_equal(_build.as_vertices(V), _build.as_vertices_reference(V))
+    # the arrays derived on first use: prev inverts next, face is the face of each corner's halfedge
+    H = fast.next.size
+    closed_triangles = faces_fast.uniform == 3 and H == faces_fast.corners.size
+    prev = _build.prev_halfedges(fast.next, closed_triangles)
+    assert np.array_equal(prev[fast.next], np.arange(H))
+    assert np.array_equal(prev, _build.prev_halfedges(ref.next))
+    face = _build.halfedge_faces(fast.corner_halfedge, faces_fast, H)
+    assert np.array_equal(face[fast.corner_halfedge], np.repeat(np.arange(F.shape[0]), F.shape[1]))
+    assert (face >= 0).sum() == F.size
 
 
 @pytest.mark.parametrize("make", [lambda: shapes.icosphere(3), lambda: shapes.grid(7, 4), lambda: shapes.cylinder(),
