@@ -49,14 +49,36 @@ INDEX = np.int64
 _I32_MAX = 2**31 - 1
 
 
-@dataclass(frozen=True)
 class FaceList:
-    """Faces as a flat corner array: face ``f`` is ``corners[start[f]:start[f] + size[f]]``."""
+    """Faces as a flat corner array: face ``f`` is ``corners[start[f]:start[f] + size[f]]``.
 
-    corners: np.ndarray  # (C,) vertex id of every corner, face after face
-    start: np.ndarray    # (F,) offset of each face's first corner
-    size: np.ndarray     # (F,) number of corners of each face
-    uniform: int         # k when every face has k corners, else 0
+    ``corners`` (C,) int64, or int32 from the fast path (the vertex id of
+    every corner, face after face); ``start``, ``size`` (F,) int64: offset and
+    number of corners of each face; ``uniform``: k when every face has k
+    corners, else 0. For uniform faces ``start`` and ``size`` are made on
+    first use (None given).
+    """
+
+    __slots__ = ("corners", "uniform", "n_faces", "_start", "_size")
+
+    def __init__(self, corners: np.ndarray, start, size, uniform: int):
+        self.corners = corners
+        self.uniform = uniform
+        self.n_faces = corners.size // uniform if uniform else size.size
+        self._start = start
+        self._size = size
+
+    @property
+    def start(self) -> np.ndarray:
+        if self._start is None:
+            self._start = np.arange(0, self.corners.size, self.uniform, dtype=INDEX)
+        return self._start
+
+    @property
+    def size(self) -> np.ndarray:
+        if self._size is None:
+            self._size = np.full(self.n_faces, self.uniform, dtype=INDEX)
+        return self._size
 
 
 @dataclass(frozen=True)
@@ -93,20 +115,15 @@ def as_face_list(faces, n_vertices: int, padding=None) -> FaceList:
             and padding is None and faces.dtype != np.bool_ and np.issubdtype(faces.dtype, np.integer)
             and faces.shape[1] >= 3 and faces.shape[0] > 0):
         return as_face_list_reference(faces, n_vertices, padding)
-    array = faces.astype(INDEX, copy=False)
-    n_faces, k = array.shape
-    corners = array.reshape(-1).copy()
-    size = np.full(n_faces, k, dtype=INDEX)
-    start = np.arange(0, n_faces * k, k, dtype=INDEX)
-    result = FaceList(corners, start, size, k)
+    k = faces.shape[1]
+    flat = np.ascontiguousarray(faces).reshape(-1)
     # Range: one unsigned max (negative ids become huge).
-    bad = int(corners.view(np.uint64).max()) >= n_vertices
-    if not bad:
-        if k <= 6:
-            bad = _repeated_vertex(corners.reshape(-1, k)).any()
-        else:
-            bad = True  # let the reference check do it
-    if bad:
+    if int(flat.view(f"u{flat.dtype.itemsize}").max()) >= n_vertices:
+        _check_faces(FaceList(flat.astype(INDEX), None, None, k), n_vertices)  # raises
+    # int32 corners when the ids fit: half the memory, and the build works in int32.
+    corners = flat.astype(np.int32 if n_vertices <= _I32_MAX else INDEX)
+    result = FaceList(corners, None, None, k)
+    if k > 6 or _repeated_vertex(corners.reshape(-1, k)).any():
         _check_faces(result, n_vertices)  # raises, or accepts (k > 6)
     return result
 
@@ -161,88 +178,99 @@ def _build_uniform(faces: FaceList, n: int, k: int, cb: int):
     5. :func:`_single_fans`: None if a vertex has several fans (a bowtie).
 
     ``next`` is built in int32 for the fan walk, whose gathers then read half
-    the memory, and widened at the end. Returns a :class:`Connectivity`.
+    the memory, and widened at the end. Arrays whose contents are no longer
+    needed are reused for later ones of the same size: fresh memory is paid
+    for once more per page, which costs as much as several passes over it
+    (docs/design/core.md). Returns a :class:`Connectivity`.
     """
     corners = faces.corners
     n_corners = corners.size
-    keys, tips = _sorted_edge_keys(corners, n, k, cb)
-    pairs = _pair_corners(keys, cb)
+    ids = np.arange(n_corners, dtype=INDEX)
+    keys, tips, spare = _sorted_edge_keys(corners, n, k, cb, ids)
+    pairs = _pair_corners(keys, cb, spare)
     if pairs is None:
         return None  # non-manifold edge or inconsistent orientation
-    first, second, interior = _edge_corners(*pairs, n_corners)
-    del keys, pairs
+    first, second, interior, mate = _edge_corners(*pairs, n_corners)
+    del pairs
     n_halfedges = 2 * first.size
+    same_size = n_halfedges == n_corners  # closed: the corner buffers fit the halfedge arrays
+    if not same_size:
+        ids = np.arange(n_halfedges, dtype=INDEX)
     # Halfedge 2e leaves edge e's first corner, 2e + 1 its twin's corner (none on the boundary).
-    corner_halfedge = np.empty(n_corners, dtype=INDEX)
-    corner_halfedge[first] = np.arange(0, n_halfedges, 2, dtype=INDEX)
+    corner_halfedge = keys.view(INDEX)  # the keys are used up
+    corner_halfedge[first] = ids[0::2]
     if interior is None:
-        corner_halfedge[second] = np.arange(1, n_halfedges, 2, dtype=INDEX)
+        corner_halfedge[second] = ids[1::2]
         boundary = None
     else:
-        corner_halfedge[second[interior]] = 2 * np.flatnonzero(interior) + 1
-        boundary = 2 * np.flatnonzero(~interior) + 1
+        corner_halfedge[second[interior]] = ids[1::2][interior]
+        boundary = ids[1::2][~interior]
     # tail(2e) is the first corner's vertex, tail(2e + 1) = tip(2e) its successor: no gather by halfedge.
-    tail = np.empty(n_halfedges, dtype=INDEX)
+    tail = mate if same_size else np.empty(n_halfedges, dtype=INDEX)  # the mates are used up
     tail[0::2] = corners[first]
     tail[1::2] = tips[first]
     following = _rolled(corner_halfedge, k, 1, tips)  # the halfedge leaving the next corner (int32)
-    nxt = np.empty(n_halfedges, dtype=np.int32)
+    nxt = spare if same_size else np.empty(n_halfedges, dtype=np.int32)
     nxt[0::2] = following[first]
     if boundary is None:
         nxt[1::2] = following[second]
     else:
         nxt[1::2][interior] = following[second[interior]]
         _link_boundary(nxt, tail, boundary, n, faces)
-    del following, second
+    del following, first, second
     vertex_halfedge = np.full(n, -1, dtype=INDEX)
-    vertex_halfedge[tail] = np.arange(n_halfedges, dtype=INDEX)
+    vertex_halfedge[tail] = ids
     if boundary is not None:
         vertex_halfedge[tail[boundary ^ 1]] = boundary ^ 1
     if not _single_fans(vertex_halfedge, nxt):
         return None  # bowtie vertex
-    conn = Connectivity(next=nxt.astype(INDEX), tail=tail, vertex_halfedge=vertex_halfedge,
+    ids[:] = nxt  # widened into the buffer of the ids
+    conn = Connectivity(next=ids, tail=tail, vertex_halfedge=vertex_halfedge,
                         face_halfedge=corner_halfedge[0::k].copy(), corner_halfedge=corner_halfedge)
     _freeze(conn)
     return conn
 
 
-def _sorted_edge_keys(corners: np.ndarray, n: int, k: int, cb: int):
+def _sorted_edge_keys(corners: np.ndarray, n: int, k: int, cb: int, ids: np.ndarray):
     """Sorted packed keys ``(min * n + max) << cb | corner << 1 | (tail > tip)``, one per corner.
 
-    Returns ``(keys, tips)``: the sorted (C,) uint64 keys (unsigned: a key may
-    use all 64 bits) and the (C,) int32 tip of every corner's halfedge (the
-    next corner's vertex). int32 intermediates halve the memory traffic.
+    ``ids`` is ``arange(C)``. Returns ``(keys, tips, spare)``: the sorted (C,)
+    uint64 keys (unsigned: a key may use all 64 bits), the (C,) int32 tip of
+    every corner's halfedge (the next corner's vertex), and a (C,) int32
+    work array whose contents are used up. int32 intermediates halve the
+    memory traffic.
     """
     n_corners = corners.size
-    c32 = corners.astype(np.int32)
+    c32 = corners if corners.dtype == np.int32 else corners.astype(np.int32)
     tips = _rolled(c32, k, 1, np.empty(n_corners, dtype=np.int32))
-    keys = np.minimum(c32, tips).astype(np.uint64)
+    keys = np.empty(n_corners, dtype=np.uint64)
+    np.minimum(c32, tips, out=keys.view(np.int64))
     keys *= np.uint64(n)
-    descending = np.greater(c32, tips)
-    np.maximum(c32, tips, out=c32)
-    keys += c32.view(np.uint32)
+    work = np.maximum(c32, tips)
+    keys += work.view(np.uint32)
     keys <<= np.uint64(cb)
-    np.multiply(np.arange(n_corners, dtype=np.int32), 2, out=c32)
-    c32 += descending
-    keys |= c32.view(np.uint32)
+    np.multiply(ids, 2, out=work, casting="unsafe")
+    work += np.greater(c32, tips)
+    keys |= work.view(np.uint32)
     keys.sort()
-    return keys, tips
+    return keys, tips, work
 
 
-def _pair_corners(keys: np.ndarray, cb: int):
+def _pair_corners(keys: np.ndarray, cb: int, spare: np.ndarray):
     """The two corners of every interior edge from the sorted keys, or None if the input is bad.
 
     Returns ``(c0, c1, closed)``: (E_interior,) int64 corner ids, ``c0 < c1``,
     one pair per interior edge in key order; ``closed`` when every corner is
     paired (no boundary), in which case ``c0``, ``c1`` are views of ``keys``
     (overwritten). None when three corners share an edge (non-manifold) or
-    two corners of an edge run the same direction (orientation).
+    two corners of an edge run the same direction (orientation). ``spare``:
+    a work array of ``keys.size`` int32.
     """
     n_corners = keys.size
     mask = np.uint64((1 << (cb - 1)) - 1)
     if n_corners % 2 == 0:
         # Closed: at every (2i, 2i + 1) the same undirected edge, in opposite directions.
-        x = np.bitwise_xor(keys[0::2], keys[1::2])
+        x = np.bitwise_xor(keys[0::2], keys[1::2], out=spare.view(np.uint64))
         x &= ~(mask << np.uint64(1))
         x ^= np.uint64(1)
         if not x.any():
@@ -269,22 +297,23 @@ def _pair_corners(keys: np.ndarray, cb: int):
 
 
 def _edge_corners(c0: np.ndarray, c1: np.ndarray, closed: bool, n_corners: int):
-    """Edges in order of first appearance: ``(first, second, interior)``.
+    """Edges in order of first appearance: ``(first, second, interior, work)``.
 
     ``first`` (E,) int64, increasing: the corner where edge ``e`` first
     appears (OpenMesh numbers edges so); ``second`` (E,): the other corner of
     the edge, -1 on the boundary; ``interior`` (E,) bool, or None when the
-    mesh is closed (every edge interior).
+    mesh is closed (every edge interior); ``work``: a (C,) int64 array whose
+    contents are used up.
     """
     mate = np.full(n_corners, -1, dtype=INDEX)
     mate[c0] = c1
     if closed:
         first = np.flatnonzero(mate >= 0)
-        return first, mate[first], None
+        return first, mate[first], None, mate
     mate[c1] = -2
     first = np.flatnonzero(mate != -2)
     second = mate[first]
-    return first, second, second >= 0
+    return first, second, second >= 0, mate
 
 
 def _freeze(conn: Connectivity) -> None:
@@ -509,7 +538,7 @@ def _prev_corner(faces: FaceList, next_corner: np.ndarray) -> np.ndarray:
 def _face_of_corner(faces: FaceList) -> np.ndarray:
     if faces.uniform:
         return np.arange(faces.corners.size, dtype=INDEX) // faces.uniform
-    return np.repeat(np.arange(faces.size.size, dtype=INDEX), faces.size)
+    return np.repeat(np.arange(faces.n_faces, dtype=INDEX), faces.size)
 
 
 def _sort_undirected(corners: np.ndarray, tips: np.ndarray, n_vertices: int):
@@ -723,7 +752,7 @@ def halfedge_faces(corner_halfedge: np.ndarray, faces: FaceList, n_halfedges: in
     face = np.full(n_halfedges, -1, dtype=INDEX)
     if faces.uniform:
         k = faces.uniform
-        ids = np.arange(faces.size.size, dtype=INDEX)
+        ids = np.arange(faces.n_faces, dtype=INDEX)
         for j in range(k):
             face[corner_halfedge[j::k]] = ids
     else:

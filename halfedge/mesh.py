@@ -604,13 +604,13 @@ class SurfaceMesh:
         return _readonly(self._faces.size)
 
     def _padded(self, flat: np.ndarray) -> np.ndarray:
-        """Scatter a per-corner array into an (F, kmax) array padded with -1."""
+        """Scatter a per-corner array into an (F, kmax) int64 array padded with -1."""
         faces = self._faces
         if faces.uniform:
-            return flat.reshape(-1, faces.uniform).copy()
-        width = int(faces.size.max()) if faces.size.size else 0
-        out = np.full((faces.size.size, width), -1, dtype=INDEX)
-        rows = np.repeat(np.arange(faces.size.size), faces.size)
+            return flat.reshape(-1, faces.uniform).astype(INDEX)
+        width = int(faces.size.max()) if faces.n_faces else 0
+        out = np.full((faces.n_faces, width), -1, dtype=INDEX)
+        rows = np.repeat(np.arange(faces.n_faces), faces.size)
         out[rows, np.arange(flat.size) - np.repeat(faces.start, faces.size)] = flat
         return out
 
@@ -768,7 +768,7 @@ class SurfaceMesh:
         self._require_collected("triangulated()")
         faces = self._faces
         fans = faces.size - 2
-        parent = np.repeat(np.arange(faces.size.size, dtype=INDEX), fans)
+        parent = np.repeat(np.arange(faces.n_faces, dtype=INDEX), fans)
         offset = np.arange(fans.sum(), dtype=INDEX) - np.repeat(np.cumsum(fans) - fans, fans)
         first = faces.start[parent]
         triangles = np.stack([faces.corners[first], faces.corners[first + offset + 1],
