@@ -83,10 +83,11 @@ class FaceList:
 
 @dataclass(frozen=True)
 class Connectivity:
-    """The arrays a half-edge mesh is built with (all int64, read-only after construction).
+    """The arrays a half-edge mesh is built with (int64, read-only).
 
-    ``prev`` and ``face`` are not built here: the mesh derives them on first
-    use with :func:`prev_halfedges` and :func:`halfedge_faces`.
+    ``prev`` and ``face`` may be None (the fast path makes neither): the mesh
+    then derives them on first use with :func:`prev_halfedges` and
+    :func:`halfedge_faces`.
     """
 
     next: np.ndarray             # (H,)
@@ -94,6 +95,8 @@ class Connectivity:
     vertex_halfedge: np.ndarray  # (V,), -1 for isolated vertices
     face_halfedge: np.ndarray    # (F,), from corner 0 to corner 1 of the face
     corner_halfedge: np.ndarray  # (C,), halfedge leaving each corner, in FaceList order
+    prev: np.ndarray | None = None   # (H,)
+    face: np.ndarray | None = None   # (H,), -1 for boundary halfedges
 
 
 # ================================================== the fast path of the common case
@@ -173,15 +176,17 @@ def _build_uniform(faces: FaceList, n: int, k: int, cb: int):
        for a non-manifold edge or an inconsistent orientation;
     3. :func:`_edge_corners`: edges in order of first appearance (OpenMesh's
        numbering): the first corner of each edge and the corner of its twin;
-    4. the halfedge arrays: ``corner -> halfedge``, ``tail``, ``next`` (with
-       :func:`_link_boundary` for the boundary loops), one halfedge per vertex;
+    4. the halfedge arrays: the halfedge of every corner, ``tail``, ``next``
+       (with :func:`_link_boundary` for the boundary loops), one outgoing
+       halfedge per vertex;
     5. :func:`_single_fans`: None if a vertex has several fans (a bowtie).
 
+    ``prev`` and ``face`` are left to the mesh to derive when first used.
     ``next`` is built in int32 for the fan walk, whose gathers then read half
-    the memory, and widened at the end. Arrays whose contents are no longer
-    needed are reused for later ones of the same size: fresh memory is paid
-    for once more per page, which costs as much as several passes over it
-    (docs/design/core.md). Returns a :class:`Connectivity`.
+    the memory, and widened at the end. Arrays whose contents are used up
+    are reused for later ones of the same size: fresh memory costs a page
+    fault per page, as much as several passes over it (docs/design/core.md).
+    Returns a :class:`Connectivity`.
     """
     corners = faces.corners
     n_corners = corners.size
@@ -193,7 +198,7 @@ def _build_uniform(faces: FaceList, n: int, k: int, cb: int):
     first, second, interior, mate = _edge_corners(*pairs, n_corners)
     del pairs
     n_halfedges = 2 * first.size
-    same_size = n_halfedges == n_corners  # closed: the corner buffers fit the halfedge arrays
+    same_size = n_halfedges == n_corners  # closed: the corner work arrays fit the halfedges
     if not same_size:
         ids = np.arange(n_halfedges, dtype=INDEX)
     # Halfedge 2e leaves edge e's first corner, 2e + 1 its twin's corner (none on the boundary).
@@ -205,7 +210,7 @@ def _build_uniform(faces: FaceList, n: int, k: int, cb: int):
     else:
         corner_halfedge[second[interior]] = ids[1::2][interior]
         boundary = ids[1::2][~interior]
-    # tail(2e) is the first corner's vertex, tail(2e + 1) = tip(2e) its successor: no gather by halfedge.
+    # tail(2e) is the vertex of edge e's first corner, tail(2e + 1) = tip(2e) the next one.
     tail = mate if same_size else np.empty(n_halfedges, dtype=INDEX)  # the mates are used up
     tail[0::2] = corners[first]
     tail[1::2] = tips[first]
@@ -216,12 +221,12 @@ def _build_uniform(faces: FaceList, n: int, k: int, cb: int):
         nxt[1::2] = following[second]
     else:
         nxt[1::2][interior] = following[second[interior]]
-        _link_boundary(nxt, tail, boundary, n, faces)
+        _link_boundary(nxt, boundary, tail[boundary], tail[boundary ^ 1], n, faces)
     del following, first, second
     vertex_halfedge = np.full(n, -1, dtype=INDEX)
-    vertex_halfedge[tail] = ids
+    vertex_halfedge[tail] = ids  # the last write wins: the largest outgoing halfedge
     if boundary is not None:
-        vertex_halfedge[tail[boundary ^ 1]] = boundary ^ 1
+        vertex_halfedge[tail[boundary ^ 1]] = boundary ^ 1  # the interior halfedge along the boundary
     if not _single_fans(vertex_halfedge, nxt):
         return None  # bowtie vertex
     ids[:] = nxt  # widened into the buffer of the ids
@@ -300,10 +305,10 @@ def _edge_corners(c0: np.ndarray, c1: np.ndarray, closed: bool, n_corners: int):
     """Edges in order of first appearance: ``(first, second, interior, work)``.
 
     ``first`` (E,) int64, increasing: the corner where edge ``e`` first
-    appears (OpenMesh numbers edges so); ``second`` (E,): the other corner of
-    the edge, -1 on the boundary; ``interior`` (E,) bool, or None when the
-    mesh is closed (every edge interior); ``work``: a (C,) int64 array whose
-    contents are used up.
+    appears (OpenMesh numbers edges so); ``second`` (E,) int64: the other
+    corner of the edge, -1 on the boundary; ``interior`` (E,) bool, or None
+    when the mesh is closed (every edge interior); ``work``: a (C,) int64
+    array whose contents are used up.
     """
     mate = np.full(n_corners, -1, dtype=INDEX)
     mate[c0] = c1
@@ -317,8 +322,10 @@ def _edge_corners(c0: np.ndarray, c1: np.ndarray, closed: bool, n_corners: int):
 
 
 def _freeze(conn: Connectivity) -> None:
-    for array in (conn.next, conn.tail, conn.vertex_halfedge, conn.face_halfedge, conn.corner_halfedge):
-        array.flags.writeable = False
+    for array in (conn.next, conn.vertex_halfedge, conn.face_halfedge, conn.corner_halfedge,
+                  conn.tail, conn.prev, conn.face):
+        if array is not None:
+            array.flags.writeable = False
 
 
 def _rolled_index(c: np.ndarray, k: int) -> np.ndarray:
@@ -333,13 +340,15 @@ def _single_fans(vertex_halfedge: np.ndarray, nxt: np.ndarray) -> bool:
 
     Walks ``h -> next(twin(h))`` (the clockwise rotation around ``tail(h)``,
     whose cycles are those of the counter-clockwise one) from
-    ``vertex_halfedge[v]`` until back at the start. Each walk is at most as
-    long as its vertex's degree, so all walks together cover all H halfedges
-    exactly when every vertex has a single fan. ``nxt`` may be int32.
+    ``vertex_halfedge[v]`` until back at the start, all vertices at once.
+    Each walk is at most as long as its vertex's degree, so all walks
+    together cover all H halfedges exactly when every vertex has a single
+    fan. ``nxt`` may be int32.
     """
     n_halfedges = nxt.size
     start = vertex_halfedge if vertex_halfedge.min() >= 0 else vertex_halfedge[vertex_halfedge >= 0]
-    start = start.astype(nxt.dtype)
+    # In increasing order the first gathers read nxt almost sequentially (fewer cache misses).
+    start = np.sort(start.astype(nxt.dtype))
     h = start ^ 1                    # twin of the start
     g = np.empty_like(h)             # next(h): the following outgoing halfedge
     done = np.empty(h.size, dtype=bool)
@@ -614,7 +623,7 @@ def build_connectivity_reference(faces: FaceList, n_vertices: int) -> Connectivi
     if boundary.size:
         face[boundary] = -1
         tail[boundary] = tips[halfedge_corner[boundary]]  # tail(b) = tip(twin(b))
-        _link_boundary(nxt, tail, boundary, n_vertices, faces)
+        _link_boundary(nxt, boundary, tail[boundary], tail[boundary ^ 1], n_vertices, faces)
         prv[nxt[boundary]] = boundary
 
     # One outgoing halfedge per vertex; on the boundary, the interior one whose twin is a boundary
@@ -633,14 +642,17 @@ def build_connectivity_reference(faces: FaceList, n_vertices: int) -> Connectivi
             + (f" ({bowties.size} such vertices in all)" if bowties.size > 1 else "")
         )
     conn = Connectivity(next=nxt, tail=tail, vertex_halfedge=vertex_halfedge,
-                        face_halfedge=corner_halfedge[faces.start], corner_halfedge=corner_halfedge)
+                        face_halfedge=corner_halfedge[faces.start], corner_halfedge=corner_halfedge, prev=prv, face=face)
     _freeze(conn)
     return conn
 
 
-def _link_boundary(nxt, tail, boundary, n_vertices, faces) -> None:
-    """Set ``next`` of every boundary halfedge: the boundary halfedge leaving its tip."""
-    outgoing = np.bincount(tail[boundary], minlength=n_vertices)
+def _link_boundary(nxt, boundary, boundary_tail, boundary_tip, n_vertices, faces) -> None:
+    """Set ``next`` of every boundary halfedge: the boundary halfedge leaving its tip.
+
+    ``boundary_tail``, ``boundary_tip``: the tail and tip of each halfedge of ``boundary``.
+    """
+    outgoing = np.bincount(boundary_tail, minlength=n_vertices)
     crowded = np.flatnonzero(outgoing > 1)
     if crowded.size:
         v = int(crowded[0])
@@ -651,8 +663,8 @@ def _link_boundary(nxt, tail, boundary, n_vertices, faces) -> None:
             + (f" ({crowded.size} such vertices in all)" if crowded.size > 1 else "")
         )
     boundary_out = np.full(n_vertices, -1, dtype=INDEX)
-    boundary_out[tail[boundary]] = boundary
-    nxt[boundary] = boundary_out[tail[boundary ^ 1]]
+    boundary_out[boundary_tail] = boundary
+    nxt[boundary] = boundary_out[boundary_tip]
 
 
 def _raise_non_manifold_edge(faces, order, sorted_key, same, tips):

@@ -137,15 +137,15 @@ class SurfaceMesh:
         conn = build_connectivity(face_list, positions.shape[0])
         self._setup(positions, face_list, conn)
 
-    def _setup(self, positions, face_list: FaceList, conn, prev=None, face=None) -> None:
-        """Hold the arrays; ``prev`` and ``face`` (None: derive on first use) may come from another mesh."""
+    def _setup(self, positions, face_list: FaceList, conn: Connectivity) -> None:
+        """Hold the arrays (``conn.prev``, ``conn.face`` None: derived on first use)."""
         positions.flags.writeable = False
         self._positions = positions
         self._built_faces = face_list
         self._next = conn.next
-        self._prev_array = prev
         self._tail = conn.tail
-        self._face_array = face
+        self._prev_array = conn.prev
+        self._face_array = conn.face
         self._vertex_halfedge = conn.vertex_halfedge
         self._face_halfedge = conn.face_halfedge
         self._built_corner_halfedge = conn.corner_halfedge
@@ -209,8 +209,9 @@ class SurfaceMesh:
             raise MeshError(f"with_positions needs {self.n_vertices} vertices, got {positions.shape[0]}")
         other = object.__new__(SurfaceMesh)
         conn = Connectivity(next=self._next, tail=self._tail, vertex_halfedge=self._vertex_halfedge,
-                            face_halfedge=self._face_halfedge, corner_halfedge=self._corner_halfedge)
-        other._setup(positions, self._faces, conn, self._prev_array, self._face_array)
+                            face_halfedge=self._face_halfedge, corner_halfedge=self._corner_halfedge,
+                            prev=self._prev_array, face=self._face_array)
+        other._setup(positions, self._faces, conn)
         self._conn_shared = True  # both meshes now hold the same arrays: an edit copies first
         return other
 
@@ -314,9 +315,11 @@ class SurfaceMesh:
         """(E,) int64: the first halfedge ``2e`` of each edge."""
         return self._cached("edge_halfedge", lambda: _readonly(np.arange(0, self.n_halfedges, 2, dtype=INDEX)))
 
+    # The build makes next, tail, vertex_halfedge, face_halfedge and the corner halfedges; prev
+    # and face are derived from them on first use (editing and garbage collection set them).
     @property
     def _prev(self) -> np.ndarray:
-        """(H,) ``prev``, derived from ``next`` on first use (the build makes ``next`` only)."""
+        """(H,) ``prev``, derived from ``next`` on first use."""
         if self._prev_array is None:
             faces = self._built_faces
             closed_triangles = (not self._edited and faces.uniform == 3

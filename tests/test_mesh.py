@@ -273,6 +273,7 @@ def test_a_mesh_is_freed_without_the_cyclic_garbage_collector():
 
 # ------------------------------------------------------------------ the fast and reference build paths
 def _both_paths(V, F):
+    """The fast build and the reference build give the same arrays (the fast one derives prev and face)."""
     from halfedge import _build
     faces_fast = _build.as_face_list(F, len(V))
     faces_ref = _build.as_face_list_reference(F, len(V))
@@ -280,20 +281,25 @@ def _both_paths(V, F):
         assert np.array_equal(getattr(faces_fast, name), getattr(faces_ref, name))
     fast = _build.build_connectivity(faces_fast, len(V))
     ref = _build.build_connectivity_reference(faces_ref, len(V))
-    for name in ("next", "tail", "vertex_halfedge", "face_halfedge", "corner_halfedge"):
-        a, b = getattr(fast, name), getattr(ref, name)
+    assert ref.prev is not None and ref.face is not None
+    H = fast.next.size
+    closed_triangles = faces_fast.uniform == 3 and H == faces_fast.corners.size
+    derived = {
+        "prev": fast.prev if fast.prev is not None else _build.prev_halfedges(fast.next, closed_triangles),
+        "face": fast.face if fast.face is not None else _build.halfedge_faces(fast.corner_halfedge, faces_fast, H),
+    }
+    for name in ("next", "vertex_halfedge", "face_halfedge", "corner_halfedge", "tail", "prev", "face"):
+        a, b = derived.get(name, getattr(fast, name)), getattr(ref, name)
         assert a.dtype == b.dtype == np.int64 and np.array_equal(a, b), name
         assert not a.flags.writeable and not b.flags.writeable, name
     assert np.array_equal(_build.as_vertices(V), _build.as_vertices_reference(V))
-    # the arrays derived on first use: prev inverts next, face is the face of each corner's halfedge
-    H = fast.next.size
-    closed_triangles = faces_fast.uniform == 3 and H == faces_fast.corners.size
-    prev = _build.prev_halfedges(fast.next, closed_triangles)
+    # and the derived arrays are what they say, independently of either path
+    prev, face, tail = derived["prev"], derived["face"], fast.tail
     assert np.array_equal(prev[fast.next], np.arange(H))
-    assert np.array_equal(prev, _build.prev_halfedges(ref.next))
-    face = _build.halfedge_faces(fast.corner_halfedge, faces_fast, H)
     assert np.array_equal(face[fast.corner_halfedge], np.repeat(np.arange(F.shape[0]), F.shape[1]))
     assert (face >= 0).sum() == F.size
+    assert np.array_equal(tail[fast.corner_halfedge], F.reshape(-1))
+    assert np.array_equal(tail[fast.next], tail[np.arange(H) ^ 1])   # tail(next(h)) = tip(h)
 
 
 @pytest.mark.parametrize("make", [lambda: shapes.icosphere(3), lambda: shapes.grid(7, 4), lambda: shapes.cylinder(),
