@@ -581,25 +581,47 @@ def build_connectivity_reference(faces: FaceList, n_vertices: int) -> Connectivi
     The reference path: :func:`build_connectivity` hands it every input its
     fast path does not take, and every input that fails a check there, so
     that errors always come from here with the offending elements named.
+    Three passes: :func:`_paired_corners_checked` (the two corners of every
+    interior edge, or the edge and orientation errors),
+    :func:`_halfedges_of_corners` (the halfedge arrays) and
+    :func:`_check_single_fans` (the vertex error).
 
     Raises
     ------
     NonManifoldEdgeError, InconsistentOrientationError, NonManifoldVertexError
         Naming the vertices and faces involved.
     """
-    corners = faces.corners
-    n_corners = corners.size
+    if faces.corners.dtype != INDEX:  # int32 corners of the fast path: products below need int64
+        faces = FaceList(faces.corners.astype(INDEX), faces.start, faces.size, faces.uniform)
     tips = _corner_tips(faces)
-    order, sorted_key = _sort_undirected(corners, tips, n_vertices)
+    pair_first, pair_second = _paired_corners_checked(faces, tips, n_vertices)
+    conn = _halfedges_of_corners(faces, tips, pair_first, pair_second, n_vertices)
+    _check_single_fans(conn)
+    _freeze(conn)
+    return conn
 
+
+def _paired_corners_checked(faces: FaceList, tips: np.ndarray, n_vertices: int):
+    """``(pair_first, pair_second)``: the corners of every interior edge, first < second.
+
+    Raises NonManifoldEdgeError or InconsistentOrientationError naming the edge and faces.
+    """
+    corners = faces.corners
+    order, sorted_key = _sort_undirected(corners, tips, n_vertices)
     # Consecutive equal keys are the two corners of one interior edge.
     same = sorted_key[1:] == sorted_key[:-1]
-    if n_corners > 2 and (same[1:] & same[:-1]).any():
+    if corners.size > 2 and (same[1:] & same[:-1]).any():
         _raise_non_manifold_edge(faces, order, sorted_key, same, tips)
     pair_first, pair_second = order[:-1][same], order[1:][same]
     if (corners[pair_first] == corners[pair_second]).any():
         _raise_inconsistent(faces, pair_first, pair_second, tips)
+    return pair_first, pair_second
 
+
+def _halfedges_of_corners(faces: FaceList, tips, pair_first, pair_second, n_vertices: int) -> Connectivity:
+    """The halfedge arrays (prev and face included) from the corner pairs of the interior edges."""
+    corners = faces.corners
+    n_corners = corners.size
     # Edges are numbered in order of first appearance: rank the first corner of every edge.
     is_first = np.ones(n_corners, dtype=bool)
     is_first[pair_second] = False
@@ -631,20 +653,22 @@ def build_connectivity_reference(faces: FaceList, n_vertices: int) -> Connectivi
     vertex_halfedge = np.full(n_vertices, -1, dtype=INDEX)
     vertex_halfedge[tail] = np.arange(n_halfedges, dtype=INDEX)
     vertex_halfedge[tail[boundary ^ 1]] = boundary ^ 1
+    return Connectivity(next=nxt, tail=tail, vertex_halfedge=vertex_halfedge,
+                        face_halfedge=corner_halfedge[faces.start], corner_halfedge=corner_halfedge,
+                        prev=prv, face=face)
 
-    bowties = np.flatnonzero(~single_fan(vertex_halfedge, prv, tail))
+
+def _check_single_fans(conn: Connectivity) -> None:
+    """Raise NonManifoldVertexError naming a vertex whose faces form several fans, and the fans."""
+    bowties = np.flatnonzero(~single_fan(conn.vertex_halfedge, conn.prev, conn.tail))
     if bowties.size:
         v = int(bowties[0])
-        fans = _fans_of_vertex(prv, tail, face, v)
+        fans = _fans_of_vertex(conn.prev, conn.tail, conn.face, v)
         raise NonManifoldVertexError(
             f"vertex {v} is non-manifold: its faces form {len(fans)} separate fans: "
             + "; ".join(_few(f) for f in fans)
             + (f" ({bowties.size} such vertices in all)" if bowties.size > 1 else "")
         )
-    conn = Connectivity(next=nxt, tail=tail, vertex_halfedge=vertex_halfedge,
-                        face_halfedge=corner_halfedge[faces.start], corner_halfedge=corner_halfedge, prev=prv, face=face)
-    _freeze(conn)
-    return conn
 
 
 def _link_boundary(nxt, boundary, boundary_tail, boundary_tip, n_vertices, faces) -> None:

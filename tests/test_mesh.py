@@ -1,5 +1,7 @@
 """Connectivity identities of SurfaceMesh, on named shapes and hypothesis meshes."""
 
+import re
+
 import numpy as np
 import pytest
 from hypothesis import given, settings
@@ -316,3 +318,46 @@ def test_fast_build_equals_reference_on_random_meshes(mesh):
     if (F < 0).any():
         return                      # mixed polygons take the reference path anyway
     _both_paths(np.asarray(mesh.positions), F)
+
+
+def test_bad_input_beyond_int32_products_gets_the_exact_error():
+    """More than 46341 vertices: keys min * V + max overflow int32, so the fallback must widen the corners."""
+    grid = shapes.grid(300, 200)        # 60,501 vertices, faces numbered row by row
+    V, F = np.asarray(grid.positions), np.asarray(grid.fv_indices())
+    assert len(V) ** 2 > 2**31
+    f = F.shape[0] - 7                 # a face at the far end, so its vertex ids are large
+    with pytest.raises(he.NonManifoldEdgeError, match=r"edge \((\d+), (\d+)\) is shared by 3 faces") as error:
+        SurfaceMesh(V, np.vstack([F, F[f:f + 1]]))     # face f twice: its interior edges have 3 faces
+    named = re.match(r"edge \((\d+), (\d+)\) is shared by 3 faces: (\d+), (\d+), (\d+)", str(error.value))
+    a, b, *faces = map(int, named.groups())
+    assert {a, b} <= set(F[f].tolist()) and f in faces and F.shape[0] in faces
+    flipped = F.copy()
+    flipped[f] = flipped[f, ::-1]
+    with pytest.raises(he.InconsistentOrientationError, match=r"faces (\d+) and (\d+) both use the directed edge"
+                       r" \((\d+) -> (\d+)\)") as error:
+        SurfaceMesh(V, flipped)
+    g, h, a, b = map(int, re.search(r"faces (\d+) and (\d+) .* \((\d+) -> (\d+)\)", str(error.value)).groups())
+    assert f in (g, h) and {a, b} <= set(F[f].tolist())
+    # a second grid sharing only the last vertex of the first: a bowtie there
+    shifted = F + len(V) - 1
+    both = np.vstack([F, np.where(shifted == len(V) - 1, len(V) - 1, shifted)])
+    V2 = np.vstack([V, V[1:] + 10.0])
+    with pytest.raises(he.NonManifoldVertexError, match=r"vertex %d is a bowtie" % (len(V) - 1)):
+        SurfaceMesh(V2, both)
+
+
+def test_reference_path_widens_int32_corners():
+    """The fast face list keeps int32 corners; the reference keys min * V + max must not wrap around.
+
+    With V = 70000, (61356 * 70000 + 67296) wraps in int32 to the key of (0, 20000): the two
+    edges (0 -> 20000) and (67296 -> 61356) would be paired as one interior edge.
+    """
+    from halfedge import _build
+    faces = np.array([[0, 20000, 1], [67296, 61356, 2]])
+    face_list = _build.as_face_list(faces, 70000)
+    assert face_list.corners.dtype == np.int32
+    conn = _build.build_connectivity_reference(face_list, 70000)
+    assert conn.next.size == 12                       # two separate triangles: 6 edges, none shared
+    assert (conn.face == -1).sum() == 6
+    fast = _build.build_connectivity(face_list, 70000)
+    assert np.array_equal(fast.next, conn.next) and np.array_equal(fast.tail, conn.tail)
