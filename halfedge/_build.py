@@ -16,16 +16,21 @@ Halfedge numbering (shared with :mod:`halfedge.mesh`):
 Two paths build the same arrays:
 
 * the fast path (:func:`as_vertices`, :func:`as_face_list`,
-  :func:`build_connectivity` on an (F, k) array): one packed uint64 key per
-  corner ``undirected edge | corner | direction`` sorted once, so that the
-  two corners of an edge end up adjacent and the orientation check is an
-  xor; int32 intermediates, strided copies instead of gathers where faces
-  are uniform, and a bowtie check that walks every vertex's fan once and
-  compares the total length with H. It only *detects* bad input;
+  :func:`build_connectivity` on an (F, k) array, see
+  :func:`_build_uniform`): one packed uint64 key per corner
+  ``undirected edge | corner | direction`` sorted once, so that the two
+  corners of an edge end up adjacent and the orientation check is an xor;
+  int32 intermediates, strided copies and sequential gathers where faces
+  are uniform, spent work arrays reused, and a bowtie check that walks
+  every vertex's fan once and compares the total length with H. It only
+  *detects* bad input, and leaves ``prev`` and ``face`` to be derived on
+  first use (:func:`prev_halfedges`, :func:`halfedge_faces`);
 * the reference path (the ``*_reference`` functions): every input (lists,
   mixed polygons, padding), and every input the fast path rejects, so that
   every error is raised from one place, naming the offending elements.
   Tests hold the two equal array for array (tests/test_mesh.py).
+
+docs/design/core.md explains the choices with the measurements behind them.
 """
 
 from __future__ import annotations
@@ -554,8 +559,8 @@ def _sort_undirected(corners: np.ndarray, tips: np.ndarray, n_vertices: int):
     """Sort corners by undirected edge key, ties by corner index.
 
     Returns (order, sorted_key). When key and corner index fit in 64 bits
-    together, one packed unsigned sort does it (several times faster than a
-    stable argsort); otherwise a stable argsort.
+    together, one packed unsigned sort does it (faster than a stable
+    argsort); otherwise a stable argsort.
     """
     n_corners = corners.size
     key = np.minimum(corners, tips)

@@ -306,91 +306,113 @@ def _check_weight(t, what: str) -> float:
 
 
 def split_edge(mesh, e, t=0.5) -> int:
-    """Split edge ``e`` at ``(1 - t) p0 + t p1`` (see :meth:`SurfaceMesh.split_edge`); return the new vertex."""
+    """Split edge ``e`` at ``(1 - t) p0 + t p1`` (see :meth:`SurfaceMesh.split_edge`); return the new vertex.
+
+    OpenMesh's ``TriConnectivity::split(eh, vh)``: the new vertex ``v`` cuts
+    ``e``, whose halfedge ``2e`` keeps its id and now starts at ``v``; the
+    half beyond ``v`` is a new edge; then :func:`_split_left_face` and
+    :func:`_split_right_face` cut the faces on either side (a boundary side
+    is relinked instead), and :func:`_split_edge_attributes` extends the
+    attributes.
+    """
     e = _live_edge(mesh, e, "split_edge")
     t = _check_weight(t, f"split_edge({e})")
     h0 = 2 * e
     o0 = h0 + 1
-    interior_h0 = int(mesh._face[h0] >= 0)
-    interior_o0 = int(mesh._face[o0] >= 0)
+    f0, f3 = int(mesh._face[h0]), int(mesh._face[o0])
+    parents = [f for f in (f0, f3) if f >= 0]   # the faces cut in two
     n_v, n_e, n_f = mesh.n_vertices, mesh.n_edges, mesh.n_faces
-    n_h = 2 * n_e
-    v, first_edge, first_face = _allocate(mesh, 1, 1 + interior_h0 + interior_o0, interior_h0 + interior_o0)
-    nxt, prev, tail, face = mesh._next, mesh._prev, mesh._tail, mesh._face
-    vertex_halfedge, face_halfedge = mesh._vertex_halfedge, mesh._face_halfedge
+    v, first_edge, first_face = _allocate(mesh, 1, 1 + len(parents), len(parents))
+    tail, vertex_halfedge = mesh._tail, mesh._vertex_halfedge
     v2 = int(tail[h0])                      # tip of o0
     w = int(tail[o0])
     mesh._positions[v] = (1.0 - t) * mesh._positions[v2] + t * mesh._positions[w]
-    new_edge = first_edge
-    new_face = first_face
-    e1 = 2 * new_edge                       # new edge v -> v2
+    e1 = 2 * first_edge                     # new edge v -> v2
     t1 = e1 + 1
-    new_edge += 1
+    new_edge, new_face = first_edge + 1, first_face
     tail[e1], tail[t1] = v, v2
-    f0, f3 = int(face[h0]), int(face[o0])
     vertex_halfedge[v] = h0
     tail[h0] = v                            # o0 now points to v
-    if interior_h0:
-        h1 = int(nxt[h0])
-        h2 = int(nxt[h1])
-        v1 = int(tail[h2])
-        e0 = 2 * new_edge                   # new edge v -> v1
-        t0 = e0 + 1
-        new_edge += 1
-        tail[e0], tail[t0] = v, v1
-        f1 = new_face
-        new_face += 1
-        face_halfedge[f0] = h1
-        face_halfedge[f1] = t1
-        face[h1] = face[t0] = face[h0] = f0
-        face[h2] = face[t1] = face[e0] = f1
-        _link(mesh, h0, h1)
-        _link(mesh, h1, t0)
-        _link(mesh, t0, h0)
-        _link(mesh, e0, h2)
-        _link(mesh, h2, t1)
-        _link(mesh, t1, e0)
+    if f0 >= 0:
+        _split_left_face(mesh, h0, t1, 2 * new_edge, new_face)
+        new_edge, new_face = new_edge + 1, new_face + 1
     else:
-        _link(mesh, int(prev[h0]), t1)
+        _link(mesh, int(mesh._prev[h0]), t1)
         _link(mesh, t1, h0)
         vertex_halfedge[v] = e1             # interior, its twin t1 is on the boundary
-    if interior_o0:
-        o1 = int(nxt[o0])
-        o2 = int(nxt[o1])
-        v3 = int(tail[o2])
-        e2 = 2 * new_edge                   # new edge v -> v3
-        t2 = e2 + 1
+    if f3 >= 0:
+        _split_right_face(mesh, o0, e1, 2 * new_edge, new_face)
         new_edge += 1
-        tail[e2], tail[t2] = v, v3
-        f2 = new_face
-        new_face += 1
-        face_halfedge[f2] = t2
-        face_halfedge[f3] = e2
-        face[o1] = face[t2] = face[e1] = f2
-        face[o2] = face[o0] = face[e2] = f3
-        _link(mesh, e1, o1)
-        _link(mesh, o1, t2)
-        _link(mesh, t2, e1)
-        _link(mesh, o0, e2)
-        _link(mesh, e2, o2)
-        _link(mesh, o2, o0)
     else:
-        _link(mesh, e1, int(nxt[o0]))
+        _link(mesh, e1, int(mesh._next[o0]))
         _link(mesh, o0, e1)
         # the new vertex keeps h0: interior, and its twin o0 is on the boundary
     if vertex_halfedge[v2] == h0:
         vertex_halfedge[v2] = t1
-    # attributes
-    mesh.vertex_data._extend(n_v, n_v + 1, lambda rows: _mix(rows, (v2, w), (1.0 - t, t)))
-    n_new_edges = new_edge - first_edge
-    mesh.edge_data._extend(n_e, n_e + n_new_edges, lambda rows: np.concatenate(
-        [rows[[e]], _zeros(rows, n_new_edges - 1)]))
-    mesh.halfedge_data._extend(n_h, n_h + 2 * n_new_edges, lambda rows: np.concatenate(
-        [rows[[o0, h0]], _zeros(rows, 2 * n_new_edges - 2)]))
-    parents = ([f0] if interior_h0 else []) + ([f3] if interior_o0 else [])
-    mesh.face_data._extend(n_f, n_f + len(parents), lambda rows: rows[parents])
+    _split_edge_attributes(mesh, (n_v, n_e, n_f), e, (v2, w), t, new_edge - first_edge, parents)
     _changed(mesh)
     return v
+
+
+def _split_left_face(mesh, h0: int, t1: int, e0: int, f1: int) -> None:
+    """Cut the face of ``h0`` (which now leaves the new vertex ``v``) by a new edge ``e0``.
+
+    ``e0`` runs from ``v`` to the corner opposite; ``t1`` (into ``v``) is the
+    other half of the split edge. The face keeps ``h0`` and its next
+    halfedge, the new face ``f1`` takes the rest.
+    """
+    nxt, tail, face, face_halfedge = mesh._next, mesh._tail, mesh._face, mesh._face_halfedge
+    f0 = int(face[h0])
+    h1 = int(nxt[h0])
+    h2 = int(nxt[h1])
+    t0 = e0 + 1
+    tail[e0], tail[t0] = tail[h0], tail[h2]  # new edge v -> v1, the corner opposite
+    face_halfedge[f0] = h1
+    face_halfedge[f1] = t1
+    face[h1] = face[t0] = face[h0] = f0
+    face[h2] = face[t1] = face[e0] = f1
+    _link(mesh, h0, h1)
+    _link(mesh, h1, t0)
+    _link(mesh, t0, h0)
+    _link(mesh, e0, h2)
+    _link(mesh, h2, t1)
+    _link(mesh, t1, e0)
+
+
+def _split_right_face(mesh, o0: int, e1: int, e2: int, f2: int) -> None:
+    """Cut the face of ``o0`` (which now points to the new vertex ``v``) by a new edge ``e2``.
+
+    ``e2`` runs from ``v`` to the corner opposite; ``e1`` (from ``v``) is the
+    other half of the split edge. The face keeps ``o0`` and its previous
+    halfedge, the new face ``f2`` takes the rest.
+    """
+    nxt, tail, face, face_halfedge = mesh._next, mesh._tail, mesh._face, mesh._face_halfedge
+    f3 = int(face[o0])
+    o1 = int(nxt[o0])
+    o2 = int(nxt[o1])
+    t2 = e2 + 1
+    tail[e2], tail[t2] = tail[e1], tail[o2]  # new edge v -> v3, the corner opposite
+    face_halfedge[f2] = t2
+    face_halfedge[f3] = e2
+    face[o1] = face[t2] = face[e1] = f2
+    face[o2] = face[o0] = face[e2] = f3
+    _link(mesh, e1, o1)
+    _link(mesh, o1, t2)
+    _link(mesh, t2, e1)
+    _link(mesh, o0, e2)
+    _link(mesh, e2, o2)
+    _link(mesh, o2, o0)
+
+
+def _split_edge_attributes(mesh, counts, e: int, ends, t: float, n_new_edges: int, parents) -> None:
+    """Rows for the new vertex, edges, halfedges and faces of a split of edge ``e`` (module docstring)."""
+    n_v, n_e, n_f = counts
+    mesh.vertex_data._extend(n_v, n_v + 1, lambda rows: _mix(rows, ends, (1.0 - t, t)))
+    mesh.edge_data._extend(n_e, n_e + n_new_edges, lambda rows: np.concatenate(
+        [rows[[e]], _zeros(rows, n_new_edges - 1)]))
+    mesh.halfedge_data._extend(2 * n_e, 2 * (n_e + n_new_edges), lambda rows: np.concatenate(
+        [rows[[2 * e + 1, 2 * e]], _zeros(rows, 2 * n_new_edges - 2)]))
+    mesh.face_data._extend(n_f, n_f + len(parents), lambda rows: rows[parents])
 
 
 def split_face(mesh, f, barycentric=(1 / 3, 1 / 3, 1 / 3)) -> int:

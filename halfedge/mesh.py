@@ -22,8 +22,10 @@ Conventions (also in docs/conventions.md)
 Topology editing
 ----------------
 Connectivity lives in a handful of int64 arrays (``next``, ``prev``,
-``tail``, ``face`` per halfedge; one halfedge per vertex and face). Every
-derived array or list is cached under the connectivity ``_version``; an
+``tail``, ``face`` per halfedge; one halfedge per vertex and face). The
+build makes ``next``, ``tail`` and the vertex and face halfedges;
+``prev`` and ``face`` are derived on first use (``_prev``, ``_face``).
+Every derived array is cached under the connectivity ``_version``; an
 editing operation (:meth:`SurfaceMesh.flip_edge`, ``split_edge``,
 ``split_face``, ``collapse_edge``, implemented in :mod:`halfedge.editing`)
 changes the arrays in place and bumps ``_version``, and the caches then
@@ -75,9 +77,10 @@ from .errors import IndexOutOfRangeError, InvalidMeshError, MeshError
 __all__ = ["SurfaceMesh"]
 
 # Memoryviews of the connectivity arrays, for the navigation methods and the circulators:
-# indexing one with an int gives a Python int, several times faster than indexing the numpy
-# array, and making one copies nothing (a Python list would convert every element first).
-# ``ccw[h]`` is ``twin(prev(h))``, the next outgoing halfedge counter-clockwise around tail(h).
+# indexing one with an int gives a Python int (indexing the numpy array gives a slower numpy
+# scalar), and making one copies nothing, where a list would convert every element first
+# (docs/design/core.md). ``ccw[h]`` is ``twin(prev(h))``: the next outgoing halfedge
+# counter-clockwise around tail(h).
 _Views = namedtuple("_Views", "next prev tail tip face ccw vertex_halfedge face_halfedge")
 
 
@@ -584,10 +587,16 @@ class SurfaceMesh:
 
     def _boundary_halfedges(self) -> np.ndarray:
         """(H,) bool: live halfedges without a face."""
+        if self._built_closed():
+            return np.zeros(self.n_halfedges, dtype=bool)
         boundary = self._face == -1
         if self.has_garbage():
             boundary &= ~np.repeat(self._edel, 2)
         return boundary
+
+    def _built_closed(self) -> bool:
+        """True when the mesh is unedited and every halfedge leaves a corner: no boundary, known without ``face``."""
+        return not self._edited and self.n_halfedges == self._built_faces.corners.size
 
     def boundary_loop_vertices(self) -> list[list[int]]:
         """Boundary loops as lists of vertices (the tails of :meth:`boundary_loops`)."""
@@ -655,7 +664,8 @@ class SurfaceMesh:
 
         def compute():
             mask = np.zeros(self.n_vertices, dtype=bool)
-            mask[self._tail[self._face == -1]] = True
+            if not self._built_closed():
+                mask[self._tail[self._face == -1]] = True
             return _readonly(mask)
         return self._cached("boundary_vertices", compute)
 
@@ -667,7 +677,7 @@ class SurfaceMesh:
     def boundary_halfedge_mask(self) -> np.ndarray:
         """(H,) bool: True for boundary halfedges (face -1)."""
         self._require_collected("boundary_halfedge_mask()")
-        return self._cached("boundary_halfedges", lambda: _readonly(self._face == -1))
+        return self._cached("boundary_halfedges", lambda: _readonly(self._boundary_halfedges()))
 
     def vh_indices(self) -> np.ndarray:
         """(V, dmax) int64: outgoing halfedges of each vertex in circulator order, padded with -1."""
@@ -957,33 +967,54 @@ class SurfaceMesh:
 
 def _check_connectivity(nxt, tail, face, vertex_halfedge, face_halfedge, sizes, halfedge_ids, vertex_ids,
                         prv) -> None:
-    """The checks of :meth:`SurfaceMesh.validate` on bare arrays (``*_ids`` map indices to names, or None)."""
-    n_h, n_v, n_f = nxt.size, vertex_halfedge.size, face_halfedge.size
+    """The checks of :meth:`SurfaceMesh.validate` on bare arrays, raising :class:`InvalidMeshError`.
 
-    def name_h(h):  # this mesh's id of (compacted) halfedge h
-        return int(h) if halfedge_ids is None else int(halfedge_ids[h])
-
-    def name_v(v):
-        return int(v) if vertex_ids is None else int(vertex_ids[v])
-
-    halfedges = np.arange(n_h, dtype=INDEX)
-
-    def fail(mask, what):
-        bad = np.flatnonzero(mask)
-        if bad.size:
-            raise InvalidMeshError(f"halfedge {name_h(bad[0])}: {what}" +
-                                   (f" ({bad.size} halfedges fail)" if bad.size > 1 else ""))
-
-    if n_h % 2 or tail.size != n_h or face.size != n_h:
+    Three passes: :func:`_check_halfedge_links` (ranges, next / prev / twin
+    and their tails and faces), :func:`_check_face_cycles` and
+    :func:`_check_vertex_halfedges` (one fan per vertex included).
+    ``halfedge_ids`` and ``vertex_ids`` map the (compacted) indices to the
+    mesh's ids for the messages, or are None.
+    """
+    names = _Names(halfedge_ids, vertex_ids)
+    n_h = nxt.size
+    if n_h % 2 or tail.size != n_h or face.size != n_h or prv.size != n_h:
         raise InvalidMeshError("halfedge arrays have inconsistent sizes")
     if n_h == 0:
-        if (vertex_halfedge != -1).any() or n_f:
+        if (vertex_halfedge != -1).any() or face_halfedge.size:
             raise InvalidMeshError("a mesh without halfedges has a vertex or face halfedge")
         return
+    _check_halfedge_links(nxt, prv, tail, face, vertex_halfedge.size, face_halfedge.size, names)
+    _check_face_cycles(nxt, face, face_halfedge, sizes, names)
+    _check_vertex_halfedges(nxt, tail, face, vertex_halfedge, names)
+
+
+class _Names:
+    """The mesh's ids of compacted halfedges and vertices (identity when None), for messages."""
+
+    def __init__(self, halfedge_ids, vertex_ids):
+        self.halfedge_ids, self.vertex_ids = halfedge_ids, vertex_ids
+
+    def halfedge(self, h) -> int:
+        return int(h) if self.halfedge_ids is None else int(self.halfedge_ids[h])
+
+    def vertex(self, v) -> int:
+        return int(v) if self.vertex_ids is None else int(self.vertex_ids[v])
+
+    def fail(self, mask: np.ndarray, what: str) -> None:
+        """Raise naming the first halfedge where ``mask`` is True."""
+        bad = np.flatnonzero(mask)
+        if bad.size:
+            raise InvalidMeshError(f"halfedge {self.halfedge(bad[0])}: {what}" +
+                                   (f" ({bad.size} halfedges fail)" if bad.size > 1 else ""))
+
+
+def _check_halfedge_links(nxt, prv, tail, face, n_v: int, n_f: int, names: _Names) -> None:
+    """Ranges; next a permutation with inverse prev; twin = h ^ 1; tails and faces consistent."""
+    n_h = nxt.size
+    fail = names.fail
+    halfedges = np.arange(n_h, dtype=INDEX)
     fail((nxt < 0) | (nxt >= n_h), "next is out of range")
     fail(np.bincount(nxt, minlength=n_h) != 1, "is the next of several halfedges (next is not a permutation)")
-    if prv.size != n_h:
-        raise InvalidMeshError("halfedge arrays have inconsistent sizes")
     fail((prv < 0) | (prv >= n_h), "prev is out of range")
     fail(prv[nxt] != halfedges, "prev(next(h)) is not h (prev is not the inverse of next)")
     fail((tail < 0) | (tail >= n_v), "tail is out of range")
@@ -994,37 +1025,47 @@ def _check_connectivity(nxt, tail, face, vertex_halfedge, face_halfedge, sizes, 
     fail(tail[nxt] != tail[twin], "tail of next(h) is not tip(h)")
     fail(face[nxt] != face, "next(h) lies in another face")
     fail((face == -1) & (face[twin] == -1), "both halfedges of its edge are boundary halfedges")
-    # Each face's cycle: walking size[f] steps from its halfedge returns to it, visiting only its own.
+
+
+def _check_face_cycles(nxt, face, face_halfedge, sizes, names: _Names) -> None:
+    """Walking ``size[f]`` steps from each face's halfedge returns to it, visiting only its own halfedges."""
+    fail = names.fail
     h = face_halfedge.copy()
-    fail(face[h] != np.arange(n_f), "is a face's halfedge but not in that face")
-    visits = np.zeros(n_h, dtype=INDEX)
+    fail(face[h] != np.arange(face_halfedge.size), "is a face's halfedge but not in that face")
+    visits = np.zeros(nxt.size, dtype=INDEX)
     for step in range(int(sizes.max()) if sizes.size else 0):
         alive = sizes > step
         visits[h[alive]] += 1
         h[alive] = nxt[h[alive]]
     fail(h != face_halfedge, "face cycle length differs from the face size")
     fail((face >= 0) & (visits != 1), "is not visited exactly once by its face's cycle")
+
+
+def _check_vertex_halfedges(nxt, tail, face, vertex_halfedge, names: _Names) -> None:
+    """Each vertex's halfedge leaves it (with a boundary twin on the boundary); one fan per vertex."""
     vh = vertex_halfedge
+    n_v = vh.size
     used = vh >= 0
     vertices = np.flatnonzero(used)
     if (tail[vh[used]] != vertices).any():
         v = int(vertices[tail[vh[used]] != vertices][0])
-        raise InvalidMeshError(f"vertex {name_v(v)}: its halfedge {name_h(vh[v])} does not leave it")
+        raise InvalidMeshError(f"vertex {names.vertex(v)}: its halfedge {names.halfedge(vh[v])} does not leave it")
     on_boundary = np.zeros(n_v, dtype=bool)
     on_boundary[tail[face == -1]] = True
     wrong = on_boundary & used & (face[np.where(used, vh, 0) ^ 1] != -1)
     if wrong.any():
         v = int(np.flatnonzero(wrong)[0])
-        raise InvalidMeshError(f"vertex {name_v(v)}: boundary vertex whose halfedge {name_h(vh[v])} "
+        raise InvalidMeshError(f"vertex {names.vertex(v)}: boundary vertex whose halfedge {names.halfedge(vh[v])} "
                                "has no boundary twin")
     unused = (~used) & (np.bincount(tail, minlength=n_v) > 0)
     if unused.any():
         v = int(np.flatnonzero(unused)[0])
-        raise InvalidMeshError(f"vertex {name_v(v)}: has outgoing halfedges but no vertex halfedge")
+        raise InvalidMeshError(f"vertex {names.vertex(v)}: has outgoing halfedges but no vertex halfedge")
     fans = fans_per_vertex(nxt, tail, n_v)
     if (fans > 1).any():
         v = int(np.flatnonzero(fans > 1)[0])
-        raise InvalidMeshError(f"vertex {name_v(v)}: its halfedges form {int(fans[v])} fans (non-manifold vertex)")
+        raise InvalidMeshError(f"vertex {names.vertex(v)}: its halfedges form {int(fans[v])} fans "
+                               "(non-manifold vertex)")
 
 
 def _triangle_face_list(corners: np.ndarray) -> FaceList:

@@ -8,6 +8,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import halfedge as he
+from conftest import require_package
 from halfedge import SurfaceMesh, shapes
 from halfedge.testing import strategies as hst
 
@@ -233,7 +234,7 @@ def test_navigation_rejects_out_of_range_indices(call, arg):
 @given(st.integers(0, 2**31 - 1))
 def test_openmesh_numbering_reproduced_on_relabelled_spheres(seed):
     """Halfedge ids, next, tail and face arrays equal OpenMesh's element for element."""
-    om = pytest.importorskip("openmesh")
+    om = require_package("openmesh", "openmesh", "openmesh is needed for the numbering cross-check")
     rng = np.random.default_rng(seed)
     mesh = shapes.icosphere(1)
     perm = rng.permutation(mesh.n_faces)
@@ -361,3 +362,44 @@ def test_reference_path_widens_int32_corners():
     assert (conn.face == -1).sum() == 6
     fast = _build.build_connectivity(face_list, 70000)
     assert np.array_equal(fast.next, conn.next) and np.array_equal(fast.tail, conn.tail)
+
+
+@pytest.mark.parametrize("make", [lambda: shapes.icosphere(2), lambda: shapes.grid(6, 5), lambda: shapes.cube()])
+def test_prev_and_face_derived_on_first_use(make):
+    """The build leaves prev and face to first use; they are then the inverse of next and the faces of the corners."""
+    mesh = make()
+    fresh = SurfaceMesh(mesh.positions, mesh.fv_indices(), padding=-1)
+    prev, face = fresh.halfedge_prev, fresh.halfedge_face
+    H = fresh.n_halfedges
+    assert np.array_equal(prev[fresh.halfedge_next], np.arange(H))
+    fh = fresh.fh_indices()
+    rows = np.repeat(np.arange(fresh.n_faces), fh.shape[1]).reshape(fh.shape)
+    assert np.array_equal(face[fh[fh >= 0]], rows[fh >= 0])
+    assert (face >= 0).sum() == (fh >= 0).sum()
+    assert not prev.flags.writeable and not face.flags.writeable
+    # a copy made before first use derives the same arrays
+    copy = fresh.with_positions(fresh.positions)
+    assert np.array_equal(copy.halfedge_prev, prev) and np.array_equal(copy.halfedge_face, face)
+    assert fresh.is_closed() == (mesh.n_boundary_loops == 0) == (not fresh.boundary_vertex_mask().any())
+
+
+def test_editing_a_mesh_before_prev_and_face_are_used():
+    """An edit on a fresh mesh (prev and face not derived yet) gives what it gives after they are used."""
+    def edited(touch):
+        mesh = shapes.icosphere(2)
+        mesh = SurfaceMesh(mesh.positions, mesh.fv_indices())
+        if touch:
+            mesh.halfedge_prev, mesh.halfedge_face, list(mesh.adjacent_vertices(0))
+        mesh.flip_edge(5)
+        mesh.split_edge(17, 0.25)
+        list(mesh.adjacent_faces(3))
+        mesh.collapse_edge(40)
+        mesh.garbage_collection()
+        mesh.validate()
+        return mesh
+    a, b = edited(False), edited(True)
+    for name in ("halfedge_next", "halfedge_prev", "halfedge_tail", "halfedge_face", "vertex_halfedge",
+                 "face_halfedge"):
+        assert np.array_equal(getattr(a, name), getattr(b, name)), name
+    assert [list(a.adjacent_vertices(v)) for v in range(a.n_vertices)] == \
+        [list(b.adjacent_vertices(v)) for v in range(b.n_vertices)]

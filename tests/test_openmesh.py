@@ -7,13 +7,17 @@ up to the starting element.
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from conftest import require_package
+from hypothesis import HealthCheck, given, settings
 
 import halfedge as he
 from halfedge import SurfaceMesh, shapes
 from halfedge.testing import strategies as hst
 
-om = pytest.importorskip("openmesh", reason="openmesh (test extra) is needed for the OpenMesh cross-check")
+
+@pytest.fixture(scope="module")
+def om():
+    return require_package("openmesh", "openmesh", "openmesh is needed for the OpenMesh cross-check")
 
 
 def same_cycle(a, b):
@@ -55,7 +59,7 @@ def assert_matches_openmesh(ours: SurfaceMesh, theirs):
 
 
 @pytest.mark.parametrize("name", ["spot.obj", "bunnyhead.obj"])
-def test_real_meshes_match_openmesh(name, request):
+def test_real_meshes_match_openmesh(name, request, om):
     path = request.getfixturevalue("spot_path" if name == "spot.obj" else "bunnyhead_path")
     ours = he.read_mesh(path)
     theirs = om.read_trimesh(str(path))
@@ -69,25 +73,25 @@ def test_real_meshes_match_openmesh(name, request):
     shapes.tetrahedron, lambda: shapes.icosphere(2), lambda: shapes.torus(9, 6), lambda: shapes.grid(5, 4),
     lambda: shapes.disk(3), lambda: shapes.cylinder(7, 3), lambda: shapes.vertex_onering(5),
 ])
-def test_shapes_match_openmesh(make):
+def test_shapes_match_openmesh(make, om):
     ours = make()
     assert_matches_openmesh(ours, om.TriMesh(ours.positions, ours.fv_indices()))
 
 
-def test_cube_quads_match_openmesh_polymesh():
+def test_cube_quads_match_openmesh_polymesh(om):
     ours = shapes.cube()
     theirs = ours.to_openmesh()
     assert isinstance(theirs, om.PolyMesh)
     assert_matches_openmesh(ours, theirs)
 
 
-@settings(max_examples=30, deadline=None)
-@given(hst.meshes(kind="any", relabel=True, max_points=50))
-def test_random_meshes_match_openmesh(ours):
+@settings(max_examples=30, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(ours=hst.meshes(kind="any", relabel=True, max_points=50))
+def test_random_meshes_match_openmesh(om, ours):
     assert_matches_openmesh(ours, om.TriMesh(ours.positions, ours.fv_indices()))
 
 
-def test_openmesh_round_trip():
+def test_openmesh_round_trip(om):
     mesh = shapes.icosphere(1)
     back = SurfaceMesh.from_openmesh(mesh.to_openmesh())
     assert np.array_equal(back.positions, mesh.positions)
