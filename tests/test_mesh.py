@@ -403,3 +403,11 @@ def test_editing_a_mesh_before_prev_and_face_are_used():
         assert np.array_equal(getattr(a, name), getattr(b, name)), name
     assert [list(a.adjacent_vertices(v)) for v in range(a.n_vertices)] == \
         [list(b.adjacent_vertices(v)) for v in range(b.n_vertices)]
+
+
+def test_docstring_examples():
+    import doctest
+    import halfedge.mesh
+    for module in (halfedge.mesh, he):
+        failures, tried = doctest.testmod(module, verbose=False)
+        assert tried > 0 and failures == 0, module.__name__
