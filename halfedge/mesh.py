@@ -287,7 +287,8 @@ class SurfaceMesh:
     @property
     def halfedge_tip(self) -> np.ndarray:
         """(H,) int64: the vertex each halfedge points to, ``tail(twin(h))``."""
-        return self._cached("tip", lambda: _readonly(self._tail[np.arange(self.n_halfedges, dtype=INDEX) ^ 1]))
+        # tails of the twins: the pairs (2e, 2e + 1) swapped, a strided copy rather than a gather
+        return self._cached("tip", lambda: _readonly(self._tail.reshape(-1, 2)[:, ::-1].ravel()))
 
     @property
     def halfedge_face(self) -> np.ndarray:
