@@ -16,16 +16,21 @@ Halfedge numbering (shared with :mod:`halfedge.mesh`):
 Two paths build the same arrays:
 
 * the fast path (:func:`as_vertices`, :func:`as_face_list`,
-  :func:`build_connectivity` on an (F, k) array): one packed uint64 key per
-  corner ``undirected edge | corner | direction`` sorted once, so that the
-  two corners of an edge end up adjacent and the orientation check is an
-  xor; int32 intermediates, strided copies instead of gathers where faces
-  are uniform, and a bowtie check that walks every vertex's fan once and
-  compares the total length with H. It only *detects* bad input;
-* the reference path (the ``_checked`` functions): every input (lists,
+  :func:`build_connectivity` on an (F, k) array, see
+  :func:`_build_uniform`): one packed uint64 key per corner
+  ``undirected edge | corner | direction`` sorted once, so that the two
+  corners of an edge end up adjacent and the orientation check is an xor;
+  int32 intermediates, strided copies and sequential gathers where faces
+  are uniform, spent work arrays reused, and a bowtie check that walks
+  every vertex's fan once and compares the total length with H. It only
+  *detects* bad input, and leaves ``prev`` and ``face`` to be derived on
+  first use (:func:`prev_halfedges`, :func:`halfedge_faces`);
+* the reference path (the ``*_reference`` functions): every input (lists,
   mixed polygons, padding), and every input the fast path rejects, so that
   every error is raised from one place, naming the offending elements.
   Tests hold the two equal array for array (tests/test_mesh.py).
+
+docs/design/core.md explains the choices with the measurements behind them.
 """
 
 from __future__ import annotations
@@ -49,32 +54,59 @@ INDEX = np.int64
 _I32_MAX = 2**31 - 1
 
 
-@dataclass(frozen=True)
 class FaceList:
-    """Faces as a flat corner array: face ``f`` is ``corners[start[f]:start[f] + size[f]]``."""
+    """Faces as a flat corner array: face ``f`` is ``corners[start[f]:start[f] + size[f]]``.
 
-    corners: np.ndarray  # (C,) vertex id of every corner, face after face
-    start: np.ndarray    # (F,) offset of each face's first corner
-    size: np.ndarray     # (F,) number of corners of each face
-    uniform: int         # k when every face has k corners, else 0
+    ``corners`` (C,) int64, or int32 from the fast path (the vertex id of
+    every corner, face after face); ``start``, ``size`` (F,) int64: offset and
+    number of corners of each face; ``uniform``: k when every face has k
+    corners, else 0. For uniform faces ``start`` and ``size`` are made on
+    first use (None given).
+    """
+
+    __slots__ = ("corners", "uniform", "n_faces", "_start", "_size")
+
+    def __init__(self, corners: np.ndarray, start, size, uniform: int):
+        self.corners = corners
+        self.uniform = uniform
+        self.n_faces = corners.size // uniform if uniform else size.size
+        self._start = start
+        self._size = size
+
+    @property
+    def start(self) -> np.ndarray:
+        if self._start is None:
+            self._start = np.arange(0, self.corners.size, self.uniform, dtype=INDEX)
+        return self._start
+
+    @property
+    def size(self) -> np.ndarray:
+        if self._size is None:
+            self._size = np.full(self.n_faces, self.uniform, dtype=INDEX)
+        return self._size
 
 
 @dataclass(frozen=True)
 class Connectivity:
-    """The arrays of a half-edge mesh (all int64, read-only after construction)."""
+    """The arrays a half-edge mesh is built with (int64, read-only).
+
+    ``prev`` and ``face`` may be None (the fast path makes neither): the mesh
+    then derives them on first use with :func:`prev_halfedges` and
+    :func:`halfedge_faces`.
+    """
 
     next: np.ndarray             # (H,)
-    prev: np.ndarray             # (H,), inverse of next
     tail: np.ndarray             # (H,)
-    face: np.ndarray             # (H,), -1 for boundary halfedges
     vertex_halfedge: np.ndarray  # (V,), -1 for isolated vertices
     face_halfedge: np.ndarray    # (F,), from corner 0 to corner 1 of the face
     corner_halfedge: np.ndarray  # (C,), halfedge leaving each corner, in FaceList order
+    prev: np.ndarray | None = None   # (H,)
+    face: np.ndarray | None = None   # (H,), -1 for boundary halfedges
 
 
 # ================================================== the fast path of the common case
 def as_vertices(vertices) -> np.ndarray:
-    """Same as ``_build.as_vertices``; the finiteness test is one sum (exact test only on failure)."""
+    """Same as :func:`as_vertices_reference`; the finiteness test is one sum (exact test only on failure)."""
     if isinstance(vertices, np.ndarray) and vertices.ndim == 2 and vertices.shape[1:] == (3,) \
             and vertices.dtype.kind in "fiu" and vertices.dtype != np.bool_:
         array = np.array(vertices, dtype=np.float64, copy=True)
@@ -82,42 +114,37 @@ def as_vertices(vertices) -> np.ndarray:
         with np.errstate(over="ignore", invalid="ignore"):
             if np.isfinite(np.add.reduce(array, axis=None)):
                 return array
-    return _as_vertices_checked(vertices)
+    return as_vertices_reference(vertices)
 
 
 def as_face_list(faces, n_vertices: int, padding=None) -> FaceList:
-    """Same as ``_build.as_face_list``; fast checks for an (F, k) integer ndarray without padding."""
+    """Same as :func:`as_face_list_reference`; fast checks for an (F, k) integer ndarray without padding."""
     if not (isinstance(faces, np.ndarray) and faces.dtype != object and faces.ndim == 2
             and padding is None and faces.dtype != np.bool_ and np.issubdtype(faces.dtype, np.integer)
             and faces.shape[1] >= 3 and faces.shape[0] > 0):
-        return _as_face_list_checked(faces, n_vertices, padding)
-    array = faces.astype(INDEX, copy=False)
-    n_faces, k = array.shape
-    corners = array.reshape(-1).copy()
-    size = np.full(n_faces, k, dtype=INDEX)
-    start = np.arange(0, n_faces * k, k, dtype=INDEX)
-    result = FaceList(corners, start, size, k)
+        return as_face_list_reference(faces, n_vertices, padding)
+    k = faces.shape[1]
+    flat = np.ascontiguousarray(faces).reshape(-1)
     # Range: one unsigned max (negative ids become huge).
-    bad = int(corners.view(np.uint64).max()) >= n_vertices
-    if not bad:
-        rows = corners.reshape(-1, k)
-        if k == 3:
-            c0, c1, c2 = rows[:, 0], rows[:, 1], rows[:, 2]
-            clash = c0 == c1
-            clash |= c1 == c2
-            clash |= c0 == c2
-            bad = clash.any()
-        elif k <= 6:
-            clash = np.zeros(n_faces, dtype=bool)
-            for i in range(k):
-                for j in range(i + 1, k):
-                    clash |= rows[:, i] == rows[:, j]
-            bad = clash.any()
-        else:
-            bad = True  # let the reference check do it
-    if bad:
+    if int(flat.view(f"u{flat.dtype.itemsize}").max()) >= n_vertices:
+        _check_faces(FaceList(flat.astype(INDEX), None, None, k), n_vertices)  # raises
+    # int32 corners when the ids fit: half the memory, and the build works in int32.
+    corners = flat.astype(np.int32 if n_vertices <= _I32_MAX else INDEX)
+    result = FaceList(corners, None, None, k)
+    if k > 6 or _repeated_vertex(corners.reshape(-1, k)).any():
         _check_faces(result, n_vertices)  # raises, or accepts (k > 6)
     return result
+
+
+def _repeated_vertex(rows: np.ndarray) -> np.ndarray:
+    """(F,) bool: True where a row of the (F, k) array repeats a value (k(k-1)/2 column comparisons)."""
+    k = rows.shape[1]
+    clash = rows[:, 0] == rows[:, 1]
+    for i in range(k):
+        for j in range(i + 1, k):
+            if (i, j) != (0, 1):
+                clash |= rows[:, i] == rows[:, j]
+    return clash
 
 
 def _rolled(a: np.ndarray, k: int, shift: int, out: np.ndarray) -> np.ndarray:
@@ -128,125 +155,182 @@ def _rolled(a: np.ndarray, k: int, shift: int, out: np.ndarray) -> np.ndarray:
 
 
 def build_connectivity(faces: FaceList, n_vertices: int) -> Connectivity:
-    """Same as ``_build.build_connectivity`` (same arrays, same errors)."""
+    """Same as :func:`build_connectivity_reference` (same arrays, same errors)."""
     k = faces.uniform
     n_corners = faces.corners.size
     if k < 3 or n_corners < 2 or n_vertices == 0:
-        return _build_connectivity_checked(faces, n_vertices)
+        return build_connectivity_reference(faces, n_vertices)
     cb = int(n_corners - 1).bit_length() + 1  # corner id and direction bit
     if n_corners > _I32_MAX // 4 or n_vertices > _I32_MAX // 2 \
             or (int(n_vertices) * int(n_vertices) - 1).bit_length() + cb > 64:
-        return _build_connectivity_checked(faces, n_vertices)
+        return build_connectivity_reference(faces, n_vertices)
     conn = _build_uniform(faces, n_vertices, k, cb)
     if conn is None:  # something is wrong with the input: the reference raises the right error
-        return _build_connectivity_checked(faces, n_vertices)
+        return build_connectivity_reference(faces, n_vertices)
     return conn
 
 
 def _build_uniform(faces: FaceList, n: int, k: int, cb: int):
+    """The connectivity of ``n`` vertices and uniform k-corner faces, or None if the input is bad.
+
+    The fast path of :func:`build_connectivity`, in whole-array passes:
+
+    1. :func:`_sorted_edge_keys`: one packed key per corner, sorted, so that
+       the corners of an undirected edge are adjacent;
+    2. :func:`_pair_corners`: the two corners of every interior edge; None
+       for a non-manifold edge or an inconsistent orientation;
+    3. :func:`_edge_corners`: edges in order of first appearance (OpenMesh's
+       numbering): the first corner of each edge and the corner of its twin;
+    4. the halfedge arrays: the halfedge of every corner, ``tail``, ``next``
+       (with :func:`_link_boundary` for the boundary loops), one outgoing
+       halfedge per vertex;
+    5. :func:`_single_fans`: None if a vertex has several fans (a bowtie).
+
+    ``prev`` and ``face`` are left to the mesh to derive when first used.
+    ``next`` is built in int32 for the fan walk, whose gathers then read half
+    the memory, and widened at the end. Arrays whose contents are used up
+    are reused for later ones of the same size: fresh memory costs a page
+    fault per page, as much as several passes over it (docs/design/core.md).
+    Returns a :class:`Connectivity`.
+    """
     corners = faces.corners
-    C = corners.size
-    c32 = corners.astype(np.int32)
-    t32 = _rolled(c32, k, 1, np.empty(C, dtype=np.int32))
-    # Sort key: (min * n + max) << cb | corner << 1 | (tail > tip).
-    s = np.minimum(c32, t32).astype(np.uint64)  # unsigned: the key may use all 64 bits
-    s *= np.uint64(n)
-    low = np.greater(c32, t32)
-    np.maximum(c32, t32, out=c32)
-    s += c32.view(np.uint32)
-    s <<= np.uint64(cb)
-    np.multiply(np.arange(C, dtype=np.int32), 2, out=c32)
-    c32 += low
-    s |= c32.view(np.uint32)
-    del low
-    s.sort()
-    mask = (1 << (cb - 1)) - 1
-    closed = C % 2 == 0
-    if closed:
-        s0, s1 = s[0::2], s[1::2]
-        x = np.bitwise_xor(s0, s1)
-        x &= np.uint64(~(mask << 1) & (2**64 - 1))
-        x ^= np.uint64(1)
-        closed = not x.any()  # at every (2i, 2i+1): same undirected edge, opposite directions
-    if not closed:
-        ukey = s >> np.uint64(cb)
-        same = ukey[1:] == ukey[:-1]
-        del ukey
-        if C > 2 and (same[1:] & same[:-1]).any():
-            return None  # non-manifold edge
-        pos = np.flatnonzero(same)
-        del same
-        s0, s1 = s[pos], s[pos + 1]
-        del pos
-        if not ((s0 ^ s1) & np.uint64(1)).all():
-            return None  # inconsistent orientation
-    # The two corners of every interior edge, c0 < c1 (pairs are sorted by corner).
-    c0 = s0 >> np.uint64(1)
-    c0 &= np.uint64(mask)
-    c0 = c0.view(np.int64)
-    c1 = s1 >> np.uint64(1)
-    c1 &= np.uint64(mask)
-    c1 = c1.view(np.int64)
-    del s0, s1
-    mate = c32  # mate of every first corner (-1: boundary)
-    mate.fill(-1)
-    mate[c0] = c1.astype(np.int32)  # same-dtype values scatter faster
-    del c0
-    if closed:
-        first = np.flatnonzero(mate >= 0)  # edge e's first corner is first[e]
-        del c1
-    else:
-        is_first = np.ones(C, dtype=bool)
-        is_first[c1] = False
-        del c1
-        first = np.flatnonzero(is_first)
-        del is_first
-    E = first.size
-    H = 2 * E
-    hc = s[:H].view(np.int64) if H <= C else np.empty(H, dtype=np.int64)  # halfedge -> corner (-1: boundary)
-    del s
-    hc[0::2] = first
-    hc[1::2] = mate[first]
-    ch = np.empty(C, dtype=INDEX)  # corner -> halfedge
-    ch[hc] = np.arange(H, dtype=INDEX)
-    if closed:
+    n_corners = corners.size
+    ids = np.arange(n_corners, dtype=INDEX)
+    keys, tips, spare = _sorted_edge_keys(corners, n, k, cb, ids)
+    pairs = _pair_corners(keys, cb, spare)
+    if pairs is None:
+        return None  # non-manifold edge or inconsistent orientation
+    first, second, interior, mate = _edge_corners(*pairs, n_corners)
+    del pairs
+    n_halfedges = 2 * first.size
+    same_size = n_halfedges == n_corners  # closed: the corner work arrays fit the halfedges
+    if not same_size:
+        ids = np.arange(n_halfedges, dtype=INDEX)
+    # Halfedge 2e leaves edge e's first corner, 2e + 1 its twin's corner (none on the boundary).
+    corner_halfedge = keys.view(INDEX)  # the keys are used up
+    corner_halfedge[first] = ids[0::2]
+    if interior is None:
+        corner_halfedge[second] = ids[1::2]
         boundary = None
     else:
-        boundary = np.flatnonzero(hc < 0)
-        if boundary.size:
-            # hc == -1 wrote into ch[C - 1]: restore it.
-            ch[C - 1] = np.flatnonzero(hc == C - 1)[0]
-        else:
-            boundary = None
-    del mate
-    tail = corners[hc]
-    face = hc // k
-    ch32 = ch.astype(np.int32)
-    nxt = _rolled(ch32, k, 1, t32)[hc].astype(INDEX)
-    if k == 3 and boundary is None:
-        prv = nxt[nxt]  # triangles: prev = next o next
+        corner_halfedge[second[interior]] = ids[1::2][interior]
+        boundary = ids[1::2][~interior]
+    # tail(2e) is the vertex of edge e's first corner, tail(2e + 1) = tip(2e) the next one.
+    tail = mate if same_size else np.empty(n_halfedges, dtype=INDEX)  # the mates are used up
+    tail[0::2] = corners[first]
+    tail[1::2] = tips[first]
+    following = _rolled(corner_halfedge, k, 1, tips)  # the halfedge leaving the next corner (int32)
+    nxt = spare if same_size else np.empty(n_halfedges, dtype=np.int32)
+    nxt[0::2] = following[first]
+    if boundary is None:
+        nxt[1::2] = following[second]
     else:
-        prv = _rolled(ch32, k, k - 1, t32)[hc].astype(INDEX)
-    del ch32
-    if boundary is not None:
-        twin_corner = hc[boundary ^ 1]
-        face[boundary] = -1
-        tail[boundary] = corners[_rolled_index(twin_corner, k)]  # tail(b) = tip(twin(b))
-        _link_boundary(nxt, tail, boundary, n, faces)
-        prv[nxt[boundary]] = boundary
+        nxt[1::2][interior] = following[second[interior]]
+        _link_boundary(nxt, boundary, tail[boundary], tail[boundary ^ 1], n, faces)
+    del following, first, second
     vertex_halfedge = np.full(n, -1, dtype=INDEX)
-    vertex_halfedge[tail] = np.arange(H, dtype=INDEX)
+    vertex_halfedge[tail] = ids  # the last write wins: the largest outgoing halfedge
     if boundary is not None:
-        vertex_halfedge[tail[boundary ^ 1]] = boundary ^ 1
-    if not _single_fans(vertex_halfedge, nxt, H):
+        vertex_halfedge[tail[boundary ^ 1]] = boundary ^ 1  # the interior halfedge along the boundary
+    if not _single_fans(vertex_halfedge, nxt):
         return None  # bowtie vertex
-    conn = Connectivity(
-        next=nxt, prev=prv, tail=tail, face=face, vertex_halfedge=vertex_halfedge,
-        face_halfedge=ch[0::k].copy(), corner_halfedge=ch,
-    )
-    for array in (nxt, prv, tail, face, vertex_halfedge, conn.face_halfedge, ch):
-        array.flags.writeable = False
+    ids[:] = nxt  # widened into the buffer of the ids
+    conn = Connectivity(next=ids, tail=tail, vertex_halfedge=vertex_halfedge,
+                        face_halfedge=corner_halfedge[0::k].copy(), corner_halfedge=corner_halfedge)
+    _freeze(conn)
     return conn
+
+
+def _sorted_edge_keys(corners: np.ndarray, n: int, k: int, cb: int, ids: np.ndarray):
+    """Sorted packed keys ``(min * n + max) << cb | corner << 1 | (tail > tip)``, one per corner.
+
+    ``ids`` is ``arange(C)``. Returns ``(keys, tips, spare)``: the sorted (C,)
+    uint64 keys (unsigned: a key may use all 64 bits), the (C,) int32 tip of
+    every corner's halfedge (the next corner's vertex), and a (C,) int32
+    work array whose contents are used up. int32 intermediates halve the
+    memory traffic.
+    """
+    n_corners = corners.size
+    c32 = corners if corners.dtype == np.int32 else corners.astype(np.int32)
+    tips = _rolled(c32, k, 1, np.empty(n_corners, dtype=np.int32))
+    keys = np.empty(n_corners, dtype=np.uint64)
+    np.minimum(c32, tips, out=keys.view(np.int64))
+    keys *= np.uint64(n)
+    work = np.maximum(c32, tips)
+    keys += work.view(np.uint32)
+    keys <<= np.uint64(cb)
+    np.multiply(ids, 2, out=work, casting="unsafe")
+    work += np.greater(c32, tips)
+    keys |= work.view(np.uint32)
+    keys.sort()
+    return keys, tips, work
+
+
+def _pair_corners(keys: np.ndarray, cb: int, spare: np.ndarray):
+    """The two corners of every interior edge from the sorted keys, or None if the input is bad.
+
+    Returns ``(c0, c1, closed)``: (E_interior,) int64 corner ids, ``c0 < c1``,
+    one pair per interior edge in key order; ``closed`` when every corner is
+    paired (no boundary), in which case ``c0``, ``c1`` are views of ``keys``
+    (overwritten). None when three corners share an edge (non-manifold) or
+    two corners of an edge run the same direction (orientation). ``spare``:
+    a work array of ``keys.size`` int32.
+    """
+    n_corners = keys.size
+    mask = np.uint64((1 << (cb - 1)) - 1)
+    if n_corners % 2 == 0:
+        # Closed: at every (2i, 2i + 1) the same undirected edge, in opposite directions.
+        x = np.bitwise_xor(keys[0::2], keys[1::2], out=spare.view(np.uint64))
+        x &= ~(mask << np.uint64(1))
+        x ^= np.uint64(1)
+        if not x.any():
+            keys >>= np.uint64(1)
+            keys &= mask
+            corner = keys.view(np.int64)
+            return corner[0::2], corner[1::2], True
+        del x
+    edge = keys >> np.uint64(cb)
+    same = edge[1:] == edge[:-1]
+    del edge
+    if n_corners > 2 and (same[1:] & same[:-1]).any():
+        return None  # non-manifold edge
+    at = np.flatnonzero(same)
+    del same
+    k0, k1 = keys[at], keys[at + 1]
+    del at
+    if not ((k0 ^ k1) & np.uint64(1)).all():
+        return None  # inconsistent orientation
+    for pair in (k0, k1):
+        pair >>= np.uint64(1)
+        pair &= mask
+    return k0.view(np.int64), k1.view(np.int64), False
+
+
+def _edge_corners(c0: np.ndarray, c1: np.ndarray, closed: bool, n_corners: int):
+    """Edges in order of first appearance: ``(first, second, interior, work)``.
+
+    ``first`` (E,) int64, increasing: the corner where edge ``e`` first
+    appears (OpenMesh numbers edges so); ``second`` (E,) int64: the other
+    corner of the edge, -1 on the boundary; ``interior`` (E,) bool, or None
+    when the mesh is closed (every edge interior); ``work``: a (C,) int64
+    array whose contents are used up.
+    """
+    mate = np.full(n_corners, -1, dtype=INDEX)
+    mate[c0] = c1
+    if closed:
+        first = np.flatnonzero(mate >= 0)
+        return first, mate[first], None, mate
+    mate[c1] = -2
+    first = np.flatnonzero(mate != -2)
+    second = mate[first]
+    return first, second, second >= 0, mate
+
+
+def _freeze(conn: Connectivity) -> None:
+    for array in (conn.next, conn.vertex_halfedge, conn.face_halfedge, conn.corner_halfedge,
+                  conn.tail, conn.prev, conn.face):
+        if array is not None:
+            array.flags.writeable = False
 
 
 def _rolled_index(c: np.ndarray, k: int) -> np.ndarray:
@@ -256,42 +340,43 @@ def _rolled_index(c: np.ndarray, k: int) -> np.ndarray:
     return nc
 
 
-def _single_fans(vertex_halfedge, nxt, H) -> bool:
+def _single_fans(vertex_halfedge: np.ndarray, nxt: np.ndarray) -> bool:
     """True when the outgoing halfedges of every vertex form one fan.
 
     Walks ``h -> next(twin(h))`` (the clockwise rotation around ``tail(h)``,
     whose cycles are those of the counter-clockwise one) from
-    ``vertex_halfedge[v]`` until back at the start. Each walk is at most as
-    long as its vertex's degree, so all walks together cover all H halfedges
-    exactly when every vertex has a single fan.
+    ``vertex_halfedge[v]`` until back at the start, all vertices at once.
+    Each walk is at most as long as its vertex's degree, so all walks
+    together cover all H halfedges exactly when every vertex has a single
+    fan. ``nxt`` may be int32.
     """
-    vh = vertex_halfedge
-    if vh.min() < 0:
-        vh = vh[vh >= 0]
-    start = vh
-    h = vh ^ 1
-    total = 0
-    steps = 0
+    n_halfedges = nxt.size
+    start = vertex_halfedge if vertex_halfedge.min() >= 0 else vertex_halfedge[vertex_halfedge >= 0]
+    # In increasing order the first gathers read nxt almost sequentially (fewer cache misses).
+    start = np.sort(start.astype(nxt.dtype))
+    h = start ^ 1                    # twin of the start
+    g = np.empty_like(h)             # next(h): the following outgoing halfedge
+    done = np.empty(h.size, dtype=bool)
+    total = steps = 0
     while True:
-        h = nxt[h]
+        np.take(nxt, h, out=g, mode="clip")  # indices are in range; "clip" skips the check
         steps += 1
-        done = h == start
-        n_done = int(np.count_nonzero(done))
-        if n_done:
+        np.equal(g, start, out=done)
+        if done.any():
+            n_done = int(np.count_nonzero(done))
             total += steps * n_done
-            if n_done == h.size:
-                break
+            if n_done == g.size:
+                return total == n_halfedges
             keep = ~done
-            h = h[keep]
-            start = start[keep]
-        if steps > H:
+            g, start = g[keep], start[keep]
+            h, done = np.empty_like(g), np.empty(g.size, dtype=bool)
+        if steps > n_halfedges:
             return False
-        h ^= 1
-    return total == H
+        np.bitwise_xor(g, 1, out=h)
 
 
 # ================================================== the reference path (every input, exact errors)
-def _as_vertices_checked(vertices) -> np.ndarray:
+def as_vertices_reference(vertices) -> np.ndarray:
     """Check and copy vertex positions into a (V, 3) float64 array (every input; exact messages)."""
     try:
         array = np.array(vertices, dtype=np.float64, copy=True)
@@ -309,7 +394,7 @@ def _as_vertices_checked(vertices) -> np.ndarray:
     return array
 
 
-def _as_face_list_checked(faces, n_vertices: int, padding=None) -> FaceList:
+def as_face_list_reference(faces, n_vertices: int, padding=None) -> FaceList:
     """Check faces (an (F, k) int array or a list of index sequences) and flatten them (every input).
 
     Raises
@@ -467,15 +552,15 @@ def _prev_corner(faces: FaceList, next_corner: np.ndarray) -> np.ndarray:
 def _face_of_corner(faces: FaceList) -> np.ndarray:
     if faces.uniform:
         return np.arange(faces.corners.size, dtype=INDEX) // faces.uniform
-    return np.repeat(np.arange(faces.size.size, dtype=INDEX), faces.size)
+    return np.repeat(np.arange(faces.n_faces, dtype=INDEX), faces.size)
 
 
 def _sort_undirected(corners: np.ndarray, tips: np.ndarray, n_vertices: int):
     """Sort corners by undirected edge key, ties by corner index.
 
     Returns (order, sorted_key). When key and corner index fit in 64 bits
-    together, one packed unsigned sort does it (several times faster than a
-    stable argsort); otherwise a stable argsort.
+    together, one packed unsigned sort does it (faster than a stable
+    argsort); otherwise a stable argsort.
     """
     n_corners = corners.size
     key = np.minimum(corners, tips)
@@ -495,32 +580,53 @@ def _sort_undirected(corners: np.ndarray, tips: np.ndarray, n_vertices: int):
     return order, key[order]
 
 
-def _build_connectivity_checked(faces: FaceList, n_vertices: int) -> Connectivity:
+def build_connectivity_reference(faces: FaceList, n_vertices: int) -> Connectivity:
     """Pair halfedges into edges, link boundary loops and check manifoldness (every input).
 
     The reference path: :func:`build_connectivity` hands it every input its
     fast path does not take, and every input that fails a check there, so
     that errors always come from here with the offending elements named.
+    Three passes: :func:`_paired_corners_checked` (the two corners of every
+    interior edge, or the edge and orientation errors),
+    :func:`_halfedges_of_corners` (the halfedge arrays) and
+    :func:`_check_single_fans` (the vertex error).
 
     Raises
     ------
     NonManifoldEdgeError, InconsistentOrientationError, NonManifoldVertexError
         Naming the vertices and faces involved.
     """
-    corners = faces.corners
-    n_corners = corners.size
-    n_faces = faces.size.size
+    if faces.corners.dtype != INDEX:  # int32 corners of the fast path: products below need int64
+        faces = FaceList(faces.corners.astype(INDEX), faces.start, faces.size, faces.uniform)
     tips = _corner_tips(faces)
-    order, sorted_key = _sort_undirected(corners, tips, n_vertices)
+    pair_first, pair_second = _paired_corners_checked(faces, tips, n_vertices)
+    conn = _halfedges_of_corners(faces, tips, pair_first, pair_second, n_vertices)
+    _check_single_fans(conn)
+    _freeze(conn)
+    return conn
 
+
+def _paired_corners_checked(faces: FaceList, tips: np.ndarray, n_vertices: int):
+    """``(pair_first, pair_second)``: the corners of every interior edge, first < second.
+
+    Raises NonManifoldEdgeError or InconsistentOrientationError naming the edge and faces.
+    """
+    corners = faces.corners
+    order, sorted_key = _sort_undirected(corners, tips, n_vertices)
     # Consecutive equal keys are the two corners of one interior edge.
     same = sorted_key[1:] == sorted_key[:-1]
-    if n_corners > 2 and (same[1:] & same[:-1]).any():
+    if corners.size > 2 and (same[1:] & same[:-1]).any():
         _raise_non_manifold_edge(faces, order, sorted_key, same, tips)
     pair_first, pair_second = order[:-1][same], order[1:][same]
     if (corners[pair_first] == corners[pair_second]).any():
         _raise_inconsistent(faces, pair_first, pair_second, tips)
+    return pair_first, pair_second
 
+
+def _halfedges_of_corners(faces: FaceList, tips, pair_first, pair_second, n_vertices: int) -> Connectivity:
+    """The halfedge arrays (prev and face included) from the corner pairs of the interior edges."""
+    corners = faces.corners
+    n_corners = corners.size
     # Edges are numbered in order of first appearance: rank the first corner of every edge.
     is_first = np.ones(n_corners, dtype=bool)
     is_first[pair_second] = False
@@ -544,7 +650,7 @@ def _build_connectivity_checked(faces: FaceList, n_vertices: int) -> Connectivit
     if boundary.size:
         face[boundary] = -1
         tail[boundary] = tips[halfedge_corner[boundary]]  # tail(b) = tip(twin(b))
-        _link_boundary(nxt, tail, boundary, n_vertices, faces)
+        _link_boundary(nxt, boundary, tail[boundary], tail[boundary ^ 1], n_vertices, faces)
         prv[nxt[boundary]] = boundary
 
     # One outgoing halfedge per vertex; on the boundary, the interior one whose twin is a boundary
@@ -552,28 +658,30 @@ def _build_connectivity_checked(faces: FaceList, n_vertices: int) -> Connectivit
     vertex_halfedge = np.full(n_vertices, -1, dtype=INDEX)
     vertex_halfedge[tail] = np.arange(n_halfedges, dtype=INDEX)
     vertex_halfedge[tail[boundary ^ 1]] = boundary ^ 1
+    return Connectivity(next=nxt, tail=tail, vertex_halfedge=vertex_halfedge,
+                        face_halfedge=corner_halfedge[faces.start], corner_halfedge=corner_halfedge,
+                        prev=prv, face=face)
 
-    conn = Connectivity(
-        next=nxt, prev=prv, tail=tail, face=face, vertex_halfedge=vertex_halfedge,
-        face_halfedge=corner_halfedge[faces.start], corner_halfedge=corner_halfedge,
-    )
-    bowties = np.flatnonzero(~single_fan(conn, n_vertices))
+
+def _check_single_fans(conn: Connectivity) -> None:
+    """Raise NonManifoldVertexError naming a vertex whose faces form several fans, and the fans."""
+    bowties = np.flatnonzero(~single_fan(conn.vertex_halfedge, conn.prev, conn.tail))
     if bowties.size:
         v = int(bowties[0])
-        fans = _fans_of_vertex(conn, v)
+        fans = _fans_of_vertex(conn.prev, conn.tail, conn.face, v)
         raise NonManifoldVertexError(
             f"vertex {v} is non-manifold: its faces form {len(fans)} separate fans: "
             + "; ".join(_few(f) for f in fans)
             + (f" ({bowties.size} such vertices in all)" if bowties.size > 1 else "")
         )
-    for array in (nxt, prv, tail, face, vertex_halfedge, conn.face_halfedge, corner_halfedge):
-        array.flags.writeable = False
-    return conn
 
 
-def _link_boundary(nxt, tail, boundary, n_vertices, faces) -> None:
-    """Set ``next`` of every boundary halfedge: the boundary halfedge leaving its tip."""
-    outgoing = np.bincount(tail[boundary], minlength=n_vertices)
+def _link_boundary(nxt, boundary, boundary_tail, boundary_tip, n_vertices, faces) -> None:
+    """Set ``next`` of every boundary halfedge: the boundary halfedge leaving its tip.
+
+    ``boundary_tail``, ``boundary_tip``: the tail and tip of each halfedge of ``boundary``.
+    """
+    outgoing = np.bincount(boundary_tail, minlength=n_vertices)
     crowded = np.flatnonzero(outgoing > 1)
     if crowded.size:
         v = int(crowded[0])
@@ -584,8 +692,8 @@ def _link_boundary(nxt, tail, boundary, n_vertices, faces) -> None:
             + (f" ({crowded.size} such vertices in all)" if crowded.size > 1 else "")
         )
     boundary_out = np.full(n_vertices, -1, dtype=INDEX)
-    boundary_out[tail[boundary]] = boundary
-    nxt[boundary] = boundary_out[tail[boundary ^ 1]]
+    boundary_out[boundary_tail] = boundary
+    nxt[boundary] = boundary_out[boundary_tip]
 
 
 def _raise_non_manifold_edge(faces, order, sorted_key, same, tips):
@@ -639,18 +747,18 @@ def fan_walk(vertex_halfedge: np.ndarray, prev: np.ndarray, degree: np.ndarray):
     return by_degree, steps()
 
 
-def single_fan(conn: Connectivity, n_vertices: int) -> np.ndarray:
+def single_fan(vertex_halfedge: np.ndarray, prev: np.ndarray, tail: np.ndarray) -> np.ndarray:
     """(V,) bool: True where the outgoing halfedges of a vertex form one fan (isolated: True).
 
     Walks around every vertex for as many steps as it has edges, marking the
     halfedges met: every vertex has one fan exactly when every halfedge is met.
     """
-    tail = conn.tail
+    n_vertices = vertex_halfedge.size
     ok = np.ones(n_vertices, dtype=bool)
     if tail.size == 0:
         return ok
     seen = np.zeros(tail.size, dtype=bool)
-    _, steps = fan_walk(conn.vertex_halfedge, conn.prev, np.bincount(tail, minlength=n_vertices))
+    _, steps = fan_walk(vertex_halfedge, prev, np.bincount(tail, minlength=n_vertices))
     for h in steps:
         seen[h] = True
     if not seen.all():
@@ -663,6 +771,35 @@ def inverse_permutation(perm: np.ndarray) -> np.ndarray:
     inv = np.empty_like(perm)
     inv[perm] = np.arange(perm.size, dtype=perm.dtype)
     return inv
+
+
+def prev_halfedges(nxt: np.ndarray, closed_triangles: bool = False) -> np.ndarray:
+    """(H,) int64 read-only: ``prev``, the inverse permutation of ``next``.
+
+    ``closed_triangles``: every face is a triangle and no halfedge is on the
+    boundary, so that ``prev = next o next`` (one gather instead of a scatter).
+    """
+    prv = nxt[nxt] if closed_triangles else inverse_permutation(nxt)
+    prv.flags.writeable = False
+    return prv
+
+
+def halfedge_faces(corner_halfedge: np.ndarray, faces: FaceList, n_halfedges: int) -> np.ndarray:
+    """(H,) int64 read-only: the face of every halfedge, -1 for boundary halfedges.
+
+    The halfedge leaving corner ``c`` lies in the face of ``c``; halfedges that
+    leave no corner are on the boundary.
+    """
+    face = np.full(n_halfedges, -1, dtype=INDEX)
+    if faces.uniform:
+        k = faces.uniform
+        ids = np.arange(faces.n_faces, dtype=INDEX)
+        for j in range(k):
+            face[corner_halfedge[j::k]] = ids
+    else:
+        face[corner_halfedge] = _face_of_corner(faces)
+    face.flags.writeable = False
+    return face
 
 
 def rotation(nxt: np.ndarray) -> np.ndarray:
@@ -691,18 +828,17 @@ def fans_per_vertex(nxt: np.ndarray, tail: np.ndarray, n_vertices: int) -> np.nd
     return np.bincount(tail[label == np.arange(n_halfedges)], minlength=n_vertices)
 
 
-def _fans_of_vertex(conn: Connectivity, v: int) -> list[list[int]]:
+def _fans_of_vertex(prev: np.ndarray, tail: np.ndarray, face: np.ndarray, v: int) -> list[list[int]]:
     """Faces of each separate fan around vertex ``v`` (for error messages only)."""
-    prev = conn.prev
-    remaining = set(np.flatnonzero(conn.tail == v).tolist())
+    remaining = set(np.flatnonzero(tail == v).tolist())
     fans = []
     while remaining:
         start = h = min(remaining)
         fan = []
         while True:
             remaining.discard(h)
-            if conn.face[h] >= 0:
-                fan.append(int(conn.face[h]))
+            if face[h] >= 0:
+                fan.append(int(face[h]))
             h = int(prev[h]) ^ 1
             if h == start or h not in remaining:
                 break

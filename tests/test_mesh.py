@@ -1,11 +1,14 @@
 """Connectivity identities of SurfaceMesh, on named shapes and hypothesis meshes."""
 
+import re
+
 import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import halfedge as he
+from conftest import require_package
 from halfedge import SurfaceMesh, shapes
 from halfedge.testing import strategies as hst
 
@@ -231,7 +234,7 @@ def test_navigation_rejects_out_of_range_indices(call, arg):
 @given(st.integers(0, 2**31 - 1))
 def test_openmesh_numbering_reproduced_on_relabelled_spheres(seed):
     """Halfedge ids, next, tail and face arrays equal OpenMesh's element for element."""
-    om = pytest.importorskip("openmesh")
+    om = require_package("openmesh", "openmesh", "openmesh is needed for the numbering cross-check")
     rng = np.random.default_rng(seed)
     mesh = shapes.icosphere(1)
     perm = rng.permutation(mesh.n_faces)
@@ -273,17 +276,33 @@ def test_a_mesh_is_freed_without_the_cyclic_garbage_collector():
 
 # ------------------------------------------------------------------ the fast and reference build paths
 def _both_paths(V, F):
+    """The fast build and the reference build give the same arrays (the fast one derives prev and face)."""
     from halfedge import _build
     faces_fast = _build.as_face_list(F, len(V))
-    faces_ref = _build._as_face_list_checked(F, len(V))
+    faces_ref = _build.as_face_list_reference(F, len(V))
     for name in ("corners", "start", "size", "uniform"):
         assert np.array_equal(getattr(faces_fast, name), getattr(faces_ref, name))
     fast = _build.build_connectivity(faces_fast, len(V))
-    ref = _build._build_connectivity_checked(faces_ref, len(V))
-    for name in ("next", "prev", "tail", "face", "vertex_halfedge", "face_halfedge", "corner_halfedge"):
-        a, b = getattr(fast, name), getattr(ref, name)
-        assert a.dtype == b.dtype and np.array_equal(a, b), name
-    assert np.array_equal(_build.as_vertices(V), _build._as_vertices_checked(V))
+    ref = _build.build_connectivity_reference(faces_ref, len(V))
+    assert ref.prev is not None and ref.face is not None
+    H = fast.next.size
+    closed_triangles = faces_fast.uniform == 3 and H == faces_fast.corners.size
+    derived = {
+        "prev": fast.prev if fast.prev is not None else _build.prev_halfedges(fast.next, closed_triangles),
+        "face": fast.face if fast.face is not None else _build.halfedge_faces(fast.corner_halfedge, faces_fast, H),
+    }
+    for name in ("next", "vertex_halfedge", "face_halfedge", "corner_halfedge", "tail", "prev", "face"):
+        a, b = derived.get(name, getattr(fast, name)), getattr(ref, name)
+        assert a.dtype == b.dtype == np.int64 and np.array_equal(a, b), name
+        assert not a.flags.writeable and not b.flags.writeable, name
+    assert np.array_equal(_build.as_vertices(V), _build.as_vertices_reference(V))
+    # and the derived arrays are what they say, independently of either path
+    prev, face, tail = derived["prev"], derived["face"], fast.tail
+    assert np.array_equal(prev[fast.next], np.arange(H))
+    assert np.array_equal(face[fast.corner_halfedge], np.repeat(np.arange(F.shape[0]), F.shape[1]))
+    assert (face >= 0).sum() == F.size
+    assert np.array_equal(tail[fast.corner_halfedge], F.reshape(-1))
+    assert np.array_equal(tail[fast.next], tail[np.arange(H) ^ 1])   # tail(next(h)) = tip(h)
 
 
 @pytest.mark.parametrize("make", [lambda: shapes.icosphere(3), lambda: shapes.grid(7, 4), lambda: shapes.cylinder(),
@@ -300,3 +319,95 @@ def test_fast_build_equals_reference_on_random_meshes(mesh):
     if (F < 0).any():
         return                      # mixed polygons take the reference path anyway
     _both_paths(np.asarray(mesh.positions), F)
+
+
+def test_bad_input_beyond_int32_products_gets_the_exact_error():
+    """More than 46341 vertices: keys min * V + max overflow int32, so the fallback must widen the corners."""
+    grid = shapes.grid(300, 200)        # 60,501 vertices, faces numbered row by row
+    V, F = np.asarray(grid.positions), np.asarray(grid.fv_indices())
+    assert len(V) ** 2 > 2**31
+    f = F.shape[0] - 7                 # a face at the far end, so its vertex ids are large
+    with pytest.raises(he.NonManifoldEdgeError, match=r"edge \((\d+), (\d+)\) is shared by 3 faces") as error:
+        SurfaceMesh(V, np.vstack([F, F[f:f + 1]]))     # face f twice: its interior edges have 3 faces
+    named = re.match(r"edge \((\d+), (\d+)\) is shared by 3 faces: (\d+), (\d+), (\d+)", str(error.value))
+    a, b, *faces = map(int, named.groups())
+    assert {a, b} <= set(F[f].tolist()) and f in faces and F.shape[0] in faces
+    flipped = F.copy()
+    flipped[f] = flipped[f, ::-1]
+    with pytest.raises(he.InconsistentOrientationError, match=r"faces (\d+) and (\d+) both use the directed edge"
+                       r" \((\d+) -> (\d+)\)") as error:
+        SurfaceMesh(V, flipped)
+    g, h, a, b = map(int, re.search(r"faces (\d+) and (\d+) .* \((\d+) -> (\d+)\)", str(error.value)).groups())
+    assert f in (g, h) and {a, b} <= set(F[f].tolist())
+    # a second grid sharing only the last vertex of the first: a bowtie there
+    shifted = F + len(V) - 1
+    both = np.vstack([F, np.where(shifted == len(V) - 1, len(V) - 1, shifted)])
+    V2 = np.vstack([V, V[1:] + 10.0])
+    with pytest.raises(he.NonManifoldVertexError, match=r"vertex %d is a bowtie" % (len(V) - 1)):
+        SurfaceMesh(V2, both)
+
+
+def test_reference_path_widens_int32_corners():
+    """The fast face list keeps int32 corners; the reference keys min * V + max must not wrap around.
+
+    With V = 70000, (61356 * 70000 + 67296) wraps in int32 to the key of (0, 20000): the two
+    edges (0 -> 20000) and (67296 -> 61356) would be paired as one interior edge.
+    """
+    from halfedge import _build
+    faces = np.array([[0, 20000, 1], [67296, 61356, 2]])
+    face_list = _build.as_face_list(faces, 70000)
+    assert face_list.corners.dtype == np.int32
+    conn = _build.build_connectivity_reference(face_list, 70000)
+    assert conn.next.size == 12                       # two separate triangles: 6 edges, none shared
+    assert (conn.face == -1).sum() == 6
+    fast = _build.build_connectivity(face_list, 70000)
+    assert np.array_equal(fast.next, conn.next) and np.array_equal(fast.tail, conn.tail)
+
+
+@pytest.mark.parametrize("make", [lambda: shapes.icosphere(2), lambda: shapes.grid(6, 5), lambda: shapes.cube()])
+def test_prev_and_face_derived_on_first_use(make):
+    """The build leaves prev and face to first use; they are then the inverse of next and the faces of the corners."""
+    mesh = make()
+    fresh = SurfaceMesh(mesh.positions, mesh.fv_indices(), padding=-1)
+    prev, face = fresh.halfedge_prev, fresh.halfedge_face
+    H = fresh.n_halfedges
+    assert np.array_equal(prev[fresh.halfedge_next], np.arange(H))
+    fh = fresh.fh_indices()
+    rows = np.repeat(np.arange(fresh.n_faces), fh.shape[1]).reshape(fh.shape)
+    assert np.array_equal(face[fh[fh >= 0]], rows[fh >= 0])
+    assert (face >= 0).sum() == (fh >= 0).sum()
+    assert not prev.flags.writeable and not face.flags.writeable
+    # a copy made before first use derives the same arrays
+    copy = fresh.with_positions(fresh.positions)
+    assert np.array_equal(copy.halfedge_prev, prev) and np.array_equal(copy.halfedge_face, face)
+    assert fresh.is_closed() == (mesh.n_boundary_loops == 0) == (not fresh.boundary_vertex_mask().any())
+
+
+def test_editing_a_mesh_before_prev_and_face_are_used():
+    """An edit on a fresh mesh (prev and face not derived yet) gives what it gives after they are used."""
+    def edited(touch):
+        mesh = shapes.icosphere(2)
+        mesh = SurfaceMesh(mesh.positions, mesh.fv_indices())
+        if touch:
+            mesh.halfedge_prev, mesh.halfedge_face, list(mesh.adjacent_vertices(0))
+        mesh.flip_edge(5)
+        mesh.split_edge(17, 0.25)
+        list(mesh.adjacent_faces(3))
+        mesh.collapse_edge(40)
+        mesh.garbage_collection()
+        mesh.validate()
+        return mesh
+    a, b = edited(False), edited(True)
+    for name in ("halfedge_next", "halfedge_prev", "halfedge_tail", "halfedge_face", "vertex_halfedge",
+                 "face_halfedge"):
+        assert np.array_equal(getattr(a, name), getattr(b, name)), name
+    assert [list(a.adjacent_vertices(v)) for v in range(a.n_vertices)] == \
+        [list(b.adjacent_vertices(v)) for v in range(b.n_vertices)]
+
+
+def test_docstring_examples():
+    import doctest
+    import halfedge.mesh
+    for module in (halfedge.mesh, he):
+        failures, tried = doctest.testmod(module, verbose=False)
+        assert tried > 0 and failures == 0, module.__name__
