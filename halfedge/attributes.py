@@ -35,22 +35,32 @@ class AttributeStore(MutableMapping):
     element : str
         Name of the element kind ("vertex", "face", "edge", "halfedge"),
         used in error messages.
-    count : callable () -> int
-        Returns the current number of elements; it is read at every
-        assignment, so the store follows a mesh whose size changes.
+    count : callable () -> int or None
+        Returns the current number of elements; it is read at every access,
+        so the store follows a mesh whose size changes. ``None`` means the
+        mesh is gone (the mesh holds its stores, not the reverse): the store
+        then keeps the last size it knew, which editing keeps up to date.
     """
 
-    def __init__(self, element: str, count: Callable[[], int]):
+    def __init__(self, element: str, count: Callable[[], int | None]):
         self._element = element
         self._count = count
+        self._size = count() or 0
         self._arrays: dict[str, np.ndarray] = {}
 
+    def _current_size(self) -> int:
+        """The element count: the mesh's while it lives, else the last one known."""
+        n = self._count()
+        if n is not None:
+            self._size = n
+        return self._size
+
     def __getitem__(self, name: str) -> np.ndarray:
-        return self._arrays[name][: self._count()]
+        return self._arrays[name][: self._current_size()]
 
     def __setitem__(self, name: str, value) -> None:
         array = np.array(value, copy=True)
-        expected = self._count()
+        expected = self._current_size()
         if array.ndim == 0 or array.shape[0] != expected:
             got = "a scalar" if array.ndim == 0 else f"{array.shape[0]} rows (shape {array.shape})"
             raise MeshError(
@@ -89,6 +99,7 @@ class AttributeStore(MutableMapping):
                 grown[:n_old] = buffer[:n_old]
                 self._arrays[name] = buffer = grown
             buffer[n_old:n_new] = rows(buffer[:n_old])
+        self._size = n_new
 
     def _assign(self, index: int, n: int, value) -> None:
         """Set row ``index`` of every array to ``value(current_rows)`` (``n`` current rows)."""
@@ -99,3 +110,4 @@ class AttributeStore(MutableMapping):
         """Keep the rows where ``keep`` (a bool array over the current rows) is True."""
         for name, buffer in self._arrays.items():
             self._arrays[name] = buffer[: keep.size][keep]
+        self._size = int(np.count_nonzero(keep))

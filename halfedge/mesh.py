@@ -168,10 +168,10 @@ class SurfaceMesh:
         # The stores read the counts through a weak reference: a closure over self would make a
         # reference cycle, so a large mesh would wait for the cyclic garbage collector to be freed.
         mesh = weakref.ref(self)
-        self.vertex_data = AttributeStore("vertex", lambda: mesh().n_vertices)
-        self.face_data = AttributeStore("face", lambda: mesh().n_faces)
-        self.edge_data = AttributeStore("edge", lambda: mesh().n_edges)
-        self.halfedge_data = AttributeStore("halfedge", lambda: mesh().n_halfedges)
+        self.vertex_data = AttributeStore("vertex", _count_of(mesh, "n_vertices"))
+        self.face_data = AttributeStore("face", _count_of(mesh, "n_faces"))
+        self.edge_data = AttributeStore("edge", _count_of(mesh, "n_edges"))
+        self.halfedge_data = AttributeStore("halfedge", _count_of(mesh, "n_halfedges"))
 
     def _cached(self, name: str, compute):
         """Return the derived value ``name``, recomputing it if connectivity changed."""
@@ -1067,6 +1067,14 @@ def _check_vertex_halfedges(nxt, tail, face, vertex_halfedge, names: _Names) -> 
         v = int(np.flatnonzero(fans > 1)[0])
         raise InvalidMeshError(f"vertex {names.vertex(v)}: its halfedges form {int(fans[v])} fans "
                                "(non-manifold vertex)")
+
+
+def _count_of(mesh_ref, count: str):
+    """``() -> mesh.<count>`` through a weak reference; None once the mesh is gone (see AttributeStore)."""
+    def read():
+        mesh = mesh_ref()
+        return None if mesh is None else getattr(mesh, count)
+    return read
 
 
 def _triangle_face_list(corners: np.ndarray) -> FaceList:

@@ -411,3 +411,20 @@ def test_docstring_examples():
     for module in (halfedge.mesh, he):
         failures, tried = doctest.testmod(module, verbose=False)
         assert tried > 0 and failures == 0, module.__name__
+
+
+def test_attribute_store_outlives_its_mesh():
+    """``read_mesh(p).vertex_data["u"]`` frees the mesh before the lookup: the store keeps its rows."""
+    import gc
+    mesh = shapes.tetrahedron()
+    mesh.vertex_data["u"] = np.arange(4.0)
+    mesh.face_data["f"] = np.arange(4)
+    a, b = mesh.edge_vertices(0)
+    mesh.split_edge(0)                            # the sizes change after the stores were made
+    vertex_data, face_data = mesh.vertex_data, mesh.face_data
+    del mesh
+    gc.collect()
+    assert vertex_data["u"].tolist() == [0.0, 1.0, 2.0, 3.0, (a + b) / 2]
+    assert face_data["f"].shape == (6,)
+    with pytest.raises(he.MeshError, match="5 rows"):
+        vertex_data["v"] = np.zeros(4)
