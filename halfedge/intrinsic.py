@@ -1,4 +1,4 @@
-"""Intrinsic Delaunay triangulation by edge flips, and operators from edge lengths.
+"""Intrinsic Delaunay triangulation by edge flips: the triangulation, known by its edge lengths.
 
 An *intrinsic* triangulation keeps the vertices and the surface's metric but
 not its edges: every edge is a geodesic on the surface, known only by its
@@ -9,12 +9,17 @@ Delaunay triangulation, whose cotan Laplacian has non-negative weights
 Crane 2019, "Navigating intrinsic triangulations"). The flipped edge's new
 length comes from laying the two triangles out in the plane.
 
+This module holds the triangulation (lengths, flips, the tufted cover,
+mollification); the operators built from lengths (Laplacian, mass,
+gradient) are in :mod:`halfedge.operators.intrinsic`, which the methods of
+:class:`IntrinsicTriangulation` call.
+
 Lengths convention (as gpytoolbox and libigl): ``lengths[f, i]`` is the length
 of the edge *opposite* corner ``i`` of ``faces[f]``, i.e. of the edge from
 ``faces[f, (i + 1) % 3]`` to ``faces[f, (i + 2) % 3]``.
 
 >>> import halfedge as he
->>> from halfedge.intrinsic import intrinsic_delaunay, cotan_laplacian_from_lengths
+>>> from halfedge.intrinsic import intrinsic_delaunay
 >>> idt = intrinsic_delaunay(he.shapes.icosphere(2))
 >>> idt.n_flips                        # an icosphere is already Delaunay
 0
@@ -30,24 +35,39 @@ import numpy as np
 import scipy.sparse as sp
 
 from ._build import INDEX
-from .errors import DegenerateGeometryError, MeshError, NotATriangleMeshError
+from .errors import MeshError, NotATriangleMeshError
 
 __all__ = [
     "IntrinsicTriangulation",
     "intrinsic_delaunay",
     "mollification_epsilon",
     "face_edge_lengths",
-    "cotangents_from_lengths",
-    "degenerate_triangles_from_lengths",
-    "cotan_laplacian_from_lengths",
-    "mass_matrix_from_lengths",
-    "vertex_areas_from_lengths",
-    "face_layouts_from_lengths",
-    "gradient_matrix_from_lengths",
+    "DELAUNAY_TOLERANCE",
 ]
 
-#: An edge is flipped when its cotan weight ``cot(alpha) + cot(beta)`` is below ``-DELAUNAY_TOLERANCE``.
+#: An edge is flipped when its cotan weight sum ``cot(alpha) + cot(beta)`` is below ``-DELAUNAY_TOLERANCE``.
 DELAUNAY_TOLERANCE = 1e-12
+
+#: The length-based operators that lived here before :mod:`halfedge.operators.intrinsic`; importing
+#: them from this module still works (resolved on first use, see ``__getattr__``).
+_MOVED_TO_OPERATORS = (
+    "cotangents_from_lengths", "degenerate_triangles_from_lengths", "cotan_laplacian_from_lengths",
+    "mass_matrix_from_lengths", "vertex_areas_from_lengths", "face_layouts_from_lengths",
+    "gradient_matrix_from_lengths",
+)
+
+
+def __getattr__(name):
+    if name in _MOVED_TO_OPERATORS:
+        from halfedge.operators import intrinsic
+        return getattr(intrinsic, name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+def _operators():
+    """:mod:`halfedge.operators.intrinsic`, imported on first use (the core does not import the operators)."""
+    from halfedge.operators import intrinsic
+    return intrinsic
 
 
 @dataclass(frozen=True)
@@ -85,7 +105,13 @@ class IntrinsicTriangulation:
         always act on the mesh's V vertices.
     cotangents : (F, 3) float64 array
         ``cotangents[f, i]``: cotangent of the angle at corner ``i``
-        (:func:`cotangents_from_lengths` of ``lengths``, computed once).
+        (:func:`halfedge.operators.intrinsic.cotangents_from_lengths` of
+        ``lengths``, computed once).
+    areas : (F,) float64 array or None
+        Triangle areas from the lengths (computed with the cotangents).
+    halfedge_tail : (2E,) int64 array or None
+        The tail vertex of every halfedge (of the cover's, on a tufted cover;
+        0 in its unused slots).
     """
 
     faces: np.ndarray
@@ -97,6 +123,8 @@ class IntrinsicTriangulation:
     mollify_epsilon: float = 0.0
     cover_vertex_of: np.ndarray | None = None
     cotangents: np.ndarray | None = None
+    areas: np.ndarray | None = None
+    halfedge_tail: np.ndarray | None = None
 
     def mean_edge_length(self) -> float:
         """Mean length of the edges of the triangulation (of the cover's, for a tufted cover)."""
@@ -104,40 +132,75 @@ class IntrinsicTriangulation:
         in_a_face[self.face_halfedges.reshape(-1) >> 1] = True
         return float(self.edge_lengths[in_a_face].mean())
 
-    def cotan_weights(self) -> np.ndarray:
-        """(E,) ``(cot(alpha) + cot(beta)) / 2`` per edge (one angle on a boundary edge).
+    def _corner_cotangents(self) -> np.ndarray:
+        if self.cotangents is not None:
+            return self.cotangents
+        return _operators().cotangents_from_lengths(self.lengths)
 
-        After :func:`intrinsic_delaunay` every interior edge has a weight
-        ``>= -tolerance``; a boundary edge keeps the sign of its one angle's cotangent.
+    def edge_cotan_weights(self) -> np.ndarray:
+        """(E,) the cotan weight ``(cot(alpha) + cot(beta)) / 2`` of every edge (one angle on a boundary edge).
+
+        The edge weights of the cotangent chain of
+        :mod:`halfedge.operators.intrinsic` (``halfedge_cotans_from_corners``
+        then ``edge_cotan_weights_from_halfedges``). After
+        :func:`intrinsic_delaunay` every interior edge has a weight
+        ``>= -tolerance``; a boundary edge keeps the sign of its one angle's
+        cotangent. (Named after geometry-central's ``edgeCotanWeights``;
+        :func:`halfedge.operators.halfedge_cotans` is the per-halfedge step.)
         """
-        cot = self.cotangents if self.cotangents is not None else cotangents_from_lengths(self.lengths)
-        opposite_edge = (self.face_halfedges >> 1)[:, [1, 2, 0]].reshape(-1)
-        return 0.5 * np.bincount(opposite_edge, weights=cot.reshape(-1), minlength=self.edge_lengths.size)
+        ops = _operators()
+        cot = ops.halfedge_cotans_from_corners(self.face_halfedges, self._corner_cotangents(),
+                                               2 * self.edge_lengths.size)
+        return ops.edge_cotan_weights_from_halfedges(cot)
 
     def laplacian(self) -> sp.csr_matrix:
-        """(V, V) cotan Laplacian of the intrinsic triangulation (see :func:`cotan_laplacian_from_lengths`).
+        """(V, V) cotan Laplacian of the intrinsic triangulation, ``L_ij = -w_ij``, ``L_ii = sum_j w_ij``.
 
-        Assembled per edge (one entry per halfedge plus the diagonal), so
+        Assembled per edge (one entry per halfedge plus the diagonal, see
+        :func:`halfedge.operators.intrinsic.laplacian_from_edge_weights`), so
         an edge shared by two triangles is summed once, not twice. On a
         tufted cover it is folded onto the mesh's vertices:
         ``P^T L_cover P / 2`` (Sharp and Crane 2020), ``P`` the (V', V)
         0/1 matrix of :attr:`cover_vertex_of`.
         """
-        entries = _edge_laplacian_entries(self.faces, self.face_halfedges, self.cotan_weights(), self.n_cover_vertices)
-        return self._fold(*entries)
+        ops = _operators()
+        weights = self.edge_cotan_weights()
+        tail = self.halfedge_tail
+        if tail is None:
+            return self._fold(ops.cotan_laplacian_from_lengths(
+                self.faces, self.lengths, self.n_cover_vertices, face_halfedges=self.face_halfedges,
+                degenerate="clamp"))
+        if self.cover_vertex_of is not None:
+            tail, weights = self.cover_vertex_of[tail], 0.5 * weights       # P^T L_cover P / 2
+        return ops.laplacian_from_edge_weights(tail, weights, self.n_vertices)
 
     def mass_matrix(self, kind: str = "barycentric") -> sp.csr_matrix:
-        """(V, V) mass matrix of the intrinsic triangulation (see :func:`mass_matrix_from_lengths`).
+        """(V, V) mass matrix of the intrinsic triangulation.
 
-        On a tufted cover, folded like :meth:`laplacian` (it still sums to the surface area).
+        ``kind`` is one of :data:`halfedge.operators.intrinsic.LENGTH_MASS_KINDS`
+        (see :func:`halfedge.operators.intrinsic.mass_matrix_from_lengths`);
+        degenerate triangles give a third of their area to each corner. On a
+        tufted cover, folded like :meth:`laplacian` (it still sums to the
+        surface area).
         """
-        if self.cover_vertex_of is None and kind in ("barycentric", "voronoi"):
-            n = self.n_vertices
-            areas = vertex_areas_from_lengths(self.faces, self.lengths, n, kind, degenerate="clamp",
-                                              cotangents=self.cotangents)
-            return sp.csr_matrix((areas, np.arange(n), np.arange(n + 1)), shape=(n, n))
-        matrix = mass_matrix_from_lengths(self.faces, self.lengths, self.n_cover_vertices, kind).tocoo()
-        return self._fold(matrix.data, matrix.row, matrix.col)
+        ops = _operators()
+        common = dict(degenerate="clamp", cotangents=self.cotangents, areas=self.areas)
+        if kind in ("barycentric", "voronoi"):
+            areas = ops.vertex_areas_from_lengths(self.faces, self.lengths, self.n_cover_vertices, kind, **common)
+            if self.cover_vertex_of is not None:
+                areas = 0.5 * np.bincount(self.cover_vertex_of, weights=areas, minlength=self.n_vertices)
+            return ops.diagonal_matrix(areas)
+        return self._fold(ops.mass_matrix_from_lengths(self.faces, self.lengths, self.n_cover_vertices, kind,
+                                                       **common))
+
+    def _fold(self, matrix) -> sp.csr_matrix:
+        """A (V', V') matrix on the cover's vertices folded onto the mesh's, ``P^T A P / 2`` (as is without a cover)."""
+        if self.cover_vertex_of is None:
+            return matrix
+        coo = matrix.tocoo()
+        vertex_of = self.cover_vertex_of
+        return _operators().canonical_csr(0.5 * coo.data, vertex_of[coo.row], vertex_of[coo.col],
+                                          (self.n_vertices, self.n_vertices))
 
     @classmethod
     def of_mesh(cls, mesh, degenerate: str = "raise") -> "IntrinsicTriangulation":
@@ -153,30 +216,33 @@ class IntrinsicTriangulation:
         mesh : SurfaceMesh
             A triangle mesh without pending deletions.
         degenerate : {"raise", "clamp"}
-            See :func:`cotangents_from_lengths`.
+            See :func:`halfedge.operators.intrinsic.triangle_geometry_from_lengths`.
         """
         if not mesh.is_triangle_mesh():
             raise NotATriangleMeshError("an intrinsic triangulation needs a triangle mesh (mesh.triangulated())")
         fh = np.asarray(mesh.fh_indices(), dtype=INDEX)
-        points = np.asarray(mesh.positions)
-        ends = np.asarray(mesh.halfedge_tail).reshape(-1, 2)
-        d = points[ends[:, 1]] - points[ends[:, 0]]
-        edge_lengths = np.sqrt(np.einsum("ij,ij->i", d, d))
-        lengths = edge_lengths[(fh >> 1)[:, [1, 2, 0]]]          # opposite corner i: the halfedge fh[:, i + 1]
-        cotangents = cotangents_from_lengths(lengths, degenerate) if fh.size else np.zeros((0, 3))
-        return cls(np.asarray(mesh.fv_indices(), dtype=INDEX), lengths, fh, edge_lengths, mesh.n_vertices, 0,
-                   cotangents=cotangents)
+        faces = np.asarray(mesh.fv_indices(), dtype=INDEX)
+        lengths = face_edge_lengths(mesh.positions, faces)
+        edge_lengths = np.empty(mesh.n_edges)
+        for i in range(3):
+            edge_lengths[fh[:, (i + 1) % 3] >> 1] = lengths[:, i]      # opposite corner i: fh[:, i + 1]
+        geometry = _operators().triangle_geometry_from_lengths(lengths, degenerate)
+        return cls(faces, lengths, fh, edge_lengths, mesh.n_vertices, 0, cotangents=geometry.cotangents,
+                   areas=geometry.areas, halfedge_tail=np.asarray(mesh.halfedge_tail))
 
     def gradient_matrix(self) -> sp.csr_matrix:
-        """(2F, V) gradient in the 2D frame of each intrinsic triangle (see :func:`gradient_matrix_from_lengths`).
+        """(2F, V) gradient in the 2D frame of each intrinsic triangle.
 
+        See :func:`halfedge.operators.intrinsic.gradient_matrix_from_lengths`.
         On a tufted cover the columns are the mesh's vertices (``G_cover P``),
         so ``G^T diag(A, A) G / 2`` is :meth:`laplacian` there (``G^T diag(A, A) G`` otherwise).
         """
-        G = gradient_matrix_from_lengths(self.faces, self.lengths, self.n_cover_vertices).tocoo()
+        ops = _operators()
+        G = ops.gradient_matrix_from_lengths(self.faces, self.lengths, self.n_cover_vertices)
         if self.cover_vertex_of is None:
-            return G.tocsr()
-        return sp.csr_matrix((G.data, (G.row, self.cover_vertex_of[G.col])), shape=(G.shape[0], self.n_vertices))
+            return G
+        G = G.tocoo()
+        return ops.canonical_csr(G.data, G.row, self.cover_vertex_of[G.col], (G.shape[0], self.n_vertices))
 
     def mirror_multiplicity(self) -> np.ndarray | None:
         """How many faces of a tufted cover each face stands for: 2, 1 or 0 (None without a cover).
@@ -237,365 +303,45 @@ class IntrinsicTriangulation:
         """V' (the tufted cover's vertex count), or V without a cover."""
         return self.n_vertices if self.cover_vertex_of is None else int(self.cover_vertex_of.size)
 
-    def _fold(self, values, rows, cols) -> sp.csr_matrix:
-        """Canonical (V, V) CSR from COO entries on the (cover) vertices, folded as ``P^T A P / 2``."""
-        if self.cover_vertex_of is not None:
-            rows, cols, values = self.cover_vertex_of[rows], self.cover_vertex_of[cols], 0.5 * values
-        return _canonical_csr(values, rows, cols, self.n_vertices)
+
+#: Triangles (or flips) per block of the vectorized passes below: the temporaries stay in cache.
+_BLOCK = 4096
+
+
+def _blocks(n: int):
+    return [slice(start, min(n, start + _BLOCK)) for start in range(0, n, _BLOCK)]
 
 
 def face_edge_lengths(vertices, faces) -> np.ndarray:
-    """(F, 3) float64: ``lengths[f, i]`` = length of the edge opposite corner ``i`` of ``faces[f]``."""
-    vertices = np.asarray(vertices, dtype=np.float64)
-    faces = np.asarray(faces)
-    p = vertices[faces]
-    return np.stack([np.linalg.norm(p[:, (i + 2) % 3] - p[:, (i + 1) % 3], axis=1) for i in range(3)], axis=1)
-
-
-def _sorted3(a, b, c):
-    """Elementwise ``(x, y, z)`` with ``x >= y >= z``, the three arrays sorted (a min/max network)."""
-    low, high = np.minimum(a, b), np.maximum(a, b)
-    z, middle = np.minimum(low, c), np.maximum(low, c)
-    return np.maximum(high, middle), np.minimum(high, middle), z
-
-
-def _four_areas(a, b, c):
-    """Four times the areas of triangles with sides ``a, b, c`` (Heron, in Kahan's stable ordering)."""
-    x, y, z = _sorted3(a, b, c)
-    product = (x + (y + z)) * (z - (x - y)) * (z + (x - y)) * (x + (y - z))
-    return np.sqrt(np.maximum(product, 0.0))
-
-
-def _double_areas(lengths: np.ndarray) -> np.ndarray:
-    """(F,) twice the triangle areas from side lengths (Heron, in Kahan's stable ordering)."""
-    return 0.5 * _four_areas(lengths[:, 0], lengths[:, 1], lengths[:, 2])
-
-
-#: ``degenerate="clamp"``: a triangle counts as degenerate when ``4 A <= CLAMP_TOLERANCE * (a^2 + b^2 + c^2)``
-#: (the same test as :data:`halfedge.operators.DEGENERACY_TOLERANCE`), and its ``4 A`` is raised to that floor.
-CLAMP_TOLERANCE = 1e-12
-
-
-def degenerate_triangles_from_lengths(lengths, tolerance: float = CLAMP_TOLERANCE) -> np.ndarray:
-    """(F,) bool: triangles with ``4 A <= tolerance * (a^2 + b^2 + c^2)`` (zero, near-zero or non-finite area).
+    """(F, 3) float64: ``lengths[f, i]`` = length of the edge opposite corner ``i`` of ``faces[f]``.
 
     Parameters
     ----------
-    lengths : (F, 3) float array
-    tolerance : float, optional
-        The default is :data:`CLAMP_TOLERANCE`, the threshold of ``degenerate="clamp"``.
-    """
-    lengths = np.asarray(lengths, dtype=np.float64)
-    four_area = _four_areas(lengths[:, 0], lengths[:, 1], lengths[:, 2])
-    with np.errstate(invalid="ignore", over="ignore"):
-        return ~(four_area > tolerance * (lengths * lengths).sum(axis=1))
-
-
-def cotangents_from_lengths(lengths, degenerate: str = "raise") -> np.ndarray:
-    """(F, 3) float64: cotangent of the angle at corner ``i`` (opposite the edge ``lengths[:, i]``).
-
-    ``cot = (b^2 + c^2 - a^2) / (4 A)`` with ``a`` the opposite side and ``A``
-    the area (law of cosines over twice the area; ``4 A`` by Heron's formula
-    in Kahan's stable ordering).
-
-    Parameters
-    ----------
-    lengths : (F, 3) float array
-        ``lengths[f, i]``: length of the edge opposite corner ``i``.
-    degenerate : {"raise", "clamp"}
-        ``"raise"``: a zero-area triangle raises. ``"clamp"``: ``4 A`` is
-        raised to ``CLAMP_TOLERANCE * (a^2 + b^2 + c^2)``, and a triangle with
-        non-finite lengths or all lengths 0 gets cotangents 0.
-
-    Raises
-    ------
-    DegenerateGeometryError
-        A triangle has zero area (or its lengths violate the triangle
-        inequality), with ``degenerate="raise"``.
-    """
-    lengths = np.asarray(lengths, dtype=np.float64)
-    sq = lengths * lengths
-    total = sq.sum(axis=1, keepdims=True)
-    four_area = _four_areas(lengths[:, 0], lengths[:, 1], lengths[:, 2])[:, None]
-    if degenerate == "clamp":
-        with np.errstate(invalid="ignore", over="ignore"):
-            four_area = np.maximum(four_area, CLAMP_TOLERANCE * total)
-            dropped = ~(np.isfinite(four_area) & (four_area > 0))
-        if dropped.any():
-            four_area = np.where(dropped, np.inf, four_area)
-            total = np.where(dropped, 0.0, total)
-            sq = np.where(dropped, 0.0, sq)
-    elif degenerate != "raise":
-        raise MeshError(f"degenerate must be 'raise' or 'clamp', got {degenerate!r}")
-    elif not (four_area > 0).all():
-        f = int(np.flatnonzero(~(four_area[:, 0] > 0))[0])
-        raise DegenerateGeometryError(f"face {f} has zero area: edge lengths {lengths[f].tolist()}")
-    return (total - 2.0 * sq) / four_area          # (b^2 + c^2 - a^2) / (4 A)
-
-
-def _check_faces_lengths(faces, lengths):
-    faces = np.asarray(faces, dtype=INDEX)
-    lengths = np.asarray(lengths, dtype=np.float64)
-    if faces.ndim != 2 or faces.shape[1] != 3 or lengths.shape != faces.shape:
-        raise MeshError(f"faces and lengths must both be (F, 3) arrays, got {faces.shape} and {lengths.shape}")
-    return faces, lengths
-
-
-def cotan_laplacian_from_lengths(faces, lengths, n_vertices: int | None = None, *,
-                                 face_halfedges=None, degenerate: str = "raise") -> sp.csr_matrix:
-    """Cotan Laplacian from edge lengths only.
-
-    ``L[i, j] = -(cot(alpha_ij) + cot(beta_ij)) / 2`` for each edge, and
-    ``L[i, i] = -sum_j L[i, j]``: the weak (stiffness) form, symmetric
-    positive semi-definite, ``L @ 1 = 0``. libigl's ``cotmatrix`` is ``-L``.
-    :func:`halfedge.operators.cotan_laplacian` is this function applied to
-    a mesh's edge lengths.
-
-    Parameters
-    ----------
+    vertices : (V, 3) float array
     faces : (F, 3) int array
-    lengths : (F, 3) float array
-        ``lengths[f, i]``: length of the edge opposite corner ``i``.
-    n_vertices : int, optional
-        Matrix size V (default ``faces.max() + 1``).
-    face_halfedges : (F, 3) int array, optional
-        ``face_halfedges[f, i]``: the halfedge from corner ``i`` to corner
-        ``i + 1`` (edge ``h // 2``, twin ``h ^ 1``). With it the matrix is
-        assembled per edge (one entry per halfedge plus the diagonal) instead
-        of per triangle corner (half the entries to sum).
-    degenerate : {"raise", "clamp"}
-        See :func:`cotangents_from_lengths`.
 
     Returns
     -------
-    (V, V) scipy.sparse.csr_matrix
-        Canonical (sorted indices, no duplicates).
+    (F, 3) float64 array
+        Column-major (each column contiguous), ``|x[faces[f, i + 2]] - x[faces[f, i + 1]]|``.
+
+    Examples
+    --------
+    >>> face_edge_lengths([[0, 0, 0], [3, 0, 0], [0, 4, 0]], [[0, 1, 2]]).tolist()
+    [[5.0, 4.0, 3.0]]
     """
-    faces, lengths = _check_faces_lengths(faces, lengths)
-    n = (int(faces.max()) + 1 if faces.size else 0) if n_vertices is None else int(n_vertices)
-    cot = cotangents_from_lengths(lengths, degenerate)
-    if face_halfedges is not None:
-        face_halfedges = np.asarray(face_halfedges, dtype=INDEX)
-        n_edges = int(face_halfedges.max()) // 2 + 1 if face_halfedges.size else 0
-        weight = 0.5 * np.bincount(face_halfedges[:, [1, 2, 0]].reshape(-1) // 2, weights=cot.reshape(-1),
-                                   minlength=n_edges)
-        return _edge_laplacian(faces, face_halfedges, weight, n)
-    rows, cols, vals = [], [], []
-    for i in range(3):
-        j, k = faces[:, (i + 1) % 3], faces[:, (i + 2) % 3]
-        w = 0.5 * cot[:, i]
-        rows += [j, k]
-        cols += [k, j]
-        vals += [-w, -w]
-    off = np.concatenate(vals)
-    rows = np.concatenate(rows)
-    diagonal = -np.bincount(rows, weights=off, minlength=n)
-    return _canonical_csr(np.concatenate([off, diagonal]), np.concatenate([rows, np.arange(n)]),
-                          np.concatenate([np.concatenate(cols), np.arange(n)]), n)
-
-
-def _edge_laplacian(faces, face_halfedges, weight, n) -> sp.csr_matrix:
-    """(n, n) Laplacian from per-edge weights: one entry per halfedge plus the diagonal."""
-    return _canonical_csr(*_edge_laplacian_entries(faces, face_halfedges, weight, n), n)
-
-
-def _edge_laplacian_entries(faces, face_halfedges, weight, n):
-    """COO ``(values, rows, cols)`` of the Laplacian of per-edge weights (halfedges in faces, plus twins alone).
-
-    Written into preallocated arrays (int32 indices when they fit): one
-    entry per halfedge, then the diagonal.
-    """
-    halfedges = face_halfedges.reshape(-1)
-    edges = halfedges >> 1
-    closed = halfedges.size == 2 * weight.size              # every edge has both halfedges in a face
-    alone = None if closed else np.flatnonzero(np.bincount(edges, minlength=weight.size)[edges] == 1)
-    m = halfedges.size + (0 if alone is None else alone.size)   # alone: the twin of a boundary halfedge
-    index = np.int32 if m + n < 2**31 else np.int64
-    values, rows, cols = np.empty(m + n), np.empty(m + n, dtype=index), np.empty(m + n, dtype=index)
-    k = halfedges.size
-    rows[:k] = faces.reshape(-1)                            # tail of each face halfedge
-    cols[:k].reshape(-1, 3)[:] = np.roll(faces, -1, axis=1)  # its tip
-    np.negative(weight[edges], out=values[:k])
-    if alone is not None and alone.size:
-        rows[k:m], cols[k:m] = cols[:k][alone], rows[:k][alone]
-        values[k:m] = values[:k][alone]
-    np.negative(np.bincount(rows[:m], weights=values[:m], minlength=n), out=values[m:])
-    rows[m:] = cols[m:] = np.arange(n)
-    return values, rows, cols
-
-
-def _canonical_csr(values, rows, cols, n) -> sp.csr_matrix:
-    """(n, n) CSR with sorted indices and duplicates summed, int32 indices when they fit."""
-    index = np.int32 if len(rows) + n < 2**31 else np.int64
-    rows, cols = np.asarray(rows), np.asarray(cols)
-    if rows.dtype != index:                             # (int32 already when built by this module)
-        rows, cols = rows.astype(index), cols.astype(index)
-    matrix = sp.coo_matrix((values, (rows, cols)), shape=(n, n)).tocsr()
-    matrix.sum_duplicates()
-    return matrix
-
-
-def mass_matrix_from_lengths(faces, lengths, n_vertices: int | None = None,
-                             kind: str = "barycentric", *, degenerate: str = "raise") -> sp.csr_matrix:
-    """Mass matrix from edge lengths only; its entries sum to the surface area.
-
-    :func:`halfedge.operators.mass_matrix` is this function applied to a
-    mesh's edge lengths.
-
-    Parameters
-    ----------
-    faces : (F, 3) int array
-    lengths : (F, 3) float array
-        ``lengths[f, i]``: length of the edge opposite corner ``i``.
-    n_vertices : int, optional
-        Matrix size V (default ``faces.max() + 1``).
-    kind : {"barycentric", "voronoi", "galerkin"}
-        ``"barycentric"``: diagonal, a third of each adjacent triangle's area;
-        ``"voronoi"``: diagonal, mixed Voronoi areas (Meyer et al. 2003, as
-        libigl's ``MASSMATRIX_TYPE_VORONOI``: the circumcentric share
-        ``(l_ij^2 cot_k + l_ik^2 cot_j) / 8`` in a non-obtuse triangle, else
-        half the area to the obtuse corner and a quarter to the others);
-        ``"galerkin"``: the consistent piecewise-linear mass matrix
-        (``A / 6`` on the diagonal, ``A / 12`` off it, per triangle).
-    degenerate : {"raise", "clamp"}
-        Only for ``"voronoi"`` (cotangents): ``"clamp"`` gives a degenerate
-        triangle (``4 A <= CLAMP_TOLERANCE * (a^2 + b^2 + c^2)``) a third of its
-        area per corner instead of raising.
-
-    Returns
-    -------
-    (V, V) scipy.sparse.csr_matrix, symmetric positive definite
-    """
-    faces, lengths = _check_faces_lengths(faces, lengths)
-    n = (int(faces.max()) + 1 if faces.size else 0) if n_vertices is None else int(n_vertices)
-    if kind in ("barycentric", "voronoi"):
-        areas = vertex_areas_from_lengths(faces, lengths, n, kind, degenerate=degenerate)
-        return sp.csr_matrix((areas, np.arange(n), np.arange(n + 1)), shape=(n, n))
-    if kind == "galerkin":
-        area = 0.5 * _double_areas(lengths)
-        rows = np.repeat(faces, 3, axis=1).reshape(-1)
-        cols = np.tile(faces, (1, 3)).reshape(-1)
-        vals = np.where(rows == cols, 1.0 / 6.0, 1.0 / 12.0) * np.repeat(area, 9)
-        return sp.coo_matrix((vals, (rows, cols)), shape=(n, n)).tocsr()
-    raise MeshError(f"unknown mass matrix kind {kind!r}: choose 'barycentric', 'voronoi' or 'galerkin'")
-
-
-def vertex_areas_from_lengths(faces, lengths, n_vertices: int, kind: str = "barycentric", *,
-                              degenerate: str = "raise", cotangents=None) -> np.ndarray:
-    """(V,) the diagonal of :func:`mass_matrix_from_lengths` for ``kind`` "barycentric" or "voronoi".
-
-    ``cotangents``: the (F, 3) :func:`cotangents_from_lengths` of ``lengths``
-    when already known (the Voronoi areas need them; degenerate faces get
-    thirds whatever their cotangents).
-    """
-    faces = np.asarray(faces)
-    lengths = np.asarray(lengths, dtype=np.float64)
-    sq = lengths * lengths
-    four_area = _four_areas(lengths[:, 0], lengths[:, 1], lengths[:, 2])
-    third = four_area / 12.0
-    if kind == "barycentric":
-        shares = (third, third, third)
-    elif kind == "voronoi":
-        if degenerate not in ("raise", "clamp"):
-            raise MeshError(f"degenerate must be 'raise' or 'clamp', got {degenerate!r}")
-        with np.errstate(invalid="ignore", over="ignore"):
-            flat = ~(four_area > CLAMP_TOLERANCE * sq.sum(axis=1))     # degenerate_triangles_from_lengths
-        if degenerate == "raise" and flat.any():
-            f = int(np.flatnonzero(flat)[0])
-            raise DegenerateGeometryError(f"face {f} is degenerate (area ~0): edge lengths {lengths[f].tolist()}")
-        cot = cotangents_from_lengths(lengths, "clamp") if cotangents is None else np.asarray(cotangents)
-        obtuse = cot < 0
-        any_obtuse = obtuse.any(axis=1)
-        quarter = four_area / 16.0
-        shares = []
+    points = np.ascontiguousarray(np.asarray(vertices, dtype=np.float64).T)    # (3, V)
+    corners = np.ascontiguousarray(np.asarray(faces).T)                        # (3, F)
+    lengths = np.empty(corners.shape)
+    for part in _blocks(corners.shape[1]):
+        x = points.take(corners[:, part], axis=1)                  # (component, corner, block)
         for i in range(3):
-            j, k = (i + 1) % 3, (i + 2) % 3
-            # corner i touches the edges opposite j and k: its Voronoi cell (l_ij^2 cot_k + l_ik^2 cot_j) / 8
-            voronoi = (sq[:, k] * cot[:, k] + sq[:, j] * cot[:, j]) * 0.125
-            share = np.where(any_obtuse, np.where(obtuse[:, i], 2.0 * quarter, quarter), voronoi)
-            if flat.any():
-                share[flat] = third[flat]
-            shares.append(share)
-    else:
-        raise MeshError(f"unknown vertex area kind {kind!r}: choose 'barycentric' or 'voronoi'")
-    n = int(n_vertices)
-    total = np.bincount(faces[:, 0], weights=shares[0], minlength=n)
-    total += np.bincount(faces[:, 1], weights=shares[1], minlength=n)
-    total += np.bincount(faces[:, 2], weights=shares[2], minlength=n)
-    return total
-
-
-def face_layouts_from_lengths(lengths) -> np.ndarray:
-    """(F, 3, 2) float64: each triangle laid out in its own plane, counter-clockwise.
-
-    Corner 0 at the origin, corner 1 on the positive x axis, corner 2 above
-    it (y > 0), with the given edge lengths (``lengths[f, i]`` opposite
-    corner ``i``). This is the per-face 2D frame of intrinsic operators.
-    """
-    lengths = np.asarray(lengths, dtype=np.float64)
-    l_jk, l_ki, l_ij = lengths[:, 0], lengths[:, 1], lengths[:, 2]
-    x = (l_ij ** 2 + l_ki ** 2 - l_jk ** 2) / (2.0 * l_ij)
-    y = np.sqrt(np.maximum(l_ki ** 2 - x ** 2, 0.0))
-    layout = np.zeros((lengths.shape[0], 3, 2))
-    layout[:, 1, 0] = l_ij
-    layout[:, 2, 0] = x
-    layout[:, 2, 1] = y
-    return layout
-
-
-def gradient_matrix_from_lengths(faces, lengths, n_vertices: int | None = None) -> sp.csr_matrix:
-    """(2F, V) gradient of piecewise-linear vertex functions, in per-face 2D frames.
-
-    Row ``a * F + f`` is component ``a`` (0: x, 1: y) of the gradient on face
-    ``f`` in the frame of :func:`face_layouts_from_lengths` (component-major,
-    like libigl's ``grad``). On face ``(i, j, k)``, ``grad phi_i = J e_jk /
-    (2 A)`` with ``e_jk`` the laid-out edge from ``j`` to ``k`` and ``J`` the
-    rotation by +90 degrees: the practical's ``n x e_jk / (2 A)`` with ``n`` the
-    frame's +z. Hence ``G^T diag(A, A) G`` is :func:`cotan_laplacian_from_lengths`
-    and the practical's (unnormalized) divergence is ``-2 G^T diag(A, A)``.
-
-    Parameters
-    ----------
-    faces : (F, 3) int array
-    lengths : (F, 3) float array
-        ``lengths[f, i]``: length of the edge opposite corner ``i``.
-    n_vertices : int, optional
-        Number of columns V (default ``faces.max() + 1``).
-
-    Returns
-    -------
-    (2F, V) scipy.sparse.csr_matrix
-    """
-    faces, lengths = _check_faces_lengths(faces, lengths)
-    n = int(faces.max()) + 1 if n_vertices is None else int(n_vertices)
-    n_faces = faces.shape[0]
-    layout = face_layouts_from_lengths(lengths)
-    double_area = layout[:, 1, 0] * layout[:, 2, 1]  # base times height
-    rows, cols, vals = [], [], []
-    for i in range(3):
-        edge = layout[:, (i + 2) % 3] - layout[:, (i + 1) % 3]  # e_jk, opposite corner i
-        for a, component in enumerate((-edge[:, 1], edge[:, 0])):  # J e = (-e_y, e_x)
-            rows.append(a * n_faces + np.arange(n_faces))
-            cols.append(faces[:, i])
-            vals.append(component / double_area)
-    return sp.coo_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
-                         shape=(2 * n_faces, n)).tocsr()
-
-
-# ================================================================= flips
-def _cot_sum(l0: float, a1: float, a2: float, b1: float, b2: float) -> float:
-    """cot(alpha) + cot(beta) for the edge of length ``l0`` with triangles (l0, a1, a2) and (l0, b1, b2)."""
-    return _cot_opposite(l0, a1, a2) + _cot_opposite(l0, b1, b2)
-
-
-def _cot_opposite(a: float, b: float, c: float) -> float:
-    """Cotangent of the angle opposite side ``a`` in the triangle (a, b, c)."""
-    x, y, z = sorted((a, b, c), reverse=True)
-    product = (x + (y + z)) * (z - (x - y)) * (z + (x - y)) * (x + (y - z))
-    four_area = math.sqrt(product) if product > 0 else 0.0
-    if four_area == 0.0:
-        return -math.inf if b * b + c * c < a * a else math.inf
-    return (b * b + c * c - a * a) / four_area
+            d = x[:, (i + 2) % 3] - x[:, (i + 1) % 3]
+            d *= d
+            total = d[0] + d[1]
+            total += d[2]
+            np.sqrt(total, out=lengths[i, part])
+    return lengths.T
 
 
 def intrinsic_delaunay(mesh, tolerance: float = DELAUNAY_TOLERANCE, *,
@@ -604,11 +350,11 @@ def intrinsic_delaunay(mesh, tolerance: float = DELAUNAY_TOLERANCE, *,
 
     Starts from the mesh's edge lengths; an interior edge is flipped when
     ``cot(alpha) + cot(beta) < -tolerance`` (alpha, beta the angles opposite it).
-    The flips run in vectorized rounds: each round tests every edge that may
-    have changed, picks non-Delaunay edges no two of which share a triangle
-    (so their flips are independent) and flips them all at once; the edges of
-    the flipped quads are tested again in the next round. The last few flips
-    of long chains run one by one from a worklist. The mesh is not changed.
+    The flips run in vectorized rounds (:func:`_flip_rounds`): each round
+    picks non-Delaunay edges no two of which share a triangle, so that their
+    flips are independent, flips them all at once and tests the edges of the
+    flipped quads again. The last few flips of long chains run one by one
+    from a worklist. The mesh is not changed.
 
     Parameters
     ----------
@@ -647,81 +393,95 @@ def intrinsic_delaunay(mesh, tolerance: float = DELAUNAY_TOLERANCE, *,
         The mesh has a face with more than three sides.
     DegenerateGeometryError
         A triangle has zero area (with ``mollify_factor=0``).
+
+    Examples
+    --------
+    >>> import halfedge as he
+    >>> strip = he.SurfaceMesh([[0, 0, 0], [1, -0.1, 0], [2, 0, 0], [1, 0.1, 0]], [[0, 1, 2], [0, 2, 3]])
+    >>> intrinsic_delaunay(strip).n_flips       # the long diagonal 0-2 is flipped to 1-3
+    1
     """
     if not mesh.is_triangle_mesh():
         raise NotATriangleMeshError("intrinsic_delaunay needs a triangle mesh (mesh.triangulated() makes one)")
     if not (mollify_factor >= 0 and math.isfinite(mollify_factor)):
         raise MeshError(f"mollify_factor must be a finite number >= 0, got {mollify_factor!r}")
+    ops = _operators()
     fh = mesh.fh_indices()                         # also refuses a mesh with pending deletions
-    n_faces = fh.shape[0]
+    # the connectivity, copied: the flips change it
     nxt = np.array(mesh.halfedge_next, dtype=INDEX)
     face = np.array(mesh.halfedge_face, dtype=INDEX)
     tail = np.array(mesh.halfedge_tail, dtype=INDEX)
     face_halfedge = np.array(fh[:, 0], dtype=INDEX)
-    positions = np.asarray(mesh.positions)
+    corners = mesh.fv_indices()
     cover_vertex_of = None
-    if tufted and n_faces and (face < 0).any():
+    if tufted and fh.shape[0] and (face < 0).any():
         nxt, face, tail, face_halfedge, cover_vertex_of = _tufted_cover(mesh, nxt, face, tail, face_halfedge)
-        positions = positions[cover_vertex_of]
-        n_faces *= 2
-    ev = tail.reshape(-1, 2)
-    d = positions[ev[:, 1]] - positions[ev[:, 0]]
-    length = np.sqrt(np.einsum("ij,ij->i", d, d))
-    h1 = nxt[face_halfedge]
-    opposite = np.stack([h1, nxt[h1], face_halfedge], axis=1)     # the halfedge opposite each corner
+        h1 = nxt[face_halfedge]
+        corners = cover_vertex_of[np.stack([tail[face_halfedge], tail[h1], tail[nxt[h1]]], axis=1)]
+    n_faces = face_halfedge.size
+    lengths = face_edge_lengths(mesh.positions, corners).T          # (3, F): side opposite each corner
+    opposite = _opposite_halfedges(nxt, face_halfedge)               # (3, F): the halfedge of each side
+    length = np.zeros(nxt.size // 2)                                  # per edge
+    in_a_face = np.zeros(length.size, dtype=bool)
+    for i in range(3):
+        length[opposite[i] >> 1] = lengths[i]
+        in_a_face[opposite[i] >> 1] = True
     epsilon = 0.0
     if n_faces and mollify_factor > 0:
-        used = opposite // 2
-        in_a_face = np.zeros(length.size, dtype=bool)        # (the cover's unused slots are not edges)
-        in_a_face[used] = True
-        epsilon = mollification_epsilon(length[used], mollify_factor * length[in_a_face].mean())
-        length += epsilon
+        epsilon = mollification_epsilon(lengths.T, mollify_factor * length[in_a_face].mean())
+        lengths += epsilon
+        length[in_a_face] += epsilon
     n_flips = 0
-    cot = None
+    halfedge_cot = four_area = None
     if n_faces:
-        # the Delaunay test of every edge at once, from each triangle's cotangents (one area per triangle)
-        cot = np.zeros(nxt.size)
-        cot[opposite] = _face_cotangents(length[opposite // 2])
-        interior = (face[0::2] >= 0) & (face[1::2] >= 0)
-        weight = cot[0::2] + cot[1::2]
-        first = np.flatnonzero(interior & (weight < -tolerance))
-        n_flips, left = _flip_rounds(first, nxt, tail, face, length, face_halfedge, cot, tolerance)
+        # the cotangent opposite every halfedge of a triangle; +inf on the boundary, so that the
+        # Delaunay test cot[2e] + cot[2e + 1] < -tolerance never picks a boundary edge
+        cot, four_area = ops.corner_cotangents(*lengths)
+        halfedge_cot = np.full(nxt.size, np.inf)
+        for i in range(3):
+            halfedge_cot[opposite[i]] = cot[i]
+        pairs = halfedge_cot.reshape(-1, 2)
+        with np.errstate(invalid="ignore"):           # inf - inf at a zero-area triangle on the boundary
+            first = np.flatnonzero(pairs[:, 0] + pairs[:, 1] < -tolerance)
+            n_flips, left = _flip_rounds(first, nxt, tail, face, length, face_halfedge, halfedge_cot, four_area,
+                                         tolerance, ops.corner_cotangents)
         if left.size:   # memoryviews: Python-int indexing of the same buffers, no copies
             n_more = _flip_to_delaunay(left.tolist(), memoryview(nxt), memoryview(face), memoryview(tail),
                                        memoryview(length), memoryview(face_halfedge), tolerance)
             n_flips += n_more
             if n_more:
-                cot = None                        # the one-by-one flips do not maintain it
-    h1 = nxt[face_halfedge]
-    face_halfedges = np.stack([face_halfedge, h1, nxt[h1]], axis=1)
+                halfedge_cot = None               # the one-by-one flips do not maintain it
+    return _triangulation(mesh.n_vertices, n_flips, epsilon, cover_vertex_of, nxt, tail, length, face_halfedge,
+                          halfedge_cot, four_area)
+
+
+def _opposite_halfedges(nxt, face_halfedge) -> np.ndarray:
+    """(3, F) int: the halfedge opposite corner ``i`` of every face (``face_halfedges[:, i + 1]``)."""
+    opposite = np.empty((3, face_halfedge.size), dtype=INDEX)
+    opposite[2] = face_halfedge
+    np.take(nxt, face_halfedge, out=opposite[0])
+    np.take(nxt, opposite[0], out=opposite[1])
+    return opposite
+
+
+def _triangulation(n_vertices, n_flips, epsilon, cover_vertex_of, nxt, tail, length, face_halfedge,
+                   halfedge_cot, four_area) -> IntrinsicTriangulation:
+    """The :class:`IntrinsicTriangulation` of the flipped arrays; cotangents recomputed where not kept."""
+    opposite = _opposite_halfedges(nxt, face_halfedge)
+    face_halfedges = np.empty((face_halfedge.size, 3), dtype=INDEX)
+    face_halfedges[:, 0], face_halfedges[:, 1], face_halfedges[:, 2] = opposite[2], opposite[0], opposite[1]
     faces = tail[face_halfedges]
-    face_lengths = length[face_halfedges[:, [1, 2, 0]] // 2]
-    if not n_faces:
-        cotangents = np.zeros((0, 3))
-    elif cot is None or not np.isfinite(cotangents := cot[face_halfedges[:, [1, 2, 0]]]).all():
-        cotangents = cotangents_from_lengths(face_lengths)   # recomputed, or naming a zero-area face
-    return IntrinsicTriangulation(faces, face_lengths, face_halfedges, length, mesh.n_vertices, n_flips,
-                                  epsilon, cover_vertex_of, cotangents)
-
-
-def _face_cotangents(lengths):
-    """(F, 3) cotangent at each corner, never raising: +-inf for a zero-area triangle (as :func:`_cot_opposite`)."""
-    return np.stack(_corner_cotangents(lengths[:, 0], lengths[:, 1], lengths[:, 2]), axis=1)
-
-
-def _corner_cotangents(la, lb, lc):
-    """Cotangents opposite the sides ``la, lb, lc`` of triangles (three arrays); +-inf at zero area."""
-    four_area = _four_areas(la, lb, lc)
-    a2, b2, c2 = la * la, lb * lb, lc * lc
-    out = []
-    with np.errstate(divide="ignore", invalid="ignore"):
-        for numerator in (b2 + c2 - a2, c2 + a2 - b2, a2 + b2 - c2):
-            cot = numerator / four_area
-            flat = four_area == 0.0
-            if flat.any():
-                cot[flat] = np.where(numerator[flat] < 0, -np.inf, np.inf)
-            out.append(cot)
-    return out
+    lengths = length[opposite >> 1].T                                  # (F, 3), column-major
+    cotangents = areas = None
+    if halfedge_cot is not None:
+        cotangents = halfedge_cot[opposite].T
+        areas = 0.25 * four_area
+    if cotangents is None or not np.isfinite(cotangents).all():
+        # recomputed, or naming a zero-area face
+        geometry = _operators().triangle_geometry_from_lengths(lengths, "raise")
+        cotangents, areas = geometry.cotangents, geometry.areas
+    return IntrinsicTriangulation(faces, lengths, face_halfedges, length, n_vertices, n_flips, epsilon,
+                                  cover_vertex_of, cotangents, areas, tail)
 
 
 def _tufted_cover(mesh, nxt, face, tail, face_halfedge):
@@ -782,65 +542,121 @@ def mollification_epsilon(face_edge_lengths, delta: float) -> float:
     return float(max(0.0, (delta - slack).max()))
 
 
+
 #: Below this many non-Delaunay edges a vectorized round costs more than flipping them one by one.
 _MIN_ROUND = 64
 
 
-def _flip_rounds(active, nxt, tail, face, length, face_halfedge, cot, tolerance):
+def _flip_rounds(active, nxt, tail, face, length, face_halfedge, halfedge_cot, four_area, tolerance,
+                 corner_cotangents):
     """Vectorized flip rounds over the arrays (changed in place).
 
-    ``active``: the non-Delaunay interior edges; ``cot`` (H,): the cotangent
-    opposite every halfedge of a triangle, kept up to date (each round
-    recomputes it on the two new triangles of every flip, one area each).
-    Returns ``(n_flips, left)``: the flips done, and the non-Delaunay edges
-    left when a round would have fewer than ``_MIN_ROUND`` of them.
+    ``active``: the non-Delaunay interior edges. ``halfedge_cot`` (H,): the
+    cotangent opposite every halfedge of a triangle (+inf on the boundary)
+    and ``four_area`` (F,): four times each triangle's area, both kept up to
+    date with ``corner_cotangents`` (:func:`halfedge.operators.intrinsic.corner_cotangents`).
+    A round has three passes: pick independent flips, flip them (new lengths,
+    cotangents, areas and connectivity), test the four outer edges of every
+    flipped quad. Returns ``(n_flips, left)``: the flips done, and the
+    non-Delaunay edges left when a round would have fewer than
+    ``_MIN_ROUND`` of them.
     """
     n_flips = 0
     unowned = np.iinfo(INDEX).max
     owner = np.full(face_halfedge.size, unowned, dtype=INDEX)
-    interior = (face[0::2] >= 0) & (face[1::2] >= 0)       # flips never change it
     slot = np.empty(length.size, dtype=INDEX)
     while active.size >= _MIN_ROUND:
-        a0 = 2 * active
-        b0 = a0 + 1
-        fa, fb = face[a0], face[b0]
-        # independent set: an edge is flipped when it is the lowest-numbered candidate of both its triangles
-        np.minimum.at(owner, fa, active)
-        np.minimum.at(owner, fb, active)
-        chosen = (owner[fa] == active) & (owner[fb] == active)
-        owner[fa] = owner[fb] = unowned
-        waiting = active[~chosen]            # untouched by this round's flips unless they border one
-        edges = active[chosen]
-        a0, b0, fa, fb = a0[chosen], b0[chosen], fa[chosen], fb[chosen]
-        a1 = nxt[a0]; a2 = nxt[a1]; b1 = nxt[b0]; b2 = nxt[b1]
-        l0 = length[edges]
-        la1, la2, lb1, lb2 = (length[g >> 1] for g in (a1, a2, b1, b2))
-        # the quad laid out with tail(a0) at the origin and tip(a0) at (l0, 0)
-        xk = (l0 * l0 + la2 * la2 - la1 * la1) / (2.0 * l0)
-        yk = np.sqrt(np.maximum(la2 * la2 - xk * xk, 0.0))
-        xm = (l0 * l0 + lb1 * lb1 - lb2 * lb2) / (2.0 * l0)
-        ym = -np.sqrt(np.maximum(lb1 * lb1 - xm * xm, 0.0))
-        l_new = np.hypot(xk - xm, yk - ym)
-        length[edges] = l_new
-        va1, vb1 = tail[a2], tail[b2]
-        tail[a0] = vb1
-        tail[b0] = va1
-        nxt[a0] = a2; nxt[a2] = b1; nxt[b1] = a0       # triangle fa: a0, a2, b1
-        nxt[b0] = b2; nxt[b2] = a1; nxt[a1] = b0       # triangle fb: b0, b2, a1
-        face[a1] = fb
-        face[b1] = fa
-        face_halfedge[fa] = a2
-        face_halfedge[fb] = b2
-        n_flips += edges.size
-        for x, y, z, lx, ly, lz in ((a0, a2, b1, l_new, la2, lb1), (b0, b2, a1, l_new, lb2, la1)):
-            cot[x], cot[y], cot[z] = _corner_cotangents(lx, ly, lz)     # opposite x, y, z
-        touched = np.concatenate([a1, a2, b1, b2]) >> 1
-        touched = touched[interior[touched]]
-        touched = touched[cot[2 * touched] + cot[2 * touched + 1] < -tolerance]
-        active = np.concatenate([waiting, touched])
+        edges, waiting = _independent_flips(active, face, owner, unowned)
+        outer = _flip(edges, nxt, tail, face, length, face_halfedge, halfedge_cot, four_area, corner_cotangents)
+        # the outer edges, tested again: their cotangent on the flipped side is the one just computed
+        touched = [g[cot + halfedge_cot[g ^ 1] < -tolerance] >> 1 for g, cot in outer]
+        active = np.concatenate([waiting] + touched)
         slot[active] = np.arange(active.size)           # dedupe in O(size): keep each edge's last copy
         active = active[slot[active] == np.arange(active.size)]
+        n_flips += edges.size
     return n_flips, active
+
+
+def _independent_flips(active, face, owner, unowned):
+    """``(edges, waiting)``: the candidates that are the lowest-numbered of both their triangles, and the rest.
+
+    No two of ``edges`` share a triangle, so they can be flipped at once;
+    the lowest candidate overall is always among them. ``owner`` (F,) is
+    scratch space, all ``unowned`` before and after.
+    """
+    sides = face.reshape(-1, 2)[active]                  # (n, 2): the two triangles of each candidate
+    fa, fb = sides[:, 0], sides[:, 1]
+    np.minimum.at(owner, fa, active)
+    np.minimum.at(owner, fb, active)
+    chosen = (owner[fa] == active) & (owner[fb] == active)
+    owner[fa] = unowned
+    owner[fb] = unowned
+    return active[chosen], active[~chosen]
+
+
+def _flip(edges, nxt, tail, face, length, face_halfedge, halfedge_cot, four_area, corner_cotangents):
+    """Flip independent interior edges at once: lengths, cotangents, areas and connectivity.
+
+    Edge ``e`` has halfedges ``a0 = 2e`` (triangle ``fa = a0, a1, a2``, i -> j
+    -> k) and ``b0 = 2e + 1`` (``fb = b0, b1, b2``, j -> i -> m); after the
+    flip ``a0`` goes m -> k in ``fa = a0, a2, b1`` and ``b0`` k -> m in
+    ``fb = b0, b2, a1``. Returns the four outer halfedges with the
+    cotangent now opposite each: ``[(a1, .), (a2, .), (b1, .), (b2, .)]``.
+    """
+    a0 = 2 * edges
+    b0 = a0 + 1
+    a1, b1 = nxt[a0], nxt[b0]
+    a2, b2 = nxt[a1], nxt[b1]
+    fa, fb = face[a0], face[b0]
+    la1, la2, lb1, lb2 = length[a1 >> 1], length[a2 >> 1], length[b1 >> 1], length[b2 >> 1]
+    l_new = _flipped_length(length[edges], la1, la2, lb1, lb2)
+    cot_a, four_a = corner_cotangents(l_new, la2, lb1)        # opposite a0, a2, b1
+    cot_b, four_b = corner_cotangents(l_new, lb2, la1)        # opposite b0, b2, a1
+    length[edges] = l_new
+    halfedge_cot[a0], halfedge_cot[a2], halfedge_cot[b1] = cot_a
+    halfedge_cot[b0], halfedge_cot[b2], halfedge_cot[a1] = cot_b
+    four_area[fa] = four_a
+    four_area[fb] = four_b
+    va1, vb1 = tail[a2], tail[b2]                           # k and m
+    tail[a0] = vb1
+    tail[b0] = va1
+    nxt[a0] = a2
+    nxt[a2] = b1
+    nxt[b1] = a0
+    nxt[b0] = b2
+    nxt[b2] = a1
+    nxt[a1] = b0
+    face[a1] = fb
+    face[b1] = fa
+    face_halfedge[fa] = a2
+    face_halfedge[fb] = b2
+    return [(a1, cot_b[2]), (a2, cot_a[1]), (b1, cot_a[2]), (b2, cot_b[1])]
+
+
+def _flipped_length(l0, la1, la2, lb1, lb2) -> np.ndarray:
+    """Length of the other diagonal of quads laid out in the plane (blocked).
+
+    The edge ``l0`` goes from the origin to ``(l0, 0)``; the apex ``k`` of the
+    triangle (l0, la1, la2) lies above it, at distance ``la2`` from the origin,
+    the apex ``m`` of (l0, lb1, lb2) below, at distance ``lb1``.
+    """
+    out = np.empty(l0.size)
+    for part in _blocks(l0.size):
+        d0, a1, a2, b1, b2 = l0[part], la1[part], la2[part], lb1[part], lb2[part]
+        d0_sq, a2_sq, b1_sq = d0 * d0, a2 * a2, b1 * b1
+        half_inverse = 0.5 / d0
+        xk = (d0_sq + a2_sq - a1 * a1) * half_inverse
+        yk = np.sqrt(np.maximum(a2_sq - xk * xk, 0.0))
+        xm = (d0_sq + b1_sq - b2 * b2) * half_inverse
+        ym = np.sqrt(np.maximum(b1_sq - xm * xm, 0.0))      # below the axis: -ym
+        xk -= xm
+        yk += ym
+        xk *= xk
+        yk *= yk
+        xk += yk
+        np.sqrt(xk, out=out[part])
+    return out
+
 
 
 def _flip_to_delaunay(worklist, nxt, face, tail, length, face_halfedge, tolerance) -> int:
@@ -897,3 +713,18 @@ def _flip_to_delaunay(worklist, nxt, face, tail, length, face_halfedge, toleranc
                 queued[k] = 1
                 worklist.append(k)
     return n_flips
+
+
+def _cot_sum(l0: float, a1: float, a2: float, b1: float, b2: float) -> float:
+    """cot(alpha) + cot(beta) for the edge of length ``l0`` with triangles (l0, a1, a2) and (l0, b1, b2)."""
+    return _cot_opposite(l0, a1, a2) + _cot_opposite(l0, b1, b2)
+
+
+def _cot_opposite(a: float, b: float, c: float) -> float:
+    """Cotangent of the angle opposite side ``a`` in the triangle (a, b, c)."""
+    x, y, z = sorted((a, b, c), reverse=True)
+    product = (x + (y + z)) * (z - (x - y)) * (z + (x - y)) * (x + (y - z))
+    four_area = math.sqrt(product) if product > 0 else 0.0
+    if four_area == 0.0:
+        return -math.inf if b * b + c * c < a * a else math.inf
+    return (b * b + c * c - a * a) / four_area

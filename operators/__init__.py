@@ -12,24 +12,35 @@ True
 
 Modules
 -------
+:mod:`~halfedge.operators.circulation`
+    the practical's code, question by question, as loops over the circulators:
+    the per-element geometry (``halfedge_vector``, ``face_area``,
+    ``face_normal``, ``halfedge_cotan``, ``vertex_area``) and every operator
+    below, one function or field at a time. Read it first.
 :mod:`~halfedge.operators.geometry`
-    per-face and per-halfedge geometry: :func:`face_areas`, :func:`face_normals`,
-    :func:`edge_vectors`, :func:`corner_angles`, :func:`cotan_weights`,
-    :func:`vertex_normals`, :func:`degenerate_faces`.
+    per-face and per-halfedge geometry in bulk: :func:`face_areas`, :func:`face_normals`,
+    :func:`edge_vectors`, :func:`corner_angles`, :func:`halfedge_cotans`,
+    :func:`edge_cotan_weights`, :func:`vertex_normals`, :func:`degenerate_faces`.
 :mod:`~halfedge.operators.vector_calculus`
     :func:`gradient`, :func:`divergence`, :func:`curl`, :func:`rotate` and the
     matrices :func:`gradient_matrix`, :func:`divergence_matrix`, :func:`curl_matrix`.
 :mod:`~halfedge.operators.laplacian`
     :func:`cotan_laplacian`, :func:`mass_matrix`, :func:`laplace_beltrami`.
+:mod:`~halfedge.operators.intrinsic`
+    the same Laplacian, mass and gradient from edge lengths only (for the
+    mesh's lengths, or an intrinsic triangulation's): the cotangent chain
+    ``cotangents_from_lengths`` -> ``halfedge_cotans_from_corners`` ->
+    ``edge_cotan_weights_from_halfedges`` -> ``laplacian_from_edge_weights``.
 
 Common parameters
 -----------------
 method : {"vectorized", "circulation"}
     Every operator has two implementations that return the same values (to
     rounding): ``"vectorized"`` (default) works on the halfedge arrays in
-    numpy; ``"circulation"`` loops over vertices (or faces, for per-face
-    formulas) with the circulators and accumulates the practical's terms
-    one by one. The circulation code is the readable specification.
+    numpy; ``"circulation"`` calls :mod:`~halfedge.operators.circulation`,
+    which loops over vertices (or faces, for per-face formulas) with the
+    circulators and accumulates the practical's terms one by one. The
+    circulation code is the readable specification.
 degenerate : {"raise", "clamp"}
     Faces with (near-)zero area or non-finite geometry make cotangents and
     ``1 / area`` infinite: by default the operators raise
@@ -47,15 +58,30 @@ with ``mesh.triangulated()``). Sign conventions and the exact
 identities: docs/conventions.md.
 """
 
+from . import circulation as circulation, intrinsic as intrinsic   # the submodules, as attributes
+from ._checks import DEGENERACY_TOLERANCE, METHODS
 from .geometry import (
-    DEGENERACY_TOLERANCE,
     corner_angles,
-    cotan_weights,
     degenerate_faces,
+    edge_cotan_weights,
     edge_vectors,
     face_areas,
     face_normals,
+    halfedge_cotans,
     vertex_normals,
+)
+from .intrinsic import (
+    cotan_laplacian_from_lengths,
+    cotangents_from_lengths,
+    degenerate_triangles_from_lengths,
+    edge_cotan_weights_from_halfedges,
+    face_areas_from_lengths,
+    face_layouts_from_lengths,
+    gradient_matrix_from_lengths,
+    halfedge_cotans_from_corners,
+    laplacian_from_edge_weights,
+    mass_matrix_from_lengths,
+    vertex_areas_from_lengths,
 )
 from .laplacian import MASS_KINDS, cotan_laplacian, laplace_beltrami, mass_matrix
 from .vector_calculus import (
@@ -67,7 +93,6 @@ from .vector_calculus import (
     gradient_matrix,
     rotate,
 )
-from ._checks import METHODS
 
 __all__ = [
     "DEGENERACY_TOLERANCE",
@@ -77,7 +102,8 @@ __all__ = [
     "face_normals",
     "edge_vectors",
     "corner_angles",
-    "cotan_weights",
+    "halfedge_cotans",
+    "edge_cotan_weights",
     "vertex_normals",
     "degenerate_faces",
     "gradient",
@@ -90,4 +116,16 @@ __all__ = [
     "cotan_laplacian",
     "mass_matrix",
     "laplace_beltrami",
+    # from edge lengths (halfedge.operators.intrinsic)
+    "cotangents_from_lengths",
+    "face_areas_from_lengths",
+    "degenerate_triangles_from_lengths",
+    "halfedge_cotans_from_corners",
+    "edge_cotan_weights_from_halfedges",
+    "laplacian_from_edge_weights",
+    "cotan_laplacian_from_lengths",
+    "vertex_areas_from_lengths",
+    "mass_matrix_from_lengths",
+    "face_layouts_from_lengths",
+    "gradient_matrix_from_lengths",
 ]

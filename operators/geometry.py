@@ -15,10 +15,17 @@ function                shape     value
 :func:`face_normals`    (F, 3)    unit normals ``(x1 - x0) x (x2 - x0) / |.|``
 :func:`edge_vectors`    (H, 3)    ``x[tip(h)] - x[tail(h)]`` for every halfedge
 :func:`corner_angles`   (F, 3)    angle at ``fv[f, c]``, in [0, pi]
-:func:`cotan_weights`   (H,)      cot of the angle opposite ``h``; 0 on the boundary
+:func:`halfedge_cotans`  (H,)     cot of the angle opposite ``h``; 0 on the boundary
+:func:`edge_cotan_weights`  (E,)  the edge's cotan weight ``(cot[2e] + cot[2e + 1]) / 2``
 :func:`vertex_normals`  (V, 3)    area- or angle-weighted unit vertex normals
 :func:`degenerate_faces`  (n,)    faces the operators refuse (see below)
 ======================  ========  ===================================================
+
+The cotangents are those of the cotangent chain of
+:mod:`halfedge.operators.intrinsic`, on the mesh's edge lengths: the cotan
+Laplacian is assembled from exactly these edge weights (``L_ij = -w_ij``).
+The per-element versions (one halfedge, one face) are in
+:mod:`halfedge.operators.circulation`.
 
 Degenerate faces
 ----------------
@@ -41,21 +48,22 @@ divides by an area or needs a unit face normal takes ``degenerate=``:
     is shorter than 1. Areas themselves (:func:`face_areas`, mass matrices)
     are never clamped.
 
-The private ``_halfedge_cotan``, ``_face_frame`` ... below compute the same
-quantities for one element at a time from the circulators; the circulation
-(teaching) paths of the operators are written with them.
 """
 
 from __future__ import annotations
 
-import math
 from collections import namedtuple
 
 import numpy as np
 
 from halfedge.errors import DegenerateGeometryError
+from halfedge.intrinsic import IntrinsicTriangulation
 
-from . import _vec3 as v3
+from .intrinsic import (
+    degenerate_triangles_from_lengths,
+    edge_cotan_weights_from_halfedges,
+    halfedge_cotans_from_corners,
+)
 from ._checks import (
     CACHE_PREFIX,
     DEGENERACY_TOLERANCE,
@@ -73,9 +81,11 @@ __all__ = [
     "face_normals",
     "edge_vectors",
     "corner_angles",
-    "cotan_weights",
+    "halfedge_cotans",
+    "edge_cotan_weights",
     "vertex_normals",
     "degenerate_faces",
+    "own_triangulation",
 ]
 
 #: Per-face geometry in component-major layout, shared by the vectorized paths.
@@ -86,10 +96,8 @@ __all__ = [
 #: ``a``, ``b`` are the edges leaving that corner (``= -e_{i+1} . e_{i+2}``), so that
 #: ``cot[i] = corner_dots[i] / |N|``; ``sq_lengths`` (3, F): ``|e_i|^2``;
 #: ``degenerate`` (F,) bool; ``two_area`` (F,): the doubled area divided by (``|N|``, clamped in
-#: clamp mode, inf for a dropped face); ``inv_two_area`` (F,): ``1 / two_area`` (0 if dropped);
-#: ``cot`` (3, F): cotangent of the angle opposite ``fh[:, i]``.
-FaceGeometry = namedtuple(
-    "FaceGeometry", "edges cross area corner_dots sq_lengths degenerate two_area inv_two_area cot")
+#: clamp mode, inf for a dropped face); ``inv_two_area`` (F,): ``1 / two_area`` (0 if dropped).
+FaceGeometry = namedtuple("FaceGeometry", "edges cross area corner_dots sq_lengths degenerate two_area inv_two_area")
 
 #: Faces per block of the vectorized passes: the temporaries of a block stay in cache.
 BLOCK = 1 << 14
@@ -159,11 +167,11 @@ def _raw_face_geometry(mesh) -> FaceGeometry:
     for array in (edges, cross, corner_dots, sq_lengths, two_area, degenerate):
         array.flags.writeable = False
     return FaceGeometry(edges, cross, readonly(0.5 * two_area), corner_dots, sq_lengths, degenerate,
-                        two_area, None, None)
+                        two_area, None)
 
 
 def _finish(raw: FaceGeometry, clamp: bool) -> FaceGeometry:
-    """Add the divided-by quantities: 1 / |N| and the cotangents (clamped or not)."""
+    """Add the divided-by quantities: ``|N|`` (clamped or not) and its inverse."""
     two_area = raw.two_area
     with np.errstate(divide="ignore", over="ignore", invalid="ignore"):
         if clamp and raw.degenerate.any():
@@ -173,11 +181,9 @@ def _finish(raw: FaceGeometry, clamp: bool) -> FaceGeometry:
             dropped = ~(np.isfinite(two_area) & (two_area > 0)) | ~np.isfinite(total)
             two_area[dropped] = np.inf
             inv = np.where(dropped, 0.0, 1.0 / two_area)
-            cot = np.where(dropped, 0.0, raw.corner_dots * inv)
         else:
             inv = 1.0 / two_area
-            cot = raw.corner_dots * inv
-    return raw._replace(two_area=readonly(two_area), inv_two_area=readonly(inv), cot=readonly(cot))
+    return raw._replace(two_area=readonly(two_area), inv_two_area=readonly(inv))
 
 
 def raw_face_geometry(mesh, caller: str) -> FaceGeometry:
@@ -353,7 +359,33 @@ def corner_angles(mesh) -> np.ndarray:
     return cached_array(mesh, ("corner_angles",), compute)
 
 
-def cotan_weights(mesh, degenerate: str = "raise") -> np.ndarray:
+def own_triangulation(mesh, degenerate: str = "raise", caller: str = "own_triangulation") -> IntrinsicTriangulation:
+    """The mesh's triangulation as an :class:`~halfedge.intrinsic.IntrinsicTriangulation` (cached).
+
+    Its edge lengths, corner cotangents and areas (computed once, with
+    ``degenerate="clamp"``) are what the vectorized cotangents, Laplacian and
+    mass matrices are made of (``IntrinsicTriangulation.of_mesh``). Raises
+    NotATriangleMeshError for a polygon mesh, and DegenerateGeometryError
+    naming the faces with ``4 A <= DEGENERACY_TOLERANCE * (a^2 + b^2 + c^2)``
+    when ``degenerate="raise"`` (the test of :func:`degenerate_faces`, here
+    from the edge lengths).
+    """
+    require_triangles(mesh, caller)
+    clamp = check_degenerate(degenerate, caller)
+
+    def compute():
+        triangulation = IntrinsicTriangulation.of_mesh(mesh, degenerate="clamp")
+        flat = degenerate_triangles_from_lengths(triangulation.lengths, areas=triangulation.areas)
+        for array in (triangulation.lengths, triangulation.cotangents, triangulation.areas, flat):
+            array.flags.writeable = False
+        return triangulation, flat
+    triangulation, flat = mesh.cached((CACHE_PREFIX, "own_triangulation"), compute)
+    if not clamp and flat.any():
+        raise_degenerate_faces(caller, np.flatnonzero(flat))
+    return triangulation
+
+
+def halfedge_cotans(mesh, degenerate: str = "raise") -> np.ndarray:
     """Cotangent of the angle opposite every halfedge.
 
     Parameters
@@ -367,10 +399,11 @@ def cotan_weights(mesh, degenerate: str = "raise") -> np.ndarray:
     -------
     (H,) float64 read-only array
         ``cot[h]`` is the cotangent of the angle at ``tip(next(h))`` (the
-        corner of ``face(h)`` opposite ``h``), ``a . b / |a x b|`` with ``a``,
-        ``b`` the edges from that corner to ``tail(h)`` and ``tip(h)``; 0 for
-        boundary halfedges. Negative opposite an obtuse angle. The cotan
-        weight of edge ``e`` is ``w_e = (cot[2e] + cot[2e + 1]) / 2``. Cached.
+        corner of ``face(h)`` opposite ``h``); 0 for boundary halfedges.
+        Negative opposite an obtuse angle. Computed from the edge lengths,
+        ``(b^2 + c^2 - a^2) / (4 A)`` (:mod:`halfedge.operators.intrinsic`);
+        :func:`halfedge.operators.circulation.halfedge_cotan` computes one from
+        the edge vectors, ``a . b / |a x b|``. Cached.
 
     Raises
     ------
@@ -379,20 +412,54 @@ def cotan_weights(mesh, degenerate: str = "raise") -> np.ndarray:
     Examples
     --------
     >>> from halfedge import shapes
-    >>> from halfedge.operators import cotan_weights
+    >>> from halfedge.operators import halfedge_cotans
     >>> mesh = shapes.grid(1, 1)      # face 0 has angles 45, 90, 45 degrees at its corners 0, 1, 2
-    >>> (cotan_weights(mesh)[mesh.fh_indices()[0]] + 0.0).round(12).tolist()   # fh[0, i] is opposite corner i+2
+    >>> (halfedge_cotans(mesh)[mesh.fh_indices()[0]].round(12) + 0.0).tolist()   # fh[0, i] is opposite corner i+2
     [1.0, 1.0, 0.0]
     """
-    geo = face_geometry(mesh, degenerate, "cotan_weights")
+    triangulation = own_triangulation(mesh, degenerate, "halfedge_cotans")
 
     def compute():
-        fh = mesh.fh_indices()
-        cot = np.zeros(mesh.n_halfedges)
-        for i in range(3):
-            cot[fh[:, i]] = geo.cot[i]
-        return cot
-    return cached_array(mesh, ("cotan_weights", degenerate), compute)
+        return halfedge_cotans_from_corners(triangulation.face_halfedges, triangulation.cotangents,
+                                            mesh.n_halfedges)
+    return cached_array(mesh, ("halfedge_cotans",), compute)
+
+
+def edge_cotan_weights(mesh, degenerate: str = "raise") -> np.ndarray:
+    """The cotan weight of every edge, ``w_e = (cot alpha + cot beta) / 2`` (the practical's ``omega_ij``).
+
+    Parameters
+    ----------
+    mesh : SurfaceMesh
+        A triangle mesh.
+    degenerate : {"raise", "clamp"}
+        What to do with degenerate faces (module docstring).
+
+    Returns
+    -------
+    (E,) float64 read-only array
+        ``w_e = (cot[2e] + cot[2e + 1]) / 2`` with ``cot`` of
+        :func:`halfedge_cotans`: a boundary edge has one cotangent, halved.
+        :func:`halfedge.operators.cotan_laplacian` is ``L_ij = -w_ij``,
+        ``L_ii = sum_j w_ij``. Cached.
+
+    Raises
+    ------
+    NotATriangleMeshError, DegenerateGeometryError
+
+    Examples
+    --------
+    >>> from halfedge import shapes
+    >>> from halfedge.operators import edge_cotan_weights
+    >>> mesh = shapes.vertex_onering(6)         # six equilateral triangles around vertex 0
+    >>> edge_cotan_weights(mesh)[mesh.halfedge_of_vertex(0) // 2].round(6)   # cot 60 degrees
+    np.float64(0.57735)
+    """
+    cot = halfedge_cotans(mesh, degenerate)
+
+    def compute():
+        return edge_cotan_weights_from_halfedges(cot)
+    return cached_array(mesh, ("edge_cotan_weights",), compute)
 
 
 def vertex_normals(mesh, weighting: str = "area", degenerate: str = "raise") -> np.ndarray:
@@ -456,63 +523,3 @@ def vertex_normals(mesh, weighting: str = "area", degenerate: str = "raise") -> 
         with np.errstate(invalid="ignore", divide="ignore"):
             return np.where((length > 0)[:, None], total / length[:, None], 0.0)
     return cached_array(mesh, ("vertex_normals", weighting, degenerate), compute)
-
-
-# ================================================ per-element (circulation)
-def _points(mesh) -> list:
-    """Vertex positions as a list of (x, y, z) tuples (cached), for the per-element helpers."""
-    return mesh.cached((CACHE_PREFIX, "points"), lambda: [tuple(p) for p in mesh.positions.tolist()])
-
-
-def _halfedge_vector(mesh, h: int) -> tuple:
-    """The edge vector ``x[tip(h)] - x[tail(h)]`` of one halfedge."""
-    x = _points(mesh)
-    return v3.sub(x[mesh.tip(h)], x[mesh.tail(h)])
-
-
-def _doubled_area(a: tuple, b: tuple, clamp: bool) -> float:
-    """``|a x b|`` for two edges ``a``, ``b`` of a triangle leaving the same corner.
-
-    With ``clamp`` a degenerate triangle gets ``max(|a x b|, tol / 2 * sum of squared
-    edge lengths)``, and ``inf`` (so that everything divided by it is 0) when its
-    vertices coincide or its geometry is not finite.
-    """
-    two_area = v3.norm(v3.cross(a, b))
-    if clamp:
-        c = v3.sub(b, a)
-        total = v3.dot(a, a) + v3.dot(b, b) + v3.dot(c, c)
-        if not (2.0 * two_area > DEGENERACY_TOLERANCE * total) or not math.isfinite(total):
-            two_area = max(two_area, 0.5 * DEGENERACY_TOLERANCE * total)
-            if not (math.isfinite(two_area) and math.isfinite(total) and two_area > 0):
-                two_area = math.inf
-    return two_area
-
-
-def _face_frame(mesh, t: int, clamp: bool = False) -> tuple:
-    """``(n, 2 a)``: unit normal and doubled area of triangle ``t`` (see :func:`_doubled_area`)."""
-    x = _points(mesh)
-    i, j, k = mesh.face_vertices(t)
-    a, b = v3.sub(x[j], x[i]), v3.sub(x[k], x[i])
-    two_area = _doubled_area(a, b, clamp)
-    return v3.scale(1.0 / two_area, v3.cross(a, b)), two_area
-
-
-def _face_area(mesh, t: int) -> float:
-    """True (never clamped) area of triangle ``t``."""
-    x = _points(mesh)
-    i, j, k = mesh.face_vertices(t)
-    return 0.5 * v3.norm(v3.cross(v3.sub(x[j], x[i]), v3.sub(x[k], x[i])))
-
-
-def _halfedge_cotan(mesh, h: int, clamp: bool = False) -> float:
-    """Cotangent of the angle opposite halfedge ``h`` in its face (0 for a boundary halfedge).
-
-    The corner opposite ``h`` is ``o = tip(next(h))``; with ``a = x[tail(h)] - x[o]``
-    and ``b = x[tip(h)] - x[o]``, ``cot = a . b / |a x b|``.
-    """
-    if mesh.face(h) == -1:
-        return 0.0
-    x = _points(mesh)
-    o = x[mesh.tip(mesh.next(h))]
-    a, b = v3.sub(x[mesh.tail(h)], o), v3.sub(x[mesh.tip(h)], o)
-    return v3.dot(a, b) / _doubled_area(a, b, clamp)

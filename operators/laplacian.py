@@ -24,27 +24,16 @@ from __future__ import annotations
 import numpy as np
 import scipy.sparse as sp
 
-from halfedge.intrinsic import IntrinsicTriangulation, degenerate_triangles_from_lengths, vertex_areas_from_lengths
-
-from . import _vec3 as v3
+from . import circulation
 from ._checks import (
-    CACHE_PREFIX,
     cached_matrix,
     check_degenerate,
     check_method,
-    csr_from_triplets,
-    raise_degenerate_faces,
-    readonly,
     require_triangles,
     vertex_function,
 )
-from .geometry import (
-    DEGENERACY_TOLERANCE,
-    _face_area,
-    _halfedge_cotan,
-    _points,
-    face_geometry,
-)
+from .geometry import edge_cotan_weights, face_geometry, own_triangulation
+from .intrinsic import laplacian_from_edge_weights
 
 __all__ = ["cotan_laplacian", "mass_matrix", "laplace_beltrami", "MASS_KINDS"]
 
@@ -62,9 +51,12 @@ def cotan_laplacian(mesh, method: str = "vectorized", degenerate: str = "raise")
         A triangle mesh (boundaries, several components and isolated vertices
         are fine; an isolated vertex has an all-zero row).
     method : {"vectorized", "circulation"}
-        ``"vectorized"`` builds L from the (H,) halfedge cotangents of
-        :func:`cotan_weights` in numpy; ``"circulation"`` walks each vertex's
-        one ring with ``mesh.outgoing_halfedges`` (the specification).
+        ``"vectorized"`` builds L from the (E,) weights of
+        :func:`~halfedge.operators.edge_cotan_weights` in numpy
+        (:func:`~halfedge.operators.intrinsic.laplacian_from_edge_weights`);
+        ``"circulation"`` is :func:`halfedge.operators.circulation.cotan_laplacian`,
+        which walks each vertex's one ring with ``mesh.outgoing_halfedges``
+        (the specification).
     degenerate : {"raise", "clamp"}
         What to do with degenerate faces (see :mod:`halfedge.operators.geometry`).
 
@@ -104,64 +96,24 @@ def cotan_laplacian(mesh, method: str = "vectorized", degenerate: str = "raise")
     >>> round(float(L[0, 1]), 6), round(float(L[0, 0]), 6)   # -w with w = cot(60 deg); 6 w
     (-0.57735, 3.464102)
 
-    The circulation path is, for each vertex ``i``::
+    The circulation path (:func:`halfedge.operators.circulation.cotan_laplacian`)
+    is, for each vertex ``i``::
 
         for h in mesh.outgoing_halfedges(i):          # counter-clockwise, h = i -> j
             j = mesh.tip(h)
-            w = (cotan(h) + cotan(mesh.twin(h))) / 2  # cotan(h) = 0 on the boundary
+            w = (halfedge_cotan(mesh, h) + halfedge_cotan(mesh, mesh.twin(h))) / 2   # 0 on the boundary
             L[i, j] = -w
             L[i, i] += w
     """
     check_method(method, "cotan_laplacian")
-    clamp = check_degenerate(degenerate, "cotan_laplacian")
+    check_degenerate(degenerate, "cotan_laplacian")
     if method == "circulation":
-        face_geometry(mesh, degenerate, "cotan_laplacian")
-    else:
-        own_triangulation(mesh, degenerate, "cotan_laplacian")
-    compute = _laplacian_circulation if method == "circulation" else _laplacian_vectorized
-    return cached_matrix(mesh, ("cotan_laplacian", method, degenerate), lambda: compute(mesh, clamp))
-
-
-def own_triangulation(mesh, degenerate: str = "raise", caller: str = "own_triangulation"):
-    """The mesh's triangulation as a :class:`halfedge.intrinsic.IntrinsicTriangulation` (cached).
-
-    The vectorized Laplacian and mass matrices are thin wrappers of its
-    length-based operators (``IntrinsicTriangulation.of_mesh``). Raises
-    DegenerateGeometryError naming the faces with ``4 A <=
-    DEGENERACY_TOLERANCE * (a^2 + b^2 + c^2)`` when ``degenerate="raise"``
-    (the test of :func:`degenerate_faces`, here from the edge lengths).
-    """
-    require_triangles(mesh, caller)
-    clamp = check_degenerate(degenerate, caller)
-
-    def compute():
-        triangulation = IntrinsicTriangulation.of_mesh(mesh, degenerate="clamp")
-        flat = degenerate_triangles_from_lengths(triangulation.lengths, DEGENERACY_TOLERANCE)
-        for array in (triangulation.lengths, triangulation.cotangents, flat):
-            array.flags.writeable = False
-        return triangulation, flat
-    triangulation, flat = mesh.cached((CACHE_PREFIX, "own_triangulation"), compute)
-    if not clamp and flat.any():
-        raise_degenerate_faces(caller, np.flatnonzero(flat))
-    return triangulation
-
-
-def _laplacian_vectorized(mesh, clamp: bool) -> sp.csr_matrix:
-    """A thin wrapper: the length-based Laplacian of the mesh's own triangulation (checked by the caller)."""
-    return own_triangulation(mesh, "clamp").laplacian()
-
-
-def _laplacian_circulation(mesh, clamp: bool) -> sp.csr_matrix:
-    entries = []                                                   # (row, column, value)
-    for i in range(mesh.n_vertices):
-        diagonal = 0.0
-        for h in mesh.outgoing_halfedges(i):                       # h = i -> j, counter-clockwise
-            j = mesh.tip(h)
-            w = 0.5 * (_halfedge_cotan(mesh, h, clamp) + _halfedge_cotan(mesh, mesh.twin(h), clamp))
-            entries.append((i, j, -w))                             # L_ij = -w_ij
-            diagonal += w                                          # L_ii = sum_k w_ik
-        entries.append((i, i, diagonal))
-    return csr_from_triplets(entries, (mesh.n_vertices, mesh.n_vertices))
+        face_geometry(mesh, degenerate, "cotan_laplacian")            # raises naming the degenerate faces
+        return cached_matrix(mesh, ("cotan_laplacian", method, degenerate),
+                             lambda: circulation.cotan_laplacian(mesh, degenerate))
+    own_triangulation(mesh, degenerate, "cotan_laplacian")
+    return cached_matrix(mesh, ("cotan_laplacian", method, degenerate), lambda: laplacian_from_edge_weights(
+        mesh.halfedge_tail, edge_cotan_weights(mesh, "clamp"), mesh.n_vertices))
 
 
 # ============================================================ mass matrix
@@ -183,7 +135,9 @@ def mass_matrix(mesh, kind: str = "barycentric", method: str = "vectorized",
         obtuse angle is at ``i`` and ``area / 4`` otherwise. Equals libigl's
         ``igl.massmatrix(V, F, igl.MASSMATRIX_TYPE_VORONOI)``.
     method : {"vectorized", "circulation"}
-        numpy over the faces, or a loop over each vertex's adjacent faces.
+        numpy over the faces (:mod:`halfedge.operators.intrinsic`), or
+        :func:`halfedge.operators.circulation.mass_matrix`, a loop over each
+        vertex's adjacent faces.
     degenerate : {"raise", "clamp"}
         Only used by ``"voronoi"`` (cotangents): with ``"clamp"`` a degenerate
         face gives a third of its area to each vertex. ``"barycentric"`` never
@@ -219,86 +173,25 @@ def mass_matrix(mesh, kind: str = "barycentric", method: str = "vectorized",
     >>> mass_matrix(mesh, "voronoi").diagonal().tolist()
     [0.25, 0.25, 0.25, 0.25]
 
-    The circulation path is, for each vertex ``i``::
+    The circulation path (:func:`halfedge.operators.circulation.mass_matrix`)
+    is, for each vertex ``i``::
 
         for t in mesh.adjacent_faces(i):
-            M[i, i] += area(t) / 3             # barycentric
+            M[i, i] += face_area(mesh, t) / 3             # barycentric
     """
     if kind not in MASS_KINDS:
         raise ValueError(f"mass_matrix: kind must be one of {MASS_KINDS}, got {kind!r}")
     check_method(method, "mass_matrix")
-    clamp = check_degenerate(degenerate, "mass_matrix")
-    if kind == "voronoi":
-        if method == "circulation":
-            face_geometry(mesh, degenerate, "mass_matrix")
-        else:
-            own_triangulation(mesh, degenerate, "mass_matrix")
-        degenerate_key = degenerate
-    else:
-        require_triangles(mesh, "mass_matrix")
-        degenerate_key = None
-
-    def compute():
-        if method == "circulation":
-            areas = _mass_circulation(mesh, kind, clamp)
-        else:
-            areas = _mass_vectorized(mesh, kind)
-        n_v = mesh.n_vertices
-        return sp.csr_matrix((areas, np.arange(n_v), np.arange(n_v + 1)), shape=(n_v, n_v))
-    return cached_matrix(mesh, ("mass_matrix", kind, method, degenerate_key), compute)
-
-
-def _mass_vectorized(mesh, kind: str) -> np.ndarray:
-    """A thin wrapper: the length-based vertex areas of the mesh's own triangulation.
-
-    Degenerate faces reach it only with ``degenerate="clamp"`` (checked
-    before): they give a third of their area to each corner.
-    """
-    triangulation = own_triangulation(mesh, "clamp")
-    return vertex_areas_from_lengths(triangulation.faces, triangulation.lengths, mesh.n_vertices, kind,
-                                     degenerate="clamp", cotangents=triangulation.cotangents)
-
-
-def _mass_circulation(mesh, kind: str, clamp: bool) -> np.ndarray:
+    check_degenerate(degenerate, "mass_matrix")
     if kind == "barycentric":
-        return np.array([_barycentric_area(mesh, i) for i in range(mesh.n_vertices)], dtype=np.float64)
-    return np.array([_voronoi_area(mesh, i, clamp) for i in range(mesh.n_vertices)], dtype=np.float64)
-
-
-def _barycentric_area(mesh, i: int) -> float:
-    """One third of the area of the triangles around vertex ``i``."""
-    return sum(_face_area(mesh, t) for t in mesh.adjacent_faces(i)) / 3.0
-
-
-def _voronoi_area(mesh, i: int, clamp: bool) -> float:
-    """Mixed Voronoi area of vertex ``i`` (Meyer et al. 2003), face by face around ``i``."""
-    x = _points(mesh)
-    total = 0.0
-    for h in mesh.outgoing_halfedges(i):         # h = i -> j in face t = (i, j, k)
-        t = mesh.face(h)
-        if t == -1:
-            continue
-        j, k = mesh.tip(h), mesh.tip(mesh.next(h))
-        area = _face_area(mesh, t)
-        ij, ik, jk = v3.sub(x[j], x[i]), v3.sub(x[k], x[i]), v3.sub(x[k], x[j])
-        dot_i, dot_j, dot_k = v3.dot(ij, ik), -v3.dot(ij, jk), v3.dot(ik, jk)   # cosines' signs
-        if clamp and _is_degenerate(ij, ik):
-            total += area / 3.0
-        elif dot_i < 0:                          # obtuse at i
-            total += area / 2.0
-        elif dot_j < 0 or dot_k < 0:             # obtuse elsewhere
-            total += area / 4.0
-        else:                                    # Voronoi cell: (|ij|^2 cot k + |ik|^2 cot j) / 8
-            cot_j, cot_k = dot_j / (2.0 * area), dot_k / (2.0 * area)
-            total += (v3.dot(ij, ij) * cot_k + v3.dot(ik, ik) * cot_j) / 8.0
-    return total
-
-
-def _is_degenerate(a: tuple, b: tuple) -> bool:
-    """The degeneracy test of :func:`halfedge.operators.degenerate_faces` for one triangle."""
-    c = v3.sub(b, a)
-    total = v3.dot(a, a) + v3.dot(b, b) + v3.dot(c, c)
-    return not (2.0 * v3.norm(v3.cross(a, b)) > DEGENERACY_TOLERANCE * total) or not np.isfinite(total)
+        degenerate = "clamp"                # areas are always defined: never raises
+    if method == "circulation":
+        face_geometry(mesh, degenerate, "mass_matrix")
+        compute = lambda: circulation.mass_matrix(mesh, kind, degenerate)       # noqa: E731
+    else:
+        triangulation = own_triangulation(mesh, degenerate, "mass_matrix")
+        compute = lambda: triangulation.mass_matrix(kind)                       # noqa: E731
+    return cached_matrix(mesh, ("mass_matrix", kind, method, degenerate), compute)
 
 
 # ======================================================== Laplace-Beltrami

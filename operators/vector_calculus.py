@@ -40,18 +40,17 @@ from __future__ import annotations
 import numpy as np
 import scipy.sparse as sp
 
-from . import _vec3 as v3
+from . import circulation
 from ._checks import (
     cached_matrix,
     check_degenerate,
     check_method,
     csr_from_coo,
-    csr_from_triplets,
     face_vector_field,
     require_triangles,
     vertex_function,
 )
-from .geometry import _face_frame, _halfedge_vector, _points, blocks, face_geometry, raw_face_geometry
+from .geometry import blocks, face_geometry, raw_face_geometry
 
 __all__ = [
     "gradient",
@@ -118,39 +117,24 @@ def gradient(mesh, f, method: str = "vectorized", degenerate: str = "raise") -> 
     require_triangles(mesh, "gradient")
     values, squeeze = vertex_function(mesh, f, "gradient")
     if method == "circulation":
-        clamp = check_degenerate(degenerate, "gradient")
+        check_degenerate(degenerate, "gradient")
         face_geometry(mesh, degenerate, "gradient")           # the degeneracy check, once
-        grad = _per_column(values, lambda f: _gradient_circulation(mesh, f, clamp), (mesh.n_faces, 3))
+        grad = _per_column(values, lambda f: circulation.gradient(mesh, f, degenerate))
     else:
         G = gradient_matrix(mesh, degenerate=degenerate)
         grad = (G @ values).reshape(mesh.n_faces, 3, values.shape[1])
     return _shape_result(grad, squeeze)
 
 
-def _gradient_circulation(mesh, f: list, clamp: bool) -> list:
-    """Gradient of one function ``f`` (a list of V floats), face by face: F tuples."""
-    x = _points(mesh)
-    grad = []
-    for t in range(mesh.n_faces):
-        n, two_area = _face_frame(mesh, t, clamp)
-        i, j, k = mesh.face_vertices(t)
-        g = v3.ZERO
-        for a, b, c in ((i, j, k), (j, k, i), (k, i, j)):
-            grad_phi = v3.scale(1.0 / two_area, v3.cross(n, v3.sub(x[c], x[b])))  # (n x e_bc) / (2 a_t)
-            g = v3.add(g, v3.scale(f[a], grad_phi))
-        grad.append(g)
-    return grad
+def _per_column(values: np.ndarray, compute) -> np.ndarray:
+    """Apply a one-function routine of :mod:`~halfedge.operators.circulation` to every column (last axis).
 
-
-def _per_column(values: np.ndarray, compute, shape: tuple) -> np.ndarray:
-    """Apply a one-function circulation routine to every column (last axis) of ``values``.
-
-    ``compute`` takes one function or field as nested lists and returns a
-    result of ``shape``; the results are stacked along a new last axis.
+    The results are stacked along a new last axis.
     """
-    columns = [np.array(compute(values[..., col].tolist()), dtype=np.float64).reshape(shape)
-               for col in range(values.shape[-1])]
-    return np.stack(columns, axis=-1) if columns else np.zeros(shape + (0,))
+    columns = [compute(values[..., col]) for col in range(values.shape[-1])]
+    if not columns:                               # k = 0: the shape of one result, with no column
+        return np.zeros(np.shape(compute(np.zeros(values.shape[:-1]))) + (0,))
+    return np.stack(columns, axis=-1)
 
 
 def gradient_matrix(mesh, method: str = "vectorized", degenerate: str = "raise") -> sp.csr_matrix:
@@ -197,10 +181,13 @@ def gradient_matrix(mesh, method: str = "vectorized", degenerate: str = "raise")
     ((24, 9), True)
     """
     check_method(method, "gradient_matrix")
-    clamp = check_degenerate(degenerate, "gradient_matrix")
-    compute = _gradient_matrix_circulation if method == "circulation" else _gradient_matrix_vectorized
+    check_degenerate(degenerate, "gradient_matrix")
     geo = face_geometry(mesh, degenerate, "gradient_matrix")
-    return cached_matrix(mesh, ("gradient_matrix", method, degenerate), lambda: compute(mesh, geo, clamp))
+    if method == "circulation":
+        compute = lambda: circulation.gradient_matrix(mesh, degenerate)      # noqa: E731
+    else:
+        compute = lambda: _gradient_matrix_vectorized(mesh, geo)             # noqa: E731
+    return cached_matrix(mesh, ("gradient_matrix", method, degenerate), compute)
 
 
 def _normal_cross_edges(geo) -> list:
@@ -213,7 +200,7 @@ def _normal_cross_edges(geo) -> list:
     return out
 
 
-def _gradient_matrix_vectorized(mesh, geo, clamp) -> sp.csr_matrix:
+def _gradient_matrix_vectorized(mesh, geo) -> sp.csr_matrix:
     """CSR arrays written directly, block by block; each row's three columns in increasing order."""
     fv = mesh.fv_indices()
     n_f = fv.shape[0]
@@ -243,19 +230,6 @@ def _gradient_matrix_vectorized(mesh, geo, clamp) -> sp.csr_matrix:
     G = sp.csr_matrix((data.reshape(-1), indices.reshape(-1), indptr), shape=(3 * n_f, mesh.n_vertices))
     G.has_canonical_format = True                # distinct vertices in increasing order in every row
     return G
-
-
-def _gradient_matrix_circulation(mesh, geo, clamp) -> sp.csr_matrix:
-    """``G[3t + c, a] = (grad phi_a)_c`` for the three vertices ``a`` of each face ``t``."""
-    x = _points(mesh)
-    entries = []                                         # (row, column, value)
-    for t in range(mesh.n_faces):
-        n, two_area = _face_frame(mesh, t, clamp)
-        i, j, k = mesh.face_vertices(t)
-        for a, b, c in ((i, j, k), (j, k, i), (k, i, j)):
-            grad_phi = v3.scale(1.0 / two_area, v3.cross(n, v3.sub(x[c], x[b])))   # (n x e_bc) / (2 a_t)
-            entries += [(3 * t + component, a, grad_phi[component]) for component in range(3)]
-    return csr_from_triplets(entries, (3 * mesh.n_faces, mesh.n_vertices))
 
 
 # ============================================================== divergence
@@ -312,39 +286,12 @@ def divergence(mesh, U, method: str = "vectorized", degenerate: str = "raise") -
     require_triangles(mesh, "divergence")
     values, squeeze = face_vector_field(mesh, U, "divergence")
     if method == "circulation":
-        clamp = check_degenerate(degenerate, "divergence")
+        check_degenerate(degenerate, "divergence")
         face_geometry(mesh, degenerate, "divergence")
-        out = _per_column(values, lambda field: _divergence_circulation(mesh, field, clamp), (mesh.n_vertices,))
+        out = _per_column(values, lambda field: circulation.divergence(mesh, field, degenerate))
     else:
         out = divergence_matrix(mesh, degenerate=degenerate) @ values.reshape(3 * mesh.n_faces, values.shape[2])
     return _shape_result(out, squeeze)
-
-
-def _divergence_circulation(mesh, U: list, clamp: bool) -> list:
-    """``div(U)_i = - sum over the faces t = (i, j, k) around i of u_t . (n_t x e_jk)``, one field."""
-    div = [0.0] * mesh.n_vertices
-    for i in range(mesh.n_vertices):
-        for h in mesh.outgoing_halfedges(i):             # h = i -> j, counter-clockwise
-            t = mesh.face(h)
-            if t == -1:
-                continue                                 # the outgoing boundary halfedge has no face
-            n, _ = _face_frame(mesh, t, clamp)
-            e_jk = _halfedge_vector(mesh, mesh.next(h))  # j -> k: the edge of t opposite i
-            div[i] -= v3.dot(U[t], v3.cross(n, e_jk))
-    return div
-
-
-def _curl_circulation(mesh, U: list) -> list:
-    """``curl(U)_i = sum over the faces t = (i, j, k) around i of u_t . e_jk``, one field."""
-    curl = [0.0] * mesh.n_vertices
-    for i in range(mesh.n_vertices):
-        for h in mesh.outgoing_halfedges(i):             # h = i -> j, counter-clockwise
-            t = mesh.face(h)
-            if t == -1:
-                continue
-            e_jk = _halfedge_vector(mesh, mesh.next(h))  # j -> k: the edge of t opposite i
-            curl[i] += v3.dot(U[t], e_jk)
-    return curl
 
 
 def divergence_matrix(mesh, method: str = "vectorized", degenerate: str = "raise") -> sp.csr_matrix:
@@ -387,11 +334,11 @@ def divergence_matrix(mesh, method: str = "vectorized", degenerate: str = "raise
     (9, 24)
     """
     check_method(method, "divergence_matrix")
-    clamp = check_degenerate(degenerate, "divergence_matrix")
+    check_degenerate(degenerate, "divergence_matrix")
     geo = face_geometry(mesh, degenerate, "divergence_matrix")
     if method == "circulation":
         def compute():
-            return _divergence_matrix_circulation(mesh, clamp)
+            return circulation.divergence_matrix(mesh, degenerate)
     else:
         def compute():
             return _corner_matrix(mesh, [tuple(-component for component in vector)
@@ -408,33 +355,6 @@ def _corner_matrix(mesh, corner_vectors) -> sp.csr_matrix:
     cols = np.broadcast_to(3 * np.arange(n_f) + np.arange(3)[:, None], shape)
     vals = np.array(corner_vectors, dtype=np.float64).reshape(shape)
     return csr_from_coo(vals.ravel(), rows.ravel(), cols.ravel(), (mesh.n_vertices, 3 * n_f))
-
-
-def _divergence_matrix_circulation(mesh, clamp: bool) -> sp.csr_matrix:
-    """``D[i, 3t + c] = -(n_t x e_jk)_c``, walking the faces around each vertex."""
-    entries = []                                         # (row, column, value)
-    for i in range(mesh.n_vertices):
-        for h in mesh.outgoing_halfedges(i):             # h = i -> j in face t = (i, j, k)
-            t = mesh.face(h)
-            if t == -1:
-                continue
-            n, _ = _face_frame(mesh, t, clamp)
-            n_cross_e = v3.cross(n, _halfedge_vector(mesh, mesh.next(h)))   # n_t x e_jk
-            entries += [(i, 3 * t + c, -n_cross_e[c]) for c in range(3)]
-    return csr_from_triplets(entries, (mesh.n_vertices, 3 * mesh.n_faces))
-
-
-def _curl_matrix_circulation(mesh) -> sp.csr_matrix:
-    """``C[i, 3t + c] = (e_jk)_c``, walking the faces around each vertex."""
-    entries = []                                         # (row, column, value)
-    for i in range(mesh.n_vertices):
-        for h in mesh.outgoing_halfedges(i):             # h = i -> j in face t = (i, j, k)
-            t = mesh.face(h)
-            if t == -1:
-                continue
-            e_jk = _halfedge_vector(mesh, mesh.next(h))
-            entries += [(i, 3 * t + c, e_jk[c]) for c in range(3)]
-    return csr_from_triplets(entries, (mesh.n_vertices, 3 * mesh.n_faces))
 
 
 # ==================================================================== curl
@@ -478,7 +398,7 @@ def curl(mesh, U, method: str = "vectorized") -> np.ndarray:
     require_triangles(mesh, "curl")
     values, squeeze = face_vector_field(mesh, U, "curl")
     if method == "circulation":
-        out = _per_column(values, lambda field: _curl_circulation(mesh, field), (mesh.n_vertices,))
+        out = _per_column(values, lambda field: circulation.curl(mesh, field))
     else:
         out = curl_matrix(mesh) @ values.reshape(3 * mesh.n_faces, values.shape[2])
     return _shape_result(out, squeeze)
@@ -522,7 +442,7 @@ def curl_matrix(mesh, method: str = "vectorized") -> sp.csr_matrix:
     require_triangles(mesh, "curl_matrix")
     if method == "circulation":
         def compute():
-            return _curl_matrix_circulation(mesh)
+            return circulation.curl_matrix(mesh)
     else:
         def compute():
             geo = raw_face_geometry(mesh, "curl_matrix")
@@ -564,22 +484,13 @@ def rotate(mesh, U, method: str = "vectorized", degenerate: str = "raise") -> np
     [[0.0, 1.0, 0.0], [-1.0, 0.0, 0.0]]
     """
     check_method(method, "rotate")
-    clamp = check_degenerate(degenerate, "rotate")
+    check_degenerate(degenerate, "rotate")
     geo = face_geometry(mesh, degenerate, "rotate")
     values, squeeze = face_vector_field(mesh, U, "rotate")
     if method == "circulation":
-        out = _per_column(values, lambda field: _rotate_circulation(mesh, field, clamp), (mesh.n_faces, 3))
+        out = _per_column(values, lambda field: circulation.rotate(mesh, field, degenerate))
     else:
         nx, ny, nz = (geo.cross * geo.inv_two_area)[:, :, None]
         ux, uy, uz = values[:, 0], values[:, 1], values[:, 2]
         out = np.stack([ny * uz - nz * uy, nz * ux - nx * uz, nx * uy - ny * ux], axis=1)
     return _shape_result(out, squeeze)
-
-
-def _rotate_circulation(mesh, U: list, clamp: bool) -> list:
-    """``Rot u_t = n_t x u_t``, face by face, for one field."""
-    rotated = []
-    for t in range(mesh.n_faces):
-        n, _ = _face_frame(mesh, t, clamp)
-        rotated.append(v3.cross(n, U[t]))
-    return rotated

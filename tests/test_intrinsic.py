@@ -41,7 +41,7 @@ def test_intrinsic_delaunay_weights_are_nonnegative(mesh):
     L = idt.laplacian()
     assert L.shape == (mesh.n_vertices, mesh.n_vertices)
     # every interior edge's cotan weight is >= 0 (boundary edges cannot be flipped)
-    weights = idt.cotan_weights()
+    weights = idt.edge_cotan_weights()
     interior = ~mesh.boundary_edge_mask()
     assert (weights[interior] >= -1e-12).all()
     # a flip may join a vertex to itself (a loop edge: its weight cancels on the diagonal)

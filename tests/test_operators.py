@@ -1,9 +1,9 @@
 """Properties and identities of halfedge.operators (docs/conventions.md lists them).
 
 Every identity is checked on random meshes (hypothesis strategies of
-halfedge.testing) and on the real meshes spot and bunnyhead; the circulation
-(teaching) and vectorized paths are checked against each other. Comparisons
-against libigl live in test_operators_igl.py.
+halfedge.testing) and on the real meshes spot and bunnyhead. The circulation
+(teaching) path is checked against the vectorized one in test_circulation.py,
+comparisons against libigl live in test_operators_igl.py.
 """
 
 from __future__ import annotations
@@ -21,6 +21,7 @@ import halfedge as he
 from halfedge import operators as ops
 from halfedge import shapes
 from halfedge.operators import geometry as geometry_module
+from halfedge.operators import intrinsic as intrinsic_module
 from halfedge.operators import laplacian as laplacian_module
 from halfedge.operators import vector_calculus as vector_calculus_module
 from halfedge.testing import delaunay_disks, meshes
@@ -54,7 +55,7 @@ def random_values(seed, shape):
 
 
 def edge_weights(mesh):
-    cot = ops.cotan_weights(mesh)
+    cot = ops.halfedge_cotans(mesh)
     return 0.5 * (cot[0::2] + cot[1::2])
 
 
@@ -86,7 +87,8 @@ ALL_OPERATOR_CALLS = {
     "face_areas": lambda m: ops.face_areas(m),
     "face_normals": lambda m: ops.face_normals(m),
     "corner_angles": lambda m: ops.corner_angles(m),
-    "cotan_weights": lambda m: ops.cotan_weights(m),
+    "halfedge_cotans": lambda m: ops.halfedge_cotans(m),
+    "edge_cotan_weights": lambda m: ops.edge_cotan_weights(m),
     "vertex_normals": lambda m: ops.vertex_normals(m),
     "gradient": lambda m: ops.gradient(m, np.zeros(m.n_vertices)),
     "gradient_matrix": lambda m: ops.gradient_matrix(m),
@@ -99,60 +101,6 @@ ALL_OPERATOR_CALLS = {
     "mass_matrix": lambda m: ops.mass_matrix(m),
     "laplace_beltrami": lambda m: ops.laplace_beltrami(m, np.zeros(m.n_vertices)),
 }
-
-
-def assert_paths_agree(mesh, seed=0, rtol=1e-12):
-    """Every operator: method="circulation" equals method="vectorized" (to rtol, relative)."""
-    f = random_values(seed, (mesh.n_vertices, 2))
-    U = random_values(seed + 1, (mesh.n_faces, 3))
-    for name, call in [
-        ("cotan_laplacian", lambda m: ops.cotan_laplacian(mesh, method=m)),
-        ("mass barycentric", lambda m: ops.mass_matrix(mesh, "barycentric", method=m)),
-        ("mass voronoi", lambda m: ops.mass_matrix(mesh, "voronoi", method=m)),
-        ("gradient_matrix", lambda m: ops.gradient_matrix(mesh, method=m)),
-        ("divergence_matrix", lambda m: ops.divergence_matrix(mesh, method=m)),
-        ("curl_matrix", lambda m: ops.curl_matrix(mesh, method=m)),
-        ("gradient", lambda m: ops.gradient(mesh, f, method=m)),
-        ("divergence", lambda m: ops.divergence(mesh, U, method=m)),
-        ("curl", lambda m: ops.curl(mesh, U, method=m)),
-        ("rotate", lambda m: ops.rotate(mesh, U, method=m)),
-        ("laplace_beltrami", lambda m: ops.laplace_beltrami(mesh, f, method=m)),
-        ("laplace_beltrami voronoi", lambda m: ops.laplace_beltrami(mesh, f, "voronoi", method=m)),
-    ]:
-        vectorized, circulation = call("vectorized"), call("circulation")
-        assert_close(circulation, vectorized, rtol, name)
-        if sp.issparse(vectorized):  # same stored pattern, both canonical
-            assert circulation.has_canonical_format and vectorized.has_canonical_format, name
-            assert np.array_equal(circulation.indptr, vectorized.indptr), name
-            assert np.array_equal(circulation.indices, vectorized.indices), name
-
-
-# ===================================================== circulation = vectorized
-
-
-@SETTINGS
-@given(ANY, SEEDS)
-def test_circulation_and_vectorized_paths_agree(mesh, seed):
-    assert_paths_agree(mesh, seed)
-
-
-def test_circulation_and_vectorized_paths_agree_on_real_meshes(spot, bunnyhead):
-    for mesh in (spot, bunnyhead):
-        assert_paths_agree(mesh, seed=7)
-
-
-@FEW
-@given(ANY)
-def test_per_element_helpers_match_the_bulk_arrays(mesh):
-    cot = ops.cotan_weights(mesh)
-    each = [geometry_module._halfedge_cotan(mesh, h) for h in range(mesh.n_halfedges)]
-    assert_close(each, cot, 1e-12, "halfedge cotangents")
-    normals = [geometry_module._face_frame(mesh, t)[0] for t in range(mesh.n_faces)]
-    assert_close(normals, ops.face_normals(mesh), 1e-12, "face normals")
-    areas = [geometry_module._face_area(mesh, t) for t in range(mesh.n_faces)]
-    assert_close(areas, ops.face_areas(mesh), 1e-12, "face areas")
-    vectors = [geometry_module._halfedge_vector(mesh, h) for h in range(mesh.n_halfedges)]
-    assert_close(vectors, ops.edge_vectors(mesh), 0, "edge vectors")
 
 
 # ======================================================= per-element geometry
@@ -179,7 +127,7 @@ def test_face_geometry_conventions(mesh):
     cross = np.cross(x[fv[:, 1]] - x[fv[:, 0]], x[fv[:, 2]] - x[fv[:, 0]])
     assert_close(areas, 0.5 * np.linalg.norm(cross, axis=1), 1e-14, "areas")
     # the cotangent of fh[f, i] is that of the angle at corner i + 2; boundary halfedges have 0
-    cot = ops.cotan_weights(mesh)
+    cot = ops.halfedge_cotans(mesh)
     for i in range(3):
         assert_close(cot[fh[:, i]], 1 / np.tan(angles[:, (i + 2) % 3]), 1e-10, "cot vs angle")
     assert (cot[mesh.boundary_halfedge_mask()] == 0).all()
@@ -235,6 +183,7 @@ def test_laplacian_kernel_dimension_is_the_number_of_components(a, b):
 def test_laplacian_structure_off_diagonal_entries_are_minus_edge_weights(mesh):
     L = ops.cotan_laplacian(mesh)
     w = edge_weights(mesh)
+    assert np.array_equal(ops.edge_cotan_weights(mesh), w)            # the chain: halfedge cot -> edge weight
     ev = mesh.ev_indices()
     assert_close(np.asarray(L[ev[:, 0], ev[:, 1]]).ravel(), -w, 1e-15, "L_ij = -w_ij")
     assert L.nnz == mesh.n_halfedges + mesh.n_vertices
@@ -494,8 +443,9 @@ def test_random_polygon_meshes_are_rejected(mesh):
     assert ops.edge_vectors(mesh).shape == (mesh.n_halfedges, 3)    # defined for polygons
 
 
-DEGENERATE_SENSITIVE = ["face_normals", "cotan_weights", "vertex_normals", "gradient", "gradient_matrix",
-                        "divergence", "divergence_matrix", "rotate", "cotan_laplacian", "laplace_beltrami"]
+DEGENERATE_SENSITIVE = ["face_normals", "halfedge_cotans", "edge_cotan_weights", "vertex_normals", "gradient",
+                        "gradient_matrix", "divergence", "divergence_matrix", "rotate", "cotan_laplacian",
+                        "laplace_beltrami"]
 
 
 @pytest.mark.parametrize("name", DEGENERATE_SENSITIVE)
@@ -521,7 +471,7 @@ def test_nearly_degenerate_and_coincident_faces_are_caught():
     sliver = he.SurfaceMesh([[0, 0, 0], [1, 0, 0], [0.5, 1e-14, 0]], [[0, 1, 2]])
     assert ops.degenerate_faces(sliver).tolist() == [0]
     thin = he.SurfaceMesh([[0, 0, 0], [1, 0, 0], [0.5, 1e-6, 0]], [[0, 1, 2]])      # fine: cot ~ 5e5
-    assert ops.degenerate_faces(thin).size == 0 and np.isfinite(ops.cotan_weights(thin)).all()
+    assert ops.degenerate_faces(thin).size == 0 and np.isfinite(ops.halfedge_cotans(thin)).all()
     # two coincident vertices
     pinched = he.SurfaceMesh([[0, 0, 0], [1, 0, 0], [1, 0, 0], [0, 1, 0]], [[0, 1, 3], [1, 2, 3]])
     assert ops.degenerate_faces(pinched).tolist() == [1]
@@ -632,7 +582,7 @@ def test_a_mesh_without_faces_and_zero_functions_give_empty_results_of_the_right
         assert ops.divergence(sphere, np.zeros((20, 3, 0)), method=method).shape == (12, 0)
 
 
-@pytest.mark.parametrize("module", [ops, geometry_module, vector_calculus_module, laplacian_module],
+@pytest.mark.parametrize("module", [ops, geometry_module, vector_calculus_module, laplacian_module, intrinsic_module],
                          ids=lambda m: m.__name__)
 def test_docstring_examples(module):
     result = doctest.testmod(module, optionflags=doctest.NORMALIZE_WHITESPACE)

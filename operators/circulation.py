@@ -1,0 +1,489 @@
+"""The practical's operators as the practical writes them: loops over the circulators.
+
+This file is the readable specification of :mod:`halfedge.operators`: one
+function per formula, in the order of the practical's questions, each a loop
+over the mesh's circulators whose lines read like the formulas. The
+operators' ``method="circulation"`` calls these functions; the default
+``method="vectorized"`` computes the same values with numpy on the halfedge
+arrays, and the tests hold the two equal (to 1e-12, with the same sparsity
+pattern for matrices).
+
+========  ============================================  ===================================================
+question  quantity                                      function
+========  ============================================  ===================================================
+Q2        edge vector, area, normal of a face           :func:`halfedge_vector`, :func:`face_area`,
+                                                        :func:`face_normal`, :func:`double_area`
+Q3        gradient of a vertex function                 :func:`gradient`, :func:`gradient_matrix`
+Q4        divergence of a face vector field             :func:`divergence`, :func:`divergence_matrix`
+Q5        curl, rotation by 90 degrees                  :func:`curl`, :func:`curl_matrix`, :func:`rotate`
+Q6        cotangent, cotan Laplacian, vertex area,      :func:`halfedge_cotan`, :func:`cotan_laplacian`,
+          mass matrix                                   :func:`vertex_area`, :func:`mass_matrix`
+========  ============================================  ===================================================
+
+Notation (docs/conventions.md): a face ``t = (i, j, k)`` lists its vertices
+counter-clockwise around the outward normal ``n_t``; ``a_t`` is its area and
+``e_jk = x_k - x_j`` the edge opposite ``i``. Walking around vertex ``i``,
+an outgoing halfedge ``h = i -> j`` has the face ``t = face(h)`` on its
+left (-1 on the boundary), and ``next(h)`` is ``j -> k``: the practical's
+``e_jk``.
+
+Vectors are :class:`Vec3`, with the arithmetic of the formulas
+(``u + v``, ``u - v``, ``s * u``, ``u / s``, ``u.dot(v)``, ``u.cross(v)``,
+``u.norm()``). Functions are one vertex function ``f`` (a sequence of V
+numbers) or one face field ``U`` (F rows of 3 numbers); the results are
+numpy arrays and scipy sparse matrices.
+
+Degenerate faces (zero or near-zero area, :func:`halfedge.operators.degenerate_faces`)
+make ``1 / area`` meaningless: by default a function that divides by an area
+raises :class:`halfedge.DegenerateGeometryError` naming the face;
+``degenerate="clamp"`` bounds the divisor below instead
+(:func:`double_area`, docs/conventions.md section 6).
+
+>>> from halfedge import shapes
+>>> from halfedge.operators import circulation
+>>> mesh = shapes.vertex_onering(6)                 # six equilateral triangles around vertex 0
+>>> round(circulation.halfedge_cotan(mesh, 0), 6)   # cot 60 degrees
+0.57735
+>>> L = circulation.cotan_laplacian(mesh)
+>>> round(float(L[0, 0]), 6)                        # six edges of weight cot 60
+3.464102
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import scipy.sparse as sp
+
+from halfedge.errors import DegenerateGeometryError
+
+from ._checks import CACHE_PREFIX, DEGENERACY_TOLERANCE, csr_from_triplets
+
+__all__ = [
+    "Vec3",
+    "vertex_positions",
+    "halfedge_vector",
+    "face_area",
+    "double_area",
+    "face_normal",
+    "gradient",
+    "gradient_matrix",
+    "divergence",
+    "divergence_matrix",
+    "curl",
+    "curl_matrix",
+    "rotate",
+    "halfedge_cotan",
+    "cotan_laplacian",
+    "vertex_area",
+    "mass_matrix",
+]
+
+
+class Vec3:
+    """A 3-vector: ``u + v``, ``u - v``, ``-u``, ``s * u``, ``u * s``, ``u / s``, ``u.dot(v)``, ``u.cross(v)``, ``u.norm()``.
+
+    Iterating gives ``x, y, z`` (so ``np.array(list(u))`` or ``tuple(u)`` work).
+
+    >>> u, v = Vec3(1.0, 0.0, 0.0), Vec3(0.0, 2.0, 0.0)
+    >>> u.cross(v), (u + v).dot(v), (3 * u - v / 2).dot(3 * u - v / 2)
+    (Vec3(0.0, 0.0, 2.0), 4.0, 10.0)
+    """
+
+    __slots__ = ("x", "y", "z")
+
+    def __init__(self, x: float, y: float, z: float):
+        self.x, self.y, self.z = x, y, z
+
+    def __add__(self, other: "Vec3") -> "Vec3":
+        return Vec3(self.x + other.x, self.y + other.y, self.z + other.z)
+
+    def __sub__(self, other: "Vec3") -> "Vec3":
+        return Vec3(self.x - other.x, self.y - other.y, self.z - other.z)
+
+    def __neg__(self) -> "Vec3":
+        return Vec3(-self.x, -self.y, -self.z)
+
+    def __mul__(self, s: float) -> "Vec3":
+        return Vec3(self.x * s, self.y * s, self.z * s)
+
+    __rmul__ = __mul__
+
+    def __truediv__(self, s: float) -> "Vec3":
+        return Vec3(self.x / s, self.y / s, self.z / s)
+
+    def dot(self, other: "Vec3") -> float:
+        return self.x * other.x + self.y * other.y + self.z * other.z
+
+    def cross(self, other: "Vec3") -> "Vec3":
+        return Vec3(self.y * other.z - self.z * other.y,
+                    self.z * other.x - self.x * other.z,
+                    self.x * other.y - self.y * other.x)
+
+    def norm(self) -> float:
+        return math.sqrt(self.dot(self))
+
+    def __iter__(self):
+        yield self.x
+        yield self.y
+        yield self.z
+
+    def __repr__(self) -> str:
+        return f"Vec3({self.x!r}, {self.y!r}, {self.z!r})"
+
+
+def vertex_positions(mesh) -> list:
+    """The vertex positions ``x`` as a list of :class:`Vec3` (made once per mesh).
+
+    >>> from halfedge import shapes
+    >>> vertex_positions(shapes.grid(1, 1))[3]
+    Vec3(1.0, 1.0, 0.0)
+    """
+    return mesh.cached((CACHE_PREFIX, "circulation", "positions"),
+                       lambda: [Vec3(*p) for p in mesh.positions.tolist()])
+
+
+# ================================================== Q2: per-element geometry
+def halfedge_vector(mesh, h: int) -> Vec3:
+    """The edge vector of halfedge ``h``: ``x[tip(h)] - x[tail(h)]``.
+
+    >>> from halfedge import shapes
+    >>> mesh = shapes.grid(1, 1)
+    >>> h = mesh.halfedge_of_face(0)                  # from vertex 0 to vertex 1
+    >>> halfedge_vector(mesh, h)
+    Vec3(1.0, 0.0, 0.0)
+    """
+    x = vertex_positions(mesh)
+    return x[mesh.tip(h)] - x[mesh.tail(h)]
+
+
+def face_area(mesh, f: int) -> float:
+    """Area ``a_t`` of triangle ``f = (i, j, k)``: ``|(x_j - x_i) x (x_k - x_i)| / 2`` (never clamped).
+
+    >>> from halfedge import shapes
+    >>> face_area(shapes.grid(1, 1), 0)
+    0.5
+    """
+    x = vertex_positions(mesh)
+    i, j, k = mesh.face_vertices(f)
+    return (x[j] - x[i]).cross(x[k] - x[i]).norm() / 2
+
+
+def double_area(mesh, f: int, degenerate: str = "raise") -> float:
+    """``2 a_t = |(x_j - x_i) x (x_k - x_i)|``, the doubled area of triangle ``f`` that the formulas divide by.
+
+    With ``degenerate="clamp"`` a degenerate triangle gets
+    ``max(2 a_t, DEGENERACY_TOLERANCE / 2 * (l0^2 + l1^2 + l2^2))``, and ``inf``
+    (so that what is divided by it is 0) when its vertices coincide;
+    ``"raise"`` raises DegenerateGeometryError for it.
+
+    >>> from halfedge import shapes
+    >>> double_area(shapes.grid(1, 1), 0)
+    1.0
+    """
+    x = vertex_positions(mesh)
+    i, j, k = mesh.face_vertices(f)
+    return _divisor(x[j] - x[i], x[k] - x[i], f, degenerate)
+
+
+def face_normal(mesh, f: int, degenerate: str = "raise") -> Vec3:
+    """Unit outward normal ``n_t = N / |N|`` of triangle ``f = (i, j, k)``, ``N = (x_j - x_i) x (x_k - x_i)``.
+
+    >>> from halfedge import shapes
+    >>> face_normal(shapes.grid(1, 1), 0)             # flat grids face +z
+    Vec3(0.0, 0.0, 1.0)
+    """
+    x = vertex_positions(mesh)
+    i, j, k = mesh.face_vertices(f)
+    a, b = x[j] - x[i], x[k] - x[i]
+    return a.cross(b) / _divisor(a, b, f, degenerate)
+
+
+def _divisor(a: Vec3, b: Vec3, face: int, degenerate: str) -> float:
+    """``|a x b|`` for two edges of triangle ``face`` leaving one corner, after the degeneracy policy."""
+    two_area = a.cross(b).norm()
+    if not _is_degenerate(a, b, face, degenerate):
+        return two_area
+    c = b - a
+    clamped = max(two_area, 0.5 * DEGENERACY_TOLERANCE * (a.dot(a) + b.dot(b) + c.dot(c)))
+    return clamped if math.isfinite(clamped) and clamped > 0 else math.inf
+
+
+def _is_degenerate(a: Vec3, b: Vec3, face: int, degenerate: str) -> bool:
+    """The test of :func:`halfedge.operators.degenerate_faces` for one triangle; raises unless ``degenerate="clamp"``."""
+    c = b - a
+    total = a.dot(a) + b.dot(b) + c.dot(c)
+    if 2.0 * a.cross(b).norm() > DEGENERACY_TOLERANCE * total and math.isfinite(total):
+        return False
+    if degenerate != "clamp":
+        raise DegenerateGeometryError(
+            f"face {face} is degenerate (zero or near-zero area, or non-finite geometry): pass "
+            f"degenerate='clamp' to clamp its area (see halfedge.operators.DEGENERACY_TOLERANCE)")
+    return True
+
+
+# ============================================================ Q3: gradient
+def gradient(mesh, f, degenerate: str = "raise") -> np.ndarray:
+    """Per-face gradient of a vertex function: ``grad f_t = sum_i f_i grad phi_i``, ``grad phi_i = (n_t x e_jk) / (2 a_t)``.
+
+    Parameters
+    ----------
+    mesh : SurfaceMesh
+        A triangle mesh.
+    f : sequence of V floats
+    degenerate : {"raise", "clamp"}
+
+    Returns
+    -------
+    (F, 3) float64 array
+
+    Examples
+    --------
+    >>> from halfedge import shapes
+    >>> mesh = shapes.grid(2, 2)
+    >>> gradient(mesh, 3 * mesh.positions[:, 0])[0].round(12).tolist()
+    [3.0, 0.0, 0.0]
+    """
+    x = vertex_positions(mesh)
+    f = np.asarray(f, dtype=np.float64).tolist()
+    grad = []
+    for t in range(mesh.n_faces):
+        i, j, k = mesh.face_vertices(t)
+        n, two_area = face_normal(mesh, t, degenerate), double_area(mesh, t, degenerate)
+        g = Vec3(0.0, 0.0, 0.0)
+        for a, b, c in ((i, j, k), (j, k, i), (k, i, j)):     # each corner a, with e_bc opposite it
+            grad_phi = n.cross(x[c] - x[b]) / two_area
+            g = g + f[a] * grad_phi
+        grad.append(tuple(g))
+    return np.array(grad, dtype=np.float64).reshape(mesh.n_faces, 3)
+
+
+def gradient_matrix(mesh, degenerate: str = "raise") -> sp.csr_matrix:
+    """(3F, V) gradient matrix: ``G[3t + c, a] = (grad phi_a)_c`` for the three vertices ``a`` of each face ``t``.
+
+    ``(G @ f).reshape(F, 3) == gradient(mesh, f)``.
+
+    >>> from halfedge import shapes
+    >>> gradient_matrix(shapes.grid(2, 2)).shape
+    (24, 9)
+    """
+    x = vertex_positions(mesh)
+    entries = []                                          # (row, column, value)
+    for t in range(mesh.n_faces):
+        i, j, k = mesh.face_vertices(t)
+        n, two_area = face_normal(mesh, t, degenerate), double_area(mesh, t, degenerate)
+        for a, b, c in ((i, j, k), (j, k, i), (k, i, j)):
+            grad_phi = n.cross(x[c] - x[b]) / two_area
+            entries += [(3 * t + component, a, value) for component, value in enumerate(grad_phi)]
+    return csr_from_triplets(entries, (3 * mesh.n_faces, mesh.n_vertices))
+
+
+# ========================================================== Q4: divergence
+def divergence(mesh, U, degenerate: str = "raise") -> np.ndarray:
+    """The practical's vertex divergence: ``div(U)_i = - sum over faces t = (i, j, k) around i of u_t . (n_t x e_jk)``.
+
+    Parameters
+    ----------
+    mesh : SurfaceMesh
+    U : F rows of 3 floats
+    degenerate : {"raise", "clamp"}
+
+    Returns
+    -------
+    (V,) float64 array
+        Not divided by any area (twice the weak divergence, see docs/conventions.md).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from halfedge import shapes
+    >>> mesh = shapes.vertex_onering(6)
+    >>> f = -np.sum(mesh.positions ** 2, axis=1)      # maximum at the centre: a sink
+    >>> bool(divergence(mesh, gradient(mesh, f))[0] < 0)
+    True
+    """
+    u = _vectors(U)
+    div = [0.0] * mesh.n_vertices
+    for i in range(mesh.n_vertices):
+        for h in mesh.outgoing_halfedges(i):              # h = i -> j, counter-clockwise
+            t = mesh.face(h)
+            if t == -1:
+                continue                                  # the outgoing boundary halfedge has no face
+            e_jk = halfedge_vector(mesh, mesh.next(h))    # j -> k: the edge of t opposite i
+            div[i] -= u[t].dot(face_normal(mesh, t, degenerate).cross(e_jk))
+    return np.array(div, dtype=np.float64)
+
+
+def divergence_matrix(mesh, degenerate: str = "raise") -> sp.csr_matrix:
+    """(V, 3F) divergence matrix: ``D[i, 3t + c] = -(n_t x e_jk)_c`` for each face ``t = (i, j, k)`` around ``i``.
+
+    >>> from halfedge import shapes
+    >>> divergence_matrix(shapes.grid(2, 2)).shape
+    (9, 24)
+    """
+    entries = []                                          # (row, column, value)
+    for i in range(mesh.n_vertices):
+        for h in mesh.outgoing_halfedges(i):              # h = i -> j in face t = (i, j, k)
+            t = mesh.face(h)
+            if t == -1:
+                continue
+            n_cross_e = face_normal(mesh, t, degenerate).cross(halfedge_vector(mesh, mesh.next(h)))
+            entries += [(i, 3 * t + c, -value) for c, value in enumerate(n_cross_e)]
+    return csr_from_triplets(entries, (mesh.n_vertices, 3 * mesh.n_faces))
+
+
+# ================================================== Q5: curl and rotation
+def curl(mesh, U) -> np.ndarray:
+    """The practical's vertex curl: ``curl(U)_i = sum over faces t = (i, j, k) around i of u_t . e_jk``.
+
+    Needs no area or normal: degenerate faces are fine.
+
+    >>> import numpy as np
+    >>> from halfedge import shapes
+    >>> mesh = shapes.vertex_onering(6)
+    >>> f = np.sin(mesh.positions[:, 0])
+    >>> abs(float(curl(mesh, gradient(mesh, f))[0])) < 1e-14     # curl grad = 0 inside
+    True
+    """
+    u = _vectors(U)
+    result = [0.0] * mesh.n_vertices
+    for i in range(mesh.n_vertices):
+        for h in mesh.outgoing_halfedges(i):              # h = i -> j, counter-clockwise
+            t = mesh.face(h)
+            if t == -1:
+                continue
+            e_jk = halfedge_vector(mesh, mesh.next(h))    # j -> k: the edge of t opposite i
+            result[i] += u[t].dot(e_jk)
+    return np.array(result, dtype=np.float64)
+
+
+def curl_matrix(mesh) -> sp.csr_matrix:
+    """(V, 3F) curl matrix: ``C[i, 3t + c] = (e_jk)_c`` for each face ``t = (i, j, k)`` around ``i``.
+
+    >>> from halfedge import shapes
+    >>> curl_matrix(shapes.grid(2, 2)).shape
+    (9, 24)
+    """
+    entries = []                                          # (row, column, value)
+    for i in range(mesh.n_vertices):
+        for h in mesh.outgoing_halfedges(i):              # h = i -> j in face t = (i, j, k)
+            t = mesh.face(h)
+            if t == -1:
+                continue
+            e_jk = halfedge_vector(mesh, mesh.next(h))
+            entries += [(i, 3 * t + c, value) for c, value in enumerate(e_jk)]
+    return csr_from_triplets(entries, (mesh.n_vertices, 3 * mesh.n_faces))
+
+
+def rotate(mesh, U, degenerate: str = "raise") -> np.ndarray:
+    """Rotation by 90 degrees in each face, anticlockwise seen from outside: ``Rot u_t = n_t x u_t``.
+
+    >>> from halfedge import shapes
+    >>> rotate(shapes.grid(1, 1), [[1, 0, 0], [0, 1, 0]]).tolist()
+    [[0.0, 1.0, 0.0], [-1.0, 0.0, 0.0]]
+    """
+    u = _vectors(U)
+    rotated = [tuple(face_normal(mesh, t, degenerate).cross(u[t])) for t in range(mesh.n_faces)]
+    return np.array(rotated, dtype=np.float64).reshape(mesh.n_faces, 3)
+
+
+# ================================================ Q6: the cotan Laplacian
+def halfedge_cotan(mesh, h: int, degenerate: str = "raise") -> float:
+    """Cotangent of the angle opposite halfedge ``h`` in its face; 0 for a boundary halfedge.
+
+    The corner opposite ``h`` is ``o = tip(next(h))``; with ``a = x[tail(h)] - x[o]``
+    and ``b = x[tip(h)] - x[o]``, ``cot = a . b / |a x b|`` (negative for an obtuse angle).
+
+    >>> from halfedge import shapes
+    >>> mesh = shapes.grid(1, 1)                       # right isosceles triangles
+    >>> [round(halfedge_cotan(mesh, h), 12) + 0.0 for h in mesh.face_halfedges(0)]
+    [1.0, 1.0, 0.0]
+    """
+    t = mesh.face(h)
+    if t == -1:
+        return 0.0
+    x = vertex_positions(mesh)
+    o = x[mesh.tip(mesh.next(h))]                         # the corner opposite h
+    a, b = x[mesh.tail(h)] - o, x[mesh.tip(h)] - o
+    return a.dot(b) / _divisor(a, b, t, degenerate)
+
+
+def cotan_laplacian(mesh, degenerate: str = "raise") -> sp.csr_matrix:
+    """(V, V) weak cotan Laplacian: ``L_ij = -w_ij`` on edges, ``L_ii = sum_j w_ij``, ``w_ij = (cot alpha + cot beta) / 2``.
+
+    Symmetric positive semi-definite; rows sum to 0. One entry per outgoing
+    halfedge of each vertex, plus the diagonal.
+
+    >>> from halfedge import shapes
+    >>> L = cotan_laplacian(shapes.vertex_onering(6))
+    >>> round(float(L[0, 1]), 6), round(float(L[1, 2]), 6)   # interior edge; boundary edge: one cotangent
+    (-0.57735, -0.288675)
+    """
+    entries = []                                          # (row, column, value)
+    for i in range(mesh.n_vertices):
+        diagonal = 0.0
+        for h in mesh.outgoing_halfedges(i):              # h = i -> j, counter-clockwise
+            j = mesh.tip(h)
+            w = (halfedge_cotan(mesh, h, degenerate) + halfedge_cotan(mesh, mesh.twin(h), degenerate)) / 2
+            entries.append((i, j, -w))                    # L_ij = -w_ij
+            diagonal += w                                 # L_ii = sum_j w_ij
+        entries.append((i, i, diagonal))
+    return csr_from_triplets(entries, (mesh.n_vertices, mesh.n_vertices))
+
+
+def vertex_area(mesh, v: int, kind: str = "barycentric", degenerate: str = "raise") -> float:
+    """The area of vertex ``v``: a third of its faces' areas (``"barycentric"``), or its mixed Voronoi area.
+
+    ``"voronoi"`` (Meyer, Desbrun, Schroeder and Barr 2003): in a face
+    ``t = (v, j, k)`` without obtuse angle, ``v`` gets its Voronoi cell
+    ``(|x_j - x_v|^2 cot k + |x_k - x_v|^2 cot j) / 8``; in an obtuse face it
+    gets ``a_t / 2`` if the obtuse angle is at ``v``, else ``a_t / 4``. With
+    ``degenerate="clamp"`` a degenerate face gives it a third of its area.
+
+    >>> from halfedge import shapes
+    >>> mesh = shapes.grid(1, 1)                       # two right triangles of area 1/2
+    >>> round(vertex_area(mesh, 0), 6), vertex_area(mesh, 0, "voronoi")
+    (0.333333, 0.25)
+    """
+    if kind == "barycentric":
+        return sum(face_area(mesh, t) for t in mesh.adjacent_faces(v)) / 3
+    if kind != "voronoi":
+        raise ValueError(f"vertex_area: kind must be 'barycentric' or 'voronoi', got {kind!r}")
+    x = vertex_positions(mesh)
+    total = 0.0
+    for h in mesh.outgoing_halfedges(v):                  # h = v -> j in face t = (v, j, k)
+        t = mesh.face(h)
+        if t == -1:
+            continue
+        j, k = mesh.tip(h), mesh.tip(mesh.next(h))
+        area = face_area(mesh, t)
+        vj, vk, jk = x[j] - x[v], x[k] - x[v], x[k] - x[j]
+        dot_v, dot_j, dot_k = vj.dot(vk), -vj.dot(jk), vk.dot(jk)   # the signs of the cosines
+        if _is_degenerate(vj, vk, t, degenerate):
+            total += area / 3
+        elif dot_v < 0:                                   # obtuse at v
+            total += area / 2
+        elif dot_j < 0 or dot_k < 0:                      # obtuse elsewhere
+            total += area / 4
+        else:
+            cot_j, cot_k = dot_j / (2 * area), dot_k / (2 * area)
+            total += (vj.dot(vj) * cot_k + vk.dot(vk) * cot_j) / 8
+    return total
+
+
+def mass_matrix(mesh, kind: str = "barycentric", degenerate: str = "raise") -> sp.csr_matrix:
+    """(V, V) diagonal mass matrix ``M_ii = vertex_area(mesh, i, kind)``.
+
+    >>> from halfedge import shapes
+    >>> mass_matrix(shapes.grid(1, 1)).diagonal().round(6).tolist()
+    [0.333333, 0.166667, 0.166667, 0.333333]
+    """
+    areas = [vertex_area(mesh, i, kind, degenerate) for i in range(mesh.n_vertices)]
+    n = mesh.n_vertices
+    return sp.csr_matrix((np.array(areas, dtype=np.float64), np.arange(n), np.arange(n + 1)), shape=(n, n))
+
+
+def _vectors(U) -> list:
+    """A face field (F rows of 3 numbers) as a list of :class:`Vec3`."""
+    return [Vec3(*row) for row in np.asarray(U, dtype=np.float64).reshape(-1, 3).tolist()]
