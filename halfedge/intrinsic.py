@@ -471,8 +471,11 @@ def _triangulation(n_vertices, n_flips, epsilon, cover_vertex_of, nxt, tail, len
     face_halfedges = np.empty((face_halfedge.size, 3), dtype=INDEX)
     face_halfedges[:, 0], face_halfedges[:, 1], face_halfedges[:, 2] = opposite[2], opposite[0], opposite[1]
     faces = tail[face_halfedges]
-    lengths = length[opposite >> 1].T                                  # (F, 3), column-major
+    lengths = np.empty(opposite.shape)                                # (3, F): the side opposite each corner
     cotangents = areas = None
+    for i in range(3):
+        np.take(length, opposite[i] >> 1, out=lengths[i])
+    lengths = lengths.T                                               # (F, 3), column-major
     if halfedge_cot is not None:
         cotangents = halfedge_cot[opposite].T
         areas = 0.25 * four_area

@@ -203,18 +203,20 @@ def face_normal(mesh, f: int, degenerate: str = "raise") -> Vec3:
 def _divisor(a: Vec3, b: Vec3, face: int, degenerate: str) -> float:
     """``|a x b|`` for two edges of triangle ``face`` leaving one corner, after the degeneracy policy."""
     two_area = a.cross(b).norm()
-    if not _is_degenerate(a, b, face, degenerate):
-        return two_area
     c = b - a
-    clamped = max(two_area, 0.5 * DEGENERACY_TOLERANCE * (a.dot(a) + b.dot(b) + c.dot(c)))
+    total = a.dot(a) + b.dot(b) + c.dot(c)                 # l0^2 + l1^2 + l2^2
+    if not _is_degenerate(two_area, total, face, degenerate):
+        return two_area
+    clamped = max(two_area, 0.5 * DEGENERACY_TOLERANCE * total)
     return clamped if math.isfinite(clamped) and clamped > 0 else math.inf
 
 
-def _is_degenerate(a: Vec3, b: Vec3, face: int, degenerate: str) -> bool:
-    """The test of :func:`halfedge.operators.degenerate_faces` for one triangle; raises unless ``degenerate="clamp"``."""
-    c = b - a
-    total = a.dot(a) + b.dot(b) + c.dot(c)
-    if 2.0 * a.cross(b).norm() > DEGENERACY_TOLERANCE * total and math.isfinite(total):
+def _is_degenerate(two_area: float, total: float, face: int, degenerate: str) -> bool:
+    """The test of :func:`halfedge.operators.degenerate_faces` for one triangle; raises unless ``degenerate="clamp"``.
+
+    ``two_area`` is twice its area and ``total`` the sum of its squared edge lengths.
+    """
+    if 2.0 * two_area > DEGENERACY_TOLERANCE * total and math.isfinite(total):
         return False
     if degenerate != "clamp":
         raise DegenerateGeometryError(
@@ -460,7 +462,7 @@ def vertex_area(mesh, v: int, kind: str = "barycentric", degenerate: str = "rais
         area = face_area(mesh, t)
         vj, vk, jk = x[j] - x[v], x[k] - x[v], x[k] - x[j]
         dot_v, dot_j, dot_k = vj.dot(vk), -vj.dot(jk), vk.dot(jk)   # the signs of the cosines
-        if _is_degenerate(vj, vk, t, degenerate):
+        if _is_degenerate(2 * area, vj.dot(vj) + vk.dot(vk) + jk.dot(jk), t, degenerate):
             total += area / 3
         elif dot_v < 0:                                   # obtuse at v
             total += area / 2

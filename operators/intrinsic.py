@@ -76,7 +76,7 @@ __all__ = [
 LENGTH_MASS_KINDS = ("barycentric", "voronoi", "galerkin")
 
 #: Triangles per block of the kernels: a block's dozen temporaries stay in a core's cache.
-BLOCK = 4096
+BLOCK = 8192
 
 #: :func:`triangle_geometry_from_lengths`: ``cotangents`` (F, 3), ``areas`` (F,) (true areas,
 #: never clamped) and ``degenerate`` (F,) bool (see :func:`degenerate_triangles_from_lengths`).
