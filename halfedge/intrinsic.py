@@ -185,7 +185,7 @@ class IntrinsicTriangulation:
         """
         ops = _operators()
         common = dict(degenerate="clamp", cotangents=self.cotangents, areas=self.areas)
-        if kind in ("barycentric", "voronoi"):
+        if kind in ops.MASS_KINDS:
             areas = ops.vertex_areas_from_lengths(self.faces, self.lengths, self.n_cover_vertices, kind, **common)
             if self.cover_vertex_of is not None:
                 areas = 0.5 * np.bincount(self.cover_vertex_of, weights=areas, minlength=self.n_vertices)
@@ -405,54 +405,81 @@ def intrinsic_delaunay(mesh, tolerance: float = DELAUNAY_TOLERANCE, *,
         raise NotATriangleMeshError("intrinsic_delaunay needs a triangle mesh (mesh.triangulated() makes one)")
     if not (mollify_factor >= 0 and math.isfinite(mollify_factor)):
         raise MeshError(f"mollify_factor must be a finite number >= 0, got {mollify_factor!r}")
-    ops = _operators()
+    nxt, face, tail, face_halfedge, corners, cover_vertex_of = _connectivity(mesh, tufted)
+    opposite = _opposite_halfedges(nxt, face_halfedge)              # (3, F): the halfedge of each side
+    lengths, length, epsilon = _lengths(mesh.positions, corners, opposite, nxt.size // 2, mollify_factor)
+    n_flips, halfedge_cot, four_area = _flip_all(lengths, opposite, nxt, tail, face, length, face_halfedge,
+                                                 tolerance)
+    return _triangulation(mesh.n_vertices, n_flips, epsilon, cover_vertex_of, nxt, tail, length, face_halfedge,
+                          halfedge_cot, four_area)
+
+
+def _connectivity(mesh, tufted: bool):
+    """Copies of the halfedge arrays that the flips change (of the tufted cover if asked and there is a boundary).
+
+    Returns ``(next, face, tail, face_halfedge, corners, cover_vertex_of)``;
+    ``corners`` (F, 3) are the faces' corners as mesh vertices.
+    """
     fh = mesh.fh_indices()                         # also refuses a mesh with pending deletions
-    # the connectivity, copied: the flips change it
     nxt = np.array(mesh.halfedge_next, dtype=INDEX)
     face = np.array(mesh.halfedge_face, dtype=INDEX)
     tail = np.array(mesh.halfedge_tail, dtype=INDEX)
     face_halfedge = np.array(fh[:, 0], dtype=INDEX)
-    corners = mesh.fv_indices()
-    cover_vertex_of = None
-    if tufted and fh.shape[0] and (face < 0).any():
-        nxt, face, tail, face_halfedge, cover_vertex_of = _tufted_cover(mesh, nxt, face, tail, face_halfedge)
-        h1 = nxt[face_halfedge]
-        corners = cover_vertex_of[np.stack([tail[face_halfedge], tail[h1], tail[nxt[h1]]], axis=1)]
-    n_faces = face_halfedge.size
-    lengths = face_edge_lengths(mesh.positions, corners).T          # (3, F): side opposite each corner
-    opposite = _opposite_halfedges(nxt, face_halfedge)               # (3, F): the halfedge of each side
-    length = np.zeros(nxt.size // 2)                                  # per edge
-    in_a_face = np.zeros(length.size, dtype=bool)
+    if not (tufted and fh.shape[0] and (face < 0).any()):
+        return nxt, face, tail, face_halfedge, mesh.fv_indices(), None
+    nxt, face, tail, face_halfedge, cover_vertex_of = _tufted_cover(mesh, nxt, face, tail, face_halfedge)
+    h1 = nxt[face_halfedge]
+    corners = cover_vertex_of[np.stack([tail[face_halfedge], tail[h1], tail[nxt[h1]]], axis=1)]
+    return nxt, face, tail, face_halfedge, corners, cover_vertex_of
+
+
+def _lengths(positions, corners, opposite, n_edges: int, mollify_factor: float):
+    """``(lengths, length, epsilon)``: (3, F) side lengths, (E,) edge lengths, the mollification constant.
+
+    Edges in no face (the tufted cover's unused slots) get length 0.
+    """
+    lengths = face_edge_lengths(positions, corners).T                # (3, F): the side opposite each corner
+    length = np.zeros(n_edges)
+    in_a_face = np.zeros(n_edges, dtype=bool)
     for i in range(3):
         length[opposite[i] >> 1] = lengths[i]
         in_a_face[opposite[i] >> 1] = True
     epsilon = 0.0
-    if n_faces and mollify_factor > 0:
+    if lengths.size and mollify_factor > 0:
         epsilon = mollification_epsilon(lengths.T, mollify_factor * length[in_a_face].mean())
         lengths += epsilon
         length[in_a_face] += epsilon
-    n_flips = 0
-    halfedge_cot = four_area = None
-    if n_faces:
-        # the cotangent opposite every halfedge of a triangle; +inf on the boundary, so that the
-        # Delaunay test cot[2e] + cot[2e + 1] < -tolerance never picks a boundary edge
-        cot, four_area = ops.corner_cotangents(*lengths)
-        halfedge_cot = np.full(nxt.size, np.inf)
-        for i in range(3):
-            halfedge_cot[opposite[i]] = cot[i]
-        pairs = halfedge_cot.reshape(-1, 2)
-        with np.errstate(invalid="ignore"):           # inf - inf at a zero-area triangle on the boundary
-            first = np.flatnonzero(pairs[:, 0] + pairs[:, 1] < -tolerance)
-            n_flips, left = _flip_rounds(first, nxt, tail, face, length, face_halfedge, halfedge_cot, four_area,
-                                         tolerance, ops.corner_cotangents)
-        if left.size:   # memoryviews: Python-int indexing of the same buffers, no copies
-            n_more = _flip_to_delaunay(left.tolist(), memoryview(nxt), memoryview(face), memoryview(tail),
-                                       memoryview(length), memoryview(face_halfedge), tolerance)
-            n_flips += n_more
-            if n_more:
-                halfedge_cot = None               # the one-by-one flips do not maintain it
-    return _triangulation(mesh.n_vertices, n_flips, epsilon, cover_vertex_of, nxt, tail, length, face_halfedge,
-                          halfedge_cot, four_area)
+    return lengths, length, epsilon
+
+
+def _flip_all(lengths, opposite, nxt, tail, face, length, face_halfedge, tolerance):
+    """Flip until every interior edge is Delaunay: vectorized rounds, then one by one.
+
+    Returns ``(n_flips, halfedge_cot, four_area)``: the (H,) cotangent
+    opposite every face halfedge and the (F,) four times the areas, kept up
+    to date by the rounds (None when the one-by-one flips changed something,
+    or for a mesh without faces).
+    """
+    if not lengths.size:
+        return 0, None, None
+    corner_cotangents = _operators().corner_cotangents
+    # the cotangent opposite every halfedge of a triangle; +inf on the boundary, so that the
+    # Delaunay test cot[2e] + cot[2e + 1] < -tolerance never picks a boundary edge
+    cot, four_area = corner_cotangents(*lengths)
+    halfedge_cot = np.full(nxt.size, np.inf)
+    for i in range(3):
+        halfedge_cot[opposite[i]] = cot[i]
+    pairs = halfedge_cot.reshape(-1, 2)
+    with np.errstate(invalid="ignore"):               # inf - inf at a zero-area triangle on the boundary
+        first = np.flatnonzero(pairs[:, 0] + pairs[:, 1] < -tolerance)
+        n_flips, left = _flip_rounds(first, nxt, tail, face, length, face_halfedge, halfedge_cot, four_area,
+                                     tolerance, corner_cotangents)
+    if left.size:   # memoryviews: Python-int indexing of the same buffers, no copies
+        n_more = _flip_to_delaunay(left.tolist(), memoryview(nxt), memoryview(face), memoryview(tail),
+                                   memoryview(length), memoryview(face_halfedge), tolerance)
+        if n_more:
+            return n_flips + n_more, None, None           # the one-by-one flips do not maintain them
+    return n_flips, halfedge_cot, four_area
 
 
 def _opposite_halfedges(nxt, face_halfedge) -> np.ndarray:

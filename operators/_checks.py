@@ -18,6 +18,10 @@ CACHE_PREFIX = "halfedge.operators"
 #: The two assembly paths every operator offers.
 METHODS = ("vectorized", "circulation")
 
+#: The vertex areas of the (diagonal) mass matrices: a third of the adjacent triangles' area, or
+#: the mixed Voronoi area (:func:`halfedge.operators.mass_matrix`). The one definition of the kinds.
+MASS_KINDS = ("barycentric", "voronoi")
+
 #: What to do with degenerate faces (see :data:`DEGENERACY_TOLERANCE`).
 DEGENERATE_OPTIONS = ("raise", "clamp")
 

@@ -82,7 +82,9 @@ __all__ = [
 
 
 class Vec3:
-    """A 3-vector: ``u + v``, ``u - v``, ``-u``, ``s * u``, ``u * s``, ``u / s``, ``u.dot(v)``, ``u.cross(v)``, ``u.norm()``.
+    """A 3-vector with the arithmetic of the formulas.
+
+    ``u + v``, ``u - v``, ``-u``, ``s * u``, ``u * s``, ``u / s``, ``u.dot(v)``, ``u.cross(v)``, ``u.norm()``.
 
     Iterating gives ``x, y, z`` (so ``np.array(list(u))`` or ``tuple(u)`` work).
 
@@ -227,7 +229,9 @@ def _is_degenerate(two_area: float, total: float, face: int, degenerate: str) ->
 
 # ============================================================ Q3: gradient
 def gradient(mesh, f, degenerate: str = "raise") -> np.ndarray:
-    """Per-face gradient of a vertex function: ``grad f_t = sum_i f_i grad phi_i``, ``grad phi_i = (n_t x e_jk) / (2 a_t)``.
+    """Per-face gradient of a vertex function (Q3): ``grad f_t = sum_i f_i grad phi_i``.
+
+    ``grad phi_i = (n_t x e_jk) / (2 a_t)`` for the corner ``i`` of ``t = (i, j, k)``.
 
     Parameters
     ----------
@@ -412,7 +416,9 @@ def halfedge_cotan(mesh, h: int, degenerate: str = "raise") -> float:
 
 
 def cotan_laplacian(mesh, degenerate: str = "raise") -> sp.csr_matrix:
-    """(V, V) weak cotan Laplacian: ``L_ij = -w_ij`` on edges, ``L_ii = sum_j w_ij``, ``w_ij = (cot alpha + cot beta) / 2``.
+    """(V, V) weak cotan Laplacian (Q6): ``L_ij = -w_ij`` on edges, ``L_ii = sum_j w_ij``.
+
+    ``w_ij = (cot alpha_ij + cot beta_ij) / 2``, the angles opposite the edge ``ij``.
 
     Symmetric positive semi-definite; rows sum to 0. One entry per outgoing
     halfedge of each vertex, plus the diagonal.

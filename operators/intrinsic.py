@@ -52,7 +52,7 @@ import scipy.sparse as sp
 
 from halfedge.errors import DegenerateGeometryError, MeshError
 
-from ._checks import DEGENERACY_TOLERANCE, few
+from ._checks import DEGENERACY_TOLERANCE, MASS_KINDS, few
 
 __all__ = [
     "corner_cotangents",
@@ -71,9 +71,9 @@ __all__ = [
     "LENGTH_MASS_KINDS",
 ]
 
-#: Mass matrices from lengths: the two diagonal kinds of :data:`halfedge.operators.MASS_KINDS`
-#: and the consistent (non-diagonal) piecewise-linear mass matrix.
-LENGTH_MASS_KINDS = ("barycentric", "voronoi", "galerkin")
+#: Mass matrices from lengths: the diagonal kinds :data:`halfedge.operators.MASS_KINDS` and the
+#: consistent (non-diagonal) piecewise-linear mass matrix.
+LENGTH_MASS_KINDS = MASS_KINDS + ("galerkin",)
 
 #: Triangles per block of the kernels: a block's dozen temporaries stay in a core's cache.
 BLOCK = 8192
@@ -528,8 +528,8 @@ def vertex_areas_from_lengths(faces, lengths, n_vertices: int, kind: str = "bary
     """
     faces, lengths = _check_faces_lengths(faces, lengths)
     n = int(n_vertices)
-    if kind not in ("barycentric", "voronoi"):
-        raise MeshError(f"unknown vertex area kind {kind!r}: choose 'barycentric' or 'voronoi'")
+    if kind not in MASS_KINDS:
+        raise MeshError(f"unknown vertex area kind {kind!r}: choose one of {MASS_KINDS}")
     if kind == "barycentric":
         areas = face_areas_from_lengths(lengths) if areas is None else np.asarray(areas, dtype=np.float64)
         shares = np.broadcast_to((areas / 3.0)[None, :], (3, areas.size))
@@ -546,7 +546,8 @@ def vertex_areas_from_lengths(faces, lengths, n_vertices: int, kind: str = "bary
         if degenerate == "raise" and flat.any():
             f = np.flatnonzero(flat)
             raise DegenerateGeometryError(
-                f"face {few(f)} degenerate (area ~0): edge lengths of face {int(f[0])}: {lengths[f[0]].tolist()}")
+                f"Voronoi areas: {f.size} degenerate face(s) (area ~0), face {few(f)}; edge lengths of face "
+                f"{int(f[0])}: {lengths[f[0]].tolist()}; pass degenerate='clamp' to give them thirds")
         shares = _voronoi_shares(sides, cot.T, areas, flat)
     total = np.bincount(faces[:, 0], weights=shares[0], minlength=n)
     total += np.bincount(faces[:, 1], weights=shares[1], minlength=n)
@@ -607,7 +608,7 @@ def mass_matrix_from_lengths(faces, lengths, n_vertices: int | None = None,
     """
     faces, lengths = _check_faces_lengths(faces, lengths)
     n = _n_vertices(faces, n_vertices)
-    if kind in ("barycentric", "voronoi"):
+    if kind in MASS_KINDS:
         diagonal = vertex_areas_from_lengths(faces, lengths, n, kind, degenerate=degenerate,
                                              cotangents=cotangents, areas=areas)
         return diagonal_matrix(diagonal)

@@ -26,6 +26,7 @@ import scipy.sparse as sp
 
 from . import circulation
 from ._checks import (
+    MASS_KINDS,
     cached_matrix,
     check_degenerate,
     check_method,
@@ -36,9 +37,6 @@ from .geometry import edge_cotan_weights, face_geometry, own_triangulation
 from .intrinsic import laplacian_from_edge_weights
 
 __all__ = ["cotan_laplacian", "mass_matrix", "laplace_beltrami", "MASS_KINDS"]
-
-#: Vertex-area definitions accepted by :func:`mass_matrix`.
-MASS_KINDS = ("barycentric", "voronoi")
 
 
 # ======================================================== cotan Laplacian

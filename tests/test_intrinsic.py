@@ -8,16 +8,19 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 from hypothesis import HealthCheck, given, settings
 
+from conftest import require_package
 from halfedge import DegenerateGeometryError, MeshError, SurfaceMesh, shapes
-from halfedge.intrinsic import (
+from halfedge.intrinsic import face_edge_lengths, intrinsic_delaunay
+from halfedge.operators.intrinsic import (
     cotan_laplacian_from_lengths,
-    face_edge_lengths,
-    intrinsic_delaunay,
+    face_layouts_from_lengths,
+    gradient_matrix_from_lengths,
     mass_matrix_from_lengths,
 )
 from halfedge.testing import delaunay_disks, meshes
 
-SETTINGS = settings(max_examples=int(os.environ.get("HALFEDGE_INTRINSIC_EXAMPLES", 40)), deadline=None, suppress_health_check=[HealthCheck.too_slow])
+SETTINGS = settings(max_examples=int(os.environ.get("HALFEDGE_INTRINSIC_EXAMPLES", 40)), deadline=None,
+                    suppress_health_check=[HealthCheck.too_slow])
 
 
 def relative_difference(a, b):
@@ -54,15 +57,15 @@ def test_intrinsic_delaunay_weights_are_nonnegative(mesh):
     assert abs(L - L.T).max() <= 1e-12 * abs(L).max()
     assert abs(L @ np.ones(mesh.n_vertices)).max() <= 1e-10 * abs(L).max()
     # flips keep the metric: the intrinsic area is the surface area
-    assert idt.mass_matrix().sum() == pytest.approx(triangle_areas(mesh).sum(), rel=1e-10)
-    assert idt.mass_matrix("galerkin").sum() == pytest.approx(triangle_areas(mesh).sum(), rel=1e-10)
+    assert idt.mass_matrix().sum() == pytest.approx(triangle_areas(mesh).sum(), rel=1e-10, abs=0)
+    assert idt.mass_matrix("galerkin").sum() == pytest.approx(triangle_areas(mesh).sum(), rel=1e-10, abs=0)
     assert idt.faces.shape == (mesh.n_faces, 3) and (idt.lengths > 0).all()
 
 
 @SETTINGS
 @given(meshes(kind="any", max_points=60, relabel=True))
 def test_equals_libigl_intrinsic_delaunay_cotmatrix(mesh):
-    igl = pytest.importorskip("igl")
+    igl = require_package("igl", reason="libigl is an independent reference")
     theirs, _, _ = igl.intrinsic_delaunay_cotmatrix(mesh.positions, mesh.fv_indices())
     ours = intrinsic_delaunay(mesh).laplacian()
     assert relative_difference(ours, -theirs) <= 1e-10         # libigl's cotmatrix is negative semi-definite
@@ -70,7 +73,7 @@ def test_equals_libigl_intrinsic_delaunay_cotmatrix(mesh):
 
 @pytest.mark.parametrize("name", ["spot", "bunnyhead"])
 def test_equals_libigl_on_real_meshes(name, request):
-    igl = pytest.importorskip("igl")
+    igl = require_package("igl", reason="libigl is an independent reference")
     mesh = request.getfixturevalue(name)
     theirs, _, _ = igl.intrinsic_delaunay_cotmatrix(mesh.positions, mesh.fv_indices())
     idt = intrinsic_delaunay(mesh)
@@ -86,7 +89,7 @@ def test_delaunay_mesh_needs_no_flip(mesh):
     idt = intrinsic_delaunay(mesh)
     assert idt.n_flips == 0
     assert (idt.faces == mesh.fv_indices()).all()
-    np.testing.assert_allclose(idt.lengths, face_edge_lengths(mesh.positions, mesh.fv_indices()))
+    np.testing.assert_allclose(idt.lengths, face_edge_lengths(mesh.positions, mesh.fv_indices()), rtol=0, atol=0)
 
 
 @pytest.mark.parametrize("make", [lambda: shapes.icosphere(2), shapes.tetrahedron])
@@ -103,7 +106,7 @@ def test_obtuse_strip_is_flipped_and_fixed():
     assert idt.n_flips == 1
     assert sorted(map(sorted, idt.faces.tolist())) == [[0, 1, 3], [1, 2, 3]]
     # the new diagonal 1-3 is planar here, so its length is the Euclidean distance 0.2
-    assert sorted(idt.lengths.ravel().tolist())[:2] == pytest.approx([0.2, 0.2])
+    assert sorted(idt.lengths.ravel().tolist())[:2] == pytest.approx([0.2, 0.2], rel=1e-12, abs=0)
     assert (off_diagonal(idt.laplacian()) <= 0).all()
 
 
@@ -127,7 +130,7 @@ def test_harmonic_functions_satisfy_the_maximum_principle(mesh):
 
 @pytest.mark.parametrize("name", ["spot", "bunnyhead"])
 def test_voronoi_mass_from_lengths_equals_libigl(name, request):
-    igl = pytest.importorskip("igl")
+    igl = require_package("igl", reason="libigl is an independent reference")
     mesh = request.getfixturevalue(name)
     V, F = np.asarray(mesh.positions), np.asarray(mesh.fv_indices())
     M = mass_matrix_from_lengths(F, face_edge_lengths(V, F), kind="voronoi")
@@ -135,12 +138,12 @@ def test_voronoi_mass_from_lengths_equals_libigl(name, request):
 
 
 def test_lengths_operators_match_libigl_extrinsic():
-    igl = pytest.importorskip("igl")
+    igl = require_package("igl", reason="libigl is an independent reference")
     mesh = shapes.icosphere(2)
     F = mesh.fv_indices()
     lengths = face_edge_lengths(mesh.positions, F)
     assert relative_difference(cotan_laplacian_from_lengths(F, lengths), -igl.cotmatrix(mesh.positions, F)) < 1e-12
-    np.testing.assert_allclose(lengths, igl.edge_lengths(mesh.positions, F))
+    np.testing.assert_allclose(lengths, igl.edge_lengths(mesh.positions, F), rtol=1e-15, atol=0)
     M = mass_matrix_from_lengths(F, lengths, kind="barycentric")
     assert relative_difference(M, igl.massmatrix(mesh.positions, F, igl.MASSMATRIX_TYPE_BARYCENTRIC)) < 1e-12
 
@@ -163,7 +166,6 @@ def test_errors():
 @given(meshes(kind="any", max_points=50, min_angle=5))
 def test_gradient_from_lengths_matches_extrinsic_gradient_and_laplacian(mesh):
     from halfedge import operators
-    from halfedge.intrinsic import face_edge_lengths, face_layouts_from_lengths, gradient_matrix_from_lengths
 
     faces = np.asarray(mesh.fv_indices())
     lengths = face_edge_lengths(mesh.positions, faces)
@@ -173,17 +175,16 @@ def test_gradient_from_lengths_matches_extrinsic_gradient_and_laplacian(mesh):
     extrinsic = np.asarray(operators.gradient(mesh, f))
     scale = np.abs(extrinsic).max()
     # the 2D frame is an isometry of each face's plane: same gradient lengths, same dot products
-    assert np.allclose(np.linalg.norm(in_plane, axis=0), np.linalg.norm(extrinsic, axis=1), atol=1e-10 * scale)
+    assert np.allclose(np.linalg.norm(in_plane, axis=0), np.linalg.norm(extrinsic, axis=1), rtol=0,
+                       atol=1e-10 * scale)
     layout = face_layouts_from_lengths(lengths)
     area = np.tile(0.5 * layout[:, 1, 0] * layout[:, 2, 1], 2)
     stiffness = (G.T @ sp.diags(area) @ G).toarray()
     L = operators.cotan_laplacian(mesh).toarray()
-    assert np.allclose(stiffness, L, atol=1e-10 * np.abs(L).max())
+    assert np.allclose(stiffness, L, rtol=0, atol=1e-10 * np.abs(L).max())
 
 
 def test_gradient_from_lengths_on_intrinsic_delaunay_reproduces_its_laplacian(bunnyhead):
-    from halfedge.intrinsic import face_layouts_from_lengths, gradient_matrix_from_lengths, intrinsic_delaunay
-
     idt = intrinsic_delaunay(bunnyhead)
     assert idt.n_flips > 0
     G = gradient_matrix_from_lengths(idt.faces, idt.lengths, idt.n_vertices)
@@ -202,14 +203,14 @@ def sheared_grid(n, shear=2.0):
     return SurfaceMesh(V, grid.fv_indices())
 
 
-def robust_laplacian_or_skip():
-    return pytest.importorskip("robust_laplacian", reason="robust-laplacian is the independent tufted reference")
+def robust_laplacian():
+    return require_package("robust_laplacian", reason="robust-laplacian is the independent tufted reference")
 
 
 @pytest.mark.parametrize("make", [lambda: sheared_grid(12), lambda: sheared_grid(20, 5.0),
                                   lambda: shapes.disk(6), lambda: shapes.cylinder()])
 def test_tufted_cover_equals_robust_laplacian(make):
-    rl = robust_laplacian_or_skip()
+    rl = robust_laplacian()
     mesh = make()
     idt = intrinsic_delaunay(mesh, tufted=True)
     L_ref, M_ref = rl.mesh_laplacian(np.asarray(mesh.positions), np.asarray(mesh.fv_indices()), mollify_factor=0.0)
@@ -219,7 +220,7 @@ def test_tufted_cover_equals_robust_laplacian(make):
 
 @pytest.mark.parametrize("name", ["bunnyhead", "spot"])
 def test_tufted_cover_equals_robust_laplacian_on_real_meshes(name, request):
-    rl = robust_laplacian_or_skip()
+    rl = robust_laplacian()
     mesh = request.getfixturevalue(name)
     idt = intrinsic_delaunay(mesh, tufted=True)
     L_ref, M_ref = rl.mesh_laplacian(np.asarray(mesh.positions), np.asarray(mesh.fv_indices()), mollify_factor=0.0)
@@ -238,7 +239,7 @@ def test_tufted_weights_are_nonnegative_on_every_edge(mesh):
     scale = abs(L).max()
     assert off_diagonal(L).max(initial=0.0) <= 1e-10 * scale            # boundary edges too
     assert abs(L @ np.ones(mesh.n_vertices)).max() <= 1e-10 * scale
-    assert idt.mass_matrix().sum() == pytest.approx(triangle_areas(mesh).sum(), rel=1e-10)
+    assert idt.mass_matrix().sum() == pytest.approx(triangle_areas(mesh).sum(), rel=1e-10, abs=0)
     G = idt.gradient_matrix()                                             # G^T A G / 2 = L on the cover
     layout_area = np.tile(0.5 * _double_areas(idt.lengths), 2)
     assert abs(0.5 * G.T @ sp.diags(layout_area) @ G - L).max() <= 1e-9 * scale
@@ -303,12 +304,12 @@ def test_mollification_makes_a_degenerate_mesh_usable(tufted):
     delta = 1e-5 * (edge_length * copies).sum() / copies.sum()
     lengths = face_edge_lengths(V, mesh.fv_indices()) + idt.mollify_epsilon
     slack = lengths.sum(axis=1, keepdims=True) - 2 * lengths
-    assert slack.min() == pytest.approx(delta, rel=1e-6)
+    assert slack.min() == pytest.approx(delta, rel=1e-6, abs=0)
     if tufted:
         assert off_diagonal(L).max() <= 1e-10 * abs(L).max()
         # geometry-central takes delta from a slightly different mean edge length (epsilon 1.36e-5 vs our
         # 1.23e-5 here), and cotangents near a 180-degree angle scale like 1 / epsilon: agreement to 1e-3
-        rl = robust_laplacian_or_skip()
+        rl = robust_laplacian()
         L_ref, M_ref = rl.mesh_laplacian(np.asarray(mesh.positions), np.asarray(mesh.fv_indices()),
                                          mollify_factor=1e-5)
         assert relative_difference(L, L_ref) <= 1e-3

@@ -144,7 +144,7 @@ def test_vertex_normals_point_outward_and_are_unit(mesh):
 
 
 def test_vertex_normals_of_a_flat_grid_and_a_closed_sheet():
-    assert np.allclose(ops.vertex_normals(shapes.grid(3, 3), "angle"), [0, 0, 1])
+    assert np.allclose(ops.vertex_normals(shapes.grid(3, 3), "angle"), [0, 0, 1], rtol=0, atol=1e-15)
     # two copies of a triangle, one per side: the normals cancel at every vertex
     sheet = he.SurfaceMesh([[0, 0, 0], [1, 0, 0], [0, 1, 0]], [[0, 1, 2], [0, 2, 1]])
     with pytest.raises(he.DegenerateGeometryError, match="vertex 0, 1, 2"):
@@ -206,8 +206,9 @@ def test_laplacian_of_linear_functions_vanishes_at_interior_vertices_of_flat_mes
 def test_laplacian_of_a_regular_fan_and_a_boundary_edge_single_cotangent():
     L = ops.cotan_laplacian(shapes.vertex_onering(6))
     w = 1 / math.sqrt(3)                      # (cot 60 + cot 60) / 2
-    assert math.isclose(L[0, 1], -w, rel_tol=1e-14) and math.isclose(L[0, 0], 6 * w, rel_tol=1e-14)
-    assert math.isclose(L[1, 2], -w / 2, rel_tol=1e-14)   # boundary edge: one cotangent / 2
+    assert math.isclose(L[0, 1], -w, rel_tol=1e-14, abs_tol=0)
+    assert math.isclose(L[0, 0], 6 * w, rel_tol=1e-14, abs_tol=0)
+    assert math.isclose(L[1, 2], -w / 2, rel_tol=1e-14, abs_tol=0)   # boundary edge: one cotangent / 2
 
 
 def test_laplace_beltrami_sign_and_scale_on_the_unit_sphere():
@@ -237,7 +238,7 @@ def test_mass_matrices_sum_to_the_surface_area(mesh):
             M = ops.mass_matrix(mesh, kind, method=method)
             assert M.shape == (mesh.n_vertices,) * 2 and M.nnz == mesh.n_vertices
             assert (M.diagonal() > 0).all()
-            assert math.isclose(M.sum(), area, rel_tol=1e-12), (kind, method)
+            assert math.isclose(M.sum(), area, rel_tol=1e-12, abs_tol=0), (kind, method)
             assert abs(M - sp.diags(M.diagonal())).max() == 0
 
 
@@ -411,7 +412,8 @@ def test_identities_on_real_meshes(spot, bunnyhead):
             assert abs(c[v] - (f[ring[-1]] - f[ring[0]])) < 1e-12
         assert abs(L - L.T).max() == 0 and np.abs(L @ np.ones(mesh.n_vertices)).max() < 1e-12 * abs(L).max()
         for kind in ops.MASS_KINDS:
-            assert math.isclose(ops.mass_matrix(mesh, kind).sum(), ops.face_areas(mesh).sum(), rel_tol=1e-12)
+            assert math.isclose(ops.mass_matrix(mesh, kind).sum(), ops.face_areas(mesh).sum(), rel_tol=1e-12,
+                                abs_tol=0)
     assert spot.is_closed() and bunnyhead.n_boundary_loops == 1
 
 

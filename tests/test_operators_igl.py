@@ -14,13 +14,17 @@ import pytest
 import scipy.sparse as sp
 from hypothesis import HealthCheck, given, settings
 
+from conftest import require_package
 from halfedge import operators as ops
 from halfedge.testing import meshes
 
-igl = pytest.importorskip("igl")
-
 SETTINGS = settings(max_examples=30, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 RTOL = 1e-12
+
+
+@pytest.fixture(scope="module")
+def igl():
+    return require_package("igl", reason="libigl is the independent reference of these tests")
 
 
 def arrays(mesh):
@@ -40,7 +44,7 @@ def component_major(G, n_faces):
     return G[np.arange(3 * n_faces).reshape(n_faces, 3).T.ravel()]
 
 
-def check_against_igl(mesh):
+def check_against_igl(igl, mesh):
     V, F = arrays(mesh)
     n_f = mesh.n_faces
     for method in ops.METHODS:
@@ -59,18 +63,18 @@ def check_against_igl(mesh):
         assert relative_difference(ops.vertex_normals(mesh, weighting), igl.per_vertex_normals(V, F, kind)) < RTOL
 
 
-def test_against_libigl_on_the_real_meshes(spot, bunnyhead):
+def test_against_libigl_on_the_real_meshes(igl, spot, bunnyhead):
     for mesh in (spot, bunnyhead):
-        check_against_igl(mesh)
+        check_against_igl(igl, mesh)
 
 
 @SETTINGS
-@given(meshes(max_points=60, relabel=True))
-def test_against_libigl_on_random_meshes(mesh):
-    check_against_igl(mesh)
+@given(mesh=meshes(max_points=60, relabel=True))
+def test_against_libigl_on_random_meshes(igl, mesh):
+    check_against_igl(igl, mesh)
 
 
-def test_libigl_sign_convention_is_the_opposite_of_ours(spot):
+def test_libigl_sign_convention_is_the_opposite_of_ours(igl, spot):
     V, F = arrays(spot)
     eigenvalues = np.linalg.eigvalsh(igl.cotmatrix(V, F)[:200, :200].toarray())
     assert eigenvalues.max() <= 1e-10          # libigl: negative semi-definite
