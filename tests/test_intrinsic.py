@@ -1,4 +1,4 @@
-"""Intrinsic Delaunay triangulation and the operators built from edge lengths."""
+"""Intrinsic Delaunay triangulation (halfedge.intrinsic) and the operators from edge lengths (halfedge.operators.intrinsic)."""
 
 import os
 
@@ -11,6 +11,7 @@ from hypothesis import HealthCheck, given, settings
 from conftest import require_package
 from halfedge import DegenerateGeometryError, MeshError, SurfaceMesh, shapes
 from halfedge.intrinsic import face_edge_lengths, intrinsic_delaunay
+from halfedge.operators import intrinsic as length_ops
 from halfedge.operators.intrinsic import (
     cotan_laplacian_from_lengths,
     face_layouts_from_lengths,
@@ -336,3 +337,85 @@ def test_mirror_multiplicity_halves_the_cover_exactly(mesh):
     half = 0.5 * G.T @ sp.diags(area * np.tile(weight, 2)) @ G
     assert abs(half - full).max() <= 1e-10 * abs(full).max()
     assert intrinsic_delaunay(shapes.icosphere(1), tufted=True).mirror_multiplicity() is None   # closed: no cover
+
+
+# ================================================================ the cotangent chain from lengths
+def test_corner_cotangents_of_known_triangles_and_zero_area():
+    cot, four_area = length_ops.corner_cotangents(np.array([5.0, 2.0, 0.0]), np.array([4.0, 1.0, 0.0]),
+                                                  np.array([3.0, 1.0, 0.0]))
+    np.testing.assert_allclose(cot[:, 0], [0.0, 0.75, 4 / 3], rtol=1e-15, atol=1e-15)   # 3-4-5: right angle at 0
+    assert four_area.tolist()[:2] == [24.0, 0.0] and four_area[2] == 0.0
+    assert cot[:, 1].tolist() == [-np.inf, np.inf, np.inf]            # flat: 180 degrees at corner 0
+    assert np.isinf(cot[:, 2]).all()                                  # all sides 0: never raises
+
+
+@SETTINGS
+@given(meshes(kind="any", max_points=60, relabel=True))
+def test_the_chain_from_lengths_equals_the_per_corner_assembly_and_libigl(mesh):
+    faces, fh = mesh.fv_indices(), mesh.fh_indices()
+    lengths = face_edge_lengths(mesh.positions, faces)
+    cot = length_ops.cotangents_from_lengths(lengths)
+    halfedge_cot = length_ops.halfedge_cotans_from_corners(fh, cot, mesh.n_halfedges)
+    assert (halfedge_cot[mesh.boundary_halfedge_mask()] == 0).all()
+    for i in range(3):                     # fh[:, i] is opposite corner i + 2
+        assert np.array_equal(halfedge_cot[fh[:, i]], cot[:, (i + 2) % 3])
+    weights = length_ops.edge_cotan_weights_from_halfedges(halfedge_cot)
+    L = length_ops.laplacian_from_edge_weights(mesh.halfedge_tail, weights, mesh.n_vertices)
+    per_corner = cotan_laplacian_from_lengths(faces, lengths, mesh.n_vertices)     # no halfedges: per triangle
+    per_edge = cotan_laplacian_from_lengths(faces, lengths, mesh.n_vertices, face_halfedges=fh)
+    assert relative_difference(L, per_corner) <= 1e-14 and relative_difference(L, per_edge) == 0
+    assert L.has_canonical_format and L.nnz == mesh.n_halfedges + mesh.n_vertices
+    igl = require_package("igl", reason="libigl is an independent reference")
+    assert relative_difference(L, -igl.cotmatrix(mesh.positions, faces)) <= 1e-12
+
+
+def test_laplacian_from_edge_weights_sums_repeated_edges_and_cancels_loops():
+    # edges 0-1 twice (weights 1 and 2), a loop at vertex 2 (weight 5), edge 1-2 (weight 3)
+    tail = np.array([0, 1, 1, 0, 2, 2, 1, 2])
+    L = length_ops.laplacian_from_edge_weights(tail, [1.0, 2.0, 5.0, 3.0], 3).toarray()
+    assert L.tolist() == [[3.0, -3.0, 0.0], [-3.0, 6.0, -3.0], [0.0, -3.0, 3.0]]
+    with pytest.raises(MeshError, match="two entries per edge weight"):
+        length_ops.laplacian_from_edge_weights([0, 1, 2], [1.0], 3)
+
+
+@SETTINGS
+@given(meshes(kind="any", max_points=60, relabel=True))
+def test_flips_keep_cotangents_and_areas_equal_to_those_of_the_final_lengths(mesh):
+    idt = intrinsic_delaunay(mesh)
+    geometry = length_ops.triangle_geometry_from_lengths(idt.lengths, "clamp")
+    scale = max(np.abs(geometry.cotangents).max(), 1.0)
+    assert np.abs(idt.cotangents - geometry.cotangents).max() <= 1e-13 * scale
+    np.testing.assert_allclose(idt.areas, geometry.areas, rtol=1e-14, atol=0)
+    # the stored tails are those of the faces
+    assert np.array_equal(idt.halfedge_tail[idt.face_halfedges], idt.faces)
+
+
+def test_a_triangulation_without_tails_or_cotangents_gives_the_same_operators(bunnyhead):
+    import dataclasses
+    idt = intrinsic_delaunay(bunnyhead, tufted=True)
+    bare = dataclasses.replace(idt, cotangents=None, areas=None, halfedge_tail=None)
+    assert relative_difference(bare.laplacian(), idt.laplacian()) <= 1e-14
+    for kind in ("barycentric", "voronoi", "galerkin"):
+        assert relative_difference(bare.mass_matrix(kind), idt.mass_matrix(kind)) <= 1e-14
+    assert relative_difference(bare.edge_cotan_weights(), idt.edge_cotan_weights()) <= 1e-14
+
+
+def test_moved_names_still_import_from_halfedge_intrinsic_and_the_core_does_not_import_the_operators():
+    import subprocess
+    import sys
+    import halfedge.intrinsic as core_intrinsic
+    assert core_intrinsic.face_layouts_from_lengths is face_layouts_from_lengths
+    assert core_intrinsic.gradient_matrix_from_lengths is gradient_matrix_from_lengths
+    with pytest.raises(AttributeError):
+        core_intrinsic.no_such_name   # noqa: B018
+    code = ("import sys, halfedge, halfedge.intrinsic, halfedge.testing; "
+            "print(any(k.startswith('halfedge.operators') for k in sys.modules))")
+    assert subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                          check=True).stdout.strip() == "False"
+
+
+def test_docstring_examples_of_the_triangulation_module():
+    import doctest
+    import halfedge.intrinsic as core_intrinsic
+    result = doctest.testmod(core_intrinsic, optionflags=doctest.NORMALIZE_WHITESPACE)
+    assert result.failed == 0 and result.attempted > 3
