@@ -305,7 +305,7 @@ class IntrinsicTriangulation:
 
 
 #: Triangles (or flips) per block of the vectorized passes below: the temporaries stay in cache.
-_BLOCK = 4096
+_BLOCK = 8192
 
 
 def _blocks(n: int):
@@ -331,10 +331,10 @@ def face_edge_lengths(vertices, faces) -> np.ndarray:
     [[5.0, 4.0, 3.0]]
     """
     points = np.ascontiguousarray(np.asarray(vertices, dtype=np.float64).T)    # (3, V)
-    corners = np.ascontiguousarray(np.asarray(faces).T)                        # (3, F)
-    lengths = np.empty(corners.shape)
-    for part in _blocks(corners.shape[1]):
-        x = points.take(corners[:, part], axis=1)                  # (component, corner, block)
+    faces = np.asarray(faces)
+    lengths = np.empty((3, faces.shape[0]))
+    for part in _blocks(faces.shape[0]):
+        x = points.take(faces[part].T, axis=1)                     # (component, corner, block)
         for i in range(3):
             d = x[:, (i + 2) % 3] - x[:, (i + 1) % 3]
             d *= d

@@ -122,10 +122,17 @@ def corner_cotangents(la, lb, lc):
     >>> cot[:, 0].tolist(), four_area.tolist()          # right angle at corner 0
     ([0.0, 0.75, 1.3333333333333333], [24.0])
     """
+    cot, four_area, _ = _kernel(la, lb, lc, None)
+    return cot, four_area
+
+
+def _kernel(la, lb, lc, tolerance):
+    """:func:`corner_cotangents`, and with a ``tolerance`` the degeneracy flags ``~(4 A > tolerance * sum l^2)``."""
     la, lb, lc = (np.asarray(x, dtype=np.float64) for x in (la, lb, lc))
     n = la.size
     cot = np.empty((3, n))
     four_area = np.empty(n)
+    flags = None if tolerance is None else np.empty(n, dtype=bool)
     with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
         for part in _blocks(n):
             a, b, c = la[part], lb[part], lc[part]
@@ -148,10 +155,14 @@ def corner_cotangents(la, lb, lc):
                 np.multiply(opposite, -2.0, out=out)
                 out += total
                 out /= area4
+            if flags is not None:                               # NaN compares False: flagged
+                total *= tolerance
+                np.less_equal(area4, total, out=flags[part])
+                flags[part] |= ~(area4 == area4) | ~(total == total)
         flat = four_area == 0.0
         if flat.any():                                          # 0 / 0 -> +inf
             cot[:, flat] = np.where(cot[:, flat] < 0, -np.inf, np.inf)
-    return cot, four_area
+    return cot, four_area, flags
 
 
 def triangle_geometry_from_lengths(lengths, degenerate: str = "raise",
@@ -188,11 +199,9 @@ def triangle_geometry_from_lengths(lengths, degenerate: str = "raise",
     if degenerate not in ("raise", "clamp"):
         raise MeshError(f"degenerate must be 'raise' or 'clamp', got {degenerate!r}")
     la, lb, lc = _columns(lengths)
-    cot, four_area = corner_cotangents(la, lb, lc)
-    with np.errstate(invalid="ignore", over="ignore"):
-        total = la * la + lb * lb + lc * lc
-        flat = ~(four_area > tolerance * total)                     # NaN compares False: caught
+    cot, four_area, flat = _kernel(la, lb, lc, tolerance)
     if flat.any():
+        total = la[flat] ** 2 + lb[flat] ** 2 + lc[flat] ** 2
         if degenerate == "raise":
             bad = ~(four_area > 0)
             if bad.any():
@@ -201,8 +210,7 @@ def triangle_geometry_from_lengths(lengths, degenerate: str = "raise",
                     f"face {f} has zero area: edge lengths {np.asarray(lengths)[f].tolist()} "
                     f"({int(bad.sum())} such faces in all)")
         else:
-            cot[:, flat] = _clamped_cotangents(la[flat], lb[flat], lc[flat], four_area[flat], total[flat],
-                                               tolerance)
+            cot[:, flat] = _clamped_cotangents(la[flat], lb[flat], lc[flat], four_area[flat], total, tolerance)
     return TriangleGeometry(cot.T, 0.25 * four_area, flat)
 
 
