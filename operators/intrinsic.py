@@ -407,9 +407,7 @@ def laplacian_from_edge_weights(halfedge_tail, edge_weights, n_vertices: int) ->
     tips[:, 0], tips[:, 1] = ends[:, 1], ends[:, 0]                  # tip(h) = tail(h ^ 1)
     np.negative(weights, out=values[:n_h].reshape(-1, 2)[:, 0])
     values[1:n_h:2] = values[0:n_h:2]
-    diagonal = values[n_h:]
-    diagonal[:] = np.bincount(ends[:, 0], weights=weights, minlength=n)
-    diagonal += np.bincount(ends[:, 1], weights=weights, minlength=n)
+    np.negative(np.bincount(tail, weights=values[:n_h], minlength=n), out=values[n_h:])   # L_ii = sum_j w_ij
     rows[n_h:] = cols[n_h:] = np.arange(n, dtype=index)
     return canonical_csr(values, rows, cols, (n, n))
 
