@@ -132,7 +132,8 @@ class IntrinsicTriangulation:
         in_a_face[self.face_halfedges.reshape(-1) >> 1] = True
         return float(self.edge_lengths[in_a_face].mean())
 
-    def _corner_cotangents(self) -> np.ndarray:
+    def _cotangents(self) -> np.ndarray:
+        """The corner cotangents: :attr:`cotangents`, or computed from the lengths when not given."""
         if self.cotangents is not None:
             return self.cotangents
         return _operators().cotangents_from_lengths(self.lengths)
@@ -149,7 +150,7 @@ class IntrinsicTriangulation:
         :func:`halfedge.operators.halfedge_cotans` is the per-halfedge step.)
         """
         ops = _operators()
-        cot = ops.halfedge_cotans_from_corners(self.face_halfedges, self._corner_cotangents(),
+        cot = ops.halfedge_cotans_from_corners(self.face_halfedges, self._cotangents(),
                                                2 * self.edge_lengths.size)
         return ops.edge_cotan_weights_from_halfedges(cot)
 
@@ -164,12 +165,12 @@ class IntrinsicTriangulation:
         0/1 matrix of :attr:`cover_vertex_of`.
         """
         ops = _operators()
-        weights = self.edge_cotan_weights()
         tail = self.halfedge_tail
         if tail is None:
             return self._fold(ops.cotan_laplacian_from_lengths(
                 self.faces, self.lengths, self.n_cover_vertices, face_halfedges=self.face_halfedges,
                 degenerate="clamp"))
+        weights = self.edge_cotan_weights()
         if self.cover_vertex_of is not None:
             tail, weights = self.cover_vertex_of[tail], 0.5 * weights       # P^T L_cover P / 2
         return ops.laplacian_from_edge_weights(tail, weights, self.n_vertices)
