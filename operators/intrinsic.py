@@ -68,6 +68,8 @@ __all__ = [
     "mass_matrix_from_lengths",
     "face_layouts_from_lengths",
     "gradient_matrix_from_lengths",
+    "canonical_csr",
+    "diagonal_matrix",
     "LENGTH_MASS_KINDS",
 ]
 
@@ -413,7 +415,11 @@ def laplacian_from_edge_weights(halfedge_tail, edge_weights, n_vertices: int) ->
 
 
 def canonical_csr(values, rows, cols, shape) -> sp.csr_matrix:
-    """CSR matrix with sorted column indices and duplicates summed, from COO arrays (indices kept as given)."""
+    """CSR matrix with sorted column indices and duplicates summed, from COO arrays (index dtype kept).
+
+    >>> canonical_csr([1.0, 2.0, 4.0], [0, 0, 1], [1, 1, 0], (2, 2)).toarray().tolist()
+    [[0.0, 3.0], [4.0, 0.0]]
+    """
     matrix = sp.coo_matrix((values, (rows, cols)), shape=shape).tocsr()
     matrix.sum_duplicates()                     # no-op when already canonical
     return matrix
@@ -452,10 +458,10 @@ def cotan_laplacian_from_lengths(faces, lengths, n_vertices: int | None = None, 
         Matrix size V (default ``faces.max() + 1``).
     face_halfedges : (F, 3) int array, optional
         ``face_halfedges[f, i]``: the halfedge from corner ``i`` to corner
-        ``i + 1`` (edge ``h >> 1``, twin ``h ^ 1``). With it two triangles
-        sharing two vertices twice (an intrinsic triangulation may) keep
-        their edges apart; without it triangles sharing a pair of vertices
-        share the edge.
+        ``i + 1`` (edge ``h >> 1``, twin ``h ^ 1``). With it the edges are
+        those of the halfedges (an intrinsic triangulation may join two
+        vertices by two edges); without it, triangles that share two
+        vertices share the edge between them.
     degenerate : {"raise", "clamp"}
         See :func:`triangle_geometry_from_lengths`.
 
@@ -628,7 +634,11 @@ def mass_matrix_from_lengths(faces, lengths, n_vertices: int | None = None,
 
 
 def diagonal_matrix(diagonal) -> sp.csr_matrix:
-    """(n, n) canonical CSR matrix with the given diagonal (int32 indices when they fit)."""
+    """(n, n) canonical CSR matrix with the given diagonal (int32 indices when they fit).
+
+    >>> diagonal_matrix(np.array([1.0, 2.0])).toarray().tolist()
+    [[1.0, 0.0], [0.0, 2.0]]
+    """
     n = diagonal.size
     index = np.int32 if n < 2**31 - 1 else np.int64
     return sp.csr_matrix((diagonal, np.arange(n, dtype=index), np.arange(n + 1, dtype=index)), shape=(n, n))
