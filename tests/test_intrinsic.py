@@ -156,6 +156,12 @@ def test_errors():
         cotan_laplacian_from_lengths([[0, 1, 2]], [[1.0, 1.0]])
     with pytest.raises(MeshError, match="kind"):
         mass_matrix_from_lengths([[0, 1, 2]], [[1.0, 1.0, 1.0]], kind="mixed")
+    with pytest.raises(DegenerateGeometryError, match=r"face 0;.*degenerate='clamp'"):
+        length_ops.vertex_areas_from_lengths([[0, 1, 2]], [[1.0, 1.0, 2.0]], 3, "voronoi")
+    flat = length_ops.vertex_areas_from_lengths([[0, 1, 2]], [[1.0, 1.0, 2.0]], 3, "voronoi", degenerate="clamp")
+    assert flat.tolist() == [0.0, 0.0, 0.0]                    # thirds of a zero area
+    with pytest.raises(MeshError, match="degenerate must be"):
+        length_ops.cotangents_from_lengths([[1.0, 1.0, 1.0]], degenerate="ignore")
     mesh = shapes.icosphere(1)
     mesh.collapse_edge(0)
     with pytest.raises(MeshError, match="garbage_collection"):
@@ -367,6 +373,9 @@ def test_the_chain_from_lengths_equals_the_per_corner_assembly_and_libigl(mesh):
     assert L.has_canonical_format and L.nnz == mesh.n_halfedges + mesh.n_vertices
     igl = require_package("igl", reason="libigl is an independent reference")
     assert relative_difference(L, -igl.cotmatrix(mesh.positions, faces)) <= 1e-12
+    areas = igl.doublearea(mesh.positions, faces) / 2          # from cross products: an independent formula
+    np.testing.assert_allclose(length_ops.face_areas_from_lengths(lengths), areas, rtol=0, atol=1e-12 * areas.max())
+    assert not length_ops.degenerate_triangles_from_lengths(lengths).any()
 
 
 def test_laplacian_from_edge_weights_sums_repeated_edges_and_cancels_loops():
