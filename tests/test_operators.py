@@ -1,9 +1,9 @@
 """Properties and identities of halfedge.operators (docs/conventions.md lists them).
 
 Every identity is checked on random meshes (hypothesis strategies of
-halfedge.testing) and on the real meshes spot and bunnyhead; the circulation
-(teaching) and vectorized paths are checked against each other. Comparisons
-against libigl live in test_operators_igl.py.
+halfedge.testing) and on the real meshes spot and bunnyhead. The circulation
+(teaching) path is checked against the vectorized one in test_circulation.py,
+comparisons against libigl live in test_operators_igl.py.
 """
 
 from __future__ import annotations
@@ -21,6 +21,7 @@ import halfedge as he
 from halfedge import operators as ops
 from halfedge import shapes
 from halfedge.operators import geometry as geometry_module
+from halfedge.operators import intrinsic as intrinsic_module
 from halfedge.operators import laplacian as laplacian_module
 from halfedge.operators import vector_calculus as vector_calculus_module
 from halfedge.testing import delaunay_disks, meshes
@@ -54,7 +55,7 @@ def random_values(seed, shape):
 
 
 def edge_weights(mesh):
-    cot = ops.cotan_weights(mesh)
+    cot = ops.halfedge_cotans(mesh)
     return 0.5 * (cot[0::2] + cot[1::2])
 
 
@@ -86,7 +87,8 @@ ALL_OPERATOR_CALLS = {
     "face_areas": lambda m: ops.face_areas(m),
     "face_normals": lambda m: ops.face_normals(m),
     "corner_angles": lambda m: ops.corner_angles(m),
-    "cotan_weights": lambda m: ops.cotan_weights(m),
+    "halfedge_cotans": lambda m: ops.halfedge_cotans(m),
+    "edge_cotan_weights": lambda m: ops.edge_cotan_weights(m),
     "vertex_normals": lambda m: ops.vertex_normals(m),
     "gradient": lambda m: ops.gradient(m, np.zeros(m.n_vertices)),
     "gradient_matrix": lambda m: ops.gradient_matrix(m),
@@ -99,60 +101,6 @@ ALL_OPERATOR_CALLS = {
     "mass_matrix": lambda m: ops.mass_matrix(m),
     "laplace_beltrami": lambda m: ops.laplace_beltrami(m, np.zeros(m.n_vertices)),
 }
-
-
-def assert_paths_agree(mesh, seed=0, rtol=1e-12):
-    """Every operator: method="circulation" equals method="vectorized" (to rtol, relative)."""
-    f = random_values(seed, (mesh.n_vertices, 2))
-    U = random_values(seed + 1, (mesh.n_faces, 3))
-    for name, call in [
-        ("cotan_laplacian", lambda m: ops.cotan_laplacian(mesh, method=m)),
-        ("mass barycentric", lambda m: ops.mass_matrix(mesh, "barycentric", method=m)),
-        ("mass voronoi", lambda m: ops.mass_matrix(mesh, "voronoi", method=m)),
-        ("gradient_matrix", lambda m: ops.gradient_matrix(mesh, method=m)),
-        ("divergence_matrix", lambda m: ops.divergence_matrix(mesh, method=m)),
-        ("curl_matrix", lambda m: ops.curl_matrix(mesh, method=m)),
-        ("gradient", lambda m: ops.gradient(mesh, f, method=m)),
-        ("divergence", lambda m: ops.divergence(mesh, U, method=m)),
-        ("curl", lambda m: ops.curl(mesh, U, method=m)),
-        ("rotate", lambda m: ops.rotate(mesh, U, method=m)),
-        ("laplace_beltrami", lambda m: ops.laplace_beltrami(mesh, f, method=m)),
-        ("laplace_beltrami voronoi", lambda m: ops.laplace_beltrami(mesh, f, "voronoi", method=m)),
-    ]:
-        vectorized, circulation = call("vectorized"), call("circulation")
-        assert_close(circulation, vectorized, rtol, name)
-        if sp.issparse(vectorized):  # same stored pattern, both canonical
-            assert circulation.has_canonical_format and vectorized.has_canonical_format, name
-            assert np.array_equal(circulation.indptr, vectorized.indptr), name
-            assert np.array_equal(circulation.indices, vectorized.indices), name
-
-
-# ===================================================== circulation = vectorized
-
-
-@SETTINGS
-@given(ANY, SEEDS)
-def test_circulation_and_vectorized_paths_agree(mesh, seed):
-    assert_paths_agree(mesh, seed)
-
-
-def test_circulation_and_vectorized_paths_agree_on_real_meshes(spot, bunnyhead):
-    for mesh in (spot, bunnyhead):
-        assert_paths_agree(mesh, seed=7)
-
-
-@FEW
-@given(ANY)
-def test_per_element_helpers_match_the_bulk_arrays(mesh):
-    cot = ops.cotan_weights(mesh)
-    each = [geometry_module._halfedge_cotan(mesh, h) for h in range(mesh.n_halfedges)]
-    assert_close(each, cot, 1e-12, "halfedge cotangents")
-    normals = [geometry_module._face_frame(mesh, t)[0] for t in range(mesh.n_faces)]
-    assert_close(normals, ops.face_normals(mesh), 1e-12, "face normals")
-    areas = [geometry_module._face_area(mesh, t) for t in range(mesh.n_faces)]
-    assert_close(areas, ops.face_areas(mesh), 1e-12, "face areas")
-    vectors = [geometry_module._halfedge_vector(mesh, h) for h in range(mesh.n_halfedges)]
-    assert_close(vectors, ops.edge_vectors(mesh), 0, "edge vectors")
 
 
 # ======================================================= per-element geometry
@@ -179,7 +127,7 @@ def test_face_geometry_conventions(mesh):
     cross = np.cross(x[fv[:, 1]] - x[fv[:, 0]], x[fv[:, 2]] - x[fv[:, 0]])
     assert_close(areas, 0.5 * np.linalg.norm(cross, axis=1), 1e-14, "areas")
     # the cotangent of fh[f, i] is that of the angle at corner i + 2; boundary halfedges have 0
-    cot = ops.cotan_weights(mesh)
+    cot = ops.halfedge_cotans(mesh)
     for i in range(3):
         assert_close(cot[fh[:, i]], 1 / np.tan(angles[:, (i + 2) % 3]), 1e-10, "cot vs angle")
     assert (cot[mesh.boundary_halfedge_mask()] == 0).all()
@@ -196,7 +144,7 @@ def test_vertex_normals_point_outward_and_are_unit(mesh):
 
 
 def test_vertex_normals_of_a_flat_grid_and_a_closed_sheet():
-    assert np.allclose(ops.vertex_normals(shapes.grid(3, 3), "angle"), [0, 0, 1])
+    assert np.allclose(ops.vertex_normals(shapes.grid(3, 3), "angle"), [0, 0, 1], rtol=0, atol=1e-15)
     # two copies of a triangle, one per side: the normals cancel at every vertex
     sheet = he.SurfaceMesh([[0, 0, 0], [1, 0, 0], [0, 1, 0]], [[0, 1, 2], [0, 2, 1]])
     with pytest.raises(he.DegenerateGeometryError, match="vertex 0, 1, 2"):
@@ -235,6 +183,7 @@ def test_laplacian_kernel_dimension_is_the_number_of_components(a, b):
 def test_laplacian_structure_off_diagonal_entries_are_minus_edge_weights(mesh):
     L = ops.cotan_laplacian(mesh)
     w = edge_weights(mesh)
+    assert np.array_equal(ops.edge_cotan_weights(mesh), w)            # the chain: halfedge cot -> edge weight
     ev = mesh.ev_indices()
     assert_close(np.asarray(L[ev[:, 0], ev[:, 1]]).ravel(), -w, 1e-15, "L_ij = -w_ij")
     assert L.nnz == mesh.n_halfedges + mesh.n_vertices
@@ -257,8 +206,9 @@ def test_laplacian_of_linear_functions_vanishes_at_interior_vertices_of_flat_mes
 def test_laplacian_of_a_regular_fan_and_a_boundary_edge_single_cotangent():
     L = ops.cotan_laplacian(shapes.vertex_onering(6))
     w = 1 / math.sqrt(3)                      # (cot 60 + cot 60) / 2
-    assert math.isclose(L[0, 1], -w, rel_tol=1e-14) and math.isclose(L[0, 0], 6 * w, rel_tol=1e-14)
-    assert math.isclose(L[1, 2], -w / 2, rel_tol=1e-14)   # boundary edge: one cotangent / 2
+    assert math.isclose(L[0, 1], -w, rel_tol=1e-14, abs_tol=0)
+    assert math.isclose(L[0, 0], 6 * w, rel_tol=1e-14, abs_tol=0)
+    assert math.isclose(L[1, 2], -w / 2, rel_tol=1e-14, abs_tol=0)   # boundary edge: one cotangent / 2
 
 
 def test_laplace_beltrami_sign_and_scale_on_the_unit_sphere():
@@ -288,7 +238,7 @@ def test_mass_matrices_sum_to_the_surface_area(mesh):
             M = ops.mass_matrix(mesh, kind, method=method)
             assert M.shape == (mesh.n_vertices,) * 2 and M.nnz == mesh.n_vertices
             assert (M.diagonal() > 0).all()
-            assert math.isclose(M.sum(), area, rel_tol=1e-12), (kind, method)
+            assert math.isclose(M.sum(), area, rel_tol=1e-12, abs_tol=0), (kind, method)
             assert abs(M - sp.diags(M.diagonal())).max() == 0
 
 
@@ -462,7 +412,8 @@ def test_identities_on_real_meshes(spot, bunnyhead):
             assert abs(c[v] - (f[ring[-1]] - f[ring[0]])) < 1e-12
         assert abs(L - L.T).max() == 0 and np.abs(L @ np.ones(mesh.n_vertices)).max() < 1e-12 * abs(L).max()
         for kind in ops.MASS_KINDS:
-            assert math.isclose(ops.mass_matrix(mesh, kind).sum(), ops.face_areas(mesh).sum(), rel_tol=1e-12)
+            assert math.isclose(ops.mass_matrix(mesh, kind).sum(), ops.face_areas(mesh).sum(), rel_tol=1e-12,
+                                abs_tol=0)
     assert spot.is_closed() and bunnyhead.n_boundary_loops == 1
 
 
@@ -494,8 +445,9 @@ def test_random_polygon_meshes_are_rejected(mesh):
     assert ops.edge_vectors(mesh).shape == (mesh.n_halfedges, 3)    # defined for polygons
 
 
-DEGENERATE_SENSITIVE = ["face_normals", "cotan_weights", "vertex_normals", "gradient", "gradient_matrix",
-                        "divergence", "divergence_matrix", "rotate", "cotan_laplacian", "laplace_beltrami"]
+DEGENERATE_SENSITIVE = ["face_normals", "halfedge_cotans", "edge_cotan_weights", "vertex_normals", "gradient",
+                        "gradient_matrix", "divergence", "divergence_matrix", "rotate", "cotan_laplacian",
+                        "laplace_beltrami"]
 
 
 @pytest.mark.parametrize("name", DEGENERATE_SENSITIVE)
@@ -521,7 +473,7 @@ def test_nearly_degenerate_and_coincident_faces_are_caught():
     sliver = he.SurfaceMesh([[0, 0, 0], [1, 0, 0], [0.5, 1e-14, 0]], [[0, 1, 2]])
     assert ops.degenerate_faces(sliver).tolist() == [0]
     thin = he.SurfaceMesh([[0, 0, 0], [1, 0, 0], [0.5, 1e-6, 0]], [[0, 1, 2]])      # fine: cot ~ 5e5
-    assert ops.degenerate_faces(thin).size == 0 and np.isfinite(ops.cotan_weights(thin)).all()
+    assert ops.degenerate_faces(thin).size == 0 and np.isfinite(ops.halfedge_cotans(thin)).all()
     # two coincident vertices
     pinched = he.SurfaceMesh([[0, 0, 0], [1, 0, 0], [1, 0, 0], [0, 1, 0]], [[0, 1, 3], [1, 2, 3]])
     assert ops.degenerate_faces(pinched).tolist() == [1]
@@ -632,7 +584,7 @@ def test_a_mesh_without_faces_and_zero_functions_give_empty_results_of_the_right
         assert ops.divergence(sphere, np.zeros((20, 3, 0)), method=method).shape == (12, 0)
 
 
-@pytest.mark.parametrize("module", [ops, geometry_module, vector_calculus_module, laplacian_module],
+@pytest.mark.parametrize("module", [ops, geometry_module, vector_calculus_module, laplacian_module, intrinsic_module],
                          ids=lambda m: m.__name__)
 def test_docstring_examples(module):
     result = doctest.testmod(module, optionflags=doctest.NORMALIZE_WHITESPACE)
