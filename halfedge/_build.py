@@ -766,6 +766,13 @@ def single_fan(vertex_halfedge: np.ndarray, prev: np.ndarray, tail: np.ndarray) 
     return ok
 
 
+def readonly(array: np.ndarray) -> np.ndarray:
+    """A read-only view of ``array`` (the array itself stays writable for its owner)."""
+    view = array.view()
+    view.flags.writeable = False
+    return view
+
+
 def inverse_permutation(perm: np.ndarray) -> np.ndarray:
     """Return ``inv`` with ``inv[perm[i]] = i``."""
     inv = np.empty_like(perm)

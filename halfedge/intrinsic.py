@@ -48,22 +48,6 @@ __all__ = [
 #: An edge is flipped when its cotan weight sum ``cot(alpha) + cot(beta)`` is below ``-DELAUNAY_TOLERANCE``.
 DELAUNAY_TOLERANCE = 1e-12
 
-#: The length-based operators that lived here before :mod:`halfedge.operators.intrinsic`; importing
-#: them from this module still works (resolved on first use, see ``__getattr__``).
-_MOVED_TO_OPERATORS = (
-    "cotangents_from_lengths", "degenerate_triangles_from_lengths", "cotan_laplacian_from_lengths",
-    "mass_matrix_from_lengths", "vertex_areas_from_lengths", "face_layouts_from_lengths",
-    "gradient_matrix_from_lengths",
-)
-
-
-def __getattr__(name):
-    if name in _MOVED_TO_OPERATORS:
-        from halfedge.operators import intrinsic
-        return getattr(intrinsic, name)
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-
-
 def _operators():
     """:mod:`halfedge.operators.intrinsic`, imported on first use (the core does not import the operators)."""
     from halfedge.operators import intrinsic

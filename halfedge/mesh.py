@@ -70,9 +70,10 @@ from ._build import (
     fans_per_vertex,
     halfedge_faces,
     prev_halfedges,
+    readonly,
 )
 from .attributes import AttributeStore
-from .errors import IndexOutOfRangeError, InvalidMeshError, MeshError
+from .errors import IndexOutOfRangeError, InvalidMeshError, MeshError, NotATriangleMeshError
 
 __all__ = ["SurfaceMesh"]
 
@@ -82,12 +83,6 @@ __all__ = ["SurfaceMesh"]
 # (docs/design/core.md). ``ccw[h]`` is ``twin(prev(h))``: the next outgoing halfedge
 # counter-clockwise around tail(h).
 _Views = namedtuple("_Views", "next prev tail tip face ccw vertex_halfedge face_halfedge")
-
-
-def _readonly(array: np.ndarray) -> np.ndarray:
-    view = array.view()
-    view.flags.writeable = False
-    return view
 
 
 class SurfaceMesh:
@@ -252,7 +247,7 @@ class SurfaceMesh:
         or collapse works on a fresh copy, so take the property again after one.
         """
         self._positions_shared = True
-        return _readonly(self._positions)
+        return readonly(self._positions)
 
     def __repr__(self) -> str:
         kind = "triangle" if self.is_triangle_mesh() else "polygon"
@@ -277,7 +272,7 @@ class SurfaceMesh:
     @property
     def halfedge_twin(self) -> np.ndarray:
         """(H,) int64: the opposite halfedge of the same edge, ``h ^ 1``."""
-        return self._cached("twin", lambda: _readonly(np.arange(self.n_halfedges, dtype=INDEX) ^ 1))
+        return self._cached("twin", lambda: readonly(np.arange(self.n_halfedges, dtype=INDEX) ^ 1))
 
     @property
     def halfedge_tail(self) -> np.ndarray:
@@ -288,7 +283,7 @@ class SurfaceMesh:
     def halfedge_tip(self) -> np.ndarray:
         """(H,) int64: the vertex each halfedge points to, ``tail(twin(h))``."""
         # tails of the twins: the pairs (2e, 2e + 1) swapped, a strided copy rather than a gather
-        return self._cached("tip", lambda: _readonly(self._tail.reshape(-1, 2)[:, ::-1].ravel()))
+        return self._cached("tip", lambda: readonly(self._tail.reshape(-1, 2)[:, ::-1].ravel()))
 
     @property
     def halfedge_face(self) -> np.ndarray:
@@ -298,7 +293,7 @@ class SurfaceMesh:
     @property
     def halfedge_edge(self) -> np.ndarray:
         """(H,) int64: the edge of each halfedge, ``h // 2``."""
-        return self._cached("edge", lambda: _readonly(np.arange(self.n_halfedges, dtype=INDEX) // 2))
+        return self._cached("edge", lambda: readonly(np.arange(self.n_halfedges, dtype=INDEX) // 2))
 
     @property
     def vertex_halfedge(self) -> np.ndarray:
@@ -317,7 +312,7 @@ class SurfaceMesh:
     @property
     def edge_halfedge(self) -> np.ndarray:
         """(E,) int64: the first halfedge ``2e`` of each edge."""
-        return self._cached("edge_halfedge", lambda: _readonly(np.arange(0, self.n_halfedges, 2, dtype=INDEX)))
+        return self._cached("edge_halfedge", lambda: readonly(np.arange(0, self.n_halfedges, 2, dtype=INDEX)))
 
     # The build makes next, tail, vertex_halfedge, face_halfedge and the corner halfedges; prev
     # and face are derived from them on first use (editing and garbage collection set them).
@@ -349,7 +344,7 @@ class SurfaceMesh:
     def _export(self, array: np.ndarray) -> np.ndarray:
         """A read-only view of a connectivity array; the next edit copies the buffers first."""
         self._conn_shared = True
-        return _readonly(array)
+        return readonly(array)
 
     @property
     def _faces(self) -> FaceList:
@@ -614,7 +609,7 @@ class SurfaceMesh:
 
     def face_sizes(self) -> np.ndarray:
         """(F,) int64: number of vertices of each face."""
-        return _readonly(self._faces.size)
+        return readonly(self._faces.size)
 
     def _padded(self, flat: np.ndarray) -> np.ndarray:
         """Scatter a per-corner array into an (F, kmax) int64 array padded with -1."""
@@ -630,34 +625,34 @@ class SurfaceMesh:
     def fv_indices(self) -> np.ndarray:
         """(F, kmax) int64: vertices of each face in the given order, padded with -1."""
         self._require_collected("fv_indices()")
-        return self._cached("fv", lambda: _readonly(self._padded(self._faces.corners)))
+        return self._cached("fv", lambda: readonly(self._padded(self._faces.corners)))
 
     def fh_indices(self) -> np.ndarray:
         """(F, kmax) int64: halfedge ``i`` of a face goes from its vertex ``i`` to ``i + 1``; padded with -1."""
         self._require_collected("fh_indices()")
-        return self._cached("fh", lambda: _readonly(self._padded(self._corner_halfedge)))
+        return self._cached("fh", lambda: readonly(self._padded(self._corner_halfedge)))
 
     def fe_indices(self) -> np.ndarray:
         """(F, kmax) int64: edge ``i`` of a face joins its vertex ``i`` to ``i + 1``; padded with -1."""
         def compute():
             fh = self.fh_indices()
-            return _readonly(np.where(fh >= 0, fh // 2, -1))
+            return readonly(np.where(fh >= 0, fh // 2, -1))
         return self._cached("fe", compute)
 
     def ev_indices(self) -> np.ndarray:
         """(E, 2) int64: tail and tip of the halfedge ``2e`` of each edge."""
         self._require_collected("ev_indices()")
-        return self._cached("ev", lambda: _readonly(self._tail.reshape(-1, 2).copy()))
+        return self._cached("ev", lambda: readonly(self._tail.reshape(-1, 2).copy()))
 
     def ef_indices(self) -> np.ndarray:
         """(E, 2) int64: faces of halfedges ``2e`` and ``2e + 1`` (-1 on a boundary side)."""
         self._require_collected("ef_indices()")
-        return self._cached("ef", lambda: _readonly(self._face.reshape(-1, 2).copy()))
+        return self._cached("ef", lambda: readonly(self._face.reshape(-1, 2).copy()))
 
     def vertex_degrees(self) -> np.ndarray:
         """(V,) int64: number of edges at each vertex."""
         self._require_collected("vertex_degrees()")
-        return self._cached("degrees", lambda: _readonly(np.bincount(self._tail, minlength=self.n_vertices)))
+        return self._cached("degrees", lambda: readonly(np.bincount(self._tail, minlength=self.n_vertices)))
 
     def boundary_vertex_mask(self) -> np.ndarray:
         """(V,) bool: True for vertices on a boundary loop."""
@@ -667,18 +662,18 @@ class SurfaceMesh:
             mask = np.zeros(self.n_vertices, dtype=bool)
             if not self._built_closed():
                 mask[self._tail[self._face == -1]] = True
-            return _readonly(mask)
+            return readonly(mask)
         return self._cached("boundary_vertices", compute)
 
     def boundary_edge_mask(self) -> np.ndarray:
         """(E,) bool: True for edges with a face on one side only."""
         self._require_collected("boundary_edge_mask()")
-        return self._cached("boundary_edges", lambda: _readonly((self._face.reshape(-1, 2) == -1).any(axis=1)))
+        return self._cached("boundary_edges", lambda: readonly((self._face.reshape(-1, 2) == -1).any(axis=1)))
 
     def boundary_halfedge_mask(self) -> np.ndarray:
         """(H,) bool: True for boundary halfedges (face -1)."""
         self._require_collected("boundary_halfedge_mask()")
-        return self._cached("boundary_halfedges", lambda: _readonly(self._boundary_halfedges()))
+        return self._cached("boundary_halfedges", lambda: readonly(self._boundary_halfedges()))
 
     def vh_indices(self) -> np.ndarray:
         """(V, dmax) int64: outgoing halfedges of each vertex in circulator order, padded with -1."""
@@ -693,7 +688,7 @@ class SurfaceMesh:
                 rows[: h.size, step] = h
             out = np.full((self.n_vertices, width), -1, dtype=INDEX)
             out[by_degree] = rows
-            return _readonly(out)
+            return readonly(out)
         return self._cached("vh", compute)
 
     def voh_indices(self) -> np.ndarray:
@@ -705,7 +700,7 @@ class SurfaceMesh:
         def compute():
             vh = self.vh_indices()
             tip = self.halfedge_tip
-            return _readonly(np.where(vh >= 0, tip[vh], -1))
+            return readonly(np.where(vh >= 0, tip[vh], -1))
         return self._cached("vv", compute)
 
     def ve_indices(self) -> np.ndarray:
@@ -721,7 +716,7 @@ class SurfaceMesh:
         """
         def compute():
             vh = self.vh_indices()
-            return _readonly(np.where(vh >= 0, self._face[vh], -1))
+            return readonly(np.where(vh >= 0, self._face[vh], -1))
         return self._cached("vf", compute)
 
     # -------------------------------------------------------- global queries
@@ -738,6 +733,30 @@ class SurfaceMesh:
         """True if every face is a triangle."""
         # editing operations accept triangle meshes only and keep them so
         return self._edited or self._built_faces.uniform == 3 or (self.n_faces == 0)
+
+    def require_triangles(self, what: str = "this operation") -> None:
+        """Raise :class:`NotATriangleMeshError` naming a polygon face, unless every face is a triangle.
+
+        Parameters
+        ----------
+        what : str
+            What needs the triangles, for the message (e.g. ``"cotan_laplacian"``).
+
+        Examples
+        --------
+        >>> from halfedge import shapes
+        >>> shapes.cube().require_triangles("gradient")
+        Traceback (most recent call last):
+        ...
+        halfedge.errors.NotATriangleMeshError: gradient needs a triangle mesh, but face 0 has 4 vertices (6 of 6 faces are not triangles); triangulate first with mesh.triangulated()
+        """
+        if self.is_triangle_mesh():
+            return
+        sizes = self.face_sizes()
+        bad = np.flatnonzero(sizes != 3)
+        raise NotATriangleMeshError(
+            f"{what} needs a triangle mesh, but face {int(bad[0])} has {int(sizes[bad[0]])} vertices "
+            f"({bad.size} of {sizes.size} faces are not triangles); triangulate first with mesh.triangulated()")
 
     def isolated_vertices(self) -> np.ndarray:
         """(n,) int64: live vertices used by no face, in increasing order."""
@@ -757,7 +776,7 @@ class SurfaceMesh:
             graph = coo_matrix((np.ones(tail.size // 2), (tail[0::2], tail[1::2])),
                                shape=(self.n_vertices, self.n_vertices))
             _, labels = connected_components(graph, directed=False)
-            return _readonly(labels.astype(INDEX))
+            return readonly(labels.astype(INDEX))
         return self._cached("components", compute)
 
     @property

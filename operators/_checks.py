@@ -10,7 +10,8 @@ from __future__ import annotations
 import numpy as np
 import scipy.sparse as sp
 
-from halfedge.errors import DegenerateGeometryError, MeshError, NotATriangleMeshError
+from halfedge._build import readonly
+from halfedge.errors import DegenerateGeometryError, MeshError
 
 #: Prefix of every cache key used by :mod:`halfedge.operators` (see ``SurfaceMesh.cached``).
 CACHE_PREFIX = "halfedge.operators"
@@ -45,18 +46,6 @@ def check_degenerate(degenerate: str, caller: str) -> bool:
     if degenerate not in DEGENERATE_OPTIONS:
         raise ValueError(f"{caller}: degenerate must be one of {DEGENERATE_OPTIONS}, got {degenerate!r}")
     return degenerate == "clamp"
-
-
-def require_triangles(mesh, caller: str) -> None:
-    """Raise NotATriangleMeshError (naming a polygon face) unless every face is a triangle."""
-    if mesh.is_triangle_mesh():
-        return
-    sizes = mesh.face_sizes()
-    bad = np.flatnonzero(sizes != 3)
-    raise NotATriangleMeshError(
-        f"{caller} needs a triangle mesh, but face {int(bad[0])} has {int(sizes[bad[0]])} vertices "
-        f"({bad.size} of {sizes.size} faces are not triangles); "
-        f"triangulate first with mesh.triangulated()")
 
 
 def few(indices) -> str:
@@ -98,12 +87,6 @@ def face_vector_field(mesh, U, caller: str, name: str = "U"):
             f"(one 3-vector per face), got shape {array.shape} and dtype {array.dtype}")
     array = array.astype(np.float64, copy=False)
     return (array[:, :, None], True) if array.ndim == 2 else (array, False)
-
-
-def readonly(array: np.ndarray) -> np.ndarray:
-    view = array.view()
-    view.flags.writeable = False
-    return view
 
 
 def cached_array(mesh, key: tuple, compute):

@@ -72,7 +72,6 @@ from ._checks import (
     few,
     raise_degenerate_faces,
     readonly,
-    require_triangles,
 )
 
 __all__ = [
@@ -188,7 +187,7 @@ def _finish(raw: FaceGeometry, clamp: bool) -> FaceGeometry:
 
 def raw_face_geometry(mesh, caller: str) -> FaceGeometry:
     """The cached :data:`FaceGeometry` without the divided-by fields (never raises for degeneracy)."""
-    require_triangles(mesh, caller)
+    mesh.require_triangles(caller)
     return mesh.cached((CACHE_PREFIX, "face_geometry", "raw"), lambda: _raw_face_geometry(mesh))
 
 
@@ -370,7 +369,7 @@ def own_triangulation(mesh, degenerate: str = "raise", caller: str = "own_triang
     when ``degenerate="raise"`` (the test of :func:`degenerate_faces`, here
     from the edge lengths).
     """
-    require_triangles(mesh, caller)
+    mesh.require_triangles(caller)
     clamp = check_degenerate(degenerate, caller)
 
     def compute():

@@ -30,7 +30,6 @@ from ._checks import (
     cached_matrix,
     check_degenerate,
     check_method,
-    require_triangles,
     vertex_function,
 )
 from .geometry import edge_cotan_weights, face_geometry, own_triangulation
@@ -239,7 +238,7 @@ def laplace_beltrami(mesh, f, kind: str = "barycentric", method: str = "vectoriz
     True
     """
     check_method(method, "laplace_beltrami")
-    require_triangles(mesh, "laplace_beltrami")
+    mesh.require_triangles("laplace_beltrami")
     values, squeeze = vertex_function(mesh, f, "laplace_beltrami")
     L = cotan_laplacian(mesh, method=method, degenerate=degenerate)
     area = mass_matrix(mesh, kind=kind, method=method, degenerate=degenerate).diagonal()

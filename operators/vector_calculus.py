@@ -47,7 +47,6 @@ from ._checks import (
     check_method,
     csr_from_coo,
     face_vector_field,
-    require_triangles,
     vertex_function,
 )
 from .geometry import blocks, face_geometry, raw_face_geometry
@@ -114,7 +113,7 @@ def gradient(mesh, f, method: str = "vectorized", degenerate: str = "raise") -> 
             grad[t] += f[a] * grad_phi_a
     """
     check_method(method, "gradient")
-    require_triangles(mesh, "gradient")
+    mesh.require_triangles("gradient")
     values, squeeze = vertex_function(mesh, f, "gradient")
     if method == "circulation":
         check_degenerate(degenerate, "gradient")
@@ -283,7 +282,7 @@ def divergence(mesh, U, method: str = "vectorized", degenerate: str = "raise") -
             div[i] -= dot(U[t], cross(n_t, e_jk))
     """
     check_method(method, "divergence")
-    require_triangles(mesh, "divergence")
+    mesh.require_triangles("divergence")
     values, squeeze = face_vector_field(mesh, U, "divergence")
     if method == "circulation":
         check_degenerate(degenerate, "divergence")
@@ -395,7 +394,7 @@ def curl(mesh, U, method: str = "vectorized") -> np.ndarray:
     ``curl[i] += dot(U[t], e_jk)``.
     """
     check_method(method, "curl")
-    require_triangles(mesh, "curl")
+    mesh.require_triangles("curl")
     values, squeeze = face_vector_field(mesh, U, "curl")
     if method == "circulation":
         out = _per_column(values, lambda field: circulation.curl(mesh, field))
@@ -439,7 +438,7 @@ def curl_matrix(mesh, method: str = "vectorized") -> sp.csr_matrix:
     (9, 24)
     """
     check_method(method, "curl_matrix")
-    require_triangles(mesh, "curl_matrix")
+    mesh.require_triangles("curl_matrix")
     if method == "circulation":
         def compute():
             return circulation.curl_matrix(mesh)

@@ -4,18 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from halfedge.errors import IndexOutOfRangeError, NotATriangleMeshError
+from halfedge.errors import IndexOutOfRangeError
 from halfedge.operators import MASS_KINDS
-
-
-def check_triangle_mesh(mesh, what):
-    """Raise NotATriangleMeshError naming the first polygon face."""
-    if not mesh.is_triangle_mesh():
-        sizes = mesh.face_sizes()
-        bad = int(np.flatnonzero(sizes != 3)[0])
-        raise NotATriangleMeshError(
-            f"{what} needs a triangle mesh; face {bad} has {int(sizes[bad])} vertices "
-            "(use mesh.triangulated() first)")
 
 
 def check_mass_kind(mass):

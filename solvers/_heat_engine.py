@@ -186,12 +186,12 @@ def intrinsic_operators(idt, mass):
     mesh's vertices, so that boundary edges get non-negative weights too
     (Sharp and Crane 2020; what potpourri3d's robust mode solves).  Its
     faces are not the mesh's, so the gradient lives in the 2D frame of each
-    intrinsic triangle (:func:`halfedge.intrinsic.face_layouts_from_lengths`)
+    intrinsic triangle (:func:`halfedge.operators.intrinsic.face_layouts_from_lengths`)
     and there is no frame to map X back onto the mesh's faces.  Of each
     mirror pair of triangles only one is kept, counted twice: the same
     folded fields for half the work.
     """
-    from halfedge.intrinsic import face_layouts_from_lengths
+    from halfedge.operators.intrinsic import face_layouts_from_lengths
     layout = face_layouts_from_lengths(idt.lengths)
     area = np.tile(0.5 * layout[:, 1, 0] * layout[:, 2, 1], 2)
     G = idt.gradient_matrix()                                   # (2F', V)

@@ -36,7 +36,7 @@ import scipy.sparse as sp
 import halfedge.operators as ops
 
 from . import linear
-from ._common import check_mass_kind, check_triangle_mesh, component_first_vertices
+from ._common import check_mass_kind, component_first_vertices
 from ._heat_engine import (
     HeatUnderflowError,
     HeatUnderflowWarning,
@@ -213,7 +213,7 @@ class HeatGeodesics:
 
     def __init__(self, mesh, t_coef=1.0, boundary="neumann", backend="auto", *, mass="barycentric",
                  intrinsic_delaunay=True):
-        check_triangle_mesh(mesh, "HeatGeodesics")
+        mesh.require_triangles("HeatGeodesics")
         t_coef = float(t_coef)
         if not (np.isfinite(t_coef) and t_coef > 0):
             raise ValueError(f"t_coef must be positive and finite, got {t_coef}")

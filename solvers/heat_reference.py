@@ -16,7 +16,6 @@ import scipy.sparse as sp
 import halfedge.operators as ops
 from halfedge.errors import IndexOutOfRangeError
 
-from ._common import check_triangle_mesh
 from .linear import factorize
 
 __all__ = ["geodesics_in_heat"]
@@ -88,7 +87,7 @@ def geodesics_in_heat(mesh, sources, t_coef=1.0):
     >>> float(d[0]), bool(abs(d.max() - np.pi) < 0.1)      # the antipode of the unit sphere: ~pi
     (0.0, True)
     """
-    check_triangle_mesh(mesh, "geodesics_in_heat")
+    mesh.require_triangles("geodesics_in_heat")
     sources = _source_ids(sources, mesh.n_vertices)
     if not (np.isfinite(t_coef) and t_coef > 0):
         raise ValueError(f"t_coef must be positive and finite, got {t_coef}")

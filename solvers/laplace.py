@@ -31,7 +31,6 @@ import halfedge.operators as ops
 from . import linear
 from ._common import (
     check_mass_kind,
-    check_triangle_mesh,
     component_first_vertices,
     describe_component,
     vertex_index_array,
@@ -132,7 +131,7 @@ def solve_laplace(mesh, fixed=None, values=None, *, backend="auto", intrinsic_de
     >>> bool(abs(u - mesh.positions[:, 0]).max() < 1e-12)
     True
     """
-    check_triangle_mesh(mesh, "solve_laplace")
+    mesh.require_triangles("solve_laplace")
     if values is None:
         raise ValueError("solve_laplace needs Dirichlet values (array, scalar or callable of positions)")
     fixed = _fixed_vertices(mesh, fixed)
@@ -205,7 +204,7 @@ def solve_poisson(mesh, f, fixed=None, values=None, *, mass="barycentric", backe
     NotATriangleMeshError
         Polygon faces.
     """
-    check_triangle_mesh(mesh, "solve_poisson")
+    mesh.require_triangles("solve_poisson")
     check_mass_kind(mass)
     n = mesh.n_vertices
     fv = np.asarray(f(np.array(mesh.positions)) if callable(f) else f, dtype=float)
@@ -287,7 +286,7 @@ def heat_diffusion(mesh, u0, t, steps=1, *, mass="barycentric", backend="auto"):
         Temperature after ``steps`` steps.  Isolated vertices (in no face)
         exchange no heat and keep their ``u0``.
     """
-    check_triangle_mesh(mesh, "heat_diffusion")
+    mesh.require_triangles("heat_diffusion")
     check_mass_kind(mass)
     n = mesh.n_vertices
     U = np.array(u0, dtype=float)

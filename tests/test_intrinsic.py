@@ -409,14 +409,13 @@ def test_a_triangulation_without_tails_or_cotangents_gives_the_same_operators(bu
     assert relative_difference(bare.edge_cotan_weights(), idt.edge_cotan_weights()) <= 1e-14
 
 
-def test_moved_names_still_import_from_halfedge_intrinsic_and_the_core_does_not_import_the_operators():
+def test_the_operators_live_in_operators_and_the_core_does_not_import_them():
     import subprocess
     import sys
     import halfedge.intrinsic as core_intrinsic
-    assert core_intrinsic.face_layouts_from_lengths is face_layouts_from_lengths
-    assert core_intrinsic.gradient_matrix_from_lengths is gradient_matrix_from_lengths
-    with pytest.raises(AttributeError):
-        core_intrinsic.no_such_name   # noqa: B018
+    for name in ("face_layouts_from_lengths", "gradient_matrix_from_lengths", "cotan_laplacian_from_lengths",
+                 "mass_matrix_from_lengths"):
+        assert not hasattr(core_intrinsic, name)              # one home: halfedge.operators.intrinsic
     code = ("import sys, halfedge, halfedge.intrinsic, halfedge.testing; "
             "print(any(k.startswith('halfedge.operators') for k in sys.modules))")
     assert subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
