@@ -21,6 +21,7 @@ import importlib
 import os
 import subprocess
 import sys
+import tempfile
 from pathlib import Path
 
 import pytest
@@ -78,7 +79,9 @@ def require_renderer() -> None:
         code = ("import polyscope as ps; ps.set_allow_headless_backends(True); "
                 "ps.init(); print('ok')")
         try:
-            proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+            with tempfile.TemporaryDirectory() as scratch:     # (ImGui writes imgui.ini into the cwd)
+                proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120,
+                                      cwd=scratch)
             _RENDERER = "" if proc.returncode == 0 and "ok" in proc.stdout else (
                 proc.stderr.strip().splitlines() or ["polyscope.init() failed"])[-1]
         except subprocess.TimeoutExpired:
