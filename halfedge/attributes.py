@@ -87,11 +87,13 @@ class AttributeStore(MutableMapping):
         for name in self._arrays:
             other[name] = self[name]
 
-    # ----------------------------------------------- used by halfedge.editing
-    def _extend(self, n_old: int, n_new: int, rows) -> None:
+    # ------------------------------------- used by topology editing (halfedge.editing)
+    def extend_rows(self, n_old: int, n_new: int, rows) -> None:
         """Add rows ``n_old:n_new`` to every array: ``rows(current_rows)`` gives them.
 
-        Buffers grow geometrically, so adding one element is amortized O(1).
+        Used by topology editing, for new elements. Buffers grow
+        geometrically, so adding one element is amortized O(1). The store's
+        size becomes ``n_new``.
         """
         for name, buffer in self._arrays.items():
             if buffer.shape[0] < n_new:
@@ -101,13 +103,20 @@ class AttributeStore(MutableMapping):
             buffer[n_old:n_new] = rows(buffer[:n_old])
         self._size = n_new
 
-    def _assign(self, index: int, n: int, value) -> None:
-        """Set row ``index`` of every array to ``value(current_rows)`` (``n`` current rows)."""
+    def assign_row(self, index: int, n: int, value) -> None:
+        """Set row ``index`` of every array to ``value(current_rows)`` (``n`` current rows).
+
+        Used by topology editing (a collapse rewrites the surviving vertex's row).
+        """
         for buffer in self._arrays.values():
             buffer[index] = value(buffer[:n])
 
-    def _compact(self, keep: np.ndarray) -> None:
-        """Keep the rows where ``keep`` (a bool array over the current rows) is True."""
+    def compact_rows(self, keep: np.ndarray) -> None:
+        """Keep the rows where ``keep`` (a bool array over the current rows) is True.
+
+        Used by topology editing (garbage collection). The store's size becomes
+        the number of kept rows.
+        """
         for name, buffer in self._arrays.items():
             self._arrays[name] = buffer[: keep.size][keep]
         self._size = int(np.count_nonzero(keep))

@@ -675,7 +675,7 @@ def _flipped_length(l0, la1, la2, lb1, lb2) -> np.ndarray:
 
 
 def _flip_to_delaunay(worklist, nxt, face, tail, length, face_halfedge, tolerance) -> int:
-    """The flip loop, one edge at a time (integer handles, as in :func:`halfedge.editing.flip_edge`).
+    """The flip loop, one edge at a time (integer handles, as in :meth:`halfedge.SurfaceMesh.flip_edge`).
 
     ``worklist`` holds edge ids to test; the other arguments are indexable
     sequences (lists or memoryviews), changed in place. Each flip pushes the

@@ -27,7 +27,8 @@ build makes ``next``, ``tail`` and the vertex and face halfedges;
 ``prev`` and ``face`` are derived on first use (``_prev``, ``_face``).
 Every derived array is cached under the connectivity ``_version``; an
 editing operation (:meth:`SurfaceMesh.flip_edge`, ``split_edge``,
-``split_face``, ``collapse_edge``, implemented in :mod:`halfedge.editing`)
+``split_face``, ``collapse_edge``, inherited from
+:class:`halfedge.editing.MeshEditing`)
 changes the arrays in place and bumps ``_version``, and the caches then
 rebuild themselves (see ``_cached``).
 
@@ -73,6 +74,7 @@ from ._build import (
     readonly,
 )
 from .attributes import AttributeStore
+from .editing import MeshEditing
 from .errors import IndexOutOfRangeError, InvalidMeshError, MeshError, NotATriangleMeshError
 
 __all__ = ["SurfaceMesh"]
@@ -85,7 +87,7 @@ __all__ = ["SurfaceMesh"]
 _Views = namedtuple("_Views", "next prev tail tip face ccw vertex_halfedge face_halfedge")
 
 
-class SurfaceMesh:
+class SurfaceMesh(MeshEditing):
     """A manifold surface mesh (triangles or polygons, with or without boundary).
 
     Parameters
@@ -209,7 +211,7 @@ class SurfaceMesh:
         conn = Connectivity(next=self._next, tail=self._tail, vertex_halfedge=self._vertex_halfedge,
                             face_halfedge=self._face_halfedge, corner_halfedge=self._corner_halfedge,
                             prev=self._prev_array, face=self._face_array)
-        other._setup(positions, self._faces, conn)
+        SurfaceMesh._setup(other, positions, self._faces, conn)
         self._conn_shared = True  # both meshes now hold the same arrays: an edit copies first
         return other
 
@@ -810,92 +812,8 @@ class SurfaceMesh:
         return (mesh, parent) if return_face_index else mesh
 
     # ------------------------------------------------------------ editing
-    def is_flip_ok(self, e: int) -> bool:
-        """True if edge ``e`` can be flipped (OpenMesh's ``is_flip_ok``).
-
-        The edge must be live and interior, and the two opposite corners must
-        differ and not be joined by an edge already. Triangle meshes only.
-        """
-        from . import editing
-        return editing.is_flip_ok(self, e)
-
-    def flip_edge(self, e: int) -> None:
-        """Flip interior edge ``e`` of a triangle mesh to join the two opposite corners.
-
-        The edge keeps its id (and its ``edge_data`` row); its halfedge ``2e``
-        then runs from the corner opposite in the face of ``2e + 1`` to the
-        corner opposite in the face of ``2e`` (as OpenMesh's ``flip``). The two
-        faces keep their ids. Raises :class:`MeshError` naming the reason
-        when :meth:`is_flip_ok` is False.
-        """
-        from . import editing
-        editing.flip_edge(self, e)
-
-    def split_edge(self, e: int, t: float = 0.5) -> int:
-        """Insert a vertex on edge ``e`` and split the one or two faces at it; return the new vertex.
-
-        The new vertex is at ``(1 - t) p0 + t p1`` for ``(v0, v1) = edge_vertices(e)``,
-        and gets id ``n_vertices``; edges and faces are created and numbered as
-        OpenMesh's ``split(eh, vh)`` does. Boundary edges may be split.
-        See :mod:`halfedge.editing` for how attributes follow.
-        """
-        from . import editing
-        return editing.split_edge(self, e, t)
-
-    def split_face(self, f: int, barycentric=(1 / 3, 1 / 3, 1 / 3)) -> int:
-        """Insert a vertex inside triangle ``f`` and join it to the three corners; return it.
-
-        The vertex is at ``sum(barycentric[i] * p[face_vertices(f)[i]])`` (the
-        weights are normalized to sum 1). Face ``f`` keeps the corner pair
-        starting at its halfedge; two faces are added (as OpenMesh's
-        ``split(fh, vh)``).
-        """
-        from . import editing
-        return editing.split_face(self, f, barycentric)
-
-    def is_collapse_ok(self, e: int) -> bool:
-        """True if edge ``e`` can be collapsed (OpenMesh's link conditions, and one more).
-
-        Both endpoints and the edge are live; on each side that has a face,
-        the face's two other edges are not both boundary edges; the two
-        opposite corners differ; the endpoints' one-rings share no vertex but
-        the opposite corners; an edge between two boundary vertices is a
-        boundary edge. Triangle meshes only.
-
-        One condition more than OpenMesh's ``is_collapse_ok``: no other edge
-        joins the same two vertices. Parallel edges arise on tiny closed
-        meshes (collapse an edge of a tetrahedron, then split an edge);
-        OpenMesh collapses one of them and leaves the other as a loop, an
-        edge from a vertex to itself, which :meth:`validate` rejects.
-        """
-        from . import editing
-        return editing.is_collapse_ok(self, e)
-
-    def collapse_edge(self, e: int, t: float = 0.5) -> int:
-        """Collapse edge ``e`` into one vertex at ``(1 - t) p0 + t p1``; return that vertex.
-
-        ``(v0, v1) = edge_vertices(e)``: ``v1`` survives (OpenMesh's
-        ``collapse`` of halfedge ``2e``), ``v0``, the edge, the one or two
-        faces at it and one more edge of each are *deleted*: marked, keeping
-        their ids until :meth:`garbage_collection`. Raises :class:`MeshError`
-        naming the reason when :meth:`is_collapse_ok` is False.
-        """
-        from . import editing
-        return editing.collapse_edge(self, e, t)
-
-    def garbage_collection(self):
-        """Remove deleted elements, compacting every array in order; return the index maps.
-
-        Returns
-        -------
-        GarbageMaps
-            Named tuple ``(vertices, edges, faces, halfedges)`` of int64
-            arrays mapping each old id to its new id (-1 for deleted ones).
-            Attributes (``vertex_data``, ...) are compacted the same way.
-        """
-        from . import editing
-        return editing.garbage_collection(self)
-
+    # flip_edge, split_edge, split_face, collapse_edge, is_flip_ok, is_collapse_ok and
+    # garbage_collection come from MeshEditing (halfedge/editing.py).
     def has_garbage(self) -> bool:
         """True if some elements are deleted and :meth:`garbage_collection` has not run since."""
         return self._n_deleted != (0, 0, 0)
@@ -948,8 +866,7 @@ class SurfaceMesh:
         InvalidMeshError
         """
         if self.has_garbage():
-            from .editing import live_connectivity
-            arrays = live_connectivity(self)
+            arrays = self._live_connectivity()
         else:
             sizes = np.full(self.n_faces, 3, dtype=INDEX) if self._edited else self._built_faces.size
             arrays = (self._next, self._tail, self._face, self._vertex_halfedge, self._face_halfedge, sizes,

@@ -53,9 +53,12 @@ __all__ = [
 
 
 # --------------------------------------------------------------- helpers
-def _grid_faces(nu: int, nv: int, wrap_u: bool, wrap_v: bool, quads: bool = False,
-                flip: np.ndarray | None = None) -> np.ndarray:
+def grid_faces(nu: int, nv: int, wrap_u: bool, wrap_v: bool, quads: bool = False,
+               flip: np.ndarray | None = None) -> np.ndarray:
     """Faces of an ``nu`` x ``nv`` grid of cells, counter-clockwise in (u, v).
+
+    A helper of the shapes here and of :mod:`halfedge.testing.strategies`
+    (not in ``__all__``).
 
     Vertex ``(i, j)`` has index ``j * nu_vertices + i`` with
     ``nu_vertices = nu if wrap_u else nu + 1`` (and likewise along v), so
@@ -297,7 +300,7 @@ def torus(n_major: int = 32, n_minor: int = 16, major_radius: float = 1.0,
     uu, vv = np.meshgrid(u, v, indexing="xy")
     rho = major_radius + minor_radius * np.cos(vv)
     vertices = np.stack([rho * np.cos(uu), rho * np.sin(uu), minor_radius * np.sin(vv)], axis=-1)
-    faces = _grid_faces(n_major, n_minor, wrap_u=True, wrap_v=True, quads=quads)
+    faces = grid_faces(n_major, n_minor, wrap_u=True, wrap_v=True, quads=quads)
     return SurfaceMesh(vertices.reshape(-1, 3), faces)
 
 
@@ -340,7 +343,7 @@ def grid(nx: int = 10, ny: int = 10, width: float = 1.0, height: float | None = 
     y = np.linspace(0.0, height, ny + 1)
     xx, yy = np.meshgrid(x, y, indexing="xy")
     vertices = np.stack([xx.ravel(), yy.ravel(), np.zeros(xx.size)], axis=1)
-    faces = _grid_faces(nx, ny, wrap_u=False, wrap_v=False, quads=quads)
+    faces = grid_faces(nx, ny, wrap_u=False, wrap_v=False, quads=quads)
     return SurfaceMesh(vertices, faces)
 
 
@@ -448,7 +451,7 @@ def cylinder(n_around: int = 32, n_along: int = 8, radius: float = 1.0, height: 
     z = np.linspace(0.0, height, n_along + 1)
     uu, zz = np.meshgrid(u, z, indexing="xy")
     vertices = np.stack([radius * np.cos(uu), radius * np.sin(uu), zz], axis=-1).reshape(-1, 3)
-    faces = _grid_faces(n_around, n_along, wrap_u=True, wrap_v=False, quads=quads)
+    faces = grid_faces(n_around, n_along, wrap_u=True, wrap_v=False, quads=quads)
     return SurfaceMesh(vertices, faces)
 
 
@@ -536,7 +539,7 @@ def l_shape(n: int = 4) -> SurfaceMesh:
     """
     n = _check_at_least("n", n, 1)
     cells = 2 * n
-    faces = _grid_faces(cells, cells, wrap_u=False, wrap_v=False)
+    faces = grid_faces(cells, cells, wrap_u=False, wrap_v=False)
     i, j = np.meshgrid(np.arange(cells), np.arange(cells), indexing="xy")
     removed_cell = ((i >= n) & (j < n)).ravel()
     faces = faces[np.repeat(~removed_cell, 2)]

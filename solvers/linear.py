@@ -835,19 +835,21 @@ class _PardisoFactorization(Factorization):
         call_args = (pt, maxfct, mnum, mtype, ctypes.byref(ctypes.c_int32(phase)), n, a, ia, ja, perm,
                      ctypes.byref(ctypes.c_int32(nrhs)), iparm, msglvl,
                      b.ctypes.data_as(_C_DOUBLE_P), x.ctypes.data_as(_C_DOUBLE_P), ctypes.byref(err))
+        # the library's pardiso, as pypardiso prototyped it (ctypes returns the same function object)
+        pardiso = s.libmkl.pardiso
         if phase == 33:                       # one thread: no OpenMP workers
-            s._mkl_pardiso(*call_args)
+            pardiso(*call_args)
         else:
             # the threaded factorization's workers would spin afterwards (KMP_BLOCKTIME), slowing
             # whatever runs next on the other cores (see quiet_openmp)
             with quiet_openmp():
-                s._mkl_pardiso(*call_args)
+                pardiso(*call_args)
         return err.value
 
     def _pardiso_args(self, s):
         """The call-invariant arguments of ``pardiso()`` for handle ``s`` (kept alive by the tuple)."""
         i32, p32 = ctypes.c_int32, ctypes.POINTER(ctypes.c_int32)
-        return (s.pt.ctypes.data_as(ctypes.POINTER(s._pt_type[0])),
+        return (s.pt.ctypes.data_as(s.libmkl.pardiso.argtypes[0]),    # pt, as pypardiso declared it
                 ctypes.byref(i32(1)), ctypes.byref(i32(1)),           # maxfct, mnum
                 ctypes.byref(i32(2)),                                  # mtype: real SPD
                 ctypes.byref(i32(self.n)),

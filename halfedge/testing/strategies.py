@@ -61,7 +61,7 @@ from scipy.sparse import coo_matrix
 from scipy.spatial import ConvexHull, Delaunay
 
 from ..mesh import SurfaceMesh
-from ..shapes import _grid_faces
+from ..shapes import grid_faces
 
 __all__ = [
     "delaunay_disks",
@@ -247,7 +247,7 @@ def _torus_arrays(rng: np.random.Generator, n_major: int, n_minor: int, spaced: 
     rho = major + r * np.cos(vv)
     vertices = np.stack([rho * np.cos(uu), rho * np.sin(uu), r * np.sin(vv)], axis=-1).reshape(-1, 3)
     flip = rng.uniform(size=n_major * n_minor) < rng.uniform()
-    faces = _grid_faces(n_major, n_minor, wrap_u=True, wrap_v=True, flip=flip)
+    faces = grid_faces(n_major, n_minor, wrap_u=True, wrap_v=True, flip=flip)
     return vertices @ _random_rotation(rng).T, faces
 
 
@@ -260,7 +260,7 @@ def _tube_arrays(rng: np.random.Generator, n_around: int, n_along: int):
     r = 1.0 + rng.uniform(0.0, 0.2) * rng.uniform(-1.0, 1.0, uu.shape)
     vertices = np.stack([r * np.cos(uu), r * np.sin(uu), zz], axis=-1).reshape(-1, 3)
     flip = rng.uniform(size=n_around * n_along) < rng.uniform()
-    faces = _grid_faces(n_around, n_along, wrap_u=True, wrap_v=False, flip=flip)
+    faces = grid_faces(n_around, n_along, wrap_u=True, wrap_v=False, flip=flip)
     return vertices @ _random_rotation(rng).T, faces
 
 
