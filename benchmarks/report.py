@@ -505,6 +505,13 @@ def stage_family(rows, stage):
 
 
 def make_plots(outdir, rows, accuracy, log):
+    """Write one log-log time plot per stage and the accuracy-versus-t plot into ``outdir``.
+
+    Returns ``(plots, exponents, accuracy_plot)``: the PNG file name of each
+    stage, the growth exponent k of time ~ n^k fitted per stage and
+    implementation (sizes from 10k up), and the accuracy plot's file name
+    (None without accuracy data). Without matplotlib nothing is drawn.
+    """
     try:
         import matplotlib
         matplotlib.use("Agg")
@@ -674,6 +681,7 @@ def _acc_text(r):
 
 
 def accuracy_section(accuracy):
+    """The report's accuracy section (Markdown lines): error tables per mesh and method, failures named."""
     out = ["## Accuracy of the heat method", ""]
     out.append("Error per source: mean and maximum of |d - d_exact| / max d_exact over the vertices; a cell "
                "gives the mean over the sources of the first and the maximum over the sources of the second, "
@@ -822,6 +830,12 @@ def goals_section(goals, profiles, meta, rows, accuracy):
 
 
 def write_report(out_dir: Path, meta, cfg, rows, accuracy, check, goals, profiles, log):
+    """Write ``out_dir/benchmarks.md`` and ``out_dir/benchmarks/`` (results.json, plots) from one run.
+
+    The sections, in order: machine and software, the goal table with the
+    profile-based notes on missed goals, one timing table (and plot) per
+    stage, the accuracy tables and the 750k correctness check.
+    """
     out_dir = Path(out_dir)
     assets = out_dir / "benchmarks"
     assets.mkdir(parents=True, exist_ok=True)

@@ -176,7 +176,7 @@ def gradient_matrix(mesh, method: str = "vectorized", degenerate: str = "raise")
     >>> from halfedge.operators import gradient_matrix
     >>> mesh = shapes.grid(2, 2)
     >>> G = gradient_matrix(mesh, method="circulation")
-    >>> G.shape, bool(np.allclose(G @ np.ones(mesh.n_vertices), 0))
+    >>> G.shape, bool(np.allclose(G @ np.ones(mesh.n_vertices), 0, rtol=0, atol=1e-12))
     ((24, 9), True)
     """
     check_method(method, "gradient_matrix")

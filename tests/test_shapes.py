@@ -152,8 +152,8 @@ def test_vertex_onering(k):
     ring = list(mesh.adjacent_vertices(0))     # counter-clockwise: 1, 2, ..., k up to rotation
     start = ring.index(1)
     assert ring[start:] + ring[:start] == list(range(1, k + 1))
-    np.testing.assert_allclose(mesh.positions[0], 0.0)
-    np.testing.assert_allclose(np.linalg.norm(mesh.positions[1:], axis=1), 1.0)
+    np.testing.assert_allclose(mesh.positions[0], 0.0, rtol=0, atol=0)
+    np.testing.assert_allclose(np.linalg.norm(mesh.positions[1:], axis=1), 1.0, rtol=1e-14, atol=0)
 
 
 def test_tetrahedron_ring_of_vertex_0():
@@ -201,7 +201,7 @@ def test_flat_shapes_lie_in_z0_with_normals_plus_z(name):
     np.testing.assert_array_equal(mesh.positions[:, 2], 0.0)
     normals = area_vectors(mesh)
     assert np.all(normals[:, 2] > 0)
-    np.testing.assert_allclose(normals[:, :2], 0.0, atol=1e-15)
+    np.testing.assert_allclose(normals[:, :2], 0.0, rtol=0, atol=1e-15)
 
 
 def test_tube_and_cone_normals_point_away_from_axis():
@@ -216,14 +216,14 @@ def test_tube_and_cone_normals_point_away_from_axis():
 @pytest.mark.parametrize("radius", [1.0, 0.25])
 def test_icosphere_vertices_on_sphere(radius):
     mesh = shapes.icosphere(3, radius=radius)
-    np.testing.assert_allclose(np.linalg.norm(mesh.positions, axis=1), radius, rtol=1e-14)
+    np.testing.assert_allclose(np.linalg.norm(mesh.positions, axis=1), radius, rtol=1e-14, atol=0)
 
 
 def test_torus_vertices_on_torus():
     R, r = 1.5, 0.5
     p = shapes.torus(10, 7, R, r).positions
     distance_to_core = np.hypot(np.hypot(p[:, 0], p[:, 1]) - R, p[:, 2])
-    np.testing.assert_allclose(distance_to_core, r)
+    np.testing.assert_allclose(distance_to_core, r, rtol=1e-12, atol=0)
 
 
 def test_flat_areas():
@@ -242,7 +242,7 @@ def test_disk_triangles_are_well_shaped():
     mesh = shapes.disk(12)
     assert corner_angles(mesh).min() > 30.0
     (loop,) = mesh.boundary_loop_vertices()
-    np.testing.assert_allclose(np.linalg.norm(mesh.positions[loop], axis=1), 1.0)
+    np.testing.assert_allclose(np.linalg.norm(mesh.positions[loop], axis=1), 1.0, rtol=1e-14, atol=0)
 
 
 def test_l_shape_reentrant_corner_at_origin():
@@ -271,7 +271,7 @@ def test_subdivide_counts_and_topology(factory):
     np.testing.assert_array_equal(fine.positions[:V], mesh.positions)
     # vertex V + e is the midpoint of edge e
     ev = mesh.ev_indices()
-    np.testing.assert_allclose(fine.positions[V:], mesh.positions[ev].mean(axis=1))
+    np.testing.assert_allclose(fine.positions[V:], mesh.positions[ev].mean(axis=1), rtol=1e-15, atol=1e-15)
     # children keep the orientation of their parent
     parent = np.repeat(area_vectors(mesh), 4, axis=0)
     assert np.all(np.einsum("ij,ij->i", area_vectors(fine), parent) > 0)
