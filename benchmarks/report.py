@@ -834,7 +834,7 @@ def write_report(out_dir: Path, meta, cfg, rows, accuracy, check, goals, profile
 
     The sections, in order: machine and software, the goal table with the
     profile-based notes on missed goals, one timing table (and plot) per
-    stage, the accuracy tables and the 750k correctness check.
+    stage, the 750k correctness check and the accuracy tables.
     """
     out_dir = Path(out_dir)
     assets = out_dir / "benchmarks"
