@@ -18,7 +18,7 @@ import numpy as np
 
 import halfedge as he
 
-from . import (circulate, geodesics, gradient, heat, identities, info, laplace, laplacian,
+from . import (circulate, exercise, geodesics, gradient, heat, identities, info, laplace, laplacian,
                practical, warmup)
 from .common import Log
 from .viewer import GL_BACKENDS, RenderError
@@ -26,7 +26,7 @@ from .viewer import GL_BACKENDS, RenderError
 __all__ = ["main", "build_parser", "COMMANDS"]
 
 #: Subcommand modules in the order of the practical.
-COMMANDS = (info, warmup, gradient, identities, laplacian, laplace, heat, geodesics, circulate, practical)
+COMMANDS = (info, warmup, gradient, identities, laplacian, laplace, heat, geodesics, circulate, practical, exercise)
 
 
 def _size(text: str):
