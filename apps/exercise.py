@@ -172,6 +172,8 @@ def format_result(result, verbose: bool = False) -> list:
                      f"got {_fmt(ce['actual'], 6)}")
     if result.get("traceback"):
         lines += [pad + line for line in result["traceback"]]
+    if result.get("internal_traceback") and verbose:
+        lines += [pad + line for line in result["internal_traceback"]]
     if result.get("hint"):
         lines.append(pad + "hint: " + result["hint"])
     if result.get("search", {}) and result["search"].get("note"):

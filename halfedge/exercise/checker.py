@@ -27,7 +27,10 @@ those of files in the student's folder.
 from __future__ import annotations
 
 import contextlib
+import faulthandler
 import importlib.util
+import linecache
+import re
 import itertools
 import math
 import multiprocessing
@@ -779,8 +782,10 @@ def check_question(question, student, seed, examples, real_meshes):
               "counterexample": counterexample(question, case, failure, mesh)}
     if failure.error is not None:
         fields["traceback"] = failure.error.traceback_lines
-        if failure.error.raised_in in BLOCK_QUESTION and failure.error.raised_in != failure.function:
-            fields["inherited_from"] = [BLOCK_QUESTION[failure.error.raised_in]]
+        raised_in = failure.error.raised_in
+        if (failure.error.exc_type == "NotImplementedError" and raised_in in BLOCK_QUESTION
+                and raised_in != failure.function):          # calls an earlier function not written yet
+            fields["inherited_from"] = [BLOCK_QUESTION[raised_in]]
         if failure.error.not_started is False and failure.error.exc_type not in (None, "NotImplementedError"):
             fields["mistake"], fields["hint"] = _error_hint(question, failure.function, student, case, seed)
     elif failure.kind == "value":
@@ -824,6 +829,10 @@ def _child_main(conn, qid, practical, seed, examples, timeout, mesh_paths, outpu
     devnull = os.open(os.devnull, os.O_RDONLY)
     os.dup2(devnull, 0)
     sys.stdin = open(os.devnull)
+    # new Python streams on fds 1 and 2: the parent's may be anything (a test runner's capture, a pipe)
+    sys.stdout = open(1, "w", buffering=1, closefd=False, errors="replace")
+    sys.stderr = open(2, "w", buffering=1, closefd=False, errors="replace")
+    faulthandler.enable(file=sys.stderr)      # a crash leaves its Python stack in the output: see _crash_frames
     warnings.simplefilter("ignore")
     question = QUESTIONS[qid]
     reporter = _Reporter(conn)
@@ -844,9 +853,10 @@ def _child_main(conn, qid, practical, seed, examples, timeout, mesh_paths, outpu
                          message=f"{hang.function} did not return within the time limit of {timeout:g} s{on}: "
                                  "an infinite loop, or far too slow",
                          counterexample=_timeout_counterexample(where, hang.function))
-    except BaseException as exc:     # the checker's own error: say so, without our traceback
+    except BaseException as exc:     # the checker's own error: say so; its traceback apart from the student's
         result = _result(question, "fail", phase="internal",
-                         message=f"internal error of the checker (please report it): {type(exc).__name__}: {exc}")
+                         message=f"internal error of the checker (please report it): {type(exc).__name__}: {exc}",
+                         internal_traceback=traceback.format_exc().splitlines())
     sys.stdout.flush()
     sys.stderr.flush()
     conn.send(("result", _jsonable(result)))
@@ -885,11 +895,38 @@ def _signal_name(code):
         return f"signal {-code}"
 
 
+_FAULT_FRAME = re.compile(r'^\s*File "(?P<file>.+)", line (?P<line>\d+) in (?P<name>\S+)')
+
+
+def _crash_frames(output: str, directory: Path):
+    """Split a crashed child's output into (the student's own output, traceback lines of the student's frames)."""
+    start = output.find("Fatal Python error:")
+    if start < 0:
+        return output, []
+    frames = []
+    for line in output[start:].splitlines():
+        m = _FAULT_FRAME.match(line)
+        if m and _inside(m["file"], directory):
+            frames.append((m["file"], int(m["line"]), m["name"]))
+    lines = []
+    if frames:
+        lines.append("Traceback (your code only, most recent call last):")
+        for file, number, name in reversed(frames):          # faulthandler lists the most recent first
+            lines.append(f'  File "{_relative(file, directory)}", line {number}, in {name}')
+            code = linecache.getline(file, number).strip()
+            if code:
+                lines.append(f"    {code}")
+    return output[:start], lines
+
+
 def _read_output(path):
     try:
-        text = Path(path).read_text(errors="replace")
+        return Path(path).read_text(errors="replace")
     except OSError:
         return ""
+
+
+def _truncated(text):
     if len(text) > _OUTPUT_LIMIT:
         text = text[:_OUTPUT_LIMIT] + f"\n... ({len(text) - _OUTPUT_LIMIT} more characters)"
     return text
@@ -950,8 +987,12 @@ def _run_question(ctx, qid, practical, seed, examples, timeout, mesh_paths):
                                    phase="time limit" if timed_out else "crash"))
     result["seconds"] = round(seconds, 3)
     output = _read_output(output_path)
+    if result.get("phase") == "crash":
+        output, frames = _crash_frames(output, Path(practical).parent)
+        result["traceback"] = frames
     with contextlib.suppress(OSError):
         os.unlink(output_path)
+    output = _truncated(output)
     if output.strip():
         result["output"] = output
     return result

@@ -162,7 +162,7 @@ def matching(kind: str, actual, expected, scale=None) -> bool:
         if actual.shape[0] <= _DENSE_LIMIT:
             return bool(_close(_dense(actual), _dense(expected), scale).all())
         d = (sp.csr_matrix(actual) - sp.csr_matrix(expected)).tocoo()
-        e = np.asarray(sp.csr_matrix(expected)[d.row, d.col]).ravel()
+        e = _entries(sp.csr_matrix(expected), d.row, d.col)
         if not np.isfinite(sp.csr_matrix(actual).data).all():
             return False
         return bool((np.abs(d.data) <= RTOL * np.abs(e) + ATOL * scale).all())
@@ -170,6 +170,14 @@ def matching(kind: str, actual, expected, scale=None) -> bool:
     if a.shape != e.shape:
         return False
     return bool(_close(a, e, _scale(e, scale)).all())
+
+
+def _entries(M, rows, cols) -> np.ndarray:
+    """``M[rows[k], cols[k]]`` as a flat array (scipy returns a matrix or a sparse row, by version)."""
+    if len(rows) == 0:
+        return np.zeros(0)
+    r = M[rows, cols]
+    return np.asarray(r.toarray() if sp.issparse(r) else r, dtype=float).ravel()
 
 
 class Difference:
@@ -227,7 +235,7 @@ def difference(kind: str, actual, expected, scale=None):
         A, E = sp.csr_matrix(actual), sp.csr_matrix(expected)
         scale = _scale(E, scale)
         d = (A - E).tocoo()
-        e = np.asarray(E[d.row, d.col]).ravel()
+        e = _entries(E, d.row, d.col)
         bad = ~(np.abs(d.data) <= RTOL * np.abs(e) + ATOL * scale)
         if not bad.any():
             return None

@@ -234,7 +234,7 @@ def _laplacian_from_weights(mesh, w):
     return (sp.diags(np.asarray(W.sum(axis=1)).ravel()) - W).tocsr()
 
 
-def _laplacian_boundary_twice(mesh):
+def laplacian_boundary_twice(mesh):
     cot = np.asarray(ops.halfedge_cotans(mesh))
     w = (cot[0::2] + cot[1::2]) / 2
     w = np.where(np.asarray(mesh.boundary_edge_mask()), 2 * w, w)
@@ -457,7 +457,7 @@ class LaplacianAndMass(Question):
         Mistake("cotan_laplacian", "boundary_edge_twice",
                 "boundary edge counted twice: a boundary edge has one opposite angle, so w_ij = cot alpha_ij / 2 "
                 "there (one cotangent, halved)",
-                output=lambda mesh, inputs: _laplacian_boundary_twice(mesh)),
+                output=lambda mesh, inputs: laplacian_boundary_twice(mesh)),
         Mistake("cotan_laplacian", "no_diagonal",
                 "the diagonal is missing: L_ii = sum_k w_ik, so that every row sums to 0",
                 output=lambda mesh, inputs: _laplacian_no_diagonal(mesh)),
