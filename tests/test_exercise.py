@@ -340,20 +340,21 @@ def test_failure_on_a_real_mesh_reports_the_neighbourhood(tmp_path):
 
 
 # ============================================================ the command
-def test_check_command_text_report_and_errors(tmp_path):
+def test_check_command_text_report_and_errors(tmp_path, capsys):
+    from halfedge.apps.cli import main
+
     folder = planted(tmp_path / "student", [MISTAKES[1][2][0]])
-    run = cli("exercise", "check", folder, "--question", "gradient", "-v", "--examples", EXAMPLES)
-    assert run.returncode == 1
-    text = run.stdout
+    assert main(["exercise", "check", str(folder), "--question", "gradient", "-v", "--examples", str(EXAMPLES)]) == 1
+    text = capsys.readouterr().out
     assert "Q3   gradient" in text and "fail" in text and "hint: twice the gradient" in text
     assert "mesh:" in text and "inputs:    u = " in text and "to reproduce" in text
     assert "0 of 1 question pass, 1 fails, 0 not started" in text
-    bad = cli("exercise", "check", folder, "--question", "Q11")
-    assert bad.returncode == 1 and "unknown question 'Q11'" in bad.stderr
-    again = cli("exercise", "new", folder)
-    assert again.returncode == 1 and "exists" in again.stderr and "--force" in again.stderr
-    missing = cli("exercise", "check", tmp_path / "nowhere")
-    assert missing.returncode == 1 and "halfedge exercise new" in missing.stderr
+    for argv, words in ((["check", folder, "--question", "Q11"], "unknown question 'Q11'"),
+                        (["new", folder], "--force"),
+                        (["check", tmp_path / "nowhere"], "halfedge exercise new")):
+        assert main(["exercise", *map(str, argv)]) == 1
+        assert words in capsys.readouterr().err
+    assert main(["exercise", "check", str(folder), "--examples", "0"]) == 2       # a usage error
 
 
 def test_draw_renders_the_counterexample_with_the_face_highlighted(tmp_path):
@@ -461,3 +462,10 @@ def test_question_names_and_exit_status():
     assert ex.exit_status([{"status": "not started"}]) == 1
     assert ex.exit_status([{"status": "pass"}, {"status": "not started"}]) == 0
     assert ex.exit_status([{"status": "pass"}, {"status": "fail"}]) == 1
+
+
+def test_teaching_page_lists_every_recognised_mistake():
+    page = (Path(__file__).resolve().parents[1] / "docs" / "teaching.md").read_text()
+    for q in ex.QUESTIONS.values():
+        for m in q.mistakes:
+            assert f"`{m.name}`" in page, m.name

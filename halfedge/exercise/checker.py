@@ -667,8 +667,8 @@ def reproduce_code(question, case, function) -> str:
     """Python lines that rebuild the counterexample and call the student's function on it."""
     def arr(a, dtype=None):
         a = np.asarray(a)
-        body = np.array2string(a, separator=", ", max_line_width=100, threshold=10**6, floatmode="unique")
-        return f"np.array({body}{', dtype=int' if dtype == 'int' else ''})"
+        body = repr(a.astype(int).tolist() if dtype == "int" else a.astype(float).tolist())
+        return f"np.array({body})"
 
     lines = ["import numpy as np", "import halfedge as he", "import practical", "",
              f"mesh = he.SurfaceMesh({arr(case.vertices)},", f"                       {arr(case.faces, 'int')})"]

@@ -29,7 +29,6 @@ import scipy.sparse.linalg  # noqa: F401  (sp.linalg.spsolve)
 
 import halfedge.operators as ops
 from halfedge import solvers
-from halfedge.solvers import factorize
 
 __all__ = ["QUESTIONS", "Question", "Blocks", "Mistake", "BLOCK_QUESTION", "question_ids", "find_question"]
 
@@ -140,20 +139,9 @@ def laplace_pipeline(mesh, fixed, values, blocks, lift=1.0):
     return u
 
 
-def _spd(A) -> bool:
-    """Symmetric (so a Cholesky factorization may be tried); else a general sparse LU is used."""
-    d = abs(A - A.T)
-    return d.nnz == 0 or d.max() <= 1e-12 * max(abs(A).max(), 1e-300)
-
-
 def _solve(A, b):
-    A = sp.csc_matrix(A)
-    try:
-        if _spd(A):
-            return factorize(A, check_symmetric=False).solve(b)
-    except Exception:       # not positive definite: the general solver below says if it is singular
-        pass
-    x = sp.linalg.spsolve(A, b)
+    """``A x = b`` by SuperLU: quiet on a singular or indefinite student matrix (the pipelines take any)."""
+    x = sp.linalg.spsolve(sp.csc_matrix(A), b)
     return np.asarray(x, dtype=float)
 
 
