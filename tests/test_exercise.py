@@ -397,6 +397,14 @@ def test_model_answer_docstring_examples():
     assert attempted >= 30 and failed == 0
 
 
+def test_package_docstring_examples():
+    from halfedge.exercise import skeleton
+
+    for module in (ex, checker, skeleton, questions):
+        failed, attempted = doctest.testmod(module)
+        assert failed == 0, module.__name__
+
+
 @settings(max_examples=15, deadline=None)
 @given(meshes(kind="any", max_points=30, relabel=True))
 def test_pipelines_with_reference_blocks_are_the_library(mesh):

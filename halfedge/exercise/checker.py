@@ -789,15 +789,20 @@ def check_question(question, student, seed, examples, real_meshes):
         if failure.error.not_started is False and failure.error.exc_type not in (None, "NotImplementedError"):
             fields["mistake"], fields["hint"] = _error_hint(question, failure.function, student, case, seed)
     elif failure.kind == "value":
-        inherited = inherited_from(question, failure.function, student, case, failure)
-        if inherited:
-            qs, blocks = inherited
-            fields["inherited_from"] = qs
-            fields["mistake"] = "inherited"
-            fields["hint"] = (f"inherited from {', '.join(qs)}: {failure.function} gives what the reference "
-                              f"computes with your {', '.join(blocks)}; fix {', '.join(qs)} first")
-        else:
-            fields["mistake"], fields["hint"] = recognise(question, failure.function, student, case, failure, seed)
+        try:
+            inherited = inherited_from(question, failure.function, student, case, failure)
+            if inherited:
+                qs, blocks = inherited
+                fields["inherited_from"] = qs
+                fields["mistake"] = "inherited"
+                fields["hint"] = (f"inherited from {', '.join(qs)}: {failure.function} gives what the reference "
+                                  f"computes with your {', '.join(blocks)}; fix {', '.join(qs)} first")
+            else:
+                fields["mistake"], fields["hint"] = recognise(question, failure.function, student, case, failure,
+                                                              seed)
+        except Hang:            # the failure stands; only its explanation ran out of time
+            searched["note"] = (f"the time limit ({student.limit:g} s) ran out while the checker looked for the "
+                                "cause (your earlier functions on this mesh, the probe meshes)")
     return _result(question, "fail", **fields)
 
 
@@ -833,6 +838,7 @@ def _child_main(conn, qid, practical, seed, examples, timeout, mesh_paths, outpu
     sys.stdout = open(1, "w", buffering=1, closefd=False, errors="replace")
     sys.stderr = open(2, "w", buffering=1, closefd=False, errors="replace")
     faulthandler.enable(file=sys.stderr)      # a crash leaves its Python stack in the output: see _crash_frames
+    sys.dont_write_bytecode = True            # leave no __pycache__ in the student's folder
     warnings.simplefilter("ignore")
     question = QUESTIONS[qid]
     reporter = _Reporter(conn)
@@ -1070,6 +1076,10 @@ def check_exercise(directory, questions=None, *, seed=0, examples=DEFAULT_EXAMPL
 
 
 def exit_status(results) -> int:
-    """0 when at least one question is implemented and every implemented one passes, else 1."""
+    """0 when at least one question is implemented and every implemented one passes, else 1.
+
+    >>> exit_status([{"status": "pass"}, {"status": "not started"}]), exit_status([{"status": "not started"}])
+    (0, 1)
+    """
     implemented = [r for r in results if r["status"] != "not started"]
     return 0 if implemented and all(r["status"] == "pass" for r in implemented) else 1

@@ -640,11 +640,22 @@ _ALIASES = {"Q9": "Q10"}
 
 
 def question_ids() -> list:
+    """The question ids in the practical's order.
+
+    >>> question_ids()
+    ['Q2', 'Q3', 'Q4', 'Q5', 'Q6', 'Q7', 'Q8', 'Q10']
+    """
     return list(QUESTIONS)
 
 
 def find_question(name: str) -> str:
-    """The question id for ``"Q3"``, ``"q3"``, ``"3"``, ``"Q9"`` (= Q10) or a function name (``"gradient"``)."""
+    """The question id for ``"Q3"``, ``"q3"``, ``"3"``, ``"Q9"`` (= Q10) or a function name (``"gradient"``).
+
+    Raises ValueError, listing the choices, for anything else.
+
+    >>> find_question("gradient"), find_question("9"), find_question("q6")
+    ('Q3', 'Q10', 'Q6')
+    """
     text = str(name).strip()
     key = text.upper()
     if key.isdigit():

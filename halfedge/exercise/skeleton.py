@@ -65,7 +65,12 @@ def solution_source() -> str:
 
 
 def skeleton_source() -> str:
-    """The text of the student's ``practical.py``: signatures and docstrings, bodies ``raise NotImplementedError``."""
+    """The text of the student's ``practical.py``: signatures and docstrings, bodies ``raise NotImplementedError``.
+
+    >>> text = skeleton_source()
+    >>> 'def gradient(mesh, u):' in text, text.count("raise NotImplementedError(")
+    (True, 10)
+    """
     source = solution_source()
     lines = source.splitlines()
     tree = ast.parse(source)
