@@ -25,7 +25,7 @@ import pytest
 from hypothesis import given, settings
 from scipy import sparse as sp
 
-from conftest import require_data, require_renderer
+from conftest import require_data, require_package, require_renderer
 
 import halfedge as he
 import halfedge.exercise as ex
@@ -390,6 +390,23 @@ def test_skeleton_is_the_model_answer_without_bodies():
                                        [None] * (len(inspect.signature(fn).parameters) - 1)))
     assert "def cross(a, b)" in source and "_cotan" not in source
     assert inspect.signature(namespace["geodesic_distance"]).parameters["t_coef"].default == 1.0
+
+
+def test_every_data_file_of_the_package_ships_in_a_wheel():
+    """pyproject's package-data covers each non-Python file that new_exercise reads (the student README):
+    an editable install reads them from the checkout, a wheel only has what package-data lists."""
+    import fnmatch
+
+    tomllib = require_package("tomllib", reason="reading pyproject.toml needs Python >= 3.11's tomllib")
+    root = Path(ex.__file__).resolve().parent
+    config = tomllib.loads((root.parents[1] / "pyproject.toml").read_text())["tool"]["setuptools"]
+    patterns = config["package-data"]["halfedge.exercise"]
+    data = [p.relative_to(root).as_posix() for p in root.rglob("*")
+            if p.is_file() and p.suffix not in (".py", ".pyc") and "__pycache__" not in p.parts]
+    assert "student_readme.md" in data
+    for name in data:
+        assert any(fnmatch.fnmatch(name, pattern) for pattern in patterns), f"{name} is not in package-data"
+    assert config["package-dir"]["halfedge.exercise"] == "halfedge/exercise"
 
 
 def test_model_answer_docstring_examples():

@@ -101,7 +101,22 @@ def skeleton_source() -> str:
 
 
 def student_readme() -> str:
-    return (_HERE / "templates" / "README.md").read_text()
+    """The student's ``README.md``: how to run the checker and read a counterexample.
+
+    It ships as package data (``halfedge/exercise/student_readme.md``), so a
+    non-editable install writes it too.
+
+    Returns
+    -------
+    str
+        Markdown text.
+
+    Examples
+    --------
+    >>> "halfedge exercise check" in student_readme()
+    True
+    """
+    return (_HERE / "student_readme.md").read_text()
 
 
 def new_exercise(directory, meshes=(), *, solution=False, force=False) -> list:
