@@ -35,12 +35,10 @@ def summary(mesh) -> dict:
     loops = mesh.boundary_loop_vertices()
     s["boundary_loops"] = len(loops)
     s["boundary_loop_sizes"] = [len(loop) for loop in loops]
-    s["euler_characteristic"] = chi = mesh.euler_characteristic()
+    s["euler_characteristic"] = mesh.euler_characteristic()
     isolated = mesh.isolated_vertices()
     s["isolated_vertices"] = isolated
-    # sum over components of (2 - 2 g_i - b_i) = chi; isolated vertices count as spheres with chi 1
-    c_faces = s["components"] - len(isolated)
-    s["genus"] = (2 * c_faces - s["boundary_loops"] - (chi - len(isolated))) // 2
+    s["genus"] = mesh.genus()
     s["closed"] = mesh.is_closed()
     sizes = mesh.face_sizes()
     values, counts = np.unique(sizes, return_counts=True)

@@ -727,6 +727,24 @@ class SurfaceMesh(MeshEditing):
         dv, de, df = self._n_deleted
         return (self.n_vertices - dv) - (self.n_edges - de) + (self.n_faces - df)
 
+    def genus(self) -> int:
+        """Total genus: the sum over the connected components with faces of their genus g_i.
+
+        Each such component has ``chi_i = 2 - 2 g_i - b_i`` (``b_i`` boundary
+        loops); isolated vertices (``chi = 1`` each) are left out.
+
+        Examples
+        --------
+        >>> from halfedge import shapes
+        >>> shapes.torus(12, 8).genus(), shapes.icosphere(1).genus(), shapes.grid(2, 2).genus()
+        (1, 0, 0)
+        """
+        self._require_collected("genus()")
+        isolated = self.isolated_vertices().size
+        components = self.n_components - isolated
+        chi = self.euler_characteristic() - isolated
+        return (2 * components - self.n_boundary_loops - chi) // 2
+
     def is_closed(self) -> bool:
         """True if the mesh has no boundary halfedge."""
         return not bool(self._boundary_halfedges().any())

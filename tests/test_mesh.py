@@ -428,3 +428,12 @@ def test_attribute_store_outlives_its_mesh():
     assert face_data["f"].shape == (6,)
     with pytest.raises(he.MeshError, match="5 rows"):
         vertex_data["v"] = np.zeros(4)
+
+
+def test_genus_of_closed_open_and_several_components():
+    two_tori = shapes.torus(12, 8)
+    V = np.vstack([two_tori.positions, two_tori.positions + 5.0, [[9.0, 9.0, 9.0]]])
+    F = np.vstack([two_tori.fv_indices(), two_tori.fv_indices() + two_tori.n_vertices])
+    mesh = SurfaceMesh(V, F)                        # two tori and an isolated vertex
+    assert (mesh.genus(), mesh.n_components, mesh.euler_characteristic()) == (2, 3, 1)
+    assert shapes.icosphere(2).genus() == 0 and shapes.disk(3).genus() == 0 and shapes.cylinder(8, 3).genus() == 0
