@@ -616,7 +616,7 @@ def test_real_mesh_round_trip(tmp_path, name, fmt):
 
 @pytest.mark.parametrize("name", sorted(REAL))
 def test_real_mesh_equals_openmesh_reader(name):
-    om = require_package("openmesh", reason="openmesh is needed for the reader cross-check")
+    om = require_package("openmesh", "openmesh", reason="openmesh is needed for the reader cross-check")
     path = real_mesh(name)
     theirs = om.read_trimesh(str(path))
     vertices, faces = he.io.read_obj_arrays(path)
@@ -631,7 +631,7 @@ def test_real_mesh_equals_openmesh_reader(name):
 
 
 def test_openmesh_reads_what_we_write(tmp_path):
-    om = require_package("openmesh", reason="openmesh is needed for the writer cross-check")
+    om = require_package("openmesh", "openmesh", reason="openmesh is needed for the writer cross-check")
     mesh = shapes.icosphere(2)
     for name, options in (("m.obj", {}), ("m.off", {}), ("m.ply", {}), ("a.ply", {"binary": False})):
         he.write_mesh(tmp_path / name, mesh, **options)
@@ -959,7 +959,7 @@ def openmesh_colour_mesh():
 
 @pytest.mark.parametrize("encoding", sorted(ENCODINGS))
 def test_openmesh_reads_our_normals_and_colours(tmp_path, encoding):
-    om = require_package("openmesh", reason="openmesh is needed for the PLY property cross-check")
+    om = require_package("openmesh", "openmesh", reason="openmesh is needed for the PLY property cross-check")
     mesh = openmesh_colour_mesh()
     he.write_ply(tmp_path / "a.ply", mesh, **ENCODINGS[encoding])
     theirs = om.read_trimesh(str(tmp_path / "a.ply"), vertex_normal=True, vertex_color=True, face_color=True)
@@ -973,7 +973,7 @@ def test_openmesh_reads_our_normals_and_colours(tmp_path, encoding):
 @pytest.mark.parametrize("binary", [False, True])
 @pytest.mark.parametrize("float_colours", [False, True])
 def test_we_read_openmesh_normals_and_colours(tmp_path, binary, float_colours):
-    om = require_package("openmesh", reason="openmesh is needed for the PLY property cross-check")
+    om = require_package("openmesh", "openmesh", reason="openmesh is needed for the PLY property cross-check")
     he.write_ply(tmp_path / "a.ply", openmesh_colour_mesh())
     theirs = om.read_trimesh(str(tmp_path / "a.ply"), vertex_normal=True, vertex_color=True, face_color=True)
     om.write_mesh(str(tmp_path / "om.ply"), theirs, binary=binary, vertex_normal=True, vertex_color=True,
