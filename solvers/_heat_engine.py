@@ -36,7 +36,7 @@ from ._mkl import SparseProduct
 
 __all__ = [
     "HeatUnderflowWarning", "HeatUnderflowError", "HeatOperators", "mesh_operators", "intrinsic_operators",
-    "decouple", "fortran_copy", "Workspace", "batch_width", "store_fields", "Sources", "parse_sources",
+    "decouple", "fortran_copy", "Workspace", "batch_width", "store_fields", "Sources", "parse_sources", "source_points",
     "heat_rhs", "clear_rhs", "unit_rescaled", "lost_heat", "patch_underflow", "shift_to_sources",
     "negative_heat", "negative_distance", "Report",
 ]
@@ -459,12 +459,26 @@ def _is_int(x):
     return isinstance(x, (numbers.Integral, np.integer)) and not isinstance(x, (bool, np.bool_))
 
 
+def _is_real(x):
+    return isinstance(x, (numbers.Real, np.floating)) and not isinstance(x, (bool, np.bool_))
+
+
 def _is_point(x):
     """A (face, barycentric) pair: a 2-sequence whose second item is a 3-sequence."""
     if isinstance(x, (tuple, list)) and len(x) == 2 and _is_int(x[0]):
         b = x[1]
         return isinstance(b, (tuple, list, np.ndarray)) and np.ndim(b) == 1 and len(b) == 3
     return False
+
+
+def _is_edge_point(x):
+    """An (edge, t) pair: a 2-tuple of an integer edge id and a non-integer real number t.
+
+    Only a *tuple* whose second item is a float is an edge point: ``[3, 5]`` and
+    ``(3, 5)`` stay two vertex ids, ``(3, 0.5)`` and ``(3, 1.0)`` are points on edge 3.
+    """
+    return (isinstance(x, tuple) and len(x) == 2 and _is_int(x[0]) and _is_real(x[1])
+            and not _is_int(x[1]))
 
 
 def _source_vertex(v, nv):
@@ -491,15 +505,40 @@ def _point_corners(mesh, item):
     return corners, b, np.linalg.norm(P - b @ P, axis=1)
 
 
+def _edge_point_ends(mesh, item):
+    """(ends, weights (1 - t, t), distances from the point to the ends) of an (edge, t) source.
+
+    The point is ``(1 - t) p0 + t p1`` for ``(v0, v1) = mesh.edge_vertices(edge)``, the
+    convention of :meth:`SurfaceMesh.split_edge`: ``t = 0`` is ``v0``, ``t = 1`` is ``v1``.
+    Its heat goes to the two ends with the weights of linear interpolation along the edge,
+    which is the barycentric rule of a face point on that edge (with the third weight 0).
+    """
+    ne = mesh.n_edges
+    e = int(item[0])
+    if not 0 <= e < ne:
+        raise IndexOutOfRangeError(f"source edge {e} is out of range (mesh has {ne} edges)")
+    t = float(item[1])
+    if not (np.isfinite(t) and 0.0 <= t <= 1.0):
+        raise ValueError(f"the position t = {t} of the source on edge {e} must be in [0, 1]")
+    ends = np.asarray(mesh.ev_indices()[e], dtype=np.int64)
+    length = float(np.linalg.norm(np.subtract(*np.asarray(mesh.positions)[ends[::-1]])))
+    return ends, np.array([1.0 - t, t]), np.array([t * length, (1.0 - t) * length])
+
+
 def parse_sources(mesh, sources):
-    """A :class:`Sources` from a vertex id, a sequence of ids and/or (face, barycentric) points.
+    """A :class:`Sources` from a vertex id, a sequence of ids and/or points on edges and in faces.
+
+    A point on an edge is an ``(edge, t)`` tuple with a float ``t`` in [0, 1]
+    (``(1 - t) p0 + t p1`` along ``mesh.edge_vertices(edge)``); a point in a
+    face is ``(face, (b0, b1, b2))``; a sequence may mix them with vertex ids.
 
     Raises
     ------
     IndexOutOfRangeError
-        A vertex or face id out of range (the message names it).
+        A vertex, edge or face id out of range (the message names it).
     ValueError
-        An empty set, bad barycentric coordinates, or an item of another type.
+        An empty set, bad barycentric coordinates, ``t`` outside [0, 1], or an
+        item of another type.
     """
     nv = mesh.n_vertices
     if _is_int(sources):                       # the common case, without the generic machinery
@@ -507,7 +546,7 @@ def parse_sources(mesh, sources):
         if not 0 <= v < nv:
             raise IndexOutOfRangeError(f"source vertex {v} is out of range (mesh has {nv} vertices)")
         return Sources(np.array([v], np.int64), _ONE, _ZERO, repr(sources), v)
-    if _is_point(sources):
+    if _is_point(sources) or _is_edge_point(sources):
         items = [sources]
     elif isinstance(sources, np.ndarray):
         if sources.ndim != 1 or not np.issubdtype(sources.dtype, np.integer):
@@ -517,8 +556,8 @@ def parse_sources(mesh, sources):
     elif isinstance(sources, (list, tuple)):
         items = list(sources)
     else:
-        raise ValueError(f"sources must be a vertex id, a sequence of vertex ids or (face, barycentric) "
-                         f"pairs, got {type(sources).__name__}")
+        raise ValueError(f"sources must be a vertex id, a sequence of vertex ids, (edge, t) or "
+                         f"(face, barycentric) points, got {type(sources).__name__}")
     if len(items) == 0:
         raise ValueError("empty source set: give at least one source vertex or point")
     verts, weights, expected = [], [], []
@@ -527,15 +566,41 @@ def parse_sources(mesh, sources):
             verts.append(_source_vertex(item, nv))
             weights.append(1.0)
             expected.append(0.0)
-        elif _is_point(item):
+            continue
+        if _is_point(item):
             corners, b, dist = _point_corners(mesh, item)
-            verts.extend(int(c) for c in corners)
-            weights.extend(b.tolist())
-            expected.extend(dist.tolist())
+        elif _is_edge_point(item):
+            corners, b, dist = _edge_point_ends(mesh, item)
         else:
-            raise ValueError(f"invalid source {item!r}: expected a vertex id or a (face, (b0, b1, b2)) pair")
+            raise ValueError(f"invalid source {item!r}: expected a vertex id, an (edge, t) pair with a float t "
+                             "or a (face, (b0, b1, b2)) pair")
+        verts.extend(int(c) for c in corners)
+        weights.extend(b.tolist())
+        expected.extend(dist.tolist())
     vertex = verts[0] if len(items) == 1 and _is_int(items[0]) else None
     return Sources(np.array(verts, np.int64), np.array(weights), np.array(expected), repr(sources), vertex)
+
+
+def source_points(mesh, sources):
+    """(n, 3) positions of the items of a source set (vertices, edge points, face points), for drawing.
+
+    Accepts what :func:`parse_sources` accepts; an invalid item raises the same errors.
+    """
+    parse_sources(mesh, sources)                         # validates every item
+    P = np.asarray(mesh.positions, dtype=float)
+    if _is_int(sources) or _is_point(sources) or _is_edge_point(sources):
+        sources = [sources]
+    out = []
+    for item in (sources.tolist() if isinstance(sources, np.ndarray) else sources):
+        if _is_int(item):
+            out.append(P[int(item)])
+        elif _is_edge_point(item):
+            a, b = mesh.ev_indices()[int(item[0])]
+            out.append((1.0 - float(item[1])) * P[a] + float(item[1]) * P[b])
+        else:
+            b = np.asarray(item[1], dtype=float)
+            out.append((b / b.sum()) @ P[mesh.fv_indices()[int(item[0]), :3]])
+    return np.array(out).reshape(-1, 3)
 
 
 def heat_rhs(parsed, n_vertices, order="C", out=None):

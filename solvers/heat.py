@@ -59,14 +59,118 @@ from ._heat_engine import (
 )
 
 __all__ = ["HeatGeodesics", "geodesic_distance", "HeatUnderflowError", "HeatUnderflowWarning",
-           "BOUNDARY_CONDITIONS", "INTRINSIC_MOLLIFY_FACTOR"]
+           "BOUNDARY_CONDITIONS", "INTRINSIC_MOLLIFY_FACTOR", "default_settings", "curvature_variation",
+           "DEFAULT_T_COEF", "CONSTANT_CURVATURE_T_COEF", "BOUNDARY_T_COEF", "CONSTANT_CURVATURE_TOLERANCE"]
 
 #: Boundary conditions for the heat step on meshes with boundary.
 BOUNDARY_CONDITIONS = ("neumann", "dirichlet", "average")
 
+#: The default rule (docs/heat-method.md, "The default rule", has the accuracy battery behind it):
+#: t_coef on closed meshes whose Gaussian curvature varies ...
+DEFAULT_T_COEF = 0.8
+#: ... on closed meshes of constant Gaussian curvature (spheres: the heat kernel is radially symmetric,
+#: so a longer time does not bend the direction field and only averages the discretisation noise) ...
+CONSTANT_CURVATURE_T_COEF = 2.0
+#: ... and on meshes with boundary, where the heat is the average of its Neumann and Dirichlet solutions.
+BOUNDARY_T_COEF = 1.0
+#: "Constant Gaussian curvature": the area-weighted standard deviation of ``h^2 K`` over the interior
+#: vertices (K the angle defect over the vertex area, h the mean edge length) is below this.
+CONSTANT_CURVATURE_TOLERANCE = 0.01
+
 #: Intrinsic mollification of ``intrinsic_delaunay=True`` (geometry-central's robust heat method uses 1e-5):
 #: lengths grow only where a triangle is within 1e-5 mean edge lengths of degenerate.
 INTRINSIC_MOLLIFY_FACTOR = 1e-5
+
+
+def curvature_variation(mesh, mean_edge_length=None):
+    """Dimensionless variation of the Gaussian curvature: the area-weighted std of ``h^2 K``.
+
+    ``K_i`` is the angle defect of interior vertex ``i`` (``2 pi`` minus its
+    corner angles) over its barycentric area; ``h`` the mean edge length. It
+    is 0 on flat meshes and small on meshes of a sphere (only the sampling
+    noise: 0.001-0.004 on random and jittered spheres of 1k-4k vertices),
+    0.02-0.15 on tori, pretzels and real meshes, more with noise.
+
+    Parameters
+    ----------
+    mesh : SurfaceMesh
+        Triangle mesh.
+    mean_edge_length : float, optional
+        ``h`` (default: the mesh's mean edge length).
+
+    Returns
+    -------
+    float
+        ``0.0`` when the mesh has no interior vertex.
+
+    Examples
+    --------
+    >>> import halfedge as he
+    >>> curvature_variation(he.shapes.grid(4, 4))
+    0.0
+    >>> bool(curvature_variation(he.shapes.torus(32, 16)) > 0.01)
+    True
+    """
+    P = np.asarray(mesh.positions, dtype=float)
+    fv = np.asarray(mesh.fv_indices())
+    nv = mesh.n_vertices
+    angle_sum = np.bincount(fv.ravel(), weights=np.asarray(ops.corner_angles(mesh)).ravel(), minlength=nv)
+    area = np.bincount(fv.ravel(), weights=np.repeat(np.asarray(ops.face_areas(mesh)) / 3.0, 3), minlength=nv)
+    interior = ~np.asarray(mesh.boundary_vertex_mask()) & (area > 0)
+    if not interior.any():
+        return 0.0
+    if mean_edge_length is None:
+        ev = mesh.ev_indices()
+        mean_edge_length = float(np.linalg.norm(P[ev[:, 1]] - P[ev[:, 0]], axis=1).mean())
+    a = area[interior]
+    hk = mean_edge_length ** 2 * (2.0 * np.pi - angle_sum[interior]) / a
+    mean = float((a * hk).sum() / a.sum())
+    return float(np.sqrt((a * (hk - mean) ** 2).sum() / a.sum()))
+
+
+def default_settings(mesh, intrinsic_delaunay=True, mean_edge_length=None):
+    """The ``t_coef`` and boundary condition that ``HeatGeodesics(mesh)`` uses by default.
+
+    The rule, chosen on the accuracy battery of ``python -m benchmarks --stage
+    accuracy`` (docs/heat-method.md): on the intrinsic Delaunay triangulation,
+    **average the Neumann and Dirichlet heat with t_coef = 1 on a mesh with
+    boundary; on a closed mesh use t_coef = 0.8, or 2 where the Gaussian
+    curvature is constant**. With ``intrinsic_delaunay=False`` the defaults
+    are the practical's (``t_coef = 1``, Neumann), so that the solver equals
+    :func:`halfedge.solvers.geodesics_in_heat`.
+
+    Parameters
+    ----------
+    mesh : SurfaceMesh
+    intrinsic_delaunay : bool
+    mean_edge_length : float, optional
+        ``h`` of the curvature test (default: the mesh's).
+
+    Returns
+    -------
+    t_coef : float
+    boundary : str
+    reason : str
+        The clause of the rule that applied, for messages and reports.
+
+    Examples
+    --------
+    >>> import halfedge as he
+    >>> default_settings(he.shapes.icosphere(3))[:2]
+    (2.0, 'neumann')
+    >>> default_settings(he.shapes.torus(32, 16))[:2]
+    (0.8, 'neumann')
+    >>> default_settings(he.shapes.disk(4))[:2]
+    (1.0, 'average')
+    """
+    if not intrinsic_delaunay:
+        return 1.0, "neumann", "the practical's method (intrinsic_delaunay=False)"
+    if not mesh.is_closed():
+        return BOUNDARY_T_COEF, "average", "a mesh with boundary"
+    variation = curvature_variation(mesh, mean_edge_length)
+    if variation < CONSTANT_CURVATURE_TOLERANCE:
+        return CONSTANT_CURVATURE_T_COEF, "neumann", f"closed, constant Gaussian curvature ({variation:.2g})"
+    return DEFAULT_T_COEF, "neumann", f"closed, varying Gaussian curvature ({variation:.2g})"
 
 
 class HeatGeodesics:
@@ -211,25 +315,35 @@ class HeatGeodesics:
     True
     """
 
-    def __init__(self, mesh, t_coef=1.0, boundary="neumann", backend="auto", *, mass="barycentric",
+    def __init__(self, mesh, t_coef=None, boundary=None, backend="auto", *, mass="barycentric",
                  intrinsic_delaunay=True):
         mesh.require_triangles("HeatGeodesics")
-        t_coef = float(t_coef)
+        if mesh.n_faces == 0:
+            raise ValueError("HeatGeodesics needs a mesh with at least one face")
+        self.intrinsic_delaunay = bool(intrinsic_delaunay)
+        auto_t = t_coef is None or (isinstance(t_coef, str) and t_coef == "auto")
+        auto_bc = boundary is None or boundary == "auto"
+        self.default_reason = None
+        if auto_t or auto_bc:
+            rule_t, rule_bc, self.default_reason = default_settings(mesh, self.intrinsic_delaunay)
+            t_coef = rule_t if auto_t else t_coef
+            boundary = rule_bc if auto_bc else boundary
+        try:
+            t_coef = float(t_coef)
+        except (TypeError, ValueError):
+            raise ValueError(f"t_coef must be a positive number or 'auto', got {t_coef!r}") from None
         if not (np.isfinite(t_coef) and t_coef > 0):
             raise ValueError(f"t_coef must be positive and finite, got {t_coef}")
         if boundary not in BOUNDARY_CONDITIONS:
-            raise ValueError(f"boundary must be one of {BOUNDARY_CONDITIONS}, got {boundary!r}")
+            raise ValueError(f"boundary must be one of {BOUNDARY_CONDITIONS} or 'auto', got {boundary!r}")
         if backend != "auto" and backend not in linear.available_backends():
             linear.factorize(sp.eye(1, format="csr"), backend)  # raises the solver module's clear error
-        if mesh.n_faces == 0:
-            raise ValueError("HeatGeodesics needs a mesh with at least one face")
         self.mesh = mesh
         self.t_coef = t_coef
         self.boundary = boundary
         self.backend = backend
         self.heat_backend = "auto" if backend == "amg" else backend
         self.mass = check_mass_kind(mass)
-        self.intrinsic_delaunay = bool(intrinsic_delaunay)
         self.intrinsic = None
         if self.intrinsic_delaunay:
             # built now: t comes from its edges (the spacing the method runs on, as geometry-central)
