@@ -200,14 +200,39 @@ FUNCTIONS = ("linear", "sin")
 
 
 # --------------------------------------------------------------- the heat-method solver
+def parse_source(text: str):
+    """A ``--source`` token: ``V`` (a vertex), ``eE:T`` (edge E at ``t = T`` in [0, 1], from its first
+    vertex) or ``fF:B0,B1,B2`` (barycentric coordinates in face F), as :meth:`HeatGeodesics.distance`
+    takes them: an int, an ``(edge, t)`` tuple or a ``(face, (b0, b1, b2))`` tuple."""
+    import argparse
+    t = text.strip()
+    try:
+        if t[:1] in "eE" and ":" in t:
+            e, where = t[1:].split(":", 1)
+            return (int(e), float(where))
+        if t[:1] in "fF" and ":" in t:
+            f, bary = t[1:].split(":", 1)
+            b = tuple(float(x) for x in bary.split(","))
+            if len(b) != 3:
+                raise ValueError
+            return (int(f), b)
+        return int(t)
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"invalid source {text!r}: a vertex id (17), an edge point eE:T (e120:0.25) or a face point "
+            "fF:B0,B1,B2 (f8:0.2,0.3,0.5)") from None
+
+
 def add_heat_arguments(p) -> None:
     """Options of the commands that build a :class:`halfedge.solvers.HeatGeodesics` (heat, geodesics)."""
-    p.add_argument("--source", type=int, nargs="+", default=[0], metavar="V",
-                   help="source vertex id(s) (default 0); several give the distance to the nearest")
-    p.add_argument("--t-coef", type=float, default=1.0, metavar="C",
-                   help="time step t = C * h^2, h the mean edge length (default 1)")
-    p.add_argument("--boundary", choices=solvers.BOUNDARY_CONDITIONS, default="neumann",
-                   help="heat boundary condition on meshes with boundary (default neumann, as the library)")
+    p.add_argument("--source", type=parse_source, nargs="+", default=[0], metavar="S",
+                   help="source(s) (default 0): vertex ids, edge points eE:T (t in [0, 1] from the edge's first "
+                        "vertex) or face points fF:B0,B1,B2; several give the distance to the nearest")
+    p.add_argument("--t-coef", type=float, default=None, metavar="C",
+                   help="time step t = C * h^2, h the mean edge length (default: the library's rule, "
+                        "docs/heat-method.md)")
+    p.add_argument("--boundary", choices=solvers.BOUNDARY_CONDITIONS, default=None,
+                   help="heat boundary condition on meshes with boundary (default: the library's rule)")
     p.add_argument("--solver", default="auto",
                    help="linear solver backend: auto, scipy, cholespy, pardiso, amg (default auto)")
     p.add_argument("--cotan", action="store_true",
@@ -218,8 +243,7 @@ def add_heat_arguments(p) -> None:
 def make_solver(mesh, args, log: Log):
     """A :class:`halfedge.solvers.HeatGeodesics` for ``args`` (see :func:`add_heat_arguments`),
     with its operators and factorizations built and each stage timed."""
-    for s in args.source:
-        check_vertex(mesh, s)
+    check_sources(mesh, args.source)
     intrinsic = not getattr(args, "cotan", False)
     n = fmt_count(mesh.n_vertices)
     warm_up_backend(args.solver, log, mesh.n_vertices)
@@ -239,7 +263,39 @@ def make_solver(mesh, args, log: Log):
         solver.precompute()
     backends = sorted({getattr(f, "backend", "?") for f in solver.factorizations.values()})
     log.info(f"  factorizations: {', '.join(solver.factorizations)} (backend {', '.join(backends)})")
+    if solver.default_reason:
+        log.detail(f"  default t_coef {solver.t_coef:g}, boundary {solver.boundary} ({solver.default_reason})")
     return solver
+
+
+def check_sources(mesh, sources) -> list:
+    """``sources`` validated against the mesh (vertex, edge and face ids, t, barycentric coordinates)."""
+    from halfedge.solvers._heat_engine import parse_sources
+    for s in sources:
+        if isinstance(s, (int, np.integer)):
+            check_vertex(mesh, s)
+        else:
+            parse_sources(mesh, s)          # the library's specific errors
+    return list(sources)
+
+
+def source_positions(mesh, sources) -> np.ndarray:
+    """(n, 3) positions of vertex, edge-point and face-point sources, for drawing them."""
+    from halfedge.solvers._heat_engine import source_points
+    return source_points(mesh, list(sources))
+
+
+def camera_vertices(mesh, sources) -> list:
+    """A vertex at or next to each source, for :meth:`Viewer.azimuth_facing`."""
+    out = []
+    for s in sources:
+        if isinstance(s, (int, np.integer)):
+            out.append(int(s))
+        elif isinstance(s[1], float):
+            out.append(int(mesh.ev_indices()[s[0], 0]))
+        else:
+            out.append(int(mesh.fv_indices()[s[0], 0]))
+    return out
 
 
 def warm_up_backend(backend: str, log: Log, n: int | None = None) -> str:

@@ -6,8 +6,8 @@ import time
 
 import numpy as np
 
-from .common import (DEFAULT_CLOSED, add_heat_arguments, check_vertex, fmt_count, fmt_seconds, load_mesh,
-                     make_solver, save_fields)
+from .common import (DEFAULT_CLOSED, add_heat_arguments, camera_vertices, check_sources, fmt_count, fmt_seconds,
+                     load_mesh, make_solver, save_fields, source_positions)
 from .viewer import Viewer
 
 NAME = "geodesics"
@@ -53,7 +53,7 @@ def other_vertex(mesh, d) -> int:
 
 def run(args, log) -> int:
     mesh, name, up = load_mesh(args.mesh, DEFAULT_CLOSED, log)
-    sources = [check_vertex(mesh, s) for s in args.source]
+    sources = check_sources(mesh, args.source)
     solver = make_solver(mesh, args, log)
     extra = {}
     if args.each and len(sources) > 1:
@@ -97,10 +97,10 @@ def run(args, log) -> int:
 
 
 def draw(viewer, mesh, d, sources, smooth: bool = True) -> dict:
-    viewer.layout(mesh, azimuth=viewer.azimuth_facing(mesh, sources))
+    viewer.layout(mesh, azimuth=viewer.azimuth_facing(mesh, camera_vertices(mesh, sources)))
     s = viewer.surface("mesh", mesh, smooth=smooth)
     distance_quantity(s, d)
-    viewer.points("sources", mesh.positions[list(sources)], radius=0.006)
+    viewer.points("sources", source_positions(mesh, sources), radius=0.006)
     viewer.frame()
     return {"surface": s, "sources": list(sources), "distance": d}
 
@@ -111,7 +111,7 @@ def make_gui(viewer, solver, state, args, log):
     mesh = solver.mesh
     surface = state["surface"]
     surface.set_selection_mode("vertices_only")
-    ui = {"t_coef": float(args.t_coef), "solver": solver, "show": {"distance": True, "u": False,
+    ui = {"t_coef": float(solver.t_coef), "solver": solver, "show": {"distance": True, "u": False,
                                                                    "X": False, "div X": False},
           "message": "click a vertex to move the source, shift-click to add one", "last_pick": None}
 
@@ -128,7 +128,7 @@ def make_gui(viewer, solver, state, args, log):
             div = sol.divergence_of_x(srcs)
             m = float(np.percentile(np.abs(div), 99)) or 1.0
             surface.add_scalar_quantity("div X", div, enabled=ui["show"]["div X"], cmap="coolwarm", vminmax=(-m, m))
-        viewer.points("sources", mesh.positions[srcs], radius=0.006)
+        viewer.points("sources", source_positions(mesh, srcs), radius=0.006)
         ui["message"] = f"sources {srcs}: {fmt_seconds(time.perf_counter() - start)} (factorization reused)"
 
     def gui():

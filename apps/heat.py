@@ -6,7 +6,8 @@ import numpy as np
 
 from halfedge import operators as ops
 
-from .common import DEFAULT_CLOSED, add_heat_arguments, load_mesh, make_solver, save_fields
+from .common import (DEFAULT_CLOSED, add_heat_arguments, camera_vertices, load_mesh, make_solver, save_fields,
+                     source_positions)
 from .viewer import Viewer
 
 NAME = "heat"
@@ -45,7 +46,7 @@ def report(r: dict, sources, log) -> list:
                                f"{np.linalg.norm(r['grad'], axis=1).max():.3g}"),
         ("|X| (unit where grad u is not 0)", f"{np.linalg.norm(r['X'], axis=1).min():.3g} .. "
                                             f"{np.linalg.norm(r['X'], axis=1).max():.3g}"),
-        ("div X at the source(s)", ", ".join(f"{div[s]:+.3g}" for s in sources[:5])),
+        ("div X at the source(s)", ", ".join(f"{div[s]:+.3g}" for s in sources[:5] if isinstance(s, int)) or "-"),
         ("div X min (where fronts meet)", f"{div.min():+.3g} at vertex {int(div.argmin())}"),
         ("sum of div X", f"{div.sum():.2e}"),
     ]
@@ -56,8 +57,7 @@ def report(r: dict, sources, log) -> list:
 
 def draw(viewer, mesh, r: dict, sources, smooth: bool = True) -> None:
     """2 x 2 panels: log10 u | grad u, X | div X (u decays exponentially: a log scale shows it)."""
-    viewer.layout(mesh, 4, cols=2, azimuth=viewer.azimuth_facing(mesh, sources))
-    x = mesh.positions
+    viewer.layout(mesh, 4, cols=2, azimuth=viewer.azimuth_facing(mesh, camera_vertices(mesh, sources)))
     logu = np.log10(np.maximum(r["u"], np.finfo(float).tiny))
     a = viewer.surface("u", mesh, panel=0, smooth=smooth)
     a.add_scalar_quantity("log10 u (heat)", logu, enabled=True, cmap="magma")
@@ -73,7 +73,7 @@ def draw(viewer, mesh, r: dict, sources, smooth: bool = True) -> None:
     m = float(np.percentile(np.abs(r["div"]), 99)) or 1.0
     d.add_scalar_quantity("div X", r["div"], enabled=True, cmap="coolwarm", vminmax=(-m, m))
     for panel in range(4):
-        viewer.points(f"sources {panel}", x[list(sources)], panel=panel, radius=0.006)
+        viewer.points(f"sources {panel}", source_positions(mesh, sources), panel=panel, radius=0.006)
     viewer.frame()
 
 
@@ -81,7 +81,7 @@ def run(args, log) -> int:
     mesh, name, up = load_mesh(args.mesh, DEFAULT_CLOSED, log)
     solver = make_solver(mesh, args, log)
     with log.stage(f"heat, gradient, X and div X from source(s) {' '.join(map(str, args.source))}"):
-        r = compute(solver, list(args.source))
+        r = compute(solver, list(args.source) if len(args.source) > 1 else args.source[0])
     report(r, args.source, log)
     if args.save:
         save_fields(args.save, mesh, log, vertex={"u": r["u"], "div_X": r["div"]},

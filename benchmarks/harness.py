@@ -6,6 +6,7 @@ Run from the repository root::
     python -m benchmarks --sizes medium --out docs   # the committed docs/benchmarks.md (~15-20 min)
     python -m benchmarks --sizes large            # adds timed heat rows at 750k vertices
     python -m benchmarks --quick                  # smoke test, well under two minutes
+    python -m benchmarks --stage accuracy         # the accuracy battery alone (a few minutes)
 
 Meshes are generated here: icospheres (``shapes.icosphere(level)``, 20 * 4^level
 faces: 1.3k .. 1.3M) for the core and operator stages, and spot subdivided
@@ -150,6 +151,9 @@ STAGES = {
 }
 
 NOTES: list = []   # notes raised while running the stages (shown in the report)
+
+#: the accuracy battery (benchmarks/bench_accuracy.py): a stage of its own, no timing rows
+ACCURACY = "accuracy"
 
 CORE = ("obj_read", "build", "loop", "bulk", "lm_voronoi", "lm_barycentric", "lm_circulation", "gradient",
         "intrinsic")
@@ -876,7 +880,9 @@ def parse_args(argv=None):
                     help="output folder: DIR/benchmarks.md and DIR/benchmarks/ (plots, results.json)")
     ap.add_argument("--repeat", type=int, help="timed rounds per stage after the warm-up")
     ap.add_argument("--budget", type=float, help="seconds per implementation and stage for slow runs")
-    ap.add_argument("--stages", help="comma list of stages to run (default all): " + ", ".join(STAGES))
+    ap.add_argument("--stages", help="comma list of stages to run (default all): " + ", ".join([*STAGES, ACCURACY]))
+    ap.add_argument("--stage", action="append", default=[], metavar="STAGE",
+                    help="a stage to run (repeatable; with --stages, the union): e.g. --stage accuracy")
     ap.add_argument("--skip-peers", default="", help="comma list of peers to leave out (or 'all'): "
                     + ", ".join(PEERS))
     ap.add_argument("--no-accuracy", action="store_true", help="skip the accuracy tables")
@@ -895,11 +901,12 @@ def make_config(args) -> Config:
         cfg.repeat = args.repeat
     if args.budget:
         cfg.budget = args.budget
-    if args.stages:
-        unknown = set(args.stages.split(",")) - set(STAGES)
+    chosen = [s for s in (args.stages or "").split(",") if s] + list(args.stage)
+    if chosen:
+        unknown = set(chosen) - set(STAGES) - {ACCURACY}
         if unknown:
-            raise SystemExit(f"unknown stage(s) {sorted(unknown)}; choose from {', '.join(STAGES)}")
-        cfg.stages = tuple(args.stages.split(","))
+            raise SystemExit(f"unknown stage(s) {sorted(unknown)}; choose from {', '.join([*STAGES, ACCURACY])}")
+        cfg.stages = tuple(dict.fromkeys(chosen))
     if args.no_accuracy:
         cfg.accuracy = "none"
     if args.no_750k:
@@ -966,7 +973,11 @@ def main(argv=None):
     for note in NOTES:
         log(note)
     meta["notes"] = notes + NOTES
-    accuracy = acc.run_accuracy(cfg, peers, log) if cfg.accuracy != "none" else None
+    accuracy = None
+    if cfg.accuracy != "none" and (not cfg.stages or ACCURACY in cfg.stages):
+        from . import bench_accuracy
+        accuracy = acc.run_accuracy(cfg, peers, log) if not cfg.stages else {"sweep": [], "notes": [], "cases": {}}
+        accuracy["battery"] = bench_accuracy.run_battery(peers, log, quick=cfg.accuracy == "quick")
     check = acc.check_750k(cfg, peers, log) if (cfg.check_750k and not cfg.stages) else None
     meta["load_average_end"] = os.getloadavg()[0] if hasattr(os, "getloadavg") else None
     goals = report.evaluate_goals(rows, accuracy, check, meta)

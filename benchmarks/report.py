@@ -17,6 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from . import harness as H
+from . import bench_accuracy as BA
 from .accuracy import PP_DEFAULT, tc_key
 
 # ---------------------------------------------------------------------------------------------
@@ -207,7 +208,33 @@ def _acc_cell(rec):
     return rec.get("mean_of_mean"), None
 
 
+def _goal_battery(battery, missing):
+    """The accuracy goal on the battery: the default at or below min(potpourri3d, libigl) on every mesh."""
+    goal = {"id": "accuracy", "title": "Accuracy battery: the default at or below min(potpourri3d, libigl) on every mesh",
+            "target": "mean error over the sources <= the better peer's (potpourri3d robust, libigl), no slack; "
+                      "a source where a method raised or returned non-finite values is a failure of that method; "
+                      f"per source, losses by more than {100 * BA.SOURCE_NOISE:g}% are counted",
+            "scope": f"every mesh of the battery ({len(battery['cases'])} meshes)"}
+    rows = {n: e["verdict"] for n, e in battery["cases"].items() if e["verdict"]["status"] != "not measured"}
+    if not rows:
+        goal["status"] = "not measured"
+        goal["measured"] = "; ".join(battery.get("notes", [])) or "no battery mesh with a peer"
+        return goal
+    misses = [f"{n} ({v['ratio']:.3f}x)" if "ratio" in v else f"{n} ({v.get('why')})"
+              for n, v in rows.items() if v["status"] != "met"]
+    ratios = [v["ratio"] for v in rows.values() if "ratio" in v]
+    losses = sum(v.get("source_losses", 0) for v in rows.values())
+    n_src = sum(len(e["sources"]) for n, e in battery["cases"].items() if n in rows)
+    goal["status"] = "missed" if misses else "met"
+    goal["measured"] = (f"{len(rows) - len(misses)}/{len(rows)} meshes met; default / best peer "
+                        f"{min(ratios):.3f}-{max(ratios):.3f}; {losses}/{n_src} sources worse than the better peer "
+                        f"by more than {100 * BA.SOURCE_NOISE:g}%" + (f". Missed: {', '.join(misses)}" if misses else ""))
+    return goal
+
+
 def _goal_accuracy(accuracy, missing):
+    if accuracy and accuracy.get("battery") and accuracy["battery"].get("cases"):
+        return _goal_battery(accuracy["battery"], missing)
     goal = {"id": "accuracy", "title": "Accuracy at or better than libigl and potpourri3d's robust mode on every mesh",
             "target": "mean error <= the peer's (defaults, t_coef=1), no slack; a source where a method raised "
                       "or returned non-finite values is a failure of that method",
@@ -465,7 +492,7 @@ def run_facts(goal, rows, accuracy):
     if gid == "correct_750k":
         return "The 750k table below gives every source's error and whether it raised."
     if gid == "accuracy" and accuracy:
-        return "The accuracy tables below give every method's error per mesh and t_coef."
+        return "The accuracy battery below gives every method's error per mesh, the default rule's row first."
     return ""
 
 
@@ -680,9 +707,38 @@ def _acc_text(r):
     return f"{_pct(r.get('mean_of_mean'))} / {_pct(r.get('max_of_max'))}"
 
 
+def battery_section(battery):
+    """The accuracy battery (Markdown lines): one row per mesh, the default rule against the peers."""
+    out = ["## Accuracy battery of the heat method", "",
+           f"`python -m benchmarks --stage accuracy` (benchmarks/bench_accuracy.py). Exact distances: pygeodesic "
+           f"(MMP). Sources: {battery.get('n_sources', '?')} interior vertices per mesh by farthest-point sampling on "
+           "the exact distances. A cell is `mean / worst` over the sources of mean |d - d*| / max d*, in %. "
+           "**ours (default)** is `HeatGeodesics(mesh)`, whose rule (column \"rule\": t_coef, boundary) is stated in "
+           "docs/heat-method.md; the other `ours` columns are the documented switches, one at a time. potpourri3d: "
+           "`MeshHeatMethodDistanceSolver(V, F)` (robust, its defaults); libigl: `heat_geodesics_precompute(V, F, h^2)` "
+           "(h the mesh's mean edge length). \"default / best peer\" is the mean error of the default over the "
+           "better peer's (<= 1: met, no slack); \"worst source ratio\" the largest ratio over single sources, with "
+           f"the number of sources above {1 + battery.get('source_noise', 0.02):g}x.", ""]
+    for note in battery.get("notes", []):
+        out.append(f"- {note}")
+    if battery.get("notes"):
+        out.append("")
+    out += BA.table(battery)
+    summary = battery.get("summary")
+    if summary:
+        out += ["", f"Met on {summary['met']}/{summary['meshes']} meshes; {summary['source_losses']} of "
+                    f"{summary['sources']} sources worse than the better peer by more than "
+                    f"{100 * battery.get('source_noise', 0.02):g}%."]
+    out.append("")
+    return out
+
+
 def accuracy_section(accuracy):
     """The report's accuracy section (Markdown lines): error tables per mesh and method, failures named."""
-    out = ["## Accuracy of the heat method", ""]
+    out = battery_section(accuracy["battery"]) if accuracy.get("battery") else []
+    if not accuracy.get("cases"):
+        return out
+    out += ["## Accuracy of the heat method: t_coef sweep", ""]
     out.append("Error per source: mean and maximum of |d - d_exact| / max d_exact over the vertices; a cell "
                "gives the mean over the sources of the first and the maximum over the sources of the second, "
                "in percent (\"mean / max\"). Sources: random vertices away from the boundary (the same for every "
@@ -701,11 +757,11 @@ def accuracy_section(accuracy):
     cases = accuracy["cases"]
     if not cases:
         return out
-    out += ["### Defaults (t_coef = 1)", ""]
+    out += ["### At t_coef = 1 (the peers' default)", ""]
     peer_cols = []
     for e in cases.values():
         peer_cols += [k for k in e["methods"] if not k.startswith("ours") and k not in peer_cols]
-    ours_cols = ["ours (default)", "ours (best boundary condition)"]
+    ours_cols = ["ours (Neumann, t_coef = 1)", "ours (best boundary condition)"]
     out.append("| mesh | V | reference | sources | " + " | ".join(ours_cols + peer_cols) + " |")
     out.append("|---|---:|---|---:|" + "---:|" * (len(ours_cols) + len(peer_cols)))
     for name, e in cases.items():

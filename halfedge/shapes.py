@@ -19,6 +19,7 @@ shape                             V         F         loops   chi
 ``vertex_onering(k)``             k+1       k         1       1
 ``open_cone(k)``                  k+1       k         1       1
 ``l_shape(n)``                    3n^2+4n+1 6n^2      1       1
+``pretzel(g, levels)``            varies    varies    0       2-2g
 ================================  ========  ========  ======  =====
 
 :func:`subdivide` refines any triangle mesh 1-to-4 (midpoint subdivision),
@@ -48,6 +49,7 @@ __all__ = [
     "vertex_onering",
     "open_cone",
     "l_shape",
+    "pretzel",
     "subdivide",
 ]
 
@@ -595,3 +597,86 @@ def subdivide(mesh: SurfaceMesh, levels: int = 1) -> SurfaceMesh:
             np.asarray(mesh.positions), mesh.fv_indices(), mesh.fe_indices())
         mesh = SurfaceMesh(vertices, faces)
     return mesh
+
+
+# --------------------------------------------------------------- higher genus
+def _voxel_boundary(solid: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Outward triangles of the boundary of a set of unit voxels (vertices at the grid corners)."""
+    S = np.pad(solid, 1)
+    shape = np.array(S.shape) + 1
+    quads = []
+    for axis in range(3):
+        others = [d for d in range(3) if d != axis]
+        diff = np.diff(S.astype(np.int8), axis=axis)          # +1: solid on the far side of the face
+        for sign in (1, -1):
+            idx = np.argwhere(diff == sign)
+            if idx.size == 0:
+                continue
+            idx[:, axis] += 1                                   # the face's coordinate along axis
+            corners = []
+            for du, dv in ((0, 0), (1, 0), (1, 1), (0, 1)):
+                c = idx.copy()
+                c[:, others[0]] += du
+                c[:, others[1]] += dv
+                corners.append(np.ravel_multi_index(c.T, shape))
+            q = np.stack(corners, axis=1)
+            # (others[0], others[1], axis) is right-handed for axis 0 and 2; the normal must leave the solid
+            if (sign == 1) != (axis == 1):
+                q = q[:, ::-1]
+            quads.append(q)
+    Q = np.concatenate(quads)
+    used, inverse = np.unique(Q, return_inverse=True)
+    Q = inverse.reshape(Q.shape)
+    V = np.stack(np.unravel_index(used, shape), axis=1).astype(float)
+    return V, np.concatenate([Q[:, [0, 1, 2]], Q[:, [0, 2, 3]]])
+
+
+def pretzel(genus: int = 2, levels: int = 2, smoothing: int = 20) -> SurfaceMesh:
+    """A smooth closed surface of genus ``genus``: a ladder of voxels with ``genus`` holes, smoothed.
+
+    The boundary of a ``(2 genus + 1) x 3 x 1`` block of unit voxels with every
+    other middle voxel removed (one hole each) is triangulated, refined by
+    ``levels`` midpoint subdivisions and smoothed by ``smoothing * 2**levels``
+    Taubin steps (lambda 0.5, mu -0.53, umbrella weights), which round it into a
+    pretzel centred at the origin (voxels of side 1: about 5 x 3 x 1 for genus 2).
+    Irregular valence at the voxel corners; angles 25-110 degrees.
+
+    Parameters
+    ----------
+    genus : int
+        Number of handles (>= 1).
+    levels : int
+        Midpoint subdivisions (>= 0); genus 2 has 198, 798, 3198 vertices at levels 1, 2, 3.
+    smoothing : int
+        Taubin steps before refinement (>= 0); ``smoothing * 2**levels`` are run on the refined mesh.
+
+    Returns
+    -------
+    SurfaceMesh
+        Closed, one component, Euler characteristic ``2 - 2 genus``, outward normals.
+
+    Examples
+    --------
+    >>> mesh = pretzel(2, levels=1)
+    >>> mesh.euler_characteristic(), mesh.is_closed()
+    (-2, True)
+    """
+    import scipy.sparse as sp
+    genus = _check_at_least("genus", genus, 1)
+    levels = int(levels)
+    if levels < 0 or smoothing < 0:
+        raise MeshError(f"levels and smoothing must be >= 0, got {levels}, {smoothing}")
+    solid = np.ones((2 * genus + 1, 3, 1), bool)
+    solid[1::2, 1, :] = False
+    V, F = _voxel_boundary(solid)
+    mesh = subdivide(SurfaceMesh(V, F), levels) if levels else SurfaceMesh(V, F)
+    V, F = np.asarray(mesh.positions, float).copy(), np.asarray(mesh.fv_indices())
+    i = F[:, [0, 1, 2, 1, 2, 0]].ravel()
+    j = F[:, [1, 2, 0, 0, 1, 2]].ravel()
+    A = sp.csr_matrix((np.ones(i.size), (i, j)), shape=(len(V), len(V)))
+    A.data[:] = 1.0                                             # each neighbour once
+    W = sp.diags(1.0 / np.asarray(A.sum(axis=1)).ravel()) @ A  # umbrella: mean of the neighbours
+    for _ in range(smoothing * 2 ** levels):
+        V += 0.5 * (W @ V - V)
+        V -= 0.53 * (W @ V - V)
+    return SurfaceMesh(V - V.mean(axis=0), F)
