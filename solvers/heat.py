@@ -165,12 +165,13 @@ def default_settings(mesh, intrinsic_delaunay=True, mean_edge_length=None):
     """
     if not intrinsic_delaunay:
         return 1.0, "neumann", "the practical's method (intrinsic_delaunay=False)"
-    if not mesh.is_closed():
-        return BOUNDARY_T_COEF, "average", "a mesh with boundary"
+    closed = mesh.is_closed()
+    boundary = "neumann" if closed else "average"
+    where = "closed" if closed else "with boundary"
     variation = curvature_variation(mesh, mean_edge_length)
     if variation < CONSTANT_CURVATURE_TOLERANCE:
-        return CONSTANT_CURVATURE_T_COEF, "neumann", f"closed, constant Gaussian curvature ({variation:.2g})"
-    return DEFAULT_T_COEF, "neumann", f"closed, varying Gaussian curvature ({variation:.2g})"
+        return CONSTANT_CURVATURE_T_COEF, boundary, f"{where}, constant Gaussian curvature ({variation:.2g})"
+    return (DEFAULT_T_COEF if closed else BOUNDARY_T_COEF), boundary, f"{where}, varying Gaussian curvature ({variation:.2g})"
 
 
 class HeatGeodesics:

@@ -177,11 +177,14 @@ def test_second_distance_call_does_no_new_factorization(spot, monkeypatch):
 
 def test_lazy_precompute_and_repr():
     mesh = he.shapes.grid(6, 6)
-    solver = HeatGeodesics(mesh, boundary="average")
+    solver = HeatGeodesics(mesh, t_coef=1.0, boundary="average")
     assert "none yet" in repr(solver)
     solver.precompute()
     assert set(solver.factorizations) == {"heat_neumann", "heat_dirichlet", "poisson"}
     assert np.isclose(solver.t, solver.mean_edge_length ** 2, rtol=1e-15, atol=0.0)
+    # the default rule: a flat grid has constant (zero) Gaussian curvature and a boundary
+    auto = HeatGeodesics(mesh)
+    assert (auto.t_coef, auto.boundary) == (2.0, "average") and "constant Gaussian curvature" in auto.default_reason
     assert np.isclose(HeatGeodesics(mesh, t_coef=3.0).t, 3.0 * solver.t, rtol=1e-15, atol=0.0)
     # on a closed mesh the boundary condition does not matter: one heat factorization
     closed = HeatGeodesics(he.shapes.icosphere(1), boundary="average").precompute()
@@ -489,7 +492,7 @@ def test_intrinsic_delaunay_agrees_with_potpourri3d_robust(make, request):
     1.3e-5 (disk) .. 2.2e-4 (sheared grid) of the maximum; the rest is potpourri3d's L + 1e-6 I."""
     pp3d = require_package("potpourri3d")
     mesh = request.getfixturevalue(make) if isinstance(make, str) else make()
-    ours = HeatGeodesics(mesh, intrinsic_delaunay=True)
+    ours = HeatGeodesics(mesh, t_coef=1.0, boundary="neumann", intrinsic_delaunay=True)   # potpourri3d's settings
     theirs = pp3d.MeshHeatMethodDistanceSolver(*arrays(mesh))
     for s in (0, mesh.n_vertices // 2):
         d, ref = ours.distance(s), theirs.compute_distance(s)
@@ -512,16 +515,17 @@ def test_intrinsic_delaunay_not_worse_on_random_flat_disks(mesh):
 
 def test_intrinsic_solver_reuses_factorizations_and_keeps_x_on_its_triangles():
     mesh = he.shapes.icosphere(3)
-    solver = HeatGeodesics(mesh, intrinsic_delaunay=True)
+    solver = HeatGeodesics(mesh, t_coef=1.0, intrinsic_delaunay=True)
     d = solver.distance(0)
     first = dict(solver.factorizations)
     solver.distance(7)
     assert solver.factorizations == first and solver.intrinsic.n_flips == 0
     # an icosphere is already Delaunay: the intrinsic result equals the extrinsic one
-    assert np.allclose(d, HeatGeodesics(mesh).distance(0), rtol=0.0, atol=1e-10)
+    assert np.allclose(d, HeatGeodesics(mesh, t_coef=1.0, intrinsic_delaunay=False).distance(0), rtol=0.0, atol=1e-10)
     # X is shown on the mesh's faces, from the same heat: here it is the extrinsic field
     X = solver.normalized_gradient(0)
-    assert np.allclose(X, HeatGeodesics(mesh, intrinsic_delaunay=False).normalized_gradient(0), rtol=0.0, atol=1e-10)
+    assert np.allclose(X, HeatGeodesics(mesh, t_coef=1.0, intrinsic_delaunay=False).normalized_gradient(0),
+                       rtol=0.0, atol=1e-10)
 
 
 def test_solve_laplace_on_intrinsic_delaunay_obeys_the_maximum_principle(bunnyhead):
@@ -561,3 +565,69 @@ def test_half_of_the_cover_gives_the_same_distances(make, request, monkeypatch):
     monkeypatch.setattr(IntrinsicTriangulation, "mirror_multiplicity", lambda self: None)
     whole = HeatGeodesics(mesh).distances(sources)
     assert np.abs(halved - whole).max() <= 1e-12 * whole.max()
+
+
+# ---------------------------------------------------------------- sources on edges (Step 9)
+def test_edge_source_against_exact_distance_from_the_point(spot):
+    """pygeodesic takes vertex sources only: the exact distance from the point (1 - t) p0 + t p1 of edge e
+    is that from the vertex which split_edge(e, t) inserts there, restricted to the original vertices."""
+    e, t = 1234, 0.3
+    split = he.SurfaceMesh(np.asarray(spot.positions), spot.fv_indices())
+    v = split.split_edge(e, t)
+    exact = exact_distance(split, v)[:spot.n_vertices]
+    d = HeatGeodesics(spot).distance((e, t))
+    on_split = HeatGeodesics(split).distance(v)[:spot.n_vertices]
+    # measured: 0.75% from the edge point, 0.59% from the inserted vertex (the method's own error)
+    assert rel_error(d, exact) <= 0.009
+    assert rel_error(d, exact) <= rel_error(on_split, exact) + 0.003
+    ends = spot.ev_indices()[e]
+    length = np.linalg.norm(np.subtract(*np.asarray(spot.positions)[ends]))
+    # the shift makes the two ends right on average, weighted by (1 - t, t)
+    assert abs((1 - t) * (d[ends[0]] - t * length) + t * (d[ends[1]] - (1 - t) * length)) < 1e-12
+
+
+def test_edge_source_equals_its_vertex_and_face_point_forms():
+    mesh = he.shapes.grid(20, 20)
+    solver = HeatGeodesics(mesh)
+    e = 300
+    a, b = mesh.ev_indices()[e]
+    assert np.abs(solver.distance((e, 0.0)) - solver.distance(int(a))).max() < 1e-12
+    assert np.abs(solver.distance((e, 1.0)) - solver.distance(int(b))).max() < 1e-12
+    # the same point as a face point of a face containing the edge: barycentric (1 - t) at a, t at b
+    f = int(mesh.halfedge_face[2 * e] if mesh.halfedge_face[2 * e] >= 0 else mesh.halfedge_face[2 * e + 1])
+    corners = list(mesh.fv_indices()[f])
+    bary = np.zeros(3)
+    bary[corners.index(a)], bary[corners.index(b)] = 0.75, 0.25
+    d_edge = solver.distance((e, 0.25))
+    assert np.abs(d_edge - solver.distance((f, bary))).max() < 1e-12
+    D = solver.distances([(e, 0.25), int(a), [(e, 0.25), 5]])
+    assert np.abs(D[0] - d_edge).max() < 1e-12
+    assert np.abs(D[2] - solver.distance([(e, 0.25), 5])).max() < 1e-12
+    P = np.asarray(mesh.positions)
+    point = 0.75 * P[a] + 0.25 * P[b]
+    assert rel_error(d_edge, np.linalg.norm(P - point, axis=1)) < 0.01
+
+
+def test_edge_source_bad_input():
+    mesh = he.shapes.icosphere(1)
+    solver = HeatGeodesics(mesh)
+    with pytest.raises(he.IndexOutOfRangeError, match="source edge 120 is out of range"):
+        solver.distance((120, 0.5))
+    with pytest.raises(he.IndexOutOfRangeError, match="source edge -1"):
+        solver.distances([0, (-1, 0.5)])
+    for t in (1.5, -0.1, float("nan")):
+        with pytest.raises(ValueError, match="on edge 3 must be in \\[0, 1\\]"):
+            solver.distance((3, t))
+    # an integer second item is a vertex id, not a position on an edge
+    assert np.array_equal(solver.distance((3, 5)), solver.distance([3, 5]))
+
+
+def test_cli_takes_edge_and_face_sources(tmp_path):
+    from halfedge.apps import cli
+    out = tmp_path / "d.npz"
+    args = ["geodesics", "--source", "e10:0.5", "f3:0.2,0.3,0.5", "7", "--no-screenshot", "-q", "--save", str(out)]
+    assert cli.main(args) == 0
+    mesh = he.shapes.torus(96, 48)
+    d = np.load(out)["vertex/distance"]
+    assert np.abs(d - HeatGeodesics(mesh).distance([(10, 0.5), (3, (0.2, 0.3, 0.5)), 7])).max() < 1e-12
+    assert cli.main(["geodesics", "--source", "e999999:0.5", "--no-screenshot", "-q"]) == 1

@@ -1,0 +1,143 @@
+"""A small sample of the accuracy battery (benchmarks/bench_accuracy.py), the default rule and its shapes.
+
+The full battery (31 meshes, 10 sources each) is ``python -m benchmarks --stage
+accuracy``; here a few of its meshes, 3 farthest-point sources each, check
+that the default ``HeatGeodesics(mesh)`` is at or below the better of
+potpourri3d (robust) and libigl against exact distances (pygeodesic), with no
+slack. The same meshes at the peers' own setting (t_coef = 1, Neumann) lose
+to one of them (measured), so these tests fail if the rule is lost.
+"""
+
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import halfedge as he
+from conftest import require_package
+from halfedge import operators as ops
+from halfedge import shapes
+from halfedge.solvers import HeatGeodesics
+from halfedge.solvers.heat import curvature_variation, default_settings
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+from benchmarks import bench_accuracy as BA  # noqa: E402
+
+
+def peers():
+    return {"pygeodesic": require_package("pygeodesic.geodesic"), "potpourri3d": require_package("potpourri3d"),
+            "igl": require_package("igl")}
+
+
+# measured means (3 sources): default / potpourri3d / libigl, in % of max d*
+SAMPLE = {
+    "pretzel genus 2": lambda: shapes.pretzel(2, levels=2),          # genus 2: libigl beats potpourri3d
+    "thin torus 64x8": lambda: shapes.torus(64, 8, 1.0, 0.1),
+    "jittered sphere 2k": lambda: BA.random_sphere(2000, 2, jittered=True),
+    "sheared grid 30": lambda: BA.sheared_grid(30),                  # obtuse: libigl breaks down
+    "scan, bumps 2k": lambda: BA.scanned_patch(1000, 0),             # scanned: libigl beats potpourri3d
+}
+
+
+@pytest.mark.parametrize("name", list(SAMPLE))
+def test_default_is_at_or_below_the_better_peer(name):
+    entry = BA.evaluate_mesh(SAMPLE[name](), peers(), n_sources=3)
+    m, v = entry["methods"], entry["verdict"]
+    assert m[BA.DEFAULT]["failed_sources"] == 0
+    assert v["status"] == "met", (name, {k: r["mean"] for k, r in m.items()})
+    # every documented switch ran on every source
+    assert all(r["failed_sources"] == 0 for k, r in m.items() if k.startswith("ours"))
+
+
+def test_peers_setting_loses_on_the_sample():
+    """Without the rule (t_coef = 1, Neumann: potpourri3d's method) the genus-2 pretzel loses to libigl."""
+    p = peers()
+    mesh = SAMPLE["pretzel genus 2"]()
+    entry = BA.evaluate_mesh(mesh, p, n_sources=3)
+    plain = entry["methods"]["ours (t_coef=1)"]["mean"]
+    assert plain > min(entry["methods"][BA.PP]["mean"], entry["methods"][BA.IGL]["mean"])
+    assert entry["methods"][BA.DEFAULT]["mean"] < 0.95 * plain
+
+
+def test_farthest_point_sources_are_spread_and_interior():
+    mesh = shapes.disk(8)
+    P = np.asarray(mesh.positions)
+    sources, exact = BA.farthest_point_sources(mesh, lambda s: np.linalg.norm(P - P[s], axis=1), 6)
+    assert len(set(sources)) == 6 and not np.asarray(mesh.boundary_vertex_mask())[sources].any()
+    D = np.array([exact[s] for s in sources])
+    assert D[:, sources][~np.eye(6, dtype=bool)].min() > 0.3      # no two close together on a unit disk
+
+
+def test_verdict_has_no_slack_and_counts_failures():
+    def entry(ours, pp, igl):
+        rec = lambda e: {"errors": e, "mean": None if np.isnan(e).any() else float(np.mean(e)),  # noqa: E731
+                         "worst": None, "failed_sources": int(np.isnan(e).sum())}
+        return {"methods": {BA.DEFAULT: rec(ours), BA.PP: rec(pp), BA.IGL: rec(igl)}}
+    assert BA.verdict(entry([0.01, 0.01], [0.01, 0.01], [0.02, 0.02]))["status"] == "met"        # equal
+    assert BA.verdict(entry([0.01, 0.0101], [0.01, 0.01], [0.02, 0.02]))["status"] == "missed"
+    assert BA.verdict(entry([0.001, np.nan], [0.01, 0.01], [0.02, 0.02]))["status"] == "missed"  # ours raised
+    v = BA.verdict(entry([0.009, 0.011], [0.01, 0.01], [np.nan, 0.02]))                        # libigl failed
+    assert v["status"] == "met" and v["source_losses"] == 1 and v["worst_source_ratio"] == pytest.approx(1.1)
+
+
+def test_battery_table_renders_every_row():
+    entry = BA.evaluate_mesh(shapes.icosphere(2), peers(), n_sources=2)
+    entry["kind"] = "sphere"
+    lines = BA.table({"cases": {"icosphere(2)": entry}})
+    assert lines[0].startswith("| mesh | kind | V | rule | ours (default) | potpourri3d | libigl |")
+    assert "icosphere(2)" in lines[2] and "2, neumann" in lines[2]
+
+
+# ---------------------------------------------------------------------------------------------
+# the rule and the curvature test
+# ---------------------------------------------------------------------------------------------
+
+def test_default_rule_clauses():
+    assert default_settings(shapes.icosphere(3))[:2] == (2.0, "neumann")          # constant curvature
+    assert default_settings(shapes.torus(32, 16))[:2] == (0.8, "neumann")         # varying, closed
+    assert default_settings(shapes.grid(10, 10))[:2] == (2.0, "average")          # flat, with boundary
+    cap = BA.scanned_patch(500, 3, surface="cap")
+    assert default_settings(cap)[:2] == (1.0, "average")                          # varying, with boundary
+    assert default_settings(shapes.torus(32, 16), intrinsic_delaunay=False)[:2] == (1.0, "neumann")
+    # explicit arguments win over the rule, one at a time
+    s = HeatGeodesics(shapes.grid(10, 10), t_coef=0.5)
+    assert (s.t_coef, s.boundary) == (0.5, "average")
+    s = HeatGeodesics(shapes.grid(10, 10), boundary="neumann")
+    assert (s.t_coef, s.boundary, s.default_reason is not None) == (2.0, "neumann", True)
+    assert HeatGeodesics(shapes.grid(10, 10), t_coef=1.0, boundary="neumann").default_reason is None
+    assert HeatGeodesics(shapes.grid(4, 4), t_coef="auto").t_coef == 2.0
+    with pytest.raises(ValueError, match="t_coef must be a positive number or 'auto'"):
+        HeatGeodesics(shapes.grid(4, 4), t_coef="fast")
+
+
+def test_curvature_variation_against_gauss_bonnet_and_the_sphere():
+    """Independent checks: 0 on flat meshes; on icospheres of radius r, h^2 K = h^2 / r^2 up to the sampling,
+    so the variation is a small fraction of that; it is scale invariant; noise raises it."""
+    assert curvature_variation(shapes.grid(8, 8)) == 0.0
+    ico = shapes.icosphere(3)
+    P = np.asarray(ico.positions)
+    ev = ico.ev_indices()
+    h2k = np.linalg.norm(P[ev[:, 1]] - P[ev[:, 0]], axis=1).mean() ** 2           # r = 1
+    assert curvature_variation(ico) < 0.2 * h2k
+    big = ico.with_positions(P * 1e3)
+    assert np.isclose(curvature_variation(big), curvature_variation(ico), rtol=1e-9, atol=0.0)
+    assert curvature_variation(BA.perturbed(ico, 0.3, 0)) > 10 * curvature_variation(ico)
+    # Gauss-Bonnet: the defects it uses sum to 2 pi chi
+    angles = np.asarray(ops.corner_angles(ico))
+    defect = 2 * np.pi - np.bincount(ico.fv_indices().ravel(), weights=angles.ravel())
+    assert np.isclose(defect.sum(), 4 * np.pi, rtol=1e-12, atol=0.0)
+
+
+@pytest.mark.parametrize("genus", [1, 2, 3])
+def test_pretzel_has_the_genus_and_outward_normals(genus):
+    mesh = shapes.pretzel(genus, levels=1)
+    assert mesh.is_closed() and mesh.n_components == 1
+    assert mesh.euler_characteristic() == 2 - 2 * genus
+    n = np.asarray(ops.face_normals(mesh))
+    c = np.asarray(mesh.positions)[mesh.fv_indices()].mean(axis=1)
+    volume = (np.asarray(ops.face_areas(mesh)) * (n * c).sum(axis=1)).sum() / 3
+    # 5 genus + 3 unit voxels before smoothing; Taubin smoothing keeps the volume within 25%
+    assert 0.75 * (5 * genus + 3) < volume < 1.25 * (5 * genus + 3)
+    with pytest.raises(he.MeshError, match="genus"):
+        shapes.pretzel(0)
