@@ -133,9 +133,11 @@ def default_settings(mesh, intrinsic_delaunay=True, mean_edge_length=None):
 
     The rule, chosen on the accuracy battery of ``python -m benchmarks --stage
     accuracy`` (docs/heat-method.md): on the intrinsic Delaunay triangulation,
-    **average the Neumann and Dirichlet heat with t_coef = 1 on a mesh with
-    boundary; on a closed mesh use t_coef = 0.8, or 2 where the Gaussian
-    curvature is constant**. With ``intrinsic_delaunay=False`` the defaults
+    with the average of the Neumann and Dirichlet heat on a mesh with
+    boundary, **t_coef = 2 where the Gaussian curvature is constant
+    (spheres, flat sheets: :func:`curvature_variation` below
+    ``CONSTANT_CURVATURE_TOLERANCE``), else 0.8 on a closed mesh and 1 on a
+    mesh with boundary**. With ``intrinsic_delaunay=False`` the defaults
     are the practical's (``t_coef = 1``, Neumann), so that the solver equals
     :func:`halfedge.solvers.geodesics_in_heat`.
 
@@ -160,8 +162,8 @@ def default_settings(mesh, intrinsic_delaunay=True, mean_edge_length=None):
     (2.0, 'neumann')
     >>> default_settings(he.shapes.torus(32, 16))[:2]
     (0.8, 'neumann')
-    >>> default_settings(he.shapes.disk(4))[:2]
-    (1.0, 'average')
+    >>> default_settings(he.shapes.disk(4))[:2]          # flat: constant curvature
+    (2.0, 'average')
     """
     if not intrinsic_delaunay:
         return 1.0, "neumann", "the practical's method (intrinsic_delaunay=False)"
@@ -183,24 +185,28 @@ class HeatGeodesics:
         Triangle mesh; positive cotan weights are not required.  Several
         connected components are fine (each is solved separately; those
         without a source get distance ``inf``).
-    t_coef : float
-        Time step ``t = t_coef * h^2``, h the mean edge length (the paper's
-        and libigl's / geometry-central's choice is ``t_coef = 1``).  Larger
-        ``t`` smooths the distance (more robust on bad meshes, but less
-        accurate near the source and around sharp features); smaller ``t``
-        is sharper but the heat underflows on large meshes
-        (:class:`HeatUnderflowWarning`).
-    boundary : {"neumann", "average", "dirichlet"}
+    t_coef : float or "auto", optional
+        Time step ``t = t_coef * h^2``, h the mean edge length (of the
+        intrinsic triangulation by default).  Default (``None`` or
+        ``"auto"``): the rule of :func:`default_settings`, chosen on the
+        accuracy battery (docs/heat-method.md): **2 where the Gaussian
+        curvature is constant (spheres, flat sheets), else 0.8 on a closed
+        mesh and 1 on a mesh with boundary** (``t_coef = 1`` with
+        ``intrinsic_delaunay=False``, the practical's).  Larger ``t`` smooths
+        the distance (more robust on bad meshes, less accurate near the
+        source and where the curvature varies); smaller ``t`` is sharper but
+        the heat underflows on large meshes (:class:`HeatUnderflowWarning`).
+    boundary : {"average", "neumann", "dirichlet"} or "auto", optional
         Boundary condition of the heat step on meshes with boundary:
         ``"neumann"`` (insulated, ``du/dn = 0``), ``"dirichlet"``
         (``u = 0`` on the boundary, which bends the distance isolines
         towards the boundary) or ``"average"``, the mean of the two heat
         solutions (the paper's section 3.2.2, libigl's choice).  Default
-        ``"neumann"``: at ``t_coef=1`` it is the most accurate of the three
-        against exact distances on bunnyhead and on flat grids, while
-        ``"average"`` wins at ``t_coef=2`` and on round disks (the measured
-        errors are in docs/heat-method.md).  Irrelevant on closed meshes.
-        The Poisson step always has natural boundary conditions.
+        (``None`` or ``"auto"``): ``"average"`` with the intrinsic Delaunay
+        triangulation (it beats Neumann on the battery's scanned and flat
+        meshes: 0.31% against 0.66% on a scanned patch), ``"neumann"`` with
+        ``intrinsic_delaunay=False`` (the practical's).  Irrelevant on closed
+        meshes.  The Poisson step always has natural boundary conditions.
     backend : str
         Linear solver backend of :func:`halfedge.solvers.linear.factorize`
         (``"auto"``, ``"scipy"``, ``"cholespy"``, ``"pardiso"``, ``"amg"``).
@@ -240,6 +246,12 @@ class HeatGeodesics:
         The time step actually used.
     mean_edge_length : float
     boundary : str
+        The boundary condition actually used.
+    t_coef : float
+        The ``t_coef`` actually used.
+    default_reason : str or None
+        Which clause of the default rule chose ``t_coef`` / ``boundary``
+        (None when both were given).
     backend, heat_backend : str
         Backend requested for the Poisson step and for the heat step (the
         same, except ``"auto"`` for the heat step when ``backend="amg"``).
@@ -252,13 +264,17 @@ class HeatGeodesics:
 
     Notes
     -----
-    **Sources.** A source set is a vertex id, a sequence of vertex ids, or
-    points inside faces given as ``(face, (b0, b1, b2))`` pairs with
-    barycentric coordinates relative to ``mesh.fv_indices()[face]`` (each
-    in [0, 1], summing to 1); a sequence may mix vertex ids and points.
-    The heat step's right-hand side is the integrated Dirac delta of the
-    source set: 1 at each source vertex, the barycentric coordinates at a
-    point's three corners.  For one vertex source this is the practical's
+    **Sources.** A source set is a vertex id, a sequence of vertex ids,
+    points on edges given as ``(edge, t)`` tuples with a float ``t`` in
+    [0, 1] (the point ``(1 - t) p0 + t p1`` of ``mesh.edge_vertices(edge)``,
+    as :meth:`SurfaceMesh.split_edge` places a vertex), or points inside
+    faces given as ``(face, (b0, b1, b2))`` pairs with barycentric
+    coordinates relative to ``mesh.fv_indices()[face]`` (each in [0, 1],
+    summing to 1); a sequence may mix them (``(3, 5)`` with an integer
+    second item is two vertex ids).  The heat step's right-hand side is the
+    integrated Dirac delta of the source set: 1 at each source vertex,
+    ``(1 - t, t)`` at an edge point's two ends, the barycentric coordinates
+    at a face point's three corners.  For one vertex source this is the practical's
     ``M U0`` up to the factor ``M_ss`` (irrelevant: only the direction of
     ``grad u`` is used).
 
@@ -505,10 +521,10 @@ class HeatGeodesics:
 
         Parameters
         ----------
-        sources : int, sequence, or (face, barycentric) pair
-            A vertex id, a sequence of vertex ids and/or ``(face, (b0, b1, b2))``
-            points (see the class notes).  Several sources give the distance
-            to the nearest one.
+        sources : int, sequence, (edge, t) or (face, barycentric) pair
+            A vertex id, a sequence of vertex ids and/or ``(edge, t)`` and
+            ``(face, (b0, b1, b2))`` points (see the class notes).  Several
+            sources give the distance to the nearest one.
 
         Returns
         -------
@@ -519,10 +535,11 @@ class HeatGeodesics:
         Raises
         ------
         IndexOutOfRangeError
-            A source vertex or face id is out of range.
+            A source vertex, edge or face id is out of range.
         ValueError
-            Empty source set, bad barycentric coordinates, a source on the
-            boundary with ``boundary="dirichlet"``.
+            Empty source set, bad barycentric coordinates, an edge position
+            ``t`` outside [0, 1], a source on the boundary with
+            ``boundary="dirichlet"``.
         HeatUnderflowError
             ``u`` underflowed even at time ``1024 t``: use a larger ``t_coef``.
 
@@ -540,6 +557,7 @@ class HeatGeodesics:
         >>> solver = HeatGeodesics(he.shapes.icosphere(2))
         >>> float(solver.distance(0)[0])                        # one source: exactly 0 there
         0.0
+        >>> d_edge = solver.distance((5, 0.25))                 # a quarter along edge 5
         >>> d = solver.distance([0, 7])                         # several: ~0 at each
         >>> bool(abs(d[[0, 7]]).max() < 1e-3 * d.max())
         True
