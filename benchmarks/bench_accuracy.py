@@ -265,7 +265,7 @@ KINDS = [
     ("scan, sphere cap", "scanned", lambda: scanned_patch(1500, 3, surface="cap")),
     ("scan, cap with holes 8k", "scanned, several loops", lambda: scanned_patch(4000, 4, holes=5, surface="cap")),
 ]
-QUICK = ("bunnyhead", "pretzel genus 2", "thin torus 64x8", "jittered sphere 2k", "scan, bumps 2k")
+QUICK = ("bunnyhead", "pretzel genus 2", "thin torus 64x8")
 
 
 # ---------------------------------------------------------------------------------------------
