@@ -141,3 +141,18 @@ def test_pretzel_has_the_genus_and_outward_normals(genus):
     assert 0.75 * (5 * genus + 3) < volume < 1.25 * (5 * genus + 3)
     with pytest.raises(he.MeshError, match="genus"):
         shapes.pretzel(0)
+
+
+def test_report_renders_the_battery_and_its_goal():
+    from benchmarks import harness as H
+    from benchmarks import report as R
+    entry = BA.evaluate_mesh(shapes.torus(24, 12), peers(), n_sources=2)
+    entry["kind"] = "torus"
+    battery = {"n_sources": 2, "source_noise": BA.SOURCE_NOISE, "notes": [], "cases": {"torus": entry},
+               "summary": {"meshes": 1, "met": 1, "source_losses": 0, "sources": 2}}
+    lines = R.accuracy_section({"sweep": [], "notes": [], "cases": {}, "battery": battery})
+    assert lines[0] == "## Accuracy battery of the heat method" and any(line.startswith("| torus |") for line in lines)
+    goal = R._goal_accuracy({"battery": battery, "cases": {}}, {})
+    assert goal["status"] == entry["verdict"]["status"] and "meshes met" in goal["measured"]
+    cfg = H.make_config(H.parse_args(["--stage", "accuracy", "--stages", "build"]))
+    assert cfg.stages == ("build", "accuracy")
