@@ -221,12 +221,14 @@ def scanned_patch(n, seed, holes=0, noise=0.15, ragged=0.25, surface="bumps"):
     return perturbed(mesh, noise, seed + 1) if noise else mesh
 
 
-def _real(name, noise=None, seed=0):
+def _real(name, noise=None, seed=0, subdivided=0):
     def build():
         path = DATA / f"{name}.obj"
         if not path.exists():
             return None
         mesh = he.read_mesh(path)
+        for _ in range(subdivided):
+            mesh = shapes.subdivide(mesh)
         return perturbed(mesh, noise, seed) if noise else mesh
     return build
 
@@ -235,6 +237,7 @@ def _real(name, noise=None, seed=0):
 KINDS = [
     ("spot", "real", _real("spot")),
     ("bunnyhead", "real, boundary", _real("bunnyhead")),
+    ("spot, subdivided", "real, finer", _real("spot", subdivided=1)),
     ("spot, noise 0.2h", "noise", _real("spot", 0.2, 1)),
     ("bunnyhead, noise 0.2h", "noise, boundary", _real("bunnyhead", 0.2, 2)),
     ("pretzel genus 2", "genus 2", lambda: shapes.pretzel(2, levels=2)),
@@ -243,6 +246,7 @@ KINDS = [
     ("pretzel genus 3, fine", "genus 3", lambda: shapes.pretzel(3, levels=3)),
     ("thin torus 64x8", "thin torus", lambda: shapes.torus(64, 8, 1.0, 0.1)),
     ("thin torus 128x12", "thin torus", lambda: shapes.torus(128, 12, 1.0, 0.08)),
+    ("torus 96x48", "torus, fine", lambda: shapes.torus(96, 48)),
     ("torus, noise 0.2h", "noise", lambda: perturbed(shapes.torus(64, 32, 1.0, 0.4), 0.2, 3)),
     ("icosphere(4), noise 0.3h", "noise", lambda: perturbed(shapes.icosphere(4), 0.3, 4)),
     ("random torus (Poisson disk)", "irregular remesh", lambda: random_torus(1500, 1.0, 0.3, 0)),

@@ -73,9 +73,9 @@ DEFAULT_T_COEF = 0.8
 CONSTANT_CURVATURE_T_COEF = 2.0
 #: ... and on meshes with boundary, where the heat is the average of its Neumann and Dirichlet solutions.
 BOUNDARY_T_COEF = 1.0
-#: "Constant Gaussian curvature": the area-weighted standard deviation of ``h^2 K`` over the interior
-#: vertices (K the angle defect over the vertex area, h the mean edge length) is below this.
-CONSTANT_CURVATURE_TOLERANCE = 0.01
+#: "Constant Gaussian curvature": :func:`curvature_variation` (the area-weighted standard deviation of
+#: the two-ring averaged Gaussian curvature, times the area over 4 pi) is below this.
+CONSTANT_CURVATURE_TOLERANCE = 0.5
 
 #: Intrinsic mollification of ``intrinsic_delaunay=True`` (geometry-central's robust heat method uses 1e-5):
 #: lengths grow only where a triangle is within 1e-5 mean edge lengths of degenerate.
@@ -83,20 +83,25 @@ INTRINSIC_MOLLIFY_FACTOR = 1e-5
 
 
 def curvature_variation(mesh, mean_edge_length=None):
-    """Dimensionless variation of the Gaussian curvature: the area-weighted std of ``h^2 K``.
+    """How far the Gaussian curvature is from constant, independent of the resolution: ``std(K~) A / (4 pi)``.
 
-    ``K_i`` is the angle defect of interior vertex ``i`` (``2 pi`` minus its
-    corner angles) over its barycentric area; ``h`` the mean edge length. It
-    is 0 on flat meshes and small on meshes of a sphere (only the sampling
-    noise: 0.001-0.004 on random and jittered spheres of 1k-4k vertices),
-    0.02-0.15 on tori, pretzels and real meshes, more with noise.
+    ``K~`` is the Gaussian curvature averaged over each interior vertex's
+    two-ring (the angle defects, ``2 pi`` minus the corner angles, summed with
+    the weights of ``(I + adjacency)^2`` and divided by the barycentric areas
+    summed the same way: the pointwise angle defect over area is noisy on an
+    irregular triangulation of a sphere, its two-ring average is not); the
+    standard deviation is area-weighted over the interior vertices and
+    multiplied by the total area ``A`` over ``4 pi``, which makes it
+    dimensionless and the same for the same surface at any resolution. It is
+    0 on flat meshes, below 0.03 on meshes of a sphere (regular or random),
+    and above 1 on tori, pretzels, real and noisy meshes (docs/heat-method.md).
 
     Parameters
     ----------
     mesh : SurfaceMesh
         Triangle mesh.
     mean_edge_length : float, optional
-        ``h`` (default: the mesh's mean edge length).
+        Unused (kept for the callers of the first version of the rule).
 
     Returns
     -------
@@ -108,10 +113,12 @@ def curvature_variation(mesh, mean_edge_length=None):
     >>> import halfedge as he
     >>> curvature_variation(he.shapes.grid(4, 4))
     0.0
-    >>> bool(curvature_variation(he.shapes.torus(32, 16)) > 0.01)
+    >>> round(curvature_variation(he.shapes.icosphere(4)), 2)
+    0.0
+    >>> coarse, fine = (curvature_variation(he.shapes.torus(n, n // 2)) for n in (48, 192))
+    >>> bool(coarse > 1 and fine > 1)                 # a torus at any resolution
     True
     """
-    P = np.asarray(mesh.positions, dtype=float)
     fv = np.asarray(mesh.fv_indices())
     nv = mesh.n_vertices
     angle_sum = np.bincount(fv.ravel(), weights=np.asarray(ops.corner_angles(mesh)).ravel(), minlength=nv)
@@ -119,13 +126,16 @@ def curvature_variation(mesh, mean_edge_length=None):
     interior = ~np.asarray(mesh.boundary_vertex_mask()) & (area > 0)
     if not interior.any():
         return 0.0
-    if mean_edge_length is None:
-        ev = mesh.ev_indices()
-        mean_edge_length = float(np.linalg.norm(P[ev[:, 1]] - P[ev[:, 0]], axis=1).mean())
+    ends = np.asarray(mesh.ev_indices())
+    ring = sp.coo_matrix((np.ones(2 * len(ends)), (ends.ravel(), ends[:, ::-1].ravel())), shape=(nv, nv)).tocsr()
+    ring = ring + sp.identity(nv, format="csr")
+    defect = np.where(interior, 2.0 * np.pi - angle_sum, 0.0)
+    inner_area = np.where(interior, area, 0.0)
+    summed_defect, summed_area = ring @ (ring @ defect), ring @ (ring @ inner_area)
     a = area[interior]
-    hk = mean_edge_length ** 2 * (2.0 * np.pi - angle_sum[interior]) / a
-    mean = float((a * hk).sum() / a.sum())
-    return float(np.sqrt((a * (hk - mean) ** 2).sum() / a.sum()))
+    k = summed_defect[interior] / summed_area[interior]
+    mean = float((a * k).sum() / a.sum())
+    return float(np.sqrt((a * (k - mean) ** 2).sum() / a.sum()) * area.sum() / (4.0 * np.pi))
 
 
 def default_settings(mesh, intrinsic_delaunay=True, mean_edge_length=None):

@@ -112,17 +112,18 @@ def test_default_rule_clauses():
 
 
 def test_curvature_variation_against_gauss_bonnet_and_the_sphere():
-    """Independent checks: 0 on flat meshes; on icospheres of radius r, h^2 K = h^2 / r^2 up to the sampling,
-    so the variation is a small fraction of that; it is scale invariant; noise raises it."""
+    """Independent checks: 0 on flat meshes; near 0 on spheres (K = 1 / r^2 everywhere); the same for the
+    same surface at any resolution and scale (so a fine torus is not mistaken for a sphere); noise raises it."""
     assert curvature_variation(shapes.grid(8, 8)) == 0.0
     ico = shapes.icosphere(3)
-    P = np.asarray(ico.positions)
-    ev = ico.ev_indices()
-    h2k = np.linalg.norm(P[ev[:, 1]] - P[ev[:, 0]], axis=1).mean() ** 2           # r = 1
-    assert curvature_variation(ico) < 0.2 * h2k
-    big = ico.with_positions(P * 1e3)
+    assert curvature_variation(ico) < 0.05
+    big = ico.with_positions(np.asarray(ico.positions) * 1e3)
     assert np.isclose(curvature_variation(big), curvature_variation(ico), rtol=1e-9, atol=0.0)
     assert curvature_variation(BA.perturbed(ico, 0.3, 0)) > 10 * curvature_variation(ico)
+    # a torus has K from -1 / (r (R - r)) to 1 / (r (R + r)): far from constant at every resolution
+    tori = [curvature_variation(shapes.torus(n, n // 2)) for n in (24, 96, 192)]
+    assert min(tori) > 1.0 and max(tori) < 1.5 * min(tori)
+    assert all(default_settings(shapes.torus(n, n // 2))[0] == 0.8 for n in (24, 192))
     # Gauss-Bonnet: the defects it uses sum to 2 pi chi
     angles = np.asarray(ops.corner_angles(ico))
     defect = 2 * np.pi - np.bincount(ico.fv_indices().ravel(), weights=angles.ravel())
