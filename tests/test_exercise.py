@@ -137,6 +137,7 @@ def test_model_answer_passes_every_question(tmp_path):
     assert [r["status"] for r in results] == ["pass"] * 8, [r["message"] for r in results]
     assert ex.exit_status(results) == 0
     assert all(r["search"]["examples"] == EXAMPLES for r in results)
+    assert all(r["search"]["meshes"] == ["icosphere(2)", "disk(4)", "torus(24, 12)"] for r in results)
 
 
 def test_operators_solution_passes_on_the_practicals_meshes(tmp_path):
@@ -148,7 +149,9 @@ def test_operators_solution_passes_on_the_practicals_meshes(tmp_path):
     (folder / "practical.py").write_text(OPERATORS_SOLUTION)
     run = cli("exercise", "check", folder, "--json", "--examples", EXAMPLES)
     assert run.returncode == 0, run.stdout + run.stderr
-    assert [r["status"] for r in json.loads(run.stdout)] == ["pass"] * 8
+    results = json.loads(run.stdout)
+    assert [r["status"] for r in results] == ["pass"] * 8
+    assert all(r["search"]["meshes"] == ["bunnyhead.obj", "spot.obj"] for r in results)
 
 
 # (id, question, edits of the model answer, recognised mistake, words of the hint)

@@ -758,7 +758,9 @@ def check_question(question, student, seed, examples, real_meshes):
                        message="the functions give different results on the same input (random or "
                                "order-dependent state?)", phase=phase, search=searched)
     if failure is None:
+        searched["meshes"] = []
         for path, mesh in real_meshes():
+            searched["meshes"].append(path.name)
             case = Case(mesh.positions, mesh.fv_indices(),
                         question.make_inputs(mesh, np.random.default_rng(seed)), source=path.name, path=str(path))
             _Reporter.current.case(case)
