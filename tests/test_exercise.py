@@ -236,6 +236,24 @@ def test_heat_method_is_checked_with_the_students_own_functions(tmp_path):
     assert doubled["Q3"]["status"] == "fail" and doubled["Q10"]["status"] == "pass"
 
 
+def test_an_exception_in_an_earlier_function_is_inherited_only_when_that_function_is_at_fault(tmp_path):
+    """Q10 calls the student's gradient, which raises on face 1: Q10's failure is Q3's, and its traceback
+    shows both of the student's frames. A divergence passing face -1 to face_normal is Q4's own bug, and
+    Q10's failure through it is Q4's."""
+    folder = planted(tmp_path / "student", [
+        ("        a, n = face_area(mesh, f), face_normal(mesh, f)\n",
+         "        a, n = face_area(mesh, f), face_normal(mesh, f)\n        if f == 1:\n"
+         "            raise ValueError('my bug in face ' + str(f))\n")])
+    r = check(folder, ["Q10"])["Q10"]
+    assert r["status"] == "fail" and r["inherited_from"] == ["Q3"] and r["mistake"] == "inherited"
+    assert r["hint"].startswith("inherited from Q3: your gradient, called by geodesic_distance, raised ValueError")
+    frames = [line for line in r["traceback"] if line.startswith('  File "practical.py"')]
+    assert frames[0].endswith("in geodesic_distance") and frames[-1].endswith("in gradient")
+    own = check(planted(tmp_path / "div", MISTAKES[-1][2]), ["Q4", "Q10"])
+    assert own["Q4"]["inherited_from"] == [] and own["Q4"]["mistake"] == "boundary_error"
+    assert own["Q10"]["inherited_from"] == ["Q4"] and "your divergence" in own["Q10"]["hint"]
+
+
 def test_bad_student_code_gets_a_message_per_question_and_the_check_finishes(tmp_path, monkeypatch):
     """Raises, wrong shape, NaN, a Python loop forever, a hang where no signal gets in, a crash, no return."""
     monkeypatch.setattr(checker, "KILL_GRACE", 1.0)

@@ -183,8 +183,10 @@ class Hang(BaseException):
 class StudentError(Exception):
     """The student's code raised (or is missing a function)."""
 
-    def __init__(self, function, message, traceback_lines=(), not_started=False, raised_in=None, exc_type=None):
+    def __init__(self, function, message, traceback_lines=(), not_started=False, raised_in=None, exc_type=None,
+                 callers=()):
         super().__init__(message)
+        self.callers = list(callers)            # practical.py's question functions on the stack, innermost first
         self.function, self.message = function, message
         self.traceback_lines = list(traceback_lines)
         self.not_started = not_started
@@ -214,6 +216,16 @@ def student_traceback(exc: BaseException, directory: Path) -> tuple:
         for line in text.splitlines():
             lines.append(line.replace(str(directory) + os.sep, ""))
     return lines, (frames[-1].name if frames else None)
+
+
+def practical_functions_in(exc: BaseException, directory: Path) -> list:
+    """The question functions of practical.py on ``exc``'s traceback, innermost first, each once.
+
+    The student's own helpers (``def my_cotan(...)``) are skipped: the
+    function they serve owns the failure.
+    """
+    names = [fr.name for fr in traceback.extract_tb(exc.__traceback__) if _inside(fr.filename, directory)]
+    return list(dict.fromkeys(n for n in reversed(names) if n in BLOCK_QUESTION))
 
 
 def _relative(filename: str, directory: Path) -> str:
@@ -299,8 +311,8 @@ class Student:
                 raise StudentError(name, f"{name} calls {innermost}, which is not written yet "
                                    f"({BLOCK_QUESTION[innermost]} not started)", lines, raised_in=innermost,
                                    exc_type="NotImplementedError") from None
-        raise StudentError(name, f"{call_text} raised {type(exc).__name__}: {exc}", lines,
-                           raised_in=innermost, exc_type=type(exc).__name__) from None
+        raise StudentError(name, f"{call_text} raised {type(exc).__name__}: {exc}", lines, raised_in=innermost,
+                           exc_type=type(exc).__name__, callers=practical_functions_in(exc, self.directory)) from None
 
     def call(self, name, mesh, *args, call_text=None):
         fn = self._function(name)
@@ -487,6 +499,24 @@ def inherited_from(question, function, student, case, failure):
                 qs = sorted({BLOCK_QUESTION[b] for b in subset}, key=lambda q: list(QUESTIONS).index(q))
                 return qs, list(subset)
     return None
+
+
+def upstream_raises(function, student, case, seed) -> bool:
+    """Whether the student's earlier ``function`` raises on ``case``'s mesh with its own question's inputs.
+
+    When a later function fails because an earlier one it calls raised, the
+    earlier one is at fault only if it raises on valid arguments too: a
+    divergence that passes face -1 to ``face_normal`` is the divergence's bug.
+    """
+    question = QUESTIONS[BLOCK_QUESTION[function]]
+    mesh = case.mesh()
+    try:
+        student.output(question, function, mesh, question.make_inputs(mesh, np.random.default_rng(seed)))
+    except StudentError as exc:
+        return not exc.not_started
+    except OutputError:
+        return False
+    return False
 
 
 _GENERIC = {
@@ -788,7 +818,25 @@ def check_question(question, student, seed, examples, real_meshes):
         if (failure.error.exc_type == "NotImplementedError" and raised_in in BLOCK_QUESTION
                 and raised_in != failure.function):          # calls an earlier function not written yet
             fields["inherited_from"] = [BLOCK_QUESTION[raised_in]]
-        if failure.error.not_started is False and failure.error.exc_type not in (None, "NotImplementedError"):
+        elif failure.error.exc_type not in (None, "NotImplementedError"):
+            at_fault = None
+            try:                   # the innermost earlier function that raises on its own inputs is at fault
+                for name in failure.error.callers:
+                    if BLOCK_QUESTION[name] == question.id:
+                        break
+                    if upstream_raises(name, student, case, seed):
+                        at_fault = name
+                        break
+            except Hang:           # the failure stands; only its explanation ran out of time
+                pass
+            if at_fault is not None:
+                upstream = BLOCK_QUESTION[at_fault]
+                fields["inherited_from"] = [upstream]
+                fields["mistake"] = "inherited"
+                fields["hint"] = (f"inherited from {upstream}: your {at_fault}, called by {failure.function}, "
+                                  f"raised {failure.error.exc_type} on this mesh; fix {upstream} first")
+        if (failure.error.not_started is False and failure.error.exc_type not in (None, "NotImplementedError")
+                and fields.get("mistake") is None):
             fields["mistake"], fields["hint"] = _error_hint(question, failure.function, student, case, seed)
     elif failure.kind == "value":
         try:
