@@ -82,6 +82,7 @@ def _verbosity_options(p) -> None:
 
 
 def add_arguments(p) -> None:
+    """The ``new`` and ``check`` actions and their options, on the ``exercise`` subparser ``p``."""
     from halfedge.exercise import DEFAULT_EXAMPLES, DEFAULT_TIMEOUT
 
     sub = p.add_subparsers(dest="action", metavar="ACTION")
@@ -124,6 +125,7 @@ def add_arguments(p) -> None:
 
 # ------------------------------------------------------------ new
 def run_new(args, log) -> int:
+    """``halfedge exercise new DIR``: write the folder (:func:`halfedge.exercise.new_exercise`), list it."""
     from halfedge.exercise import new_exercise
 
     written = new_exercise(args.directory, args.mesh, solution=args.solution, force=args.force)
@@ -191,12 +193,18 @@ def format_result(result, verbose: bool = False) -> list:
 
 
 def summary_line(results) -> str:
+    """The report's last line: how many questions pass, fail, are not started.
+
+    >>> summary_line([{"status": "pass"}, {"status": "fail"}, {"status": "not started"}])
+    '1 of 3 questions pass, 1 fails, 1 not started'
+    """
     counts = {s: sum(r["status"] == s for r in results) for s in ("pass", "fail", "not started")}
     return (f"{counts['pass']} of {len(results)} question{'s' if len(results) != 1 else ''} pass, "
             f"{counts['fail']} fail{'s' if counts['fail'] == 1 else ''}, {counts['not started']} not started")
 
 
 def run_check(args, log) -> int:
+    """``halfedge exercise check DIR``: run :func:`halfedge.exercise.check_exercise`, print, draw; the exit status."""
     import halfedge.exercise as ex
 
     directory = Path(args.directory)
@@ -393,4 +401,5 @@ def _vector_arrows(viewer, centre, expected, actual, edge_length, radius):
 
 
 def run(args, log) -> int:
+    """Entry point of ``halfedge exercise`` (the ``new`` or ``check`` action)."""
     return run_new(args, log) if args.action == "new" else run_check(args, log)

@@ -438,7 +438,7 @@ def test_model_answer_docstring_examples():
 def test_package_docstring_examples():
     from halfedge.exercise import skeleton
 
-    for module in (ex, checker, skeleton, questions):
+    for module in (ex, checker, skeleton, questions, compare):
         failed, attempted = doctest.testmod(module)
         assert failed == 0, module.__name__
 

@@ -95,6 +95,14 @@ class Case:
 
 
 def describe_mesh(mesh, source="random mesh") -> str:
+    """One line for a counterexample's mesh: what it is (disk, closed, torus, holes) and its size.
+
+    >>> import halfedge as he
+    >>> describe_mesh(he.shapes.grid(1, 1))
+    'a disk (1 boundary loop): 4 vertices, 2 faces'
+    >>> describe_mesh(he.shapes.tetrahedron(), "tetrahedron")
+    'tetrahedron (4 vertices, 4 faces)'
+    """
     V, F = mesh.n_vertices, mesh.n_faces
     counts = f"{V:,} vertices, {F:,} face{'s' if F != 1 else ''}"
     if source != "random mesh":
@@ -161,6 +169,7 @@ def probe_cases(question, seed: int) -> list:
 
 
 def tetrahedron_case(question, seed: int) -> Case:
+    """The regular tetrahedron with ``question``'s inputs: the probe that tells written from not started."""
     from halfedge import shapes
     mesh = shapes.tetrahedron()
     return Case(mesh.positions, mesh.fv_indices(), question.make_inputs(mesh, np.random.default_rng(seed)),

@@ -52,7 +52,38 @@ def _shape_text(kind: str, mesh) -> str:
 def to_output(kind: str, raw, mesh, name: str):
     """The student's return value ``raw`` as a float ndarray (or csr_matrix for ``"matrix"``).
 
-    Raises :class:`OutputError` with a message saying what was expected.
+    Parameters
+    ----------
+    kind : {"face", "facevec", "vertex", "matrix"}
+        The output's kind (the module's table gives the shapes).
+    raw : object
+        What the student's function returned: a list, an array, a scipy.sparse
+        matrix (only for ``"matrix"``).
+    mesh : SurfaceMesh
+        The mesh it was called on (for the expected shape).
+    name : str
+        The function's name, for the message.
+
+    Returns
+    -------
+    ndarray of float, or scipy.sparse.csr_matrix for ``"matrix"``
+
+    Raises
+    ------
+    OutputError
+        ``raw`` is None, not numbers, or of the wrong shape; the message says
+        what was expected.
+
+    Examples
+    --------
+    >>> import halfedge as he
+    >>> mesh = he.shapes.grid(1, 1)                    # 4 vertices, 2 faces
+    >>> to_output("vertex", [0, 1, 2, 3], mesh, "curl").shape
+    (4,)
+    >>> to_output("vertex", [[0, 1, 2, 3]], mesh, "curl")  # doctest: +ELLIPSIS
+    Traceback (most recent call last):
+    ...
+    halfedge.exercise.compare.OutputError: curl returned shape (1, 4); expected (4,) = (V,), ... reshape it to (4,))
     """
     V, F = mesh.n_vertices, mesh.n_faces
     if kind == "matrix":
@@ -94,7 +125,14 @@ def to_output(kind: str, raw, mesh, name: str):
 
 
 def per_face_scalar(raw, name: str, f: int) -> float:
-    """One ``face_area(mesh, f)`` result as a float."""
+    """One ``face_area(mesh, f)`` result as a float (a 0-d array or numpy scalar is fine).
+
+    Raises :class:`OutputError` for None, a non-number or a non-scalar.
+
+    >>> import numpy as np
+    >>> per_face_scalar(np.float32(0.5), "face_area", 0)
+    0.5
+    """
     if raw is None:
         raise OutputError(f"{name}(mesh, {f}) returned None (a missing return statement?); expected a float")
     try:
@@ -107,7 +145,13 @@ def per_face_scalar(raw, name: str, f: int) -> float:
 
 
 def per_face_vector(raw, name: str, f: int) -> np.ndarray:
-    """One ``face_normal(mesh, f)`` result as a (3,) array (a Vec3 or a list is fine)."""
+    """One ``face_normal(mesh, f)`` result as a (3,) array (a Vec3 or a list is fine).
+
+    Raises :class:`OutputError` for None, a non-number or a shape other than (3,).
+
+    >>> per_face_vector((0, 0, 1), "face_normal", 2)
+    array([0., 0., 1.])
+    """
     if raw is None:
         raise OutputError(f"{name}(mesh, {f}) returned None (a missing return statement?); expected a (3,) array")
     try:
@@ -154,6 +198,9 @@ def matching(kind: str, actual, expected, scale=None) -> bool:
     ``scale``: the natural magnitude of the output (e.g. ``max|u| / h`` for a
     gradient), a floor for the scale of the absolute tolerance, so that two
     values that are both rounding noise around 0 are equal.
+
+    >>> matching("vertex", [1.0, 2.0 + 1e-9], [1.0, 2.0]), matching("vertex", [1.0, 2.1], [1.0, 2.0])
+    (True, False)
     """
     if kind == "matrix":
         if actual.shape != expected.shape:
@@ -221,7 +268,17 @@ def _json_float(x):
 
 
 def difference(kind: str, actual, expected, scale=None):
-    """None when ``actual`` equals ``expected``, else a :class:`Difference` at the first differing element."""
+    """None when ``actual`` equals ``expected``, else a :class:`Difference` at the first differing element.
+
+    The first element is the lowest face or vertex id, or the first entry in
+    row-major order for a matrix.
+
+    >>> d = difference("vertex", [1.0, 2.0, 4.0, 4.0], [1.0, 2.0, 3.0, 4.0])
+    >>> d.index, d.expected, d.actual, d.n_differ
+    (2, 3.0, 4.0, 1)
+    >>> difference("vertex", [1.0, 2.0], [1.0, 2.0]) is None
+    True
+    """
     if kind == "matrix":
         if actual.shape[0] <= _DENSE_LIMIT:
             a, e = _dense(actual), _dense(expected)
@@ -256,7 +313,18 @@ def difference(kind: str, actual, expected, scale=None):
 
 
 def describe_element(kind: str, index, mesh) -> dict:
-    """A JSON-ready description of an element: ``{"kind", "index", "boundary", "text"}``."""
+    """A JSON-ready description of an element: ``{"kind", "index", "boundary", "text"}``.
+
+    A face also has ``"vertices"``; a matrix entry ``(i, j)`` has ``"edge"``
+    (None on the diagonal or when ``i`` and ``j`` share no edge).
+
+    >>> import halfedge as he
+    >>> mesh = he.shapes.grid(1, 1)                    # faces (0, 1, 3) and (0, 3, 2)
+    >>> describe_element("matrix", (0, 3), mesh)["text"]
+    'entry (0, 3), edge 0-3 (interior)'
+    >>> describe_element("face", 1, mesh)["text"]
+    'face 1 = (0, 3, 2) (on the boundary)'
+    """
     if kind in ("face", "facevec"):
         f = int(index)
         boundary = bool(any(mesh.face(h ^ 1) == -1 for h in mesh.face_halfedges(f)))
@@ -322,6 +390,11 @@ def relations(kind: str, actual, expected, mesh, scale=None) -> list:
     for ``actual = expected + c``, ``("zero", None)`` for an all-zero
     output, ``("boundary", None)`` when every differing element lies on the
     boundary.
+
+    >>> import halfedge as he
+    >>> mesh = he.shapes.grid(1, 1)
+    >>> relations("vertex", [2.0, 4.0, 6.0, 8.0], [1.0, 2.0, 3.0, 4.0], mesh)
+    [('factor', 2.0)]
     """
     a, e = _flat(kind, actual), _flat(kind, expected)
     if a.shape != e.shape or not np.isfinite(a).all():

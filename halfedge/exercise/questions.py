@@ -223,6 +223,16 @@ def _laplacian_from_weights(mesh, w):
 
 
 def laplacian_boundary_twice(mesh):
+    """The cotan Laplacian with each boundary edge's one cotangent counted twice (the Q6 mistake).
+
+    Equal to :func:`halfedge.operators.cotan_laplacian` on a closed mesh.
+
+    >>> import halfedge as he
+    >>> import halfedge.operators as ops
+    >>> closed, disk = he.shapes.icosphere(1), he.shapes.grid(2, 2)
+    >>> [bool(abs(laplacian_boundary_twice(m) - ops.cotan_laplacian(m)).max() < 1e-12) for m in (closed, disk)]
+    [True, False]
+    """
     cot = np.asarray(ops.halfedge_cotans(mesh))
     w = (cot[0::2] + cot[1::2]) / 2
     w = np.where(np.asarray(mesh.boundary_edge_mask()), 2 * w, w)
