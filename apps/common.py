@@ -270,7 +270,7 @@ def make_solver(mesh, args, log: Log):
 
 def check_sources(mesh, sources) -> list:
     """``sources`` validated against the mesh (vertex, edge and face ids, t, barycentric coordinates)."""
-    from halfedge.solvers._heat_engine import parse_sources
+    from halfedge.solvers import parse_sources
     for s in sources:
         if isinstance(s, (int, np.integer)):
             check_vertex(mesh, s)
@@ -281,7 +281,7 @@ def check_sources(mesh, sources) -> list:
 
 def source_positions(mesh, sources) -> np.ndarray:
     """(n, 3) positions of vertex, edge-point and face-point sources, for drawing them."""
-    from halfedge.solvers._heat_engine import source_points
+    from halfedge.solvers import source_points
     return source_points(mesh, list(sources))
 
 

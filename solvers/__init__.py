@@ -22,10 +22,13 @@ being its negative (docs/conventions.md).
 
 from .linear import DirichletSolver, Factorization, auto_backend, available_backends, factorize, solve_dirichlet
 from .laplace import heat_diffusion, solve_laplace, solve_poisson
-from .heat import BOUNDARY_CONDITIONS, HeatGeodesics, HeatUnderflowError, HeatUnderflowWarning, geodesic_distance
+from .heat import (BOUNDARY_CONDITIONS, HeatGeodesics, HeatUnderflowError, HeatUnderflowWarning, geodesic_distance,
+                   parse_sources, source_points)
 from .heat_reference import geodesics_in_heat
 
 __all__ = [
+    "parse_sources",
+    "source_points",
     "factorize",
     "Factorization",
     "available_backends",

@@ -54,13 +54,15 @@ from ._heat_engine import (
     parse_sources,
     patch_underflow,
     shift_to_sources,
+    source_points,
     store_fields,
     unit_rescaled,
 )
 
 __all__ = ["HeatGeodesics", "geodesic_distance", "HeatUnderflowError", "HeatUnderflowWarning",
            "BOUNDARY_CONDITIONS", "INTRINSIC_MOLLIFY_FACTOR", "default_settings", "curvature_variation",
-           "DEFAULT_T_COEF", "CONSTANT_CURVATURE_T_COEF", "BOUNDARY_T_COEF", "CONSTANT_CURVATURE_TOLERANCE"]
+           "DEFAULT_T_COEF", "CONSTANT_CURVATURE_T_COEF", "BOUNDARY_T_COEF", "CONSTANT_CURVATURE_TOLERANCE",
+           "parse_sources", "source_points"]
 
 #: Boundary conditions for the heat step on meshes with boundary.
 BOUNDARY_CONDITIONS = ("neumann", "dirichlet", "average")
