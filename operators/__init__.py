@@ -26,6 +26,11 @@ Modules
     matrices :func:`gradient_matrix`, :func:`divergence_matrix`, :func:`curl_matrix`.
 :mod:`~halfedge.operators.laplacian`
     :func:`cotan_laplacian`, :func:`mass_matrix`, :func:`laplace_beltrami`.
+:mod:`~halfedge.operators.curvature`
+    curvature (the neighbouring practicals): :func:`angle_defect`,
+    :func:`boundary_geodesic_curvature`, :func:`gaussian_curvature`,
+    :func:`mean_curvature_normal`, :func:`mean_curvature`,
+    :func:`principal_curvatures` (Gauss-Bonnet holds exactly).
 :mod:`~halfedge.operators.intrinsic`
     the same Laplacian, mass and gradient from edge lengths only (for the
     mesh's lengths, or an intrinsic triangulation's): the cotangent chain
@@ -60,6 +65,18 @@ identities: docs/conventions.md.
 
 from . import circulation as circulation, intrinsic as intrinsic   # the submodules, as attributes
 from ._checks import DEGENERACY_TOLERANCE, METHODS
+from .curvature import (
+    NORMAL_WEIGHTINGS,
+    PrincipalCurvatures,
+    angle_defect,
+    boundary_geodesic_curvature,
+    curvature_normals,
+    gaussian_curvature,
+    mean_curvature,
+    mean_curvature_normal,
+    principal_curvatures,
+    tangent_frames,
+)
 from .geometry import (
     corner_angles,
     degenerate_faces,
@@ -116,6 +133,17 @@ __all__ = [
     "cotan_laplacian",
     "mass_matrix",
     "laplace_beltrami",
+    # curvature (halfedge.operators.curvature)
+    "angle_defect",
+    "boundary_geodesic_curvature",
+    "gaussian_curvature",
+    "mean_curvature_normal",
+    "mean_curvature",
+    "principal_curvatures",
+    "curvature_normals",
+    "tangent_frames",
+    "PrincipalCurvatures",
+    "NORMAL_WEIGHTINGS",
     # from edge lengths (halfedge.operators.intrinsic)
     "cotangents_from_lengths",
     "face_areas_from_lengths",

@@ -18,7 +18,20 @@ Q4        divergence of a face vector field             :func:`divergence`, :fun
 Q5        curl, rotation by 90 degrees                  :func:`curl`, :func:`curl_matrix`, :func:`rotate`
 Q6        cotangent, cotan Laplacian, vertex area,      :func:`halfedge_cotan`, :func:`cotan_laplacian`,
           mass matrix                                   :func:`vertex_area`, :func:`mass_matrix`
+--------  --------------------------------------------  ---------------------------------------------------
+K         corner angle, angle defect (Gaussian          :func:`corner_angle`, :func:`angle_defect`,
+          curvature), boundary turning angle            :func:`boundary_geodesic_curvature`
+H         mean curvature normal ``sum w (x_i - x_j)``   :func:`mean_curvature_normal`
+II        Max's vertex normal, a face's shape           :func:`max_normal`, :func:`face_shape_operator`,
+          operator (the gradient of the normals) and    :func:`second_fundamental_form`,
+          its form, tangent frames, principal           :func:`tangent_frame`, :func:`rotate_onto`,
+          curvatures                                    :func:`principal_curvatures`
+uv        mean-value weight (Tutte embedding)           :func:`mean_value_weight`
 ========  ============================================  ===================================================
+
+Rows K to uv are the neighbouring practicals' one-ring formulas (curvature
+and parameterization): the specification of :mod:`halfedge.operators.curvature`
+and of the mean-value weights of :func:`halfedge.solvers.tutte_embedding`.
 
 Notation (docs/conventions.md): a face ``t = (i, j, k)`` lists its vertices
 counter-clockwise around the outward normal ``n_t``; ``a_t`` is its area and
@@ -78,6 +91,18 @@ __all__ = [
     "cotan_laplacian",
     "vertex_area",
     "mass_matrix",
+    # the neighbouring practicals: curvature and parameterization
+    "corner_angle",
+    "angle_defect",
+    "boundary_geodesic_curvature",
+    "mean_curvature_normal",
+    "max_normal",
+    "face_shape_operator",
+    "second_fundamental_form",
+    "tangent_frame",
+    "rotate_onto",
+    "principal_curvatures",
+    "mean_value_weight",
 ]
 
 
@@ -495,3 +520,253 @@ def mass_matrix(mesh, kind: str = "barycentric", degenerate: str = "raise") -> s
 def _vectors(U) -> list:
     """A face field (F rows of 3 numbers) as a list of :class:`Vec3`."""
     return [Vec3(*row) for row in np.asarray(U, dtype=np.float64).reshape(-1, 3).tolist()]
+
+
+# ======================= the neighbouring practicals: curvature and parameterization
+def corner_angle(mesh, h: int) -> float:
+    """The angle of ``face(h)`` at ``tail(h)``, between ``h`` and the edge back from the third corner; 0 on the boundary.
+
+    For ``h = i -> j`` in the face ``t = (i, j, k)``: the angle at ``i``
+    between ``a = x_j - x_i`` and ``b = x_k - x_i``, ``atan2(|a x b|, a . b)``.
+
+    >>> from halfedge import shapes
+    >>> mesh = shapes.grid(1, 1)                       # face 0 = (0, 1, 3): angles 45, 90, 45 degrees
+    >>> [round(math.degrees(corner_angle(mesh, h)), 9) for h in mesh.face_halfedges(0)]
+    [45.0, 90.0, 45.0]
+    """
+    if mesh.face(h) == -1:
+        return 0.0
+    x = vertex_positions(mesh)
+    i, j, k = mesh.tail(h), mesh.tip(h), mesh.tip(mesh.next(h))
+    a, b = x[j] - x[i], x[k] - x[i]
+    return math.atan2(a.cross(b).norm(), a.dot(b))
+
+
+def _angle_sum(mesh, i: int) -> float:
+    """Sum of the corner angles of the faces around vertex ``i``."""
+    return sum(corner_angle(mesh, h) for h in mesh.outgoing_halfedges(i))   # 0 for the boundary halfedge
+
+
+def angle_defect(mesh) -> np.ndarray:
+    """Integrated Gaussian curvature: ``2 pi - sum of the angles at i`` inside, 0 at a boundary vertex.
+
+    An isolated vertex has no angle: its defect is ``2 pi``. With
+    :func:`boundary_geodesic_curvature`, Gauss-Bonnet holds exactly:
+    ``sum(angle_defect) + sum(boundary_geodesic_curvature) = 2 pi chi``.
+
+    >>> from halfedge import shapes
+    >>> round(float(angle_defect(shapes.tetrahedron()).sum() / math.pi), 12)    # 2 pi chi, chi = 2
+    4.0
+    """
+    defect = [0.0] * mesh.n_vertices
+    for i in range(mesh.n_vertices):
+        if not mesh.is_boundary_vertex(i):
+            defect[i] = 2 * math.pi - _angle_sum(mesh, i)
+    return np.array(defect, dtype=np.float64)
+
+
+def boundary_geodesic_curvature(mesh) -> np.ndarray:
+    """The boundary's turning angle: ``pi - sum of the angles at i`` at a boundary vertex, 0 elsewhere.
+
+    >>> from halfedge import shapes
+    >>> round(float(boundary_geodesic_curvature(shapes.grid(2, 2)).sum() / math.pi), 12)   # a disk: 2 pi
+    2.0
+    """
+    turning = [0.0] * mesh.n_vertices
+    for i in range(mesh.n_vertices):
+        if mesh.is_boundary_vertex(i):
+            turning[i] = math.pi - _angle_sum(mesh, i)
+    return np.array(turning, dtype=np.float64)
+
+
+def mean_curvature_normal(mesh, kind: str = "voronoi", degenerate: str = "raise") -> np.ndarray:
+    """``H n = sum_j w_ij (x_i - x_j) / (2 A_i)``: the cotan Laplacian of the positions over twice the vertex area.
+
+    ``w_ij = (cot alpha_ij + cot beta_ij) / 2`` and ``A_i = vertex_area(mesh, i, kind)``;
+    positive along the outward normal on a sphere (``n / R``). NaN rows at isolated vertices.
+
+    >>> from halfedge import shapes
+    >>> mesh = shapes.icosphere(3)
+    >>> round(float(mean_curvature_normal(mesh)[0].dot(mesh.positions[0])), 2)   # n / R . n, R = 1
+    1.0
+    """
+    x = vertex_positions(mesh)
+    result = []
+    for i in range(mesh.n_vertices):
+        if mesh.halfedge_of_vertex(i) == -1:
+            result.append((math.nan,) * 3)
+            continue
+        total = Vec3(0.0, 0.0, 0.0)
+        for h in mesh.outgoing_halfedges(i):              # h = i -> j, counter-clockwise
+            j = mesh.tip(h)
+            w = (halfedge_cotan(mesh, h, degenerate) + halfedge_cotan(mesh, mesh.twin(h), degenerate)) / 2
+            total = total + w * (x[i] - x[j])
+        result.append(tuple(total / (2 * vertex_area(mesh, i, kind, degenerate))))
+    return np.array(result, dtype=np.float64).reshape(mesh.n_vertices, 3)
+
+
+def max_normal(mesh, i: int, degenerate: str = "raise") -> Vec3:
+    """Max's (1999) vertex normal: ``sum_t (a x b) / (|a|^2 |b|^2)`` over the faces ``t = (i, j, k)``, normalized.
+
+    ``a = x_j - x_i`` and ``b = x_k - x_i`` are the edges of ``t`` leaving
+    ``i``; exact for vertices on a sphere. With ``degenerate="clamp"`` a face
+    with a zero-length edge is left out; the zero vector if nothing is left.
+
+    >>> from halfedge import shapes
+    >>> max_normal(shapes.grid(2, 2), 4)
+    Vec3(0.0, 0.0, 1.0)
+    """
+    x = vertex_positions(mesh)
+    total = Vec3(0.0, 0.0, 0.0)
+    for h in mesh.outgoing_halfedges(i):                  # h = i -> j in face t = (i, j, k)
+        t = mesh.face(h)
+        if t == -1:
+            continue
+        j, k = mesh.tip(h), mesh.tip(mesh.next(h))
+        a, b = x[j] - x[i], x[k] - x[i]
+        _is_degenerate(a.cross(b).norm(), a.dot(a) + b.dot(b) + (b - a).dot(b - a), t, degenerate)  # raises
+        if a.dot(a) * b.dot(b) == 0:
+            continue                                      # a zero-length edge (clamped): left out
+        total = total + a.cross(b) / (a.dot(a) * b.dot(b))
+    length = total.norm()
+    if length == 0 and mesh.halfedge_of_vertex(i) != -1 and degenerate != "clamp":
+        raise DegenerateGeometryError(f"vertex {i}: the weighted normal sum vanishes (faces folded onto "
+                                      f"each other); pass degenerate='clamp' to get the zero vector")
+    return total / length if length > 0 else total
+
+
+def face_shape_operator(mesh, t: int, normals, degenerate: str = "raise") -> list:
+    """The shape operator of face ``t``: the gradient of the interpolated vertex normals.
+
+    Returns the pairs ``(n_a, grad phi_a)`` of the three corners ``a`` of
+    ``t``: the derivative of the normal along a vector ``u`` of the face is
+    ``S u = sum_a n_a (grad phi_a . u)``, with the practical's
+    ``grad phi_a = (n_t x e_bc) / (2 a_t)`` (Q3). ``normals`` is a (V, 3)
+    sequence of unit vertex normals.
+
+    >>> from halfedge import shapes
+    >>> mesh = shapes.icosphere(1, radius=2.0)
+    >>> S = face_shape_operator(mesh, 0, mesh.positions / 2.0)
+    >>> u = halfedge_vector(mesh, mesh.halfedge_of_face(0))
+    >>> round(second_fundamental_form(S, u, u) / u.dot(u), 12)     # 1 / R along every direction
+    0.5
+    """
+    x = vertex_positions(mesh)
+    i, j, k = mesh.face_vertices(t)
+    n_t, two_area = face_normal(mesh, t, degenerate), double_area(mesh, t, degenerate)
+    pairs = []
+    for a, b, c in ((i, j, k), (j, k, i), (k, i, j)):     # each corner a, with e_bc opposite it
+        grad_phi = n_t.cross(x[c] - x[b]) / two_area
+        pairs.append((Vec3(*(float(c) for c in normals[a])), grad_phi))
+    return pairs
+
+
+def second_fundamental_form(shape_operator: list, u: Vec3, w: Vec3) -> float:
+    """``II(u, w) = (w . S u + u . S w) / 2`` for the pairs of :func:`face_shape_operator` (the symmetric part of S).
+
+    >>> S = [(Vec3(1.0, 0.0, 0.0), Vec3(1.0, 0.0, 0.0))]          # S u = e_x (e_x . u)
+    >>> second_fundamental_form(S, Vec3(1.0, 0.0, 0.0), Vec3(1.0, 0.0, 0.0))
+    1.0
+    """
+    Su = Vec3(0.0, 0.0, 0.0)
+    Sw = Vec3(0.0, 0.0, 0.0)
+    for n_a, grad_phi in shape_operator:
+        Su = Su + n_a * grad_phi.dot(u)
+        Sw = Sw + n_a * grad_phi.dot(w)
+    return (w.dot(Su) + u.dot(Sw)) / 2
+
+
+def tangent_frame(n: Vec3) -> tuple:
+    """An orthonormal tangent basis ``(c1, c2)`` at the unit normal ``n``, with ``c1 x c2 = n`` (Duff et al. 2017).
+
+    >>> c1, c2 = tangent_frame(Vec3(0.0, 0.6, 0.8))
+    >>> round(c1.dot(c2), 15) + 0.0, round(c1.norm(), 15), c1.cross(c2)
+    (0.0, 1.0, Vec3(0.0, 0.6, 0.8))
+    """
+    sign = 1.0 if n.z >= 0 else -1.0
+    a = -1.0 / (sign + n.z)
+    b = n.x * n.y * a
+    return (Vec3(1.0 + sign * n.x * n.x * a, sign * b, -sign * n.x), Vec3(b, sign + n.y * n.y * a, -n.y))
+
+
+def rotate_onto(v: Vec3, n_from: Vec3, n_to: Vec3) -> Vec3:
+    """``v`` (orthogonal to ``n_from``) turned by the smallest rotation taking ``n_from`` to ``n_to`` (Rodrigues).
+
+    >>> rotate_onto(Vec3(1.0, 0.0, 0.0), Vec3(0.0, 0.0, 1.0), Vec3(1.0, 0.0, 0.0))
+    Vec3(0.0, 0.0, -1.0)
+    """
+    c = n_from.dot(n_to)
+    k = n_from.cross(n_to)
+    if 1.0 + c == 0.0:
+        return Vec3(math.nan, math.nan, math.nan)       # opposite normals: no smallest rotation
+    return v * c + k.cross(v) + k * (k.dot(v) / (1.0 + c))
+
+
+def principal_curvatures(mesh, normals, degenerate: str = "raise") -> tuple:
+    """Principal curvatures and directions: the area-weighted average of the faces' shape operators (Rusinkiewicz 2004).
+
+    At each vertex ``i`` with unit normal ``n_i`` (``normals``, (V, 3)) and
+    tangent frame ``(c1, c2)``: for every face ``t`` around ``i``, turn the
+    frame into the plane of ``t`` (:func:`rotate_onto`) and add
+    ``a_t II_t`` in that frame (:func:`second_fundamental_form` of
+    :func:`face_shape_operator`); divide by the sum of the areas. The
+    eigenvalues of the 2x2 result are ``k_max >= k_min``, its eigenvectors
+    ``d_max`` and ``d_min = n_i x d_max``.
+
+    Returns ``(k_max (V,), k_min (V,), d_max (V, 3), d_min (V, 3))``; NaN at isolated vertices.
+
+    >>> from halfedge import shapes
+    >>> mesh = shapes.icosphere(2, radius=2.0)
+    >>> k_max, k_min, d_max, d_min = principal_curvatures(mesh, mesh.positions / 2.0)
+    >>> round(float(k_max[0]), 12), round(float(k_min[0]), 12)
+    (0.5, 0.5)
+    """
+    normals = np.asarray(normals, dtype=np.float64).tolist()
+    k_max, k_min, d_max, d_min = [], [], [], []
+    for i in range(mesh.n_vertices):
+        n = Vec3(*normals[i])
+        c1, c2 = tangent_frame(n)
+        e = f = g = weight = 0.0
+        for h in mesh.outgoing_halfedges(i):              # h = i -> j in face t
+            t = mesh.face(h)
+            if t == -1:
+                continue
+            S = face_shape_operator(mesh, t, normals, degenerate)
+            n_t = face_normal(mesh, t, degenerate)
+            u1, u2 = rotate_onto(c1, n, n_t), rotate_onto(c2, n, n_t)
+            terms = (second_fundamental_form(S, u1, u1), second_fundamental_form(S, u1, u2),
+                     second_fundamental_form(S, u2, u2))
+            if not all(math.isfinite(value) for value in terms):
+                continue                                  # a face folded against the vertex normal
+            a_t = face_area(mesh, t)
+            e, f, g, weight = e + a_t * terms[0], f + a_t * terms[1], g + a_t * terms[2], weight + a_t
+        if not weight > 0:
+            k_max.append(math.nan), k_min.append(math.nan)
+            d_max.append((math.nan,) * 3), d_min.append((math.nan,) * 3)
+            continue
+        e, f, g = e / weight, f / weight, g / weight
+        mean, radius = (e + g) / 2, math.hypot((e - g) / 2, f)
+        theta = math.atan2(2 * f, e - g) / 2              # the direction of the larger eigenvalue
+        direction = math.cos(theta) * c1 + math.sin(theta) * c2
+        k_max.append(mean + radius), k_min.append(mean - radius)
+        d_max.append(tuple(direction)), d_min.append(tuple(n.cross(direction)))
+    shape = (mesh.n_vertices, 3)
+    return (np.array(k_max, dtype=np.float64), np.array(k_min, dtype=np.float64),
+            np.array(d_max, dtype=np.float64).reshape(shape), np.array(d_min, dtype=np.float64).reshape(shape))
+
+
+def mean_value_weight(mesh, h: int) -> float:
+    """Floater's (2003) mean-value weight of halfedge ``h = i -> j``: ``(tan(alpha / 2) + tan(beta / 2)) / |x_j - x_i|``.
+
+    ``alpha`` and ``beta`` are the angles at ``i`` in the two faces of the
+    edge (:func:`corner_angle`; a missing face adds 0). Positive, and not
+    symmetric: the weight of ``j -> i`` uses the angles at ``j``.
+
+    >>> from halfedge import shapes
+    >>> mesh = shapes.vertex_onering(6)                 # equilateral: two 60 degree angles at 0
+    >>> round(mean_value_weight(mesh, mesh.halfedge_of_vertex(0)), 12) == round(2 * math.tan(math.pi / 6), 12)
+    True
+    """
+    alpha = corner_angle(mesh, h)                         # in face(h), at i
+    beta = corner_angle(mesh, mesh.next(mesh.twin(h)))    # in the face across the edge, at i
+    return (math.tan(alpha / 2) + math.tan(beta / 2)) / halfedge_vector(mesh, h).norm()
