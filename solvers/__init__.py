@@ -12,6 +12,9 @@
                                   (the readable reference, on the practical's operators)
 :class:`HeatGeodesics`            the heat method, prefactored, batched and robust
 :func:`geodesic_distance`         one-shot heat-method distance
+:func:`laplacian_smooth`          explicit (umbrella or cotan) smoothing; :func:`taubin_smooth`,
+                                  :func:`implicit_smooth` (Desbrun et al. 1999),
+                                  :func:`conformal_mean_curvature_flow` (Kazhdan et al. 2012)
 ================================  ==========================================================
 
 Conventions: ``L`` is the weak cotan Laplacian (positive semi-definite),
@@ -24,6 +27,18 @@ from .linear import DirichletSolver, Factorization, auto_backend, available_back
 from .laplace import heat_diffusion, solve_laplace, solve_poisson
 from .heat import BOUNDARY_CONDITIONS, HeatGeodesics, HeatUnderflowError, HeatUnderflowWarning, geodesic_distance
 from .heat_reference import geodesics_in_heat
+from .smoothing import (
+    BOUNDARY_MODES,
+    SMOOTHING_WEIGHTS,
+    ShapeChange,
+    conformal_mean_curvature_flow,
+    enclosed_volume,
+    implicit_smooth,
+    laplacian_smooth,
+    shape_change,
+    surface_area,
+    taubin_smooth,
+)
 
 __all__ = [
     "factorize",
@@ -41,4 +56,15 @@ __all__ = [
     "BOUNDARY_CONDITIONS",
     "geodesic_distance",
     "geodesics_in_heat",
+    # smoothing
+    "laplacian_smooth",
+    "taubin_smooth",
+    "implicit_smooth",
+    "conformal_mean_curvature_flow",
+    "shape_change",
+    "ShapeChange",
+    "surface_area",
+    "enclosed_volume",
+    "SMOOTHING_WEIGHTS",
+    "BOUNDARY_MODES",
 ]
