@@ -15,6 +15,9 @@
 :func:`laplacian_smooth`          explicit (umbrella or cotan) smoothing; :func:`taubin_smooth`,
                                   :func:`implicit_smooth` (Desbrun et al. 1999),
                                   :func:`conformal_mean_curvature_flow` (Kazhdan et al. 2012)
+:func:`tutte_embedding`           a disk onto a circle / square (mean-value, uniform, cotan
+                                  weights); :func:`harmonic_map`, :func:`lscm`,
+                                  :func:`parameterization_distortion`
 ================================  ==========================================================
 
 Conventions: ``L`` is the weak cotan Laplacian (positive semi-definite),
@@ -27,6 +30,17 @@ from .linear import DirichletSolver, Factorization, auto_backend, available_back
 from .laplace import heat_diffusion, solve_laplace, solve_poisson
 from .heat import BOUNDARY_CONDITIONS, HeatGeodesics, HeatUnderflowError, HeatUnderflowWarning, geodesic_distance
 from .heat_reference import geodesics_in_heat
+from .parameterization import (
+    BOUNDARY_SHAPES,
+    TUTTE_WEIGHTS,
+    Distortion,
+    boundary_loop_positions,
+    harmonic_map,
+    lscm,
+    mean_value_weights,
+    parameterization_distortion,
+    tutte_embedding,
+)
 from .smoothing import (
     BOUNDARY_MODES,
     SMOOTHING_WEIGHTS,
@@ -67,4 +81,14 @@ __all__ = [
     "enclosed_volume",
     "SMOOTHING_WEIGHTS",
     "BOUNDARY_MODES",
+    # parameterization
+    "tutte_embedding",
+    "harmonic_map",
+    "lscm",
+    "mean_value_weights",
+    "boundary_loop_positions",
+    "parameterization_distortion",
+    "Distortion",
+    "BOUNDARY_SHAPES",
+    "TUTTE_WEIGHTS",
 ]
