@@ -18,6 +18,8 @@
 :func:`tutte_embedding`           a disk onto a circle / square (mean-value, uniform, cotan
                                   weights); :func:`harmonic_map`, :func:`lscm`,
                                   :func:`parameterization_distortion`
+:func:`laplacian_eigenpairs`      smallest eigenpairs of ``L phi = lambda M phi`` (shift-invert on
+                                  a factorization); :func:`heat_kernel_signature`
 ================================  ==========================================================
 
 Conventions: ``L`` is the weak cotan Laplacian (positive semi-definite),
@@ -41,6 +43,7 @@ from .parameterization import (
     parameterization_distortion,
     tutte_embedding,
 )
+from .spectra import EIGEN_METHODS, Eigenpairs, heat_kernel_signature, laplacian_eigenpairs
 from .smoothing import (
     BOUNDARY_MODES,
     SMOOTHING_WEIGHTS,
@@ -91,4 +94,9 @@ __all__ = [
     "Distortion",
     "BOUNDARY_SHAPES",
     "TUTTE_WEIGHTS",
+    # spectra
+    "laplacian_eigenpairs",
+    "heat_kernel_signature",
+    "Eigenpairs",
+    "EIGEN_METHODS",
 ]
