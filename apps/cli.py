@@ -20,13 +20,15 @@ import halfedge as he
 
 from . import (circulate, geodesics, gradient, heat, identities, info, laplace, laplacian,
                practical, warmup)
+from . import curvature, parameterize, smooth, spectrum
 from .common import Log
 from .viewer import GL_BACKENDS, RenderError
 
 __all__ = ["main", "build_parser", "COMMANDS"]
 
 #: Subcommand modules in the order of the practical.
-COMMANDS = (info, warmup, gradient, identities, laplacian, laplace, heat, geodesics, circulate, practical)
+COMMANDS = (info, warmup, gradient, identities, laplacian, laplace, heat, geodesics, circulate, practical,
+            curvature, smooth, parameterize, spectrum)
 
 
 def _size(text: str):

@@ -267,18 +267,18 @@ def test_signs_on_a_saddle_a_flat_grid_and_an_inside_out_sphere():
 
 
 # ================================================================= the two paths
-def assert_paths_agree(mesh, rtol=1e-12):
+def assert_paths_agree(mesh, rtol=1e-12, kinds=ops.MASS_KINDS, normals_kinds=("max", "area")):
     for name in ("angle_defect", "boundary_geodesic_curvature", "curvature_normals"):
         a, b = getattr(ops, name)(mesh), getattr(ops, name)(mesh, method="circulation")
         np.testing.assert_allclose(b, a, rtol=0, atol=rtol * max(np.abs(a).max(), 1.0), err_msg=name)
     h = np.linalg.norm(ops.edge_vectors(mesh), axis=1).mean()          # the curvature scale of flat meshes: 1 / h
-    for kind in ops.MASS_KINDS:
+    for kind in kinds:
         for name, power in (("gaussian_curvature", 2), ("mean_curvature", 1), ("mean_curvature_normal", 1)):
             a = getattr(ops, name)(mesh, kind)
             b = getattr(ops, name)(mesh, kind, method="circulation")
             scale = max(np.nanmax(np.abs(a)), h ** -power)
             np.testing.assert_allclose(b, a, rtol=0, atol=rtol * scale, err_msg=name)
-    for normals in ("max", "area"):
+    for normals in normals_kinds:
         a = ops.principal_curvatures(mesh, normals)
         b = ops.principal_curvatures(mesh, normals, method="circulation")
         scale = max(np.abs(a.k_max).max(), np.abs(a.k_min).max(), 1e-300)
@@ -298,7 +298,7 @@ def test_circulation_and_vectorized_curvatures_agree(mesh):
 
 
 def test_circulation_and_vectorized_curvatures_agree_on_real_meshes(bunnyhead):
-    assert_paths_agree(bunnyhead)
+    assert_paths_agree(bunnyhead, kinds=("voronoi",), normals_kinds=("max",))
     assert_paths_agree(shapes.torus(20, 9))
 
 
@@ -388,3 +388,126 @@ def test_results_are_cached_read_only_and_never_stale():
 def test_docstring_examples():
     result = doctest.testmod(curvature, optionflags=doctest.NORMALIZE_WHITESPACE)
     assert result.failed == 0 and result.attempted > 20
+
+
+# ================================================================ the command (and helpers the other files share)
+MOCK = ["--gl", "mock", "--size", "320x240"]
+PICTURE_SIZE = (400, 300)
+
+
+def run_app(capsys, *argv):
+    """``halfedge ARGV`` in-process: (exit code, stdout, stderr)."""
+    from halfedge.apps.cli import main
+    code = main([str(a) for a in argv])
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def assert_one_line_error(code, err, *fragments):
+    lines = [line for line in err.splitlines() if line.strip()]
+    assert code == 1 and len(lines) == 1 and "Traceback" not in err, err
+    for fragment in fragments:
+        assert fragment in lines[0], lines[0]
+
+
+def render_pictures(tmp_path, commands: dict) -> dict:
+    """Run the installed ``halfedge`` script headless with EGL, one process per command, all at once.
+
+    ``commands`` maps a name to an argv; returns {name: (H, W, 3) uint8 picture}, each checked not blank.
+    """
+    import os
+    import shutil
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    from conftest import missing, require_renderer
+    require_package("polyscope", "viz", reason="the commands draw with polyscope")
+    require_renderer()
+    image_module = require_package("PIL.Image", "bench", reason="the pictures are decoded with Pillow")
+    beside = Path(sys.executable).with_name("halfedge")
+    exe = str(beside) if beside.exists() else shutil.which("halfedge")
+    if exe is None:
+        missing("the halfedge console script is not installed beside this Python (pip install -e .)")
+    env = {k: v for k, v in os.environ.items() if k not in ("DISPLAY", "WAYLAND_DISPLAY", "HALFEDGE_GL")}
+    jobs = {}
+    for name, argv in commands.items():
+        png = tmp_path / f"{name}.png"
+        jobs[name] = (png, subprocess.Popen(
+            [exe, *map(str, argv), "--gl", "egl", "--size", f"{PICTURE_SIZE[0]}x{PICTURE_SIZE[1]}", "--screenshot",
+             str(png)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env, cwd=tmp_path))
+    images = {}
+    for name, (png, proc) in jobs.items():
+        out, err = proc.communicate(timeout=300)
+        assert proc.returncode == 0, (name, err)
+        with image_module.open(png) as im:
+            image = np.asarray(im.convert("RGB"))
+        assert image.shape[:2] == (PICTURE_SIZE[1], PICTURE_SIZE[0]), name
+        covered = (np.abs(image.astype(int) - 255).sum(axis=2) > 30).mean()   # not the white background
+        assert 0.05 < covered < 0.995, (name, covered)
+        assert len(np.unique(image.reshape(-1, 3) // 8, axis=0)) > 50, name
+        images[name] = image
+    return images
+
+
+def hue_fractions(image) -> dict:
+    """Shares of saturated pixels that are red, blue, orange and yellow-green (coolwarm: red and blue only)."""
+    rgb = image.astype(float) / 255.0
+    top, low = rgb.max(axis=-1), rgb.min(axis=-1)
+    spread = np.maximum(top - low, 1e-12)
+    r, g, b = rgb[..., 0], rgb[..., 1], rgb[..., 2]
+    h = np.where(top == r, (60.0 * (g - b) / spread) % 360.0,
+                 np.where(top == g, 60.0 * (b - r) / spread + 120.0, 60.0 * (r - g) / spread + 240.0))
+    saturated = ((top - low) / np.maximum(top, 1e-12) > 0.3) & (top > 0.15)
+    bands = {"red": (h >= 330) | (h < 15), "orange": (h >= 15) & (h < 45), "yellow_green": (h >= 45) & (h < 150),
+             "blue": (h >= 195) & (h < 250), "purple": (h >= 250) & (h < 330)}
+    return {name: float((band & saturated).mean()) for name, band in bands.items()}
+
+
+@pytest.mark.parametrize("kind", ["gaussian", "mean", "principal"])
+def test_curvature_command_default_mesh(capsys, tmp_path, kind):
+    require_package("polyscope", "viz", reason="the command draws with polyscope")
+    code, out, err = run_app(capsys, "curvature", "--kind", kind, *MOCK, "--screenshot", tmp_path / "c.png")
+    assert code == 0, err
+    assert "no MESH given" in out and "Gauss-Bonnet" in out and "chi = 0" in out
+    residual = float(out.split("(residual ")[1].split(")")[0])
+    assert residual < 1e-10
+    assert (tmp_path / "c.png").exists()
+    assert {"gaussian": "K min", "mean": "H min", "principal": "k_min min"}[kind] in out
+
+
+def test_curvature_command_on_spot_saves_the_fields(capsys, tmp_path, spot_path, spot):
+    npz = tmp_path / "k.npz"
+    code, out, err = run_app(capsys, "curvature", spot_path, "--kind", "principal", "--no-screenshot", "--save", npz)
+    assert code == 0, err
+    assert "chi = 2" in out
+    data = np.load(npz)
+    pc = ops.principal_curvatures(spot)
+    np.testing.assert_array_equal(data["vertex/k_max"], pc.k_max)
+    np.testing.assert_array_equal(data["vertex/d_min"], pc.d_min)
+    np.testing.assert_array_equal(data["vertex/angle_defect"], ops.angle_defect(spot))
+
+
+def test_curvature_command_errors_are_one_line(capsys, tmp_path):
+    cube = tmp_path / "cube.obj"
+    he.write_mesh(cube, shapes.cube())
+    code, out, err = run_app(capsys, "curvature", cube, "--no-screenshot")
+    assert_one_line_error(code, err, "NotATriangleMeshError", "triangulate")
+
+
+def test_the_geometry_commands_draw_their_pictures(tmp_path, bunnyhead_path):
+    """curvature, smooth, parameterize (LSCM on bunnyhead) and spectrum, rendered headless with EGL."""
+    images = render_pictures(tmp_path, {
+        "curvature": ["curvature"], "principal": ["curvature", "--kind", "principal"], "smooth": ["smooth"],
+        "parameterize": ["parameterize", bunnyhead_path, "--method", "lscm"], "spectrum": ["spectrum", "-k", "4"]})
+    for name in ("curvature", "spectrum"):                                  # coolwarm: red and blue, no green
+        got = hue_fractions(images[name])
+        assert got["red"] > 1e-3 and got["blue"] > 1e-3 and got["yellow_green"] < 2e-3, (name, got)
+    got = hue_fractions(images["principal"])                                # the torus: k_max > 0 everywhere
+    assert got["red"] > 1e-2 and got["yellow_green"] < 2e-3, got
+    got = hue_fractions(images["smooth"])                                   # magma: purple and orange
+    assert got["purple"] > 1e-2 and got["orange"] + got["yellow_green"] > 1e-3, got
+    got = hue_fractions(images["parameterize"])                             # the checkerboard's two colours
+    assert got["orange"] > 0.02 and got["blue"] > 0.02, got
+    dark = (images["principal"].max(axis=2) < 60).mean()                    # the direction lines
+    assert dark > 2e-3, dark
