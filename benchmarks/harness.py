@@ -70,7 +70,11 @@ PEERS = {
     "gpytoolbox": ("gpytoolbox", "gpytoolbox"),
     "pygeodesic": ("pygeodesic", "pygeodesic"),
     "robust_laplacian": ("robust_laplacian", "robust-laplacian"),
+    "pygel3d": ("pygel3d", "pygel3d"),
 }
+
+#: peer module -> the module actually imported (its API lives in a submodule)
+PEER_MODULES = {"pygeodesic": "pygeodesic.geodesic", "pygel3d": "pygel3d.hmesh"}
 
 #: seed of the vertex permutation of the shuffled build
 SHUFFLE_SEED = 0
@@ -181,19 +185,23 @@ class Config:
     profile: bool = True
     plots: bool = True
     stages: tuple = ()        # restrict to these stages (empty: all)
+    geometry: tuple = ()      # icosphere levels with the geometry stages (benchmarks/bench_geometry.py)
+    hemispheres: tuple = ()   # hemisphere levels (disks: the LSCM stage)
 
 
 PRESETS = {
     "quick": dict(ico_all=(2, 3), ico_cheap=(), spot_heat=(0,), bunnyhead=False, repeat=2, slow=1.0,
-                  budget=1.5, n_sources=2, accuracy="quick", profile=False, sheared=(20,)),
+                  budget=1.5, n_sources=2, accuracy="quick", profile=False, sheared=(20,), geometry=(3,),
+                  hemispheres=(3,)),
     "small": dict(ico_all=(3, 4, 5, 6), ico_cheap=(), spot_heat=(0, 1, 2), bunnyhead=True, repeat=5,
-                  slow=3.0, budget=8.0, n_sources=5, sheared=(50, 100, 224)),
+                  slow=3.0, budget=8.0, n_sources=5, sheared=(50, 100, 224), geometry=(4, 5, 6),
+                  hemispheres=(5, 6)),
     "medium": dict(ico_all=(3, 4, 5, 6, 7), ico_cheap=(8,), spot_heat=(0, 1, 2, 3), bunnyhead=True, repeat=5,
                    slow=3.0, budget=12.0, n_sources=5, check_750k=True, sheared=(50, 100, 224, 448, 708),
-                   loop_max_faces=1_500_000),
+                   loop_max_faces=1_500_000, geometry=(5, 6, 7), hemispheres=(6, 7, 8)),
     "large": dict(ico_all=(3, 4, 5, 6, 7, 8), ico_cheap=(), spot_heat=(0, 1, 2, 3, 4), bunnyhead=True,
                   repeat=5, slow=3.0, budget=30.0, n_sources=5, check_750k=True, loop_max_faces=10 ** 9,
-                  sheared=(50, 100, 224, 448, 708, 1000)),
+                  sheared=(50, 100, 224, 448, 708, 1000), geometry=(5, 6, 7, 8), hemispheres=(6, 7, 8)),
 }
 
 
@@ -224,16 +232,20 @@ def make_cases(cfg: Config) -> tuple[list[Case], list[str]]:
     """The meshes of a run, smallest first within each family, and notes about missing data."""
     notes = []
     cases = []
-    for level in sorted(set(cfg.ico_all) | set(cfg.ico_cheap)):
-        stages = CORE if level in cfg.ico_all else CHEAP
+    for level in sorted(set(cfg.ico_all) | set(cfg.ico_cheap) | set(cfg.geometry)):
+        stages = CORE if level in cfg.ico_all else CHEAP if level in cfg.ico_cheap else ()
+        stages += GEOMETRY if level in cfg.geometry else ()
         cases.append(Case(f"icosphere({level})", "icosphere", level,
                           lambda level=level: shapes.icosphere(level), stages))
+    for level in cfg.hemispheres:
+        cases.append(Case(f"hemisphere({level})", "hemisphere", level,
+                          lambda level=level: hemisphere(level), DISK))
     spot = DATA / "spot.obj"
     bunny = DATA / "bunnyhead.obj"
     if spot.exists():
         for level in cfg.spot_heat:
             name = "spot" if level == 0 else f"spot x{level}"
-            stages = CORE + HEAT if level == 0 else HEAT
+            stages = CORE + HEAT + GEOMETRY if level == 0 else HEAT
             cases.append(Case(name, "spot", level,
                               (lambda: he.read_mesh(spot)) if level == 0 else
                               (lambda level=level: shapes.subdivide(he.read_mesh(spot), level)),
@@ -246,7 +258,8 @@ def make_cases(cfg: Config) -> tuple[list[Case], list[str]]:
                               lambda level=level: shapes.icosphere(level + 4), HEAT))
     if cfg.bunnyhead:
         if bunny.exists():
-            cases.append(Case("bunnyhead", "bunnyhead", 0, lambda: he.read_mesh(bunny), CORE + HEAT, path=bunny))
+            cases.append(Case("bunnyhead", "bunnyhead", 0, lambda: he.read_mesh(bunny), CORE + HEAT + DISK,
+                              path=bunny))
         else:
             notes.append(f"{bunny} not found: bunnyhead rows skipped.")
     for n in cfg.sheared:
@@ -272,7 +285,7 @@ def load_peers(skip=()):
         try:
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore")
-                module = importlib.import_module("pygeodesic.geodesic" if name == "pygeodesic" else name)
+                module = importlib.import_module(PEER_MODULES.get(name, name))
         except Exception as exc:  # ImportError, OSError from a broken wheel, ...
             missing[name] = f"not installed ({type(exc).__name__}: {exc})"
         else:
@@ -323,7 +336,7 @@ def machine_info() -> dict:
     from halfedge.solvers import linear
     versions = {"python": platform.python_version()}
     for dist in ("numpy", "scipy", "pyhalfedge", "openmesh", "libigl", "potpourri3d", "gpytoolbox",
-                 "pygeodesic", "pypardiso", "mkl", "cholespy", "pyamg", "matplotlib"):
+                 "pygeodesic", "pypardiso", "mkl", "cholespy", "pyamg", "matplotlib", "pygel3d", "threadpoolctl"):
         versions[dist] = _version(dist)
     return {
         "date": datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d %H:%M UTC"),
@@ -788,6 +801,13 @@ STAGE_FUNCS = {
     "heat_source_cold": stage_heat_source_cold,
     "heat_100": stage_heat_100, "laplace": stage_laplace, "intrinsic": stage_intrinsic,
 }
+
+
+# the neighbouring practicals' stages: curvature, smoothing, LSCM, spectrum (benchmarks/bench_geometry.py)
+from .bench_geometry import DISK, GEOMETRY, GEOMETRY_FUNCS, GEOMETRY_STAGES, hemisphere  # noqa: E402
+
+STAGES.update(GEOMETRY_STAGES)
+STAGE_FUNCS.update(GEOMETRY_FUNCS)
 
 
 def row_groups(contestants, ctx):

@@ -17,6 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from . import harness as H
+from .bench_geometry import GEOMETRY_GOALS
 from .accuracy import PP_DEFAULT, tc_key
 
 # ---------------------------------------------------------------------------------------------
@@ -96,6 +97,9 @@ TIMING_GOALS = [
     dict(id="heat_100", title="100 sources on a prefactored solver vs 100 potpourri3d calls, default install",
          target=0.3, stages=("heat_100",), pairs=((H.PREFACTORED, "potpourri3d"),), scope="every size measured"),
 ]
+
+
+TIMING_GOALS += GEOMETRY_GOALS      # curvature, smoothing, LSCM, spectrum (benchmarks/bench_geometry.py)
 
 
 def _fmt_ratio(r, target):

@@ -207,17 +207,36 @@ def _result(mesh, X, return_change: bool, caller: str):
 
 
 # ======================================================== explicit smoothing
+def _averaging_matrix(mesh, halfedge_weights, moving) -> sp.csr_matrix:
+    """``D^-1 W`` on the ``moving`` rows (zero rows elsewhere): ``(A X)_i`` is the weighted average of the
+    neighbours of ``i``, with ``W[tail(h), tip(h)] = halfedge_weights[h]`` and ``D = diag(W 1)``.
+
+    Built by one counting sort of the halfedges by tail (scipy's COO -> CSR); the column indices
+    within a row are left unsorted, which products do not need.
+    """
+    n = mesh.n_vertices
+    W = sp.csr_matrix((halfedge_weights, (mesh.halfedge_tail, mesh.halfedge_tip)), shape=(n, n))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        scale = np.where(moving, 1.0 / np.bincount(mesh.halfedge_tail, weights=halfedge_weights, minlength=n), 0.0)
+    W.data *= np.repeat(scale, np.diff(W.indptr))
+    return W
+
+
 def _umbrella_steps(mesh, X, steps, weights: str, moving, caller: str, progress):
-    """Apply ``X <- X - s D^-1 L X`` on the ``moving`` rows for each step size ``s`` of ``steps``."""
+    """Apply ``X <- X - s D^-1 L X = X + s (A X - X)`` on the ``moving`` rows for each step size ``s`` of
+    ``steps``, ``A = D^-1 W`` the neighbours' (weighted) average: one sparse product per step."""
+    mask = moving.astype(np.float64)[:, None]
+    if weights == "uniform":
+        A = _averaging_matrix(mesh, np.ones(mesh.n_halfedges), moving)
     current = mesh
-    L = _graph_laplacian(mesh) if weights == "uniform" else None
     for s in _progress(steps, len(steps), caller, progress):
-        if weights == "cotan":
-            L = ops.cotan_laplacian(current)                 # the weights of the current geometry
-        diagonal = L.diagonal()
-        delta = L @ X
-        X = X.copy()
-        X[moving] -= s * delta[moving] / diagonal[moving, None]
+        if weights == "cotan":                               # the weights of the current geometry
+            w = ops.edge_cotan_weights(current)
+            A = _averaging_matrix(mesh, np.repeat(w, 2), moving)   # halfedges 2e, 2e + 1 of edge e
+        step = A @ X
+        step -= X
+        step *= s * mask
+        X = X + step
         if weights == "cotan":
             current = mesh.with_positions(X)
     return X

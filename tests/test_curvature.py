@@ -339,10 +339,16 @@ def test_gaussian_and_mean_curvature_against_pygel3d(spot):
 def test_principal_curvatures_against_libigl_on_spot(spot):
     igl = require_package("igl", reason="libigl's principal_curvature is compared on spot")
     V, F = np.ascontiguousarray(spot.positions), np.ascontiguousarray(spot.fv_indices())
-    pd1, pd2, pv1, pv2, bad = igl.principal_curvature(V, F)           # quadric fit, radius 5 (its default)
     ours = ops.principal_curvatures(spot)
+    # a quadric fit to a ball of radius 2 edge lengths: close to our one-ring estimate
+    # (measured: median |difference| 0.10 / 0.06 of the median |k|, correlation 0.97 / 0.91)
+    pd1, pd2, pv1, pv2, bad = igl.principal_curvature(V, F, 2)
     scale = np.median(np.abs(np.r_[pv1, pv2]))
-    # measured: median |difference| 0.22 of the median |k|, correlation 0.71 / 0.74 (docs/geometry.md)
+    assert np.median(np.abs(ours.k_max - pv1)) < 0.15 * scale and np.median(np.abs(ours.k_min - pv2)) < 0.1 * scale
+    assert np.corrcoef(ours.k_max, pv1)[0, 1] > 0.95 and np.corrcoef(ours.k_min, pv2)[0, 1] > 0.88
+    # its default radius 5 smooths more (measured: 0.31 / 0.31, correlation 0.71 / 0.74; docs/geometry.md)
+    pd1, pd2, pv1, pv2, bad = igl.principal_curvature(V, F)
+    scale = np.median(np.abs(np.r_[pv1, pv2]))
     assert np.median(np.abs(ours.k_max - pv1)) < 0.35 * scale
     assert np.median(np.abs(ours.k_min - pv2)) < 0.35 * scale
     assert np.corrcoef(ours.k_max, pv1)[0, 1] > 0.6 and np.corrcoef(ours.k_min, pv2)[0, 1] > 0.6
