@@ -45,7 +45,7 @@ def test_unit_sphere_first_nonzero_eigenvalue_is_2_with_multiplicity_3(sphere5):
     assert mesh.n_vertices == 10242
     assert values[0] == 0.0
     np.testing.assert_allclose(values[1:4], 2.0, rtol=0.01, atol=0)        # the bound
-    assert np.abs(values[1:4] - 2.0).max() < 1e-4                          # measured 2e-6
+    assert np.abs(values[1:4] - 2.0).max() < 1e-4                          # measured 4e-9
     assert values[4] > 5.9                                                  # so exactly three
     np.testing.assert_allclose(values[4:9], 6.0, rtol=0.01, atol=0)        # l = 2: five
     np.testing.assert_allclose(values[9:16], 12.0, rtol=0.01, atol=0)      # l = 3: seven
