@@ -81,6 +81,18 @@ BOUNDARY_MODES = ("fixed", "free")
 def surface_area(mesh) -> float:
     """Total area of a triangle mesh, ``sum_t a_t``.
 
+    Parameters
+    ----------
+    mesh : SurfaceMesh
+        A triangle mesh.
+
+    Returns
+    -------
+    float
+        The sum of the face areas (the sum of any mass matrix).
+
+    Examples
+    --------
     >>> from halfedge import shapes
     >>> surface_area(shapes.grid(2, 2))
     1.0
@@ -96,6 +108,22 @@ def enclosed_volume(mesh) -> float:
     around the outward normal, independent of the origin for a closed mesh.
     A mesh with boundary encloses no volume: NaN.
 
+    Parameters
+    ----------
+    mesh : SurfaceMesh
+        A triangle mesh.
+
+    Returns
+    -------
+    float
+        The signed volume, NaN for a mesh with boundary.
+
+    Raises
+    ------
+    NotATriangleMeshError
+
+    Examples
+    --------
     >>> from halfedge import shapes
     >>> round(enclosed_volume(shapes.cube(2.0).triangulated()), 12)
     8.0
@@ -139,6 +167,19 @@ class ShapeChange:
 def shape_change(before, after) -> ShapeChange:
     """Area and volume of two meshes, typically a mesh and its smoothed copy.
 
+    Parameters
+    ----------
+    before, after : SurfaceMesh
+        Two triangle meshes (the same connectivity is not required).
+
+    Returns
+    -------
+    ShapeChange
+        :func:`surface_area` and :func:`enclosed_volume` of both, with their
+        ratios (``area_ratio``, ``volume_ratio``).
+
+    Examples
+    --------
     >>> from halfedge import shapes
     >>> sphere = shapes.icosphere(2)
     >>> change = shape_change(sphere, sphere.with_positions(sphere.positions * 2.0))

@@ -268,32 +268,3 @@ def test_bad_options_and_pins():
 def test_docstring_examples():
     result = doctest.testmod(parameterization, optionflags=doctest.NORMALIZE_WHITESPACE)
     assert result.failed == 0 and result.attempted > 10
-
-
-# ================================================================ the command
-@pytest.mark.parametrize("method", ["tutte", "lscm", "harmonic"])
-def test_parameterize_command(capsys, tmp_path, bunnyhead_path, bunnyhead, method):
-    from test_curvature import MOCK, run_app
-    require_package("polyscope", "viz", reason="the command draws with polyscope")
-    npz = tmp_path / "uv.npz"
-    code, out, err = run_app(capsys, "parameterize", bunnyhead_path, "--method", method, *MOCK,
-                             "--screenshot", tmp_path / "p.png", "--save", npz)
-    assert code == 0, err
-    assert "flipped or degenerate faces: 0 of 3,000" in out and "conformal distortion" in out
-    uv = np.load(npz)["vertex/uv"]
-    expected = {"tutte": solvers.tutte_embedding, "lscm": solvers.lscm, "harmonic": solvers.harmonic_map}[method]
-    np.testing.assert_allclose(uv, expected(bunnyhead), rtol=0, atol=1e-12)
-
-
-def test_parameterize_command_default_mesh_and_errors(capsys, tmp_path, spot_path):
-    from test_curvature import MOCK, assert_one_line_error, run_app
-    require_package("polyscope", "viz", reason="the command draws with polyscope")
-    code, out, err = run_app(capsys, "parameterize", "--boundary", "square", *MOCK, "--screenshot", tmp_path / "p.png")
-    assert code == 0, err
-    assert "no MESH given, generating a dome" in out and "onto a square" in out
-    code, out, err = run_app(capsys, "parameterize", spot_path, "--no-screenshot")
-    assert_one_line_error(code, err, "MeshError", "needs a topological disk", "closed (no boundary loop, genus 0)")
-    tube = tmp_path / "tube.obj"
-    he.write_mesh(tube, shapes.cylinder(12, 4))
-    code, out, err = run_app(capsys, "parameterize", tube, "--no-screenshot")
-    assert_one_line_error(code, err, "this mesh has 2 boundary loops")

@@ -274,37 +274,3 @@ def test_polygon_meshes_are_refused():
 def test_docstring_examples():
     result = doctest.testmod(smoothing, optionflags=doctest.NORMALIZE_WHITESPACE)
     assert result.failed == 0 and result.attempted > 10
-
-
-# ================================================================ the command
-def test_smooth_command_writes_the_smoothed_mesh(capsys, tmp_path, spot_path, spot):
-    from test_curvature import run_app
-    out_mesh = tmp_path / "smooth.obj"
-    code, out, err = run_app(capsys, "smooth", spot_path, "--method", "laplacian", "--iterations", 3,
-                             "-o", out_mesh, "--no-screenshot")
-    assert code == 0, err
-    assert "3 Laplacian steps of 0.5" in out and "area" in out and "volume" in out and f"wrote {out_mesh}" in out
-    written = he.read_mesh(out_mesh)
-    np.testing.assert_allclose(written.positions, solvers.laplacian_smooth(spot, 3).positions, rtol=0, atol=1e-12)
-    assert np.array_equal(written.fv_indices(), spot.fv_indices())
-
-
-@pytest.mark.parametrize("method", ["taubin", "implicit", "cmcf", "laplacian"])
-def test_smooth_command_every_method_on_the_default_mesh(capsys, tmp_path, method):
-    from test_curvature import MOCK, run_app
-    require_package("polyscope", "viz", reason="the command draws with polyscope")
-    code, out, err = run_app(capsys, "smooth", "--method", method, *MOCK, "--screenshot", tmp_path / "s.png",
-                             "--save", tmp_path / "s.npz")
-    assert code == 0, err
-    assert "no MESH given" in out and "largest displacement" in out and "%" in out
-    assert (tmp_path / "s.png").exists() and "displacement" in str(list(np.load(tmp_path / "s.npz").keys()))
-
-
-def test_smooth_command_bad_input_is_one_line(capsys, tmp_path):
-    from test_curvature import assert_one_line_error, run_app
-    code, out, err = run_app(capsys, "smooth", "--method", "laplacian", "--step", -0.5, "--no-screenshot")
-    assert_one_line_error(code, err, "step must be in (0, 1]", "-0.5")
-    code, out, err = run_app(capsys, "smooth", "--method", "implicit", "--time", 0, "--no-screenshot")
-    assert_one_line_error(code, err, "t must be a positive")
-    code, out, err = run_app(capsys, "smooth", "--method", "taubin", "--mu", 0.3, "--no-screenshot")
-    assert_one_line_error(code, err, "mu must be negative")

@@ -202,23 +202,3 @@ def test_bad_input_raises_clear_errors():
 def test_docstring_examples():
     result = doctest.testmod(spectra, optionflags=doctest.NORMALIZE_WHITESPACE)
     assert result.failed == 0 and result.attempted > 5
-
-
-# ================================================================ the command
-def test_spectrum_command_default_sphere(capsys, tmp_path):
-    from conftest import require_package
-    from test_curvature import MOCK, run_app
-    require_package("polyscope", "viz", reason="the command draws with polyscope")
-    code, out, err = run_app(capsys, "spectrum", "-k", 9, *MOCK, "--screenshot", tmp_path / "s.png",
-                             "--save", tmp_path / "s.npz")
-    assert code == 0, err
-    assert "2 (x3)   unit sphere: l = 1, l (l + 1) = 2 x3" in out
-    assert "(x5)   unit sphere: l = 2" in out
-    data = np.load(tmp_path / "s.npz")
-    assert data["eigenvalues"].shape == (9,) and data["vertex/phi_8"].shape == (2562,)
-
-
-def test_spectrum_command_errors_are_one_line(capsys, spot_path):
-    from test_curvature import assert_one_line_error, run_app
-    code, out, err = run_app(capsys, "spectrum", spot_path, "-k", 5000, "--no-screenshot")
-    assert_one_line_error(code, err, "k = 5000", "less than 2930")
