@@ -29,7 +29,9 @@ of the edge *opposite* corner ``i`` of ``faces[f]``, i.e. of the edge from
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+import numbers
+import warnings
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 import scipy.sparse as sp
@@ -40,6 +42,9 @@ from .errors import MeshError, NotATriangleMeshError
 __all__ = [
     "IntrinsicTriangulation",
     "intrinsic_delaunay",
+    "refine_delaunay",
+    "RefinementCapWarning",
+    "MAX_MIN_ANGLE",
     "mollification_epsilon",
     "face_edge_lengths",
     "DELAUNAY_TOLERANCE",
@@ -47,6 +52,17 @@ __all__ = [
 
 #: An edge is flipped when its cotan weight sum ``cot(alpha) + cot(beta)`` is below ``-DELAUNAY_TOLERANCE``.
 DELAUNAY_TOLERANCE = 1e-12
+
+#: The largest angle bound of :func:`refine_delaunay` (degrees): Chew's second algorithm terminates up to 30.
+MAX_MIN_ANGLE = 30.0
+#: Default insertion cap of :func:`refine_delaunay`: this many per input vertex, plus :data:`MIN_INSERTION_CAP`.
+INSERTIONS_PER_VERTEX = 10
+MIN_INSERTION_CAP = 1000
+
+
+class RefinementCapWarning(RuntimeWarning):
+    """:func:`refine_delaunay` stopped at its insertion cap ``max_insertions`` before meeting the angle bound."""
+
 
 def _operators():
     """:mod:`halfedge.operators.intrinsic`, imported on first use (the core does not import the operators)."""
@@ -96,6 +112,31 @@ class IntrinsicTriangulation:
     halfedge_tail : (2E,) int64 array or None
         The tail vertex of every halfedge (of the cover's, on a tufted cover;
         0 in its unused slots).
+    mesh : SurfaceMesh or None
+        The input mesh the triangulation was built on (never changed).
+    n_input_vertices : int or None
+        After :meth:`refine_delaunay`: the input's vertex count V. Vertices
+        ``0 .. V - 1`` are the input's, ``V .. n_vertices - 1`` the inserted
+        ones. None for a triangulation without insertions.
+    n_insertions : int
+        Vertices inserted by :meth:`refine_delaunay` (``n_vertices - V``).
+    inserted_faces, inserted_barycentric : (K,) int64 and (K, 3) float64 arrays, or None
+        Where the inserted vertex ``V + k`` lies on the input surface: in
+        input face ``inserted_faces[k]``, at barycentric coordinates
+        ``inserted_barycentric[k]`` relative to ``mesh.fv_indices()[face]``
+        (see :meth:`vertex_positions`).
+    halfedge_directions : (2E,) float64 array or None
+        After refinement, the *signpost* of every halfedge (Sharp, Soliman
+        and Crane 2019): the angle at its tail, counter-clockwise, in
+        ``[0, vertex_angle_sums[tail])`` (``[0, sum]`` at a boundary vertex,
+        measured from its interior halfedge along the boundary).
+    vertex_angle_sums : (V',) float64 array or None
+        After refinement, the angle sum of every vertex (2 pi at an interior
+        inserted vertex, pi at one on the boundary).
+    refinement : dict or None
+        After refinement: ``min_angle``, ``max_insertions``, ``n_boundary_splits``,
+        ``n_rounds``, ``capped`` (the cap was hit) and ``n_left`` (triangles or
+        boundary edges still to fix when it was).
     """
 
     faces: np.ndarray
@@ -109,6 +150,15 @@ class IntrinsicTriangulation:
     cotangents: np.ndarray | None = None
     areas: np.ndarray | None = None
     halfedge_tail: np.ndarray | None = None
+    mesh: object = field(default=None, compare=False, repr=False)
+    n_input_vertices: int | None = None
+    n_insertions: int = 0
+    inserted_faces: np.ndarray | None = None
+    inserted_barycentric: np.ndarray | None = None
+    halfedge_directions: np.ndarray | None = None
+    vertex_angle_sums: np.ndarray | None = None
+    refinement: dict | None = field(default=None, compare=False)
+    _cache: dict = field(default_factory=dict, init=False, compare=False, repr=False)
 
     def mean_edge_length(self) -> float:
         """Mean length of the edges of the triangulation (of the cover's, for a tufted cover)."""
@@ -213,7 +263,7 @@ class IntrinsicTriangulation:
             edge_lengths[fh[:, (i + 1) % 3] >> 1] = lengths[:, i]      # opposite corner i: fh[:, i + 1]
         geometry = _operators().triangle_geometry_from_lengths(lengths, degenerate)
         return cls(faces, lengths, fh, edge_lengths, mesh.n_vertices, 0, cotangents=geometry.cotangents,
-                   areas=geometry.areas, halfedge_tail=np.asarray(mesh.halfedge_tail))
+                   areas=geometry.areas, halfedge_tail=np.asarray(mesh.halfedge_tail), mesh=mesh)
 
     def gradient_matrix(self) -> sp.csr_matrix:
         """(2F, V) gradient in the 2D frame of each intrinsic triangle.
@@ -287,6 +337,147 @@ class IntrinsicTriangulation:
     def n_cover_vertices(self) -> int:
         """V' (the tufted cover's vertex count), or V without a cover."""
         return self.n_vertices if self.cover_vertex_of is None else int(self.cover_vertex_of.size)
+
+    # ------------------------------------------------------------------ refinement
+    def refine_delaunay(self, min_angle: float = 25.0, max_insertions: int | None = None, *,
+                        progress=None) -> "IntrinsicTriangulation":
+        """Intrinsic Delaunay refinement of the surface this triangulation is built on: a new triangulation.
+
+        See :func:`refine_delaunay` (this method passes :attr:`mesh` and
+        :attr:`mollify_epsilon` to it). The refinement always starts from
+        the mesh's own triangles: a tufted cover is not refined (refinement
+        splits the boundary edges that would get a negative weight instead),
+        and refining a refined triangulation refines the mesh afresh with the
+        new bound. ``self`` is not changed.
+
+        Examples
+        --------
+        >>> import halfedge as he
+        >>> idt = intrinsic_delaunay(he.shapes.icosphere(1))
+        >>> refined = idt.refine_delaunay(min_angle=30.0)
+        >>> refined.n_vertices - refined.n_insertions == idt.n_vertices
+        True
+        """
+        if self.mesh is None:
+            raise ValueError("refine_delaunay needs the mesh this triangulation was built on (its mesh is None): "
+                             "use halfedge.intrinsic.refine_delaunay(mesh)")
+        return _refine_mesh(self.mesh, self.mollify_epsilon, min_angle, max_insertions, DELAUNAY_TOLERANCE,
+                            progress)
+
+    def _require_refined(self, what: str):
+        if self.halfedge_directions is None:
+            raise ValueError(f"{what} needs a triangulation made by refine_delaunay (it keeps the signposts)")
+
+    def _navigator(self):
+        """The walker over this triangulation and its input surface (:class:`halfedge._refine.Navigator`), made once."""
+        nav = self._cache.get("navigator")
+        if nav is None:
+            self._require_refined("tracing")
+            from . import _refine
+            nav = self._cache["navigator"] = _refine.Navigator(
+                self.mesh, self.face_halfedges, self.halfedge_tail, self.edge_lengths, self.halfedge_directions,
+                self.vertex_angle_sums, self.inserted_faces, self.inserted_barycentric, self.boundary_vertex_mask())
+        return nav
+
+    def vertex_positions(self) -> np.ndarray:
+        """(V', 3) positions in space of every vertex: the mesh's, then the inserted ones on its faces.
+
+        An inserted vertex lies on input face ``inserted_faces[k]`` at
+        barycentric coordinates ``inserted_barycentric[k]``; its position is
+        that point of the (flat) input triangle.
+
+        Examples
+        --------
+        >>> import halfedge as he
+        >>> mesh = he.shapes.icosphere(0)
+        >>> refine_delaunay(mesh).vertex_positions().shape[1]
+        3
+        """
+        if self.mesh is None:
+            raise ValueError("vertex_positions needs the mesh this triangulation was built on")
+        P = np.asarray(self.mesh.positions, dtype=float)
+        if not self.n_insertions:
+            return P.copy()
+        fv = np.asarray(self.mesh.fv_indices())
+        inserted = np.einsum("ni,nij->nj", self.inserted_barycentric, P[fv[self.inserted_faces]])
+        return np.vstack([P, inserted])
+
+    def boundary_vertex_mask(self) -> np.ndarray:
+        """(V',) bool: vertices on a boundary edge (a halfedge in no triangle whose twin is in one)."""
+        n_h = 2 * self.edge_lengths.size
+        in_face = np.zeros(n_h, dtype=bool)
+        in_face[self.face_halfedges.reshape(-1)] = True
+        ids = np.arange(n_h)
+        boundary = ~in_face & in_face[ids ^ 1]
+        mask = np.zeros(self.n_cover_vertices, dtype=bool)
+        if self.halfedge_tail is not None:
+            mask[self.halfedge_tail[boundary]] = True
+        return mask
+
+    def corner_angles(self) -> np.ndarray:
+        """(F, 3) float64: the angle (radians) at corner ``i`` of every triangle, from its lengths."""
+        cot = self._cotangents()
+        return np.arctan2(1.0, cot)
+
+    def angle_sums(self) -> np.ndarray:
+        """(V',) float64: the sum of the corner angles at every vertex (the cone angle; pi-ish on a boundary)."""
+        return np.bincount(self.faces.reshape(-1), weights=self.corner_angles().reshape(-1),
+                           minlength=self.n_cover_vertices)
+
+    def faces_at_sharp_vertices(self, threshold: float = 60.0) -> np.ndarray:
+        """(F,) bool: triangles with a corner at a vertex whose angle sum is below ``threshold`` degrees.
+
+        No triangulation gives every triangle around such a vertex an angle
+        of 30 degrees or more, so :meth:`refine_delaunay` leaves these
+        triangles as they are (Sharp, Soliman and Crane 2019, section 6.3):
+        they are the exceptions to its angle bound.
+        """
+        sharp = self.angle_sums() < math.radians(threshold)
+        return sharp[self.faces].any(axis=1)
+
+    def trace_halfedges(self, halfedges):
+        """Where each intrinsic halfedge ends when walked on the input surface: ``(input faces, barycentric)``.
+
+        The walk leaves the halfedge's tail in the direction of its signpost
+        and goes straight across the input triangles for the halfedge's
+        length; on a consistent triangulation it ends at the tip's location
+        (the tests check it). Needs a triangulation made by :meth:`refine_delaunay`.
+
+        Parameters
+        ----------
+        halfedges : (n,) int array
+
+        Returns
+        -------
+        faces : (n,) int64 array
+        barycentric : (n, 3) float64 array
+        """
+        return self._navigator().trace_halfedges(halfedges)
+
+    def locate(self, input_faces, barycentric):
+        """Points of the input surface as points of this (refined) triangulation: ``(faces, barycentric)``.
+
+        Parameters
+        ----------
+        input_faces : (n,) int array
+        barycentric : (n, 3) float array
+            Relative to ``mesh.fv_indices()[input_faces]``.
+
+        Returns
+        -------
+        faces : (n,) int64 array
+            Intrinsic triangles (rows of :attr:`faces`).
+        barycentric : (n, 3) float64 array
+            Relative to ``faces[...]`` of this triangulation.
+        """
+        return self._navigator().to_intrinsic(input_faces, barycentric)
+
+    def input_location(self, faces, barycentric):
+        """Points of this (refined) triangulation as points of the input surface: ``(input faces, barycentric)``.
+
+        The inverse of :meth:`locate`.
+        """
+        return self._navigator().to_input(faces, barycentric)
 
 
 #: Triangles (or flips) per block of the vectorized passes below: the temporaries stay in cache.
@@ -396,7 +587,167 @@ def intrinsic_delaunay(mesh, tolerance: float = DELAUNAY_TOLERANCE, *,
     n_flips, halfedge_cot, four_area = _flip_all(lengths, opposite, nxt, tail, face, length, face_halfedge,
                                                  tolerance)
     return _triangulation(mesh.n_vertices, n_flips, epsilon, cover_vertex_of, nxt, tail, length, face_halfedge,
-                          halfedge_cot, four_area)
+                          halfedge_cot, four_area, mesh)
+
+
+def refine_delaunay(mesh, min_angle: float = 25.0, max_insertions: int | None = None, *,
+                    mollify_factor: float = 0.0, tolerance: float = DELAUNAY_TOLERANCE,
+                    progress=None) -> IntrinsicTriangulation:
+    """Intrinsic Delaunay refinement: insert vertices until every triangle's angles are at least ``min_angle``.
+
+    Chew's second algorithm on edge lengths (Sharp, Soliman and Crane 2019,
+    *Navigating intrinsic triangulations*, section 6.3): starting from the
+    intrinsic Delaunay triangulation of the mesh, the circumcentre of every
+    triangle with an angle below the bound is inserted, found by walking
+    from the triangle's barycentre straight across the intrinsic triangles;
+    a circumcentre beyond a boundary edge splits that edge at its midpoint
+    instead, and so does a boundary edge opposite an obtuse angle (so that
+    every cotan weight, boundary edges included, is non-negative). Edge flips
+    restore the Delaunay property after each round of insertions. Every
+    inserted vertex's location on the input surface (input face and
+    barycentric coordinates) is found by walking one of its new edges on
+    the input triangles, using the *signposts* (the direction of every
+    halfedge at its tail) that the flips and insertions keep up to date.
+    The rounds are vectorized: each inserts an independent set of points
+    (no two change the same triangle or neighbouring ones), largest
+    circumradius first. The mesh is not changed; the result's first V
+    vertices are the mesh's.
+
+    Termination: triangles with a corner at a vertex whose angle sum (cone
+    angle, or interior angle at a boundary vertex) is below 60 degrees are
+    left alone (no triangulation around such a vertex meets a 30 degree
+    bound; :meth:`IntrinsicTriangulation.faces_at_sharp_vertices`), so are
+    corners of degree one, the bound is at most 30 degrees, and at most
+    ``max_insertions`` vertices are inserted (a :class:`RefinementCapWarning`
+    names the cap when it stops the refinement).
+
+    Parameters
+    ----------
+    mesh : SurfaceMesh
+        A triangle mesh without pending deletions.
+    min_angle : float, optional
+        The angle bound in degrees, in (0, 30] (default 25, as geometry-central).
+    max_insertions : int, optional
+        The cap on inserted vertices; default ``10 V + 1000``.
+    mollify_factor : float, optional
+        Intrinsic mollification as in :func:`intrinsic_delaunay` (0: none).
+    tolerance : float, optional
+        Delaunay flip tolerance, as in :func:`intrinsic_delaunay`.
+    progress : bool or callable, optional
+        True: a tqdm counter of insertions (on a terminal); a callable is
+        called with the number of insertions so far after every round.
+
+    Returns
+    -------
+    IntrinsicTriangulation
+        With ``n_vertices = V + n_insertions``, ``n_input_vertices = V``, the
+        inserted vertices' ``inserted_faces`` / ``inserted_barycentric``,
+        the signposts and the ``refinement`` statistics. Its operators
+        (:meth:`~IntrinsicTriangulation.laplacian`, ...) act on all V' vertices.
+
+    Raises
+    ------
+    NotATriangleMeshError
+        The mesh has a face with more than three sides.
+    ValueError
+        ``min_angle`` outside (0, 30], or ``max_insertions`` not an integer >= 0.
+    DegenerateGeometryError
+        A triangle has zero area (use ``mollify_factor``).
+
+    Warns
+    -----
+    RefinementCapWarning
+        The cap stopped the refinement: some triangles are still below the bound.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> import halfedge as he
+    >>> sliver = he.SurfaceMesh([[0, 0, 0], [1, 0, 0], [0.5, 0.02, 0], [0.5, -0.02, 0]], [[0, 1, 2], [1, 0, 3]])
+    >>> refined = refine_delaunay(sliver, min_angle=25.0)
+    >>> bool(refined.n_insertions > 0), bool(np.degrees(refined.corner_angles()).min() >= 25.0 - 1e-6)
+    (True, True)
+    >>> bool(abs(refined.areas.sum() - 0.02) < 1e-14)     # the same surface: the same area
+    True
+    """
+    if not mesh.is_triangle_mesh():
+        raise NotATriangleMeshError("refine_delaunay needs a triangle mesh (mesh.triangulated() makes one)")
+    if not (mollify_factor >= 0 and math.isfinite(mollify_factor)):
+        raise MeshError(f"mollify_factor must be a finite number >= 0, got {mollify_factor!r}")
+    epsilon = 0.0
+    if mollify_factor > 0 and mesh.n_faces:
+        lengths = face_edge_lengths(mesh.positions, mesh.fv_indices())
+        epsilon = mollification_epsilon(lengths, mollify_factor * float(mesh_edge_lengths(mesh).mean()))
+    return _refine_mesh(mesh, epsilon, min_angle, max_insertions, tolerance, progress)
+
+
+def mesh_edge_lengths(mesh) -> np.ndarray:
+    """(E,) length of every edge of the mesh."""
+    P = np.asarray(mesh.positions, dtype=float)
+    tail = np.asarray(mesh.halfedge_tail)
+    return np.linalg.norm(P[tail[1::2]] - P[tail[0::2]], axis=1)
+
+
+def _check_min_angle(min_angle) -> float:
+    if isinstance(min_angle, bool) or not isinstance(min_angle, numbers.Real) or not (
+            0.0 < float(min_angle) <= MAX_MIN_ANGLE):
+        raise ValueError(f"min_angle must be a number of degrees in (0, {MAX_MIN_ANGLE:g}] (Chew's algorithm "
+                         f"terminates only up to {MAX_MIN_ANGLE:g} degrees), got {min_angle!r}")
+    return float(min_angle)
+
+
+def _check_cap(max_insertions, n_vertices: int) -> int:
+    if max_insertions is None:
+        return INSERTIONS_PER_VERTEX * n_vertices + MIN_INSERTION_CAP
+    if isinstance(max_insertions, bool) or not isinstance(max_insertions, numbers.Integral) or max_insertions < 0:
+        raise ValueError(f"max_insertions must be an integer >= 0 (or None for the default "
+                         f"{INSERTIONS_PER_VERTEX} V + {MIN_INSERTION_CAP}), got {max_insertions!r}")
+    return int(max_insertions)
+
+
+def _progress(progress):
+    """``(callback, close)`` for the ``progress`` argument of :func:`refine_delaunay`."""
+    if callable(progress):
+        return progress, lambda: None
+    if not progress:
+        return None, lambda: None
+    try:
+        from tqdm.auto import tqdm
+    except ImportError:
+        return None, lambda: None
+    bar = tqdm(desc="intrinsic Delaunay refinement", unit=" insertions", disable=None, leave=False)
+
+    def callback(n):
+        bar.update(n - bar.n)
+    return callback, bar.close
+
+
+def _refine_mesh(mesh, epsilon, min_angle, max_insertions, tolerance, progress) -> IntrinsicTriangulation:
+    """:func:`refine_delaunay` once the lengths' mollification constant ``epsilon`` is known."""
+    from . import _refine
+    if not mesh.is_triangle_mesh():
+        raise NotATriangleMeshError("refine_delaunay needs a triangle mesh (mesh.triangulated() makes one)")
+    min_angle = _check_min_angle(min_angle)
+    cap = _check_cap(max_insertions, mesh.n_vertices)
+    mesh.fh_indices()                                   # refuses a mesh with pending deletions
+    callback, close = _progress(progress)
+    try:
+        r = _refine.refine(mesh, epsilon, min_angle, cap, tolerance, callback)
+    finally:
+        close()
+    tri = _triangulation(r.n_vertices, r.n_flips, epsilon, None, r.nxt, r.tail, r.length, r.face_halfedge,
+                         None, None, mesh)
+    info = dict(min_angle=min_angle, max_insertions=cap, n_boundary_splits=r.n_boundary_splits,
+                n_rounds=r.n_rounds, capped=r.cap_hit, n_left=r.n_left)
+    tri = replace(tri, n_input_vertices=r.n_input_vertices, n_insertions=r.n_insertions,
+                  inserted_faces=r.inserted_faces, inserted_barycentric=r.inserted_barycentric,
+                  halfedge_directions=r.direction, vertex_angle_sums=r.angle_sum, refinement=info)
+    if r.cap_hit:
+        warnings.warn(
+            f"refine_delaunay stopped at its insertion cap max_insertions={cap} with {r.n_left} triangles (or "
+            f"boundary edges opposite an obtuse angle) still below min_angle={min_angle:g} degrees: raise "
+            f"max_insertions or lower min_angle", RefinementCapWarning, stacklevel=3)
+    return tri
 
 
 def _connectivity(mesh, tufted: bool):
@@ -477,7 +828,7 @@ def _opposite_halfedges(nxt, face_halfedge) -> np.ndarray:
 
 
 def _triangulation(n_vertices, n_flips, epsilon, cover_vertex_of, nxt, tail, length, face_halfedge,
-                   halfedge_cot, four_area) -> IntrinsicTriangulation:
+                   halfedge_cot, four_area, mesh=None) -> IntrinsicTriangulation:
     """The :class:`IntrinsicTriangulation` of the flipped arrays; cotangents recomputed where not kept."""
     opposite = _opposite_halfedges(nxt, face_halfedge)
     face_halfedges = np.empty((face_halfedge.size, 3), dtype=INDEX)
@@ -496,7 +847,7 @@ def _triangulation(n_vertices, n_flips, epsilon, cover_vertex_of, nxt, tail, len
         geometry = _operators().triangle_geometry_from_lengths(lengths, "raise")
         cotangents, areas = geometry.cotangents, geometry.areas
     return IntrinsicTriangulation(faces, lengths, face_halfedges, length, n_vertices, n_flips, epsilon,
-                                  cover_vertex_of, cotangents, areas, tail)
+                                  cover_vertex_of, cotangents, areas, tail, mesh)
 
 
 def _tufted_cover(mesh, nxt, face, tail, face_halfedge):
