@@ -213,6 +213,12 @@ def add_heat_arguments(p) -> None:
     p.add_argument("--cotan", action="store_true",
                    help="use the mesh's own cotan Laplacian (the practical's method) instead of the default "
                         "intrinsic Delaunay one (robust to obtuse triangles)")
+    p.add_argument("--refine", action="store_true",
+                   help="run on the intrinsic Delaunay refinement (vertices inserted until every triangle's "
+                        "angles are >= --min-angle; for coarse meshes of slivers); values are shown at the "
+                        "mesh's vertices")
+    p.add_argument("--min-angle", type=float, default=25.0, metavar="DEG",
+                   help="angle bound of --refine in degrees, in (0, 30] (default 25)")
 
 
 def make_solver(mesh, args, log: Log):
@@ -221,9 +227,26 @@ def make_solver(mesh, args, log: Log):
     for s in args.source:
         check_vertex(mesh, s)
     intrinsic = not getattr(args, "cotan", False)
+    refine = getattr(args, "refine", False)
     n = fmt_count(mesh.n_vertices)
     warm_up_backend(args.solver, log, mesh.n_vertices)
-    if intrinsic:
+    if refine:
+        if not intrinsic:
+            raise ValueError("--refine runs on an intrinsic triangulation: it cannot be combined with --cotan")
+        with log.stage(f"intrinsic Delaunay refinement (min angle {args.min_angle:g} degrees)", key="assemble"):
+            solver = solvers.HeatGeodesics(mesh, t_coef=args.t_coef, boundary=args.boundary, backend=args.solver,
+                                           refine=True, min_angle=args.min_angle)
+        tri = solver.intrinsic
+        info = tri.refinement
+        log.info(f"  {fmt_count(tri.n_insertions)} insertions ({fmt_count(info['n_boundary_splits'])} on the "
+                 f"boundary) in {info['n_rounds']} rounds, {fmt_count(tri.n_flips)} edge flips: "
+                 f"{fmt_count(tri.n_vertices)} vertices, smallest angle "
+                 f"{np.degrees(tri.corner_angles().min()):.1f} degrees (was "
+                 f"{np.degrees(np.asarray(ops.corner_angles(mesh)).min()):.1f})"
+                 + (f", circumradius <= {info['max_circumradius']:.3g} (a coarse mesh is refined to about "
+                    f"{solvers.heat.REFINE_RESOLUTION:,} vertices' spacing)" if info["max_circumradius"] else ""))
+        n = fmt_count(tri.n_vertices)
+    elif intrinsic:
         with log.stage("intrinsic Delaunay triangulation (edge flips by lengths)", key="assemble"):
             solver = solvers.HeatGeodesics(mesh, t_coef=args.t_coef, boundary=args.boundary, backend=args.solver)
         log.info(f"  {solver.intrinsic.n_flips} edge flips")

@@ -22,6 +22,10 @@ factorizations of M + tL and L. Changing the source (Q12) changes only the
 right-hand side: the command times a second query from another vertex to
 show it. --each computes one field per source (a batch of right-hand
 sides); without it the sources form one set (distance to the nearest).
+--refine runs on the intrinsic Delaunay refinement of the mesh (inserted
+vertices until every angle is at least --min-angle, for coarse meshes of
+slivers): it prints the insertions and the timings, and the picture shows
+the distance at the mesh's own vertices.
 
 Picture: the distance with polyscope's stripes, sources in orange.
 --show opens polyscope: click the mesh to move the source (shift-click
@@ -139,7 +143,9 @@ def make_gui(viewer, solver, state, args, log):
             ui["t_coef"] = value
         if psim.Button("refactorize with this t_coef"):
             start = time.perf_counter()
-            ui["solver"] = type(solver)(mesh, t_coef=ui["t_coef"], boundary=args.boundary, backend=args.solver)
+            ui["solver"] = type(solver)(mesh, t_coef=ui["t_coef"], boundary=args.boundary, backend=args.solver,
+                                        intrinsic_delaunay=solver.intrinsic_delaunay, refine=solver.refine,
+                                        min_angle=args.min_angle)
             ui["solver"].precompute()
             fac = time.perf_counter() - start
             try:

@@ -67,9 +67,11 @@ MAX_TRACE_STEPS = 100_000
 
 def four_areas(a, b, c):
     """4 * area of triangles with sides a, b, c (Heron in Kahan's stable ordering, 0 if invalid)."""
-    s = np.sort(np.stack([a, b, c]), axis=0)
-    z, y, x = s[0], s[1], s[2]
-    product = (x + (y + z)) * (z - (x - y)) * (z + (x - y)) * (x + (y - z))
+    low, high = np.minimum(a, b), np.maximum(a, b)                # sorted x >= y >= z by a network
+    z, middle = np.minimum(low, c), np.maximum(low, c)
+    x, y = np.maximum(high, middle), np.minimum(high, middle)
+    x_minus_y = x - y
+    product = (x + (y + z)) * (z - x_minus_y) * (z + x_minus_y) * (x + (y - z))
     return np.sqrt(np.maximum(product, 0.0))
 
 
@@ -115,13 +117,14 @@ def _rot90(v):
 
 
 def fan_directions(nxt, face, tail, n_vertices, corner_angle):
-    """Signposts of a triangulation walked around every vertex: ``(direction (H,), angle_sum (V,))``.
+    """Signposts of a triangulation walked around every vertex: ``(direction (H,), angle_sum (V,), rank (H,))``.
 
     ``corner_angle[h]``: the angle at ``tail(h)`` in ``face(h)``. A boundary
     vertex's fan starts (direction 0) at its interior halfedge along a
     boundary edge and ends at its boundary halfedge (direction = angle sum);
     an interior vertex's starts at its lowest outgoing halfedge. All vertices
-    are walked at once, one step per round.
+    are walked at once, one step per round. ``rank[h]``: the position of an
+    interior halfedge in its tail's fan (-1 for boundary halfedges).
     """
     H = nxt.size
     ids = np.arange(H, dtype=INDEX)
@@ -132,14 +135,16 @@ def fan_directions(nxt, face, tail, n_vertices, corner_angle):
     first_of_fan = ids[interior & (face[ids ^ 1] < 0)]
     start[tail[first_of_fan]] = first_of_fan
     direction = np.zeros(H)
+    rank = np.full(H, -1, dtype=INDEX)
     angle_sum = np.zeros(n_vertices)
     cur = start[start >= 0]
     first = cur.copy()
     acc = np.zeros(cur.size)
-    for _ in range(H + 1):
+    for step in range(H + 1):
         if not cur.size:
             break
         direction[cur] = acc
+        rank[cur] = step
         acc = acc + corner_angle[cur]
         turned = nxt[nxt[cur]] ^ 1                            # twin(prev(h)): the next one counter-clockwise
         on_boundary = face[turned] < 0
@@ -148,7 +153,17 @@ def fan_directions(nxt, face, tail, n_vertices, corner_angle):
         angle_sum[tail[cur[stop]]] = acc[stop]
         keep = ~stop
         cur, first, acc = turned[keep], first[keep], acc[keep]
-    return direction, angle_sum
+    return direction, angle_sum, rank
+
+
+def wedge_table_from_ranks(tail, rank, direction, n_vertices):
+    """:func:`wedge_table` of a fan walk's ranks (no sort: each halfedge goes to ``ptr[tail] + rank``)."""
+    inner = np.flatnonzero(rank >= 0)
+    ptr = np.zeros(n_vertices + 1, dtype=INDEX)
+    np.cumsum(np.bincount(tail[inner], minlength=n_vertices), out=ptr[1:])
+    halfedges = np.empty(inner.size, dtype=INDEX)
+    halfedges[ptr[tail[inner]] + rank[inner]] = inner
+    return ptr, halfedges, direction[halfedges]
 
 
 def wedge_table(tail, face, direction, n_vertices):
@@ -344,8 +359,9 @@ class InputSurface(_Faces):
             self.slot_of[h] = i
             self.heading[h] = _heading(self.P[:, (i + 1) % 3] - self.P[:, i])
             corner[h] = angles[i]
-        direction, self.angle_sum = fan_directions(nxt, self.face, tail, mesh.n_vertices, corner)
-        self.ptr, self.wedge_halfedge, self.wedge_start = wedge_table(tail, self.face, direction, mesh.n_vertices)
+        direction, self.angle_sum, rank = fan_directions(nxt, self.face, tail, mesh.n_vertices, corner)
+        self.ptr, self.wedge_halfedge, self.wedge_start = wedge_table_from_ranks(tail, rank, direction,
+                                                                                 mesh.n_vertices)
         self.direction = direction
         self.boundary = np.zeros(mesh.n_vertices, dtype=bool)
         self.boundary[tail[self.face < 0]] = True
@@ -424,17 +440,17 @@ class Triangulation(_Growable, _Faces):
         P = mesh.positions
         self.length = np.linalg.norm(P[self.tail[1::2]] - P[self.tail[0::2]], axis=1) + epsilon
         self.length[(self.face[0::2] < 0) & (self.face[1::2] < 0)] = 0.0
-        h0 = self.fh[:self.nF]
-        h1 = self.nxt[h0]
-        h2 = self.nxt[h1]
-        angles, _ = corner_angles(self.length[h0 >> 1], self.length[h1 >> 1], self.length[h2 >> 1])
-        corner = np.zeros(self.nH)
-        corner[h0], corner[h1], corner[h2] = angles
         if epsilon == 0:
             self.direction = surface.direction.copy()
             self.angle_sum = surface.angle_sum.copy()
-        else:
-            self.direction, self.angle_sum = fan_directions(self.nxt, self.face, self.tail, self.nV, corner)
+        else:                                                 # the mollified metric's own angles
+            h0 = self.fh[:self.nF]
+            h1 = self.nxt[h0]
+            h2 = self.nxt[h1]
+            angles, _ = corner_angles(self.length[h0 >> 1], self.length[h1 >> 1], self.length[h2 >> 1])
+            corner = np.zeros(self.nH)
+            corner[h0], corner[h1], corner[h2] = angles
+            self.direction, self.angle_sum, _ = fan_directions(self.nxt, self.face, self.tail, self.nV, corner)
         self.boundary = surface.boundary.copy()
         self.sharp = (self.angle_sum < SHARP_ANGLE_SUM) & (self.angle_sum > 0)
         self.loc_face = np.full(self.nV, -1, dtype=INDEX)
@@ -513,30 +529,43 @@ class Triangulation(_Growable, _Faces):
         return f, b, d
 
     # --------------------------------------------------------------- quality
-    def bad_faces(self, faces, bound):
-        """``(bad, priority)``: the faces among ``faces`` to refine, and their circumradii."""
+    def bad_faces(self, faces, bound, max_radius=math.inf):
+        """``(bad, priority)``: the faces among ``faces`` to refine, and their circumradii.
+
+        A face is bad if it has a corner below ``bound`` (radians) or a
+        circumradius above ``max_radius``, and no corner at a sharp vertex.
+        """
         h0, h1, h2 = self.sides_of(faces)
         l0, l1, l2 = self.length[h0 >> 1], self.length[h1 >> 1], self.length[h2 >> 1]
-        angles, four = corner_angles(l0, l1, l2)
-        small = angles < bound * (1.0 - ANGLE_SLACK)
+        s0, s1, s2 = l0 * l0, l1 * l1, l2 * l2
+        # angle < bound  <=>  cos(angle) > cos(bound): cos at c_i from the law of cosines, no arctan
+        limit = math.cos(bound * (1.0 - ANGLE_SLACK))
+        small = np.stack([s0 + s2 - s1 > 2.0 * limit * l0 * l2, s0 + s1 - s2 > 2.0 * limit * l0 * l1,
+                          s1 + s2 - s0 > 2.0 * limit * l1 * l2])
+        four = four_areas(l0, l1, l2)
         corners = np.stack([self.tail[h0], self.tail[h1], self.tail[h2]])
         # a corner of degree one (both its sides are one loop edge) cannot get a larger angle
         degree_one = np.stack([h2 == (h0 ^ 1), h0 == (h1 ^ 1), h1 == (h2 ^ 1)])
         small &= ~degree_one
         protected = self.sharp[corners].any(axis=0)
-        bad = small.any(axis=0) & ~protected & (four > 0)
         with np.errstate(divide="ignore", invalid="ignore"):
             radius = l0 * l1 * l2 / four
+        bad = (small.any(axis=0) | (radius > max_radius)) & ~protected & (four > 0)
         return faces[bad], radius[bad]
 
     def encroached_boundary(self, faces):
         """Interior halfedges of ``faces`` on a boundary edge with an obtuse angle opposite (not at a sharp vertex)."""
         h0, h1, h2 = self.sides_of(faces)
+        on_boundary = (self.face[h0 ^ 1] < 0) | (self.face[h1 ^ 1] < 0) | (self.face[h2 ^ 1] < 0)
+        if not on_boundary.any():
+            return np.zeros(0, dtype=INDEX)
+        h0, h1, h2 = h0[on_boundary], h1[on_boundary], h2[on_boundary]
         l0, l1, l2 = self.length[h0 >> 1], self.length[h1 >> 1], self.length[h2 >> 1]
-        angles, _ = corner_angles(l0, l1, l2)
         found = []
-        for h, opposite in ((h0, angles[2]), (h1, angles[0]), (h2, angles[1])):
-            candidate = (self.face[h ^ 1] < 0) & (opposite > 0.5 * math.pi + OBTUSE_SLACK)
+        # obtuse opposite: cos < -sin(OBTUSE_SLACK), i.e. b^2 + c^2 - a^2 < -2 b c sin(slack)
+        slack = 2.0 * math.sin(OBTUSE_SLACK)
+        for h, a, b, c in ((h0, l0, l1, l2), (h1, l1, l2, l0), (h2, l2, l0, l1)):
+            candidate = (self.face[h ^ 1] < 0) & (b * b + c * c - a * a < -slack * b * c)
             candidate &= ~(self.sharp[self.tail[h]] | self.sharp[self.tail[h ^ 1]])
             found.append(h[candidate])
         return np.concatenate(found)
@@ -617,7 +646,7 @@ class Triangulation(_Growable, _Faces):
         self.reserve(n, 2 * n + m, n + m)
         hb1 = self.nxt[h]
         hb2 = self.nxt[hb1]
-        a, b, c = self.tail[h], self.tail[hb1], self.tail[hb2]
+        b, c = self.tail[hb1], self.tail[hb2]
         l = self.length[h >> 1]
         P = layouts(l, self.length[hb1 >> 1], self.length[hb2 >> 1])       # a, b, c
         q = np.stack([s * l, np.zeros(n)], axis=1)
@@ -734,7 +763,12 @@ class Triangulation(_Growable, _Faces):
         n_flips = 0
         unowned = np.iinfo(INDEX).max
         owner = np.full(self.nF, unowned, dtype=INDEX)
-        active = np.unique(edges)
+        slot = np.empty(self.nE, dtype=INDEX)
+
+        def distinct(e):                      # the distinct edges of e (each one's last copy), no sort
+            slot[e] = np.arange(e.size)
+            return e[slot[e] == np.arange(e.size)]
+        active = distinct(np.asarray(edges, dtype=INDEX))
         while active.size:
             a0 = 2 * active
             b0 = a0 + 1
@@ -763,7 +797,7 @@ class Triangulation(_Growable, _Faces):
             owner[fb] = unowned
             outer = self._flip(active[chosen])
             n_flips += int(chosen.sum())
-            active = np.unique(np.concatenate([active[~chosen], outer]))
+            active = distinct(np.concatenate([active[~chosen], outer]))
         return n_flips
 
     def _flip(self, edges):
@@ -889,7 +923,7 @@ class Refined:
 
 
 def refine(mesh, epsilon: float, min_angle_degrees: float, max_insertions: int, tolerance: float,
-           progress=None) -> Refined:
+           progress=None, max_radius: float = math.inf) -> Refined:
     """Flip to intrinsic Delaunay, then refine until no triangle (but those exempted) has an angle below the bound.
 
     Parameters
@@ -906,6 +940,8 @@ def refine(mesh, epsilon: float, min_angle_degrees: float, max_insertions: int, 
         Flip an interior edge when its cotan sum is below ``-tolerance``.
     progress : callable, optional
         ``progress(n_insertions)`` after every round.
+    max_radius : float, optional
+        Also refine triangles whose circumradius is larger (a size bound).
 
     Returns
     -------
@@ -935,9 +971,10 @@ def refine(mesh, epsilon: float, min_angle_degrees: float, max_insertions: int, 
     n_left = 0
     while True:
         touched = np.flatnonzero(tri.touched[:tri.nF])
+        tri.touched[pending] = True
+        check = np.flatnonzero(tri.touched[:tri.nF])          # touched or pending, each once
         tri.touched[:tri.nF] = False
-        check = np.unique(np.concatenate([touched, pending]))
-        bad, radius = tri.bad_faces(check, bound)
+        bad, radius = tri.bad_faces(check, bound, max_radius)
         if stuck.size:
             keep = ~np.isin(bad, stuck[~np.isin(stuck, touched)])
             bad, radius = bad[keep], radius[keep]

@@ -134,7 +134,7 @@ class IntrinsicTriangulation:
         After refinement, the angle sum of every vertex (2 pi at an interior
         inserted vertex, pi at one on the boundary).
     refinement : dict or None
-        After refinement: ``min_angle``, ``max_insertions``, ``n_boundary_splits``,
+        After refinement: ``min_angle``, ``max_insertions``, ``max_circumradius``, ``n_boundary_splits``,
         ``n_rounds``, ``capped`` (the cap was hit) and ``n_left`` (triangles or
         boundary edges still to fix when it was).
     """
@@ -340,7 +340,7 @@ class IntrinsicTriangulation:
 
     # ------------------------------------------------------------------ refinement
     def refine_delaunay(self, min_angle: float = 25.0, max_insertions: int | None = None, *,
-                        progress=None) -> "IntrinsicTriangulation":
+                        max_circumradius: float | None = None, progress=None) -> "IntrinsicTriangulation":
         """Intrinsic Delaunay refinement of the surface this triangulation is built on: a new triangulation.
 
         See :func:`refine_delaunay` (this method passes :attr:`mesh` and
@@ -362,7 +362,7 @@ class IntrinsicTriangulation:
             raise ValueError("refine_delaunay needs the mesh this triangulation was built on (its mesh is None): "
                              "use halfedge.intrinsic.refine_delaunay(mesh)")
         return _refine_mesh(self.mesh, self.mollify_epsilon, min_angle, max_insertions, DELAUNAY_TOLERANCE,
-                            progress)
+                            progress, max_circumradius)
 
     def _require_refined(self, what: str):
         if self.halfedge_directions is None:
@@ -591,8 +591,8 @@ def intrinsic_delaunay(mesh, tolerance: float = DELAUNAY_TOLERANCE, *,
 
 
 def refine_delaunay(mesh, min_angle: float = 25.0, max_insertions: int | None = None, *,
-                    mollify_factor: float = 0.0, tolerance: float = DELAUNAY_TOLERANCE,
-                    progress=None) -> IntrinsicTriangulation:
+                    max_circumradius: float | None = None, mollify_factor: float = 0.0,
+                    tolerance: float = DELAUNAY_TOLERANCE, progress=None) -> IntrinsicTriangulation:
     """Intrinsic Delaunay refinement: insert vertices until every triangle's angles are at least ``min_angle``.
 
     Chew's second algorithm on edge lengths (Sharp, Soliman and Crane 2019,
@@ -628,7 +628,12 @@ def refine_delaunay(mesh, min_angle: float = 25.0, max_insertions: int | None = 
     min_angle : float, optional
         The angle bound in degrees, in (0, 30] (default 25, as geometry-central).
     max_insertions : int, optional
-        The cap on inserted vertices; default ``10 V + 1000``.
+        The cap on inserted vertices; default ``10 V + 1000`` (plus
+        ``2 A / max_circumradius^2`` with a size bound, A the area).
+    max_circumradius : float, optional
+        A size bound as well (geometry-central's ``circumradiusThresh``):
+        triangles whose circumradius is larger are refined too, which
+        upsamples a coarse mesh without changing its surface. None: no bound.
     mollify_factor : float, optional
         Intrinsic mollification as in :func:`intrinsic_delaunay` (0: none).
     tolerance : float, optional
@@ -678,7 +683,7 @@ def refine_delaunay(mesh, min_angle: float = 25.0, max_insertions: int | None = 
     if mollify_factor > 0 and mesh.n_faces:
         lengths = face_edge_lengths(mesh.positions, mesh.fv_indices())
         epsilon = mollification_epsilon(lengths, mollify_factor * float(mesh_edge_lengths(mesh).mean()))
-    return _refine_mesh(mesh, epsilon, min_angle, max_insertions, tolerance, progress)
+    return _refine_mesh(mesh, epsilon, min_angle, max_insertions, tolerance, progress, max_circumradius)
 
 
 def mesh_edge_lengths(mesh) -> np.ndarray:
@@ -696,9 +701,9 @@ def _check_min_angle(min_angle) -> float:
     return float(min_angle)
 
 
-def _check_cap(max_insertions, n_vertices: int) -> int:
+def _check_cap(max_insertions, n_vertices: int, size_term: float = 0.0) -> int:
     if max_insertions is None:
-        return INSERTIONS_PER_VERTEX * n_vertices + MIN_INSERTION_CAP
+        return INSERTIONS_PER_VERTEX * n_vertices + MIN_INSERTION_CAP + int(math.ceil(size_term))
     if isinstance(max_insertions, bool) or not isinstance(max_insertions, numbers.Integral) or max_insertions < 0:
         raise ValueError(f"max_insertions must be an integer >= 0 (or None for the default "
                          f"{INSERTIONS_PER_VERTEX} V + {MIN_INSERTION_CAP}), got {max_insertions!r}")
@@ -722,22 +727,35 @@ def _progress(progress):
     return callback, bar.close
 
 
-def _refine_mesh(mesh, epsilon, min_angle, max_insertions, tolerance, progress) -> IntrinsicTriangulation:
+def _refine_mesh(mesh, epsilon, min_angle, max_insertions, tolerance, progress,
+                 max_circumradius=None) -> IntrinsicTriangulation:
     """:func:`refine_delaunay` once the lengths' mollification constant ``epsilon`` is known."""
     from . import _refine
     if not mesh.is_triangle_mesh():
         raise NotATriangleMeshError("refine_delaunay needs a triangle mesh (mesh.triangulated() makes one)")
     min_angle = _check_min_angle(min_angle)
-    cap = _check_cap(max_insertions, mesh.n_vertices)
+    size_term = 0.0
+    if max_circumradius is not None:
+        if isinstance(max_circumradius, bool) or not isinstance(max_circumradius, numbers.Real) or not (
+                float(max_circumradius) > 0):
+            raise ValueError(f"max_circumradius must be a positive length or None, got {max_circumradius!r}")
+        max_circumradius = float(max_circumradius)
+        if math.isfinite(max_circumradius) and mesh.n_faces:
+            area = float(_operators().face_areas_from_lengths(
+                face_edge_lengths(mesh.positions, mesh.fv_indices())).sum())
+            size_term = 2.0 * area / max_circumradius ** 2
+    cap = _check_cap(max_insertions, mesh.n_vertices, size_term)
     mesh.fh_indices()                                   # refuses a mesh with pending deletions
     callback, close = _progress(progress)
     try:
-        r = _refine.refine(mesh, epsilon, min_angle, cap, tolerance, callback)
+        r = _refine.refine(mesh, epsilon, min_angle, cap, tolerance, callback,
+                           math.inf if max_circumradius is None else max_circumradius)
     finally:
         close()
     tri = _triangulation(r.n_vertices, r.n_flips, epsilon, None, r.nxt, r.tail, r.length, r.face_halfedge,
                          None, None, mesh)
-    info = dict(min_angle=min_angle, max_insertions=cap, n_boundary_splits=r.n_boundary_splits,
+    info = dict(min_angle=min_angle, max_insertions=cap, max_circumradius=max_circumradius,
+                n_boundary_splits=r.n_boundary_splits,
                 n_rounds=r.n_rounds, capped=r.cap_hit, n_left=r.n_left)
     tri = replace(tri, n_input_vertices=r.n_input_vertices, n_insertions=r.n_insertions,
                   inserted_faces=r.inserted_faces, inserted_barycentric=r.inserted_barycentric,

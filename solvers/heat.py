@@ -41,6 +41,7 @@ from ._heat_engine import (
     HeatUnderflowError,
     HeatUnderflowWarning,
     Report,
+    Sources,
     Workspace,
     batch_width,
     clear_rhs,
@@ -59,14 +60,23 @@ from ._heat_engine import (
 )
 
 __all__ = ["HeatGeodesics", "geodesic_distance", "HeatUnderflowError", "HeatUnderflowWarning",
-           "BOUNDARY_CONDITIONS", "INTRINSIC_MOLLIFY_FACTOR"]
+           "BOUNDARY_CONDITIONS", "INTRINSIC_MOLLIFY_FACTOR", "REFINE_RESOLUTION"]
 
 #: Boundary conditions for the heat step on meshes with boundary.
 BOUNDARY_CONDITIONS = ("neumann", "dirichlet", "average")
 
+#: ``refine=True`` refines a mesh coarser than this many vertices' worth of spacing (see ``max_circumradius``).
+REFINE_RESOLUTION = 4000
+
 #: Intrinsic mollification of ``intrinsic_delaunay=True`` (geometry-central's robust heat method uses 1e-5):
 #: lengths grow only where a triangle is within 1e-5 mean edge lengths of degenerate.
 INTRINSIC_MOLLIFY_FACTOR = 1e-5
+
+
+def _is_point(x):
+    """A ``(face, (b0, b1, b2))`` source item (the form :func:`parse_sources` documents)."""
+    return (isinstance(x, (tuple, list)) and len(x) == 2 and isinstance(x[0], (int, np.integer))
+            and not isinstance(x[0], (bool, np.bool_)) and np.ndim(x[1]) == 1 and len(x[1]) == 3)
 
 
 class HeatGeodesics:
@@ -127,6 +137,32 @@ class HeatGeodesics:
         ``normalized_gradient`` then shows ``-grad u / |grad u|`` of the same
         heat ``u`` on the mesh's faces (the Poisson step integrates X on the
         intrinsic triangles).
+    refine : bool
+        True: run the three steps on the intrinsic Delaunay *refinement* of
+        the mesh (:func:`halfedge.intrinsic.refine_delaunay`, mollified like
+        ``intrinsic_delaunay=True``): vertices are inserted until every
+        triangle's angles are at least ``min_angle`` (except at vertices
+        whose angle sum is below 60 degrees), which fixes the heat method's
+        breakdown on coarse meshes of slivers. ``L``, ``M`` and ``G`` then act
+        on the V + K vertices of the refined triangulation (``h`` is its mean
+        edge length); :meth:`distance` and :meth:`distances` report the
+        distance at the mesh's V vertices, :meth:`refined_distance` at all
+        of them (their locations: ``intrinsic.vertex_positions()``). Point
+        sources are located in the refined triangles. Default False.
+    min_angle : float
+        The angle bound of the refinement in degrees, in (0, 30] (default 25).
+    max_insertions : int or None
+        The refinement's insertion cap (default ``10 V + 1000``, plus room for
+        the size bound); reaching it warns
+        (:class:`halfedge.intrinsic.RefinementCapWarning`).
+    max_circumradius : float, "auto" or None
+        The refinement's size bound: triangles with a larger circumradius are
+        refined too. ``"auto"`` (default): ``sqrt(A / REFINE_RESOLUTION)``, A
+        the surface area, so that a coarse mesh is refined to about
+        ``REFINE_RESOLUTION / 1.5`` vertices' worth of spacing (the heat
+        method's error grows with the spacing, and refining does not change
+        the surface); a mesh finer than that is left to the angle bound.
+        None: the angle bound only.
 
     Attributes
     ----------
@@ -143,7 +179,9 @@ class HeatGeodesics:
         ``"heat_dirichlet"``, ``"poisson"``); each is made once, on first use
         (or by :meth:`precompute`).
     intrinsic : IntrinsicTriangulation or None
-        The intrinsic Delaunay triangulation (``intrinsic_delaunay=True``).
+        The intrinsic Delaunay triangulation (``intrinsic_delaunay=True``),
+        or its refinement (``refine=True``: ``intrinsic.n_insertions``
+        vertices inserted).
 
     Notes
     -----
@@ -212,7 +250,8 @@ class HeatGeodesics:
     """
 
     def __init__(self, mesh, t_coef=1.0, boundary="neumann", backend="auto", *, mass="barycentric",
-                 intrinsic_delaunay=True):
+                 intrinsic_delaunay=True, refine=False, min_angle=25.0, max_insertions=None,
+                 max_circumradius="auto"):
         mesh.require_triangles("HeatGeodesics")
         t_coef = float(t_coef)
         if not (np.isfinite(t_coef) and t_coef > 0):
@@ -230,8 +269,25 @@ class HeatGeodesics:
         self.heat_backend = "auto" if backend == "amg" else backend
         self.mass = check_mass_kind(mass)
         self.intrinsic_delaunay = bool(intrinsic_delaunay)
+        self.refine = bool(refine)
+        if isinstance(min_angle, bool) or not isinstance(min_angle, (int, float, np.integer, np.floating)) \
+                or not 0.0 < float(min_angle) <= 30.0:
+            raise ValueError(f"min_angle must be a number of degrees in (0, 30] (the refinement's angle bound), "
+                             f"got {min_angle!r}")
         self.intrinsic = None
-        if self.intrinsic_delaunay:
+        if self.refine:
+            from halfedge.intrinsic import refine_delaunay
+            if not self.intrinsic_delaunay:
+                raise ValueError("refine=True runs on an intrinsic triangulation: it cannot be combined with "
+                                 "intrinsic_delaunay=False")
+            if isinstance(max_circumradius, str):
+                if max_circumradius != "auto":
+                    raise ValueError(f"max_circumradius must be a length, 'auto' or None, got {max_circumradius!r}")
+                max_circumradius = float(np.sqrt(np.asarray(ops.face_areas(mesh)).sum() / REFINE_RESOLUTION))
+            self.intrinsic = refine_delaunay(mesh, min_angle, max_insertions, max_circumradius=max_circumradius,
+                                             mollify_factor=INTRINSIC_MOLLIFY_FACTOR)
+            self.mean_edge_length = self.intrinsic.mean_edge_length()
+        elif self.intrinsic_delaunay:
             # built now: t comes from its edges (the spacing the method runs on, as geometry-central)
             from halfedge.intrinsic import intrinsic_delaunay as build_intrinsic
             self.intrinsic = build_intrinsic(mesh, mollify_factor=INTRINSIC_MOLLIFY_FACTOR, tufted=True)
@@ -248,11 +304,18 @@ class HeatGeodesics:
         self._n_components = int(self._labels.max()) + 1
         self._isolated = np.asarray(mesh.vertex_halfedge) < 0
         self._boundary_mask = np.asarray(mesh.boundary_vertex_mask())
+        self._n = mesh.n_vertices                          # unknowns: the vertices L and M act on
+        if self.refine:                                    # ... and the inserted ones
+            inserted_in = np.asarray(mesh.fv_indices())[self.intrinsic.inserted_faces, 0]
+            self._labels = np.concatenate([self._labels, self._labels[inserted_in]])
+            self._isolated = np.concatenate([self._isolated, np.zeros(inserted_in.size, bool)])
+            self._boundary_mask = self.intrinsic.boundary_vertex_mask()
+            self._n = self.intrinsic.n_vertices
         self._has_boundary = bool(self._boundary_mask.any())
         # vertices whose heat is 0 by construction (isolated; the boundary for Dirichlet): never "lost"
         self._no_heat = self._isolated | (self._boundary_mask if boundary == "dirichlet" else False)
         # Poisson regularisation: one pinned vertex (phi = 0) per component
-        self._pins = np.zeros(mesh.n_vertices, bool)
+        self._pins = np.zeros(self._n, bool)
         self._pins[component_first_vertices(self._labels)] = True
         self._pin_ids = np.flatnonzero(self._pins)
 
@@ -330,7 +393,7 @@ class HeatGeodesics:
         names = self._heat_factor_names()
         order = self._factor(names[0], scale).rhs_order
         k = len(sources)
-        delta = heat_rhs(sources, self.mesh.n_vertices, order, None if ws is None else ws.array("rhs", k, order))
+        delta = heat_rhs(sources, self._n, order, None if ws is None else ws.array("rhs", k, order))
         if self._has_boundary and self.boundary == "dirichlet":
             for s in sources:
                 if (self._boundary_mask[s.verts] | (s.weights <= 0)).all():
@@ -430,9 +493,57 @@ class HeatGeodesics:
         True
         """
         report = Report(self)
-        d = self._fields([parse_sources(self.mesh, sources)], report)[:, 0]
+        d = self._fields([self._parse(sources)], report)[:self.mesh.n_vertices, 0]
         report.emit(1)
         return d
+
+    def refined_distance(self, sources):
+        """The distance at every vertex the method runs on: the mesh's V, then the K inserted ones.
+
+        With ``refine=True`` the inserted vertex ``V + k`` lies on the mesh at
+        ``intrinsic.vertex_positions()[V + k]`` (input face
+        ``intrinsic.inserted_faces[k]``, barycentric coordinates
+        ``intrinsic.inserted_barycentric[k]``); otherwise this is
+        :meth:`distance`.
+
+        Returns
+        -------
+        d : ndarray, shape (V + K,)
+            ``d[:V] == distance(sources)``.
+
+        Examples
+        --------
+        >>> import halfedge as he
+        >>> solver = HeatGeodesics(he.shapes.icosphere(1), refine=True, min_angle=30.0)
+        >>> solver.refined_distance(0).shape == (solver.intrinsic.n_vertices,)
+        True
+        """
+        report = Report(self)
+        d = self._fields([self._parse(sources)], report)[:, 0]
+        report.emit(1)
+        return d
+
+    def _parse(self, sources):
+        """:func:`parse_sources` on the mesh; with ``refine=True`` point sources are located in the refined triangles."""
+        parsed = parse_sources(self.mesh, sources)
+        if not self.refine or parsed.vertex is not None or isinstance(sources, np.ndarray):
+            return parsed
+        items = [sources] if _is_point(sources) else list(sources)
+        verts, weights, expected = [], [], []
+        for item in items:
+            if _is_point(item):
+                f, b = self.intrinsic.locate([item[0]], [parse_sources(self.mesh, item).weights])
+                layout = ops.intrinsic.face_layouts_from_lengths(self.intrinsic.lengths[f])[0]
+                verts.append(self.intrinsic.faces[f[0]])
+                weights.append(b[0])
+                expected.append(np.linalg.norm(layout - b[0] @ layout, axis=1))
+            else:                                  # a vertex, or another kind of point: its corners as parsed
+                one = parse_sources(self.mesh, [item])
+                verts.append(one.verts)
+                weights.append(one.weights)
+                expected.append(one.expected)
+        return Sources(np.concatenate(verts).astype(np.int64), np.concatenate(weights), np.concatenate(expected),
+                       parsed.text)
 
     def distances(self, list_of_sources):
         """Distance fields of many independent source sets at once.
@@ -469,8 +580,8 @@ class HeatGeodesics:
             list_of_sources = list_of_sources.tolist()
         if not isinstance(list_of_sources, (list, tuple)) or len(list_of_sources) == 0:
             raise ValueError("distances() needs a non-empty sequence of source sets")
-        parsed = [parse_sources(self.mesh, s) for s in list_of_sources]
-        nv = self.mesh.n_vertices
+        parsed = [self._parse(s) for s in list_of_sources]
+        nv = self._n
         factors = [self._factor(name) for name in self._heat_factor_names()] + [self._factor("poisson")]
         batch = batch_width(len(parsed), nv, self.mesh.n_faces, min(f.best_columns for f in factors))
         out = np.empty((len(parsed), nv))
@@ -479,7 +590,7 @@ class HeatGeodesics:
         for start in range(0, len(parsed), batch):
             store_fields(out, start, self._fields(parsed[start:start + batch], report, ws))
         report.emit(len(parsed))
-        return out
+        return out if nv == self.mesh.n_vertices else np.ascontiguousarray(out[:, :self.mesh.n_vertices])
 
     def heat(self, sources):
         """The heat ``u`` of step 1, ``(M + t L) u = delta_sources`` (practical Q8/Q9).
@@ -491,7 +602,7 @@ class HeatGeodesics:
             are positive, 0 elsewhere; averaged over the Neumann and
             Dirichlet solutions for ``boundary="average"``.
         """
-        return self._solve_heat_flow([parse_sources(self.mesh, sources)])[:, 0]
+        return self._solve_heat_flow([self._parse(sources)])[:self.mesh.n_vertices, 0]
 
     def normalized_gradient(self, sources):
         """The unit field ``X = -grad u / |grad u|`` of step 2 (practical Q9).
@@ -523,11 +634,11 @@ class HeatGeodesics:
             Step 3 solves ``L phi = -div / 2``.
         """
         X = self._directions(sources)
-        return -2.0 * (self._operators().Dh @ X.reshape(-1, 1))[:, 0]
+        return -2.0 * (self._operators().Dh @ X.reshape(-1, 1))[:self.mesh.n_vertices, 0]
 
     def _directions(self, sources):
         """Steps 1-2 for one public call (its warnings emitted): X (2, F, 1)."""
-        parsed = [parse_sources(self.mesh, sources)]
+        parsed = [self._parse(sources)]
         report = Report(self)
         X = self._normalize_gradient(self._solve_heat_flow(parsed), parsed, report)
         report.emit(1, stacklevel=4)
