@@ -668,12 +668,15 @@ def refine_delaunay(mesh, min_angle: float = 25.0, max_insertions: int | None = 
     --------
     >>> import numpy as np
     >>> import halfedge as he
-    >>> sliver = he.SurfaceMesh([[0, 0, 0], [1, 0, 0], [0.5, 0.02, 0], [0.5, -0.02, 0]], [[0, 1, 2], [1, 0, 3]])
-    >>> refined = refine_delaunay(sliver, min_angle=25.0)
-    >>> bool(refined.n_insertions > 0), bool(np.degrees(refined.corner_angles()).min() >= 25.0 - 1e-6)
-    (True, True)
-    >>> bool(abs(refined.areas.sum() - 0.02) < 1e-14)     # the same surface: the same area
+    >>> square = he.SurfaceMesh([[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0], [0.5, 0.02, 0]],
+    ...                         [[0, 1, 4], [1, 2, 4], [2, 3, 4], [3, 0, 4]])     # slivers of 2.3 degrees
+    >>> refined = refine_delaunay(square, min_angle=25.0)
+    >>> refined.n_insertions, bool(np.degrees(refined.corner_angles()).min() >= 25.0)
+    (34, True)
+    >>> bool(abs(refined.areas.sum() - 1.0) < 1e-14)      # the same surface: the same area
     True
+    >>> refined.vertex_positions()[4:6].tolist()           # an input vertex, then the first inserted one
+    [[0.5, 0.02, 0.0], [0.5, 0.0, 0.0]]
     """
     if not mesh.is_triangle_mesh():
         raise NotATriangleMeshError("refine_delaunay needs a triangle mesh (mesh.triangulated() makes one)")
