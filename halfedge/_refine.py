@@ -452,6 +452,7 @@ class Triangulation(_Growable, _Faces):
             corner[h0], corner[h1], corner[h2] = angles
             self.direction, self.angle_sum, _ = fan_directions(self.nxt, self.face, self.tail, self.nV, corner)
         self.boundary = surface.boundary.copy()
+        self.has_boundary = bool((self.face < 0).any())
         self.sharp = (self.angle_sum < SHARP_ANGLE_SUM) & (self.angle_sum > 0)
         self.loc_face = np.full(self.nV, -1, dtype=INDEX)
         self.loc_bary = np.zeros((self.nV, 3))
@@ -858,9 +859,11 @@ class Triangulation(_Growable, _Faces):
         the one seen under the largest angle.
         """
         n = faces.size
+        best = np.full(n, -1, dtype=INDEX)
+        if not self.has_boundary:
+            return best
         P = self.layout(faces)
         rows = np.arange(n)
-        best = np.full(n, -1, dtype=INDEX)
         best_cos = np.zeros(n)
 
         def test(h, u, w):
@@ -1144,6 +1147,7 @@ class Navigator:
         tri.loc_face = np.concatenate([np.full(n_in, -1, dtype=INDEX), np.asarray(inserted_faces, dtype=INDEX)])
         tri.loc_bary = np.concatenate([np.zeros((n_in, 3)), np.asarray(inserted_barycentric, dtype=float)])
         tri.boundary = np.asarray(boundary, dtype=bool)
+        tri.has_boundary = bool(tri.boundary.any())
         # direction 0 of an inserted vertex: heading 0 of its face, or along its input boundary edge
         tri.frame = np.zeros(tri.nV)
         on_edge = np.flatnonzero(tri.boundary[n_in:])
