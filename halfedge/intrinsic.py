@@ -113,7 +113,8 @@ class IntrinsicTriangulation:
         The tail vertex of every halfedge (of the cover's, on a tufted cover;
         0 in its unused slots).
     mesh : SurfaceMesh or None
-        The input mesh the triangulation was built on (never changed).
+        The input mesh the triangulation was built on (never changed); None
+        for :meth:`of_mesh`, which the mesh itself caches.
     n_input_vertices : int or None
         After :meth:`refine_delaunay`: the input's vertex count V. Vertices
         ``0 .. V - 1`` are the input's, ``V .. n_vertices - 1`` the inserted
@@ -244,7 +245,9 @@ class IntrinsicTriangulation:
         The length-based operators of this class then give the mesh's
         (extrinsic) cotan Laplacian and mass matrices: this is how
         :func:`halfedge.operators.cotan_laplacian` and
-        :func:`halfedge.operators.mass_matrix` compute them.
+        :func:`halfedge.operators.mass_matrix` compute them. (It does not
+        keep the mesh, which caches it: no reference cycle; use
+        :func:`refine_delaunay` on the mesh to refine it.)
 
         Parameters
         ----------
@@ -263,7 +266,7 @@ class IntrinsicTriangulation:
             edge_lengths[fh[:, (i + 1) % 3] >> 1] = lengths[:, i]      # opposite corner i: fh[:, i + 1]
         geometry = _operators().triangle_geometry_from_lengths(lengths, degenerate)
         return cls(faces, lengths, fh, edge_lengths, mesh.n_vertices, 0, cotangents=geometry.cotangents,
-                   areas=geometry.areas, halfedge_tail=np.asarray(mesh.halfedge_tail), mesh=mesh)
+                   areas=geometry.areas, halfedge_tail=np.asarray(mesh.halfedge_tail))
 
     def gradient_matrix(self) -> sp.csr_matrix:
         """(2F, V) gradient in the 2D frame of each intrinsic triangle.
