@@ -59,6 +59,8 @@ ANGLE_SLACK = 1e-9
 OBTUSE_SLACK = 1e-9
 #: A walk whose barycentric rate of change towards a side is below this (relative) runs along it, not out.
 WALK_PARALLEL = 1e-12
+#: A triangle with ``2 A <= FLAT_TRIANGLE * l^2`` has no interior for a walk (a degenerate input face).
+FLAT_TRIANGLE = 1e-14
 #: Steps of one straight-line trace across triangles before it is cut off (never reached in practice).
 MAX_TRACE_STEPS = 100_000
 
@@ -271,6 +273,12 @@ def walk(faces: _Faces, face, bary, vec):
         b = bary[active]
         e1, e2 = P[:, 1] - P[:, 0], P[:, 2] - P[:, 0]
         det = e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0]
+        flat = ~(det > FLAT_TRIANGLE * (e1 * e1).sum(axis=1))
+        if flat.any():
+            # a zero-area (input) triangle cannot be unfolded: the walk ends where it entered it
+            active, F, P, d, b, e1, e2, det = (x[~flat] for x in (active, F, P, d, b, e1, e2, det))
+            if not active.size:
+                break
         db1 = (d[:, 0] * e2[:, 1] - d[:, 1] * e2[:, 0]) / det
         db2 = (e1[:, 0] * d[:, 1] - e1[:, 1] * d[:, 0]) / det
         db = np.stack([-db1 - db2, db1, db2], axis=1)
@@ -344,12 +352,15 @@ class InputSurface(_Faces):
         self.face = np.asarray(mesh.halfedge_face, dtype=INDEX)
         tail = np.asarray(mesh.halfedge_tail, dtype=INDEX)
         self.positions = np.asarray(mesh.positions, dtype=float)
-        x = self.positions[self.fv]                                      # (F, 3, 3)
-        l0 = np.linalg.norm(x[:, 1] - x[:, 0], axis=1)
-        l1 = np.linalg.norm(x[:, 2] - x[:, 1], axis=1)
-        l2 = np.linalg.norm(x[:, 0] - x[:, 2], axis=1)
+        d = self.positions[tail[1::2]] - self.positions[tail[0::2]]
+        self.edge_length = np.sqrt(np.einsum("ij,ij->i", d, d))         # (E,): once per edge
+        l0, l1, l2 = (self.edge_length[self.fh[:, i] >> 1] for i in range(3))
         self.P = layouts(l0, l1, l2)
-        angles, _ = corner_angles(l0, l1, l2)
+        angles, four = corner_angles(l0, l1, l2)
+        # the cotangent opposite every side, for the first Delaunay test: (l^2 + l'^2 - l_opp^2) / 4 A
+        with np.errstate(divide="ignore", invalid="ignore"):
+            self.side_cot = np.stack([(l1 * l1 + l2 * l2 - l0 * l0) / four, (l2 * l2 + l0 * l0 - l1 * l1) / four,
+                                      (l0 * l0 + l1 * l1 - l2 * l2) / four])
         H = nxt.size
         self.slot_of = np.zeros(H, dtype=INDEX)
         self.heading = np.zeros(H)
@@ -437,8 +448,7 @@ class Triangulation(_Growable, _Faces):
         self.face = np.array(mesh.halfedge_face, dtype=INDEX)
         self.nxt[self.face < 0] = -1
         self.fh = np.array(surface.fh[:, 0], dtype=INDEX)
-        P = mesh.positions
-        self.length = np.linalg.norm(P[self.tail[1::2]] - P[self.tail[0::2]], axis=1) + epsilon
+        self.length = surface.edge_length + epsilon
         self.length[(self.face[0::2] < 0) & (self.face[1::2] < 0)] = 0.0
         if epsilon == 0:
             self.direction = surface.direction.copy()
@@ -957,7 +967,15 @@ def refine(mesh, epsilon: float, min_angle_degrees: float, max_insertions: int, 
     """
     surface = InputSurface(mesh)
     tri = Triangulation(mesh, surface, epsilon)
-    n_flips = tri.flip_to_delaunay(np.arange(tri.nE, dtype=INDEX), tolerance)
+    if epsilon == 0:                                  # the first test from the faces' cotangents: 1 area per face
+        cot = np.zeros(tri.nH)
+        for i in range(3):
+            cot[surface.fh[:, i]] = surface.side_cot[i]
+        with np.errstate(invalid="ignore"):
+            first = np.flatnonzero(cot[0::2] + cot[1::2] < -tolerance)
+    else:
+        first = np.arange(tri.nE, dtype=INDEX)
+    n_flips = tri.flip_to_delaunay(first, tolerance)
     all_faces = np.arange(tri.nF, dtype=INDEX)
     _, four = corner_angles(*tri.side_lengths(all_faces))
     if (four <= 0).any():
