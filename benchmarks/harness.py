@@ -144,6 +144,13 @@ STAGES = {
     "heat_100": ("Heat method: 100 sources", "vertices",
                  "On the prefactored solvers. ours: `solver.distances(sources)` (many-right-hand-side solves); "
                  "potpourri3d and libigl: 100 separate single-source calls."),
+    "refine_precompute": ("Heat method with refinement: precompute", "vertices",
+                          "ours (refine=True): `HeatGeodesics(SurfaceMesh(V, F), refine=True).precompute()` "
+                          "**from (V, F)** (mesh build, intrinsic Delaunay refinement with its defaults: angle "
+                          "bound 25 degrees, size bound `max_circumradius='auto'`, then the operators and every "
+                          "factorization on the refined triangulation) against the unrefined default "
+                          "`HeatGeodesics(SurfaceMesh(V, F)).precompute()` from (V, F), alternated in the same "
+                          "process: what refinement adds to the precompute."),
     "laplace": ("Laplace Dirichlet solve", "vertices",
                 "ours: `solve_laplace(m, fixed, values)` (assembly + elimination + factor + solve) from (V, F) "
                 "and on a built mesh; libigl: `harmonic(V, F, b, bc, 1)`. Fixed: the 2% lowest (value 0) and 2% "
@@ -158,7 +165,7 @@ ACCURACY = "accuracy"
 CORE = ("obj_read", "build", "loop", "bulk", "lm_voronoi", "lm_barycentric", "lm_circulation", "gradient",
         "intrinsic")
 CHEAP = ("obj_read", "build", "loop", "bulk", "lm_voronoi", "lm_barycentric", "gradient", "intrinsic")
-HEAT = ("heat_precompute", "heat_source", "heat_source_cold", "heat_100", "laplace")
+HEAT = ("heat_precompute", "heat_source", "heat_source_cold", "heat_100", "refine_precompute", "laplace")
 
 
 # ---------------------------------------------------------------------------------------------
@@ -714,6 +721,19 @@ def stage_heat_100(ctx):
     return out
 
 
+#: the baseline of the refinement stage: our unrefined default (a "peer" of the table only in that the
+#: refined precompute is divided by it)
+UNREFINED = "unrefined default"
+
+
+def stage_refine_precompute(ctx):
+    """ours (refine=True) and the unrefined default, both from (V, F); the ratio is what refinement costs."""
+    V, F = ctx.V, ctx.F
+    return [Contestant("ours (refine=True)", lambda _: HeatGeodesics(he.SurfaceMesh(V, F), refine=True).precompute(),
+                       group=VF),
+            Contestant(UNREFINED, lambda _: HeatGeodesics(he.SurfaceMesh(V, F)).precompute(), peer=True)]
+
+
 def laplace_problem(V):
     axis = int(np.argmax(V.max(axis=0) - V.min(axis=0)))
     order = np.argsort(V[:, axis], kind="stable")
@@ -790,7 +810,8 @@ STAGE_FUNCS = {
     "lm_circulation": stage_lm_circulation, "gradient": stage_gradient,
     "heat_precompute": stage_heat_precompute, "heat_source": stage_heat_source,
     "heat_source_cold": stage_heat_source_cold,
-    "heat_100": stage_heat_100, "laplace": stage_laplace, "intrinsic": stage_intrinsic,
+    "heat_100": stage_heat_100, "refine_precompute": stage_refine_precompute, "laplace": stage_laplace,
+    "intrinsic": stage_intrinsic,
 }
 
 

@@ -91,6 +91,10 @@ TIMING_GOALS = [
     dict(id="heat_pre_187k", title="Heat precompute from (V, F) vs potpourri3d at 187k vertices and above, best "
          "installed backend", target=0.5, stages=("heat_precompute",), pairs=((VF, "potpourri3d"),), which="best",
          cond=lambda r: r["n_vertices"] >= 150_000, scope="rows with >= 187k vertices"),
+    dict(id="refine_pre_50k", title="Heat precompute with refine=True (refinement included) vs the unrefined "
+         "default, both from (V, F), at 47k vertices", target=2.0, stages=("refine_precompute",),
+         pairs=((VF, H.UNREFINED),), cond=lambda r: 40_000 <= r["n_vertices"] < 60_000,
+         scope="the 47k-vertex row (spot x2)"),
     dict(id="heat_source", title="Per-source solve on a prefactored solver vs potpourri3d, default install",
          target=1.0, stages=("heat_source",), pairs=((H.PREFACTORED, "potpourri3d"),),
          scope="every size measured"),

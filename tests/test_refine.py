@@ -303,6 +303,42 @@ def test_heat_geodesics_refine_reports_the_input_vertices():
         assert abs(inside[c] - gap) <= 0.05 + 0.1 * gap
 
 
+def test_edge_sources_on_the_refined_triangulation():
+    """An (edge, t) point is the same point in a face of the edge, located in the refined triangles."""
+    mesh = sliver_grid()                                  # flat and convex: the exact distance is Euclidean
+    P, ev, ef, fv = (np.asarray(x) for x in (mesh.positions, mesh.ev_indices(), mesh.ef_indices(),
+                                             mesh.fv_indices()))
+    refined_solver, plain = HeatGeodesics(mesh, refine=True), HeatGeodesics(mesh)
+    for e in (0, 57, 200):                                # boundary edges and an interior one
+        t = 0.3
+        a, b = ev[e]
+        exact = np.linalg.norm(P - ((1 - t) * P[a] + t * P[b]), axis=1)
+        d = refined_solver.distance((e, t))
+        f = int(ef[e, 0] if ef[e, 0] >= 0 else ef[e, 1])
+        bary = np.where(fv[f] == a, 1 - t, np.where(fv[f] == b, t, 0.0))
+        np.testing.assert_allclose(refined_solver.distance((f, tuple(bary))), d, rtol=1e-12, atol=1e-14)
+        assert mean_error(d, exact) <= 0.01, (e, mean_error(d, exact))
+        assert mean_error(d, exact) <= 0.5 * mean_error(plain.distance((e, t)), exact)
+    # mixed with a vertex source: the distance to the nearer one
+    both = refined_solver.distance([3, (200, 0.5)])
+    np.testing.assert_allclose(both, np.minimum(refined_solver.distance(3), refined_solver.distance((200, 0.5))),
+                               rtol=0.0, atol=0.05)
+    with pytest.raises(ValueError, match="must be in"):
+        refined_solver.distance((5, 1.5))
+
+
+def test_refine_follows_the_default_rule():
+    """refine=True takes t_coef and the boundary condition from default_settings, h from the refined edges."""
+    from halfedge.solvers.heat import default_settings
+    for mesh in (sliver_grid(), hull_sphere(100, 5), he.shapes.torus(60, 5)):
+        solver = HeatGeodesics(mesh, refine=True)
+        t_coef, boundary, _ = default_settings(mesh)
+        assert (solver.t_coef, solver.boundary) == (t_coef, boundary)
+        assert solver.t == pytest.approx(t_coef * solver.intrinsic.mean_edge_length() ** 2, rel=1e-12, abs=0.0)
+    solver = HeatGeodesics(sliver_grid(), refine=True, t_coef=0.5, boundary="neumann")
+    assert (solver.t_coef, solver.boundary, solver.default_reason) == (0.5, "neumann", None)
+
+
 def test_refine_without_insertions_equals_the_intrinsic_delaunay_method():
     mesh = he.shapes.icosphere(2)
     a = HeatGeodesics(mesh, refine=True, max_circumradius=None)
@@ -387,6 +423,13 @@ def test_geodesics_refine_prints_the_insertions(capsys, tmp_path):
     assert "intrinsic Delaunay refinement (min angle 28 degrees)" in out
     assert "insertions" in out and "smallest angle" in out
     assert "factorizing" in out and (tmp_path / "g.png").exists()
+    code = main(["geodesics", str(path), "--refine", "--source", "e5:0.25", "f2:0.2,0.3,0.5", "--gl", "mock",
+                 "--no-screenshot", "--save", str(tmp_path / "d.npz")])
+    out, err = capsys.readouterr()
+    assert code == 0, err
+    assert "(5, 0.25)" in out and (tmp_path / "d.npz").exists()
+    d = np.load(tmp_path / "d.npz")["vertex/distance"]
+    assert d.shape == (120,) and np.isfinite(d).all()
     code = main(["geodesics", "--refine", "--min-angle", "31", "--gl", "mock", "--no-screenshot"])
     out, err = capsys.readouterr()
     assert code != 0 and "min_angle must be" in err and "Traceback" not in err
