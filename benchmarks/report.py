@@ -162,6 +162,7 @@ def evaluate_goals(rows, accuracy, check, meta):
         goals.append(goal)
     goals.insert(next(i for i, g in enumerate(goals) if g["id"] == "heat_100"), _goal_750k(check, missing))
     goals.append(_goal_accuracy(accuracy, missing))
+    goals.append(_goal_refine_slivers(accuracy))
     return goals
 
 
@@ -233,6 +234,35 @@ def _goal_battery(battery, missing):
     goal["measured"] = (f"{len(rows) - len(misses)}/{len(rows)} meshes met; default / best peer "
                         f"{min(ratios):.3f}-{max(ratios):.3f}; {losses}/{n_src} sources worse than the better peer "
                         f"by more than {100 * BA.SOURCE_NOISE:g}%" + (f". Missed: {', '.join(misses)}" if misses else ""))
+    return goal
+
+
+#: the refinement goal's meshes: coarse (fewer vertices than this) with an angle below SLIVER_DEGREES
+COARSE_VERTICES, SLIVER_DEGREES = 2_000, 5.0
+REFINED = "ours (refine=True)"
+
+
+def _goal_refine_slivers(accuracy):
+    """refine=True at most 0.5x potpourri3d's mean error on the battery's coarse sliver meshes."""
+    goal = {"id": "refine_slivers", "title": "Heat method with refine=True on coarse sliver meshes: mean error at "
+            "most 0.5x potpourri3d's (robust, its defaults)", "target": "<= 0.5x",
+            "scope": f"battery meshes with < {COARSE_VERTICES:,} vertices and an angle < {SLIVER_DEGREES:g} degrees"}
+    battery = (accuracy or {}).get("battery") or {}
+    rows = {}
+    for name, e in battery.get("cases", {}).items():
+        m = e["methods"]
+        if (e["n_vertices"] < COARSE_VERTICES and e["min_angle"] < SLIVER_DEGREES and REFINED in m and BA.PP in m
+                and m[BA.PP]["mean"]):
+            rows[name] = m[REFINED]["mean"] / m[BA.PP]["mean"] if m[REFINED]["mean"] is not None else float("inf")
+    if not rows:
+        goal["status"] = "not measured"
+        goal["measured"] = "no coarse sliver mesh in this battery (the full battery has them; potpourri3d needed)"
+        return goal
+    misses = [f"{n} ({r:.2f}x)" for n, r in rows.items() if not r <= 0.5]
+    goal["status"] = "missed" if misses else "met"
+    goal["measured"] = (f"{len(rows) - len(misses)}/{len(rows)} meshes met; refined / potpourri3d "
+                        f"{min(rows.values()):.2f}-{max(rows.values()):.2f}"
+                        + (f". Missed: {', '.join(misses)}" if misses else ""))
     return goal
 
 

@@ -216,3 +216,29 @@ def test_accuracy_goal_has_no_slack_and_counts_failures():
     assert status(_accuracy(0.0010, 0.0100, failed=1)) == "missed"   # a raised source is a failure
     assert "failed on 1/4" in _goal(R.evaluate_goals([], _accuracy(0.001, 0.01, failed=1), None, META),
                                     "accuracy")["measured"]
+
+
+def test_refine_precompute_goal_divides_by_the_unrefined_default():
+    assert "refine_precompute" in H.HEAT and "refine_precompute" in H.STAGES
+    row = _row("refine_precompute", 93_696, {("ours (refine=True)", H.VF): 2.5}, {H.UNREFINED: 1.8})
+    goal = _goal(R.evaluate_goals([row], None, None, META), "refine_pre_50k")
+    assert goal["status"] == "met" and goal["worst"]["ratio"] == pytest.approx(2.5 / 1.8, rel=1e-12, abs=0.0)
+    row["contestants"][H.UNREFINED] = _rec(1.2)
+    assert _goal(R.evaluate_goals([row], None, None, META), "refine_pre_50k")["status"] == "missed"   # 2.08x
+    small = _row("refine_precompute", 5_856, {("ours (refine=True)", H.VF): 0.3}, {H.UNREFINED: 0.1})
+    assert _goal(R.evaluate_goals([small], None, None, META), "refine_pre_50k")["status"] == "not measured"
+
+
+def test_refine_sliver_goal_reads_the_coarse_sliver_meshes_of_the_battery():
+    def case(n, angle, refined, peer):
+        return {"n_vertices": n, "min_angle": angle, "verdict": {"status": "not measured"},
+                "methods": {R.REFINED: {"mean": refined}, "potpourri3d": {"mean": peer}}}
+
+    def goal(cases):
+        return _goal(R.evaluate_goals([], {"battery": {"cases": cases}}, None, META), "refine_slivers")
+    assert goal({"a": case(200, 1.0, 0.001, 0.003), "fine": case(50_000, 1.0, 0.01, 0.003),
+                 "good angles": case(200, 20.0, 0.01, 0.003)})["status"] == "met"
+    missed = goal({"a": case(200, 1.0, 0.001, 0.003), "b": case(300, 2.0, 0.0022, 0.004)})
+    assert missed["status"] == "missed" and "b (0.55x)" in missed["measured"]
+    assert goal({"a": case(200, 1.0, None, 0.003)})["status"] == "missed"          # refine=True failed
+    assert goal({"fine": case(50_000, 1.0, 0.01, 0.003)})["status"] == "not measured"
