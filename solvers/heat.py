@@ -264,8 +264,12 @@ class HeatGeodesics:
         on the V + K vertices of the refined triangulation (``h`` is its mean
         edge length); :meth:`distance` and :meth:`distances` report the
         distance at the mesh's V vertices, :meth:`refined_distance` at all
-        of them (their locations: ``intrinsic.vertex_positions()``). Point
-        sources are located in the refined triangles. Default False.
+        of them (their locations: ``intrinsic.vertex_positions()``). Points on
+        edges and in faces are located in the refined triangles (an
+        ``(edge, t)`` point as the same point in a face of the edge).
+        ``t_coef`` and ``boundary`` follow the same default rule (decided on
+        the input mesh), with ``h`` the refined triangulation's mean edge
+        length. Default False.
     min_angle : float
         The angle bound of the refinement in degrees, in (0, 30] (default 25).
     max_insertions : int or None
@@ -804,7 +808,8 @@ def geodesic_distance(mesh, sources, **kwargs):
     sources :
         As for :meth:`HeatGeodesics.distance`.
     **kwargs :
-        ``t_coef``, ``boundary``, ``backend``, ``mass``, ``intrinsic_delaunay``
+        ``t_coef``, ``boundary``, ``backend``, ``mass``, ``intrinsic_delaunay``,
+        ``refine``, ``min_angle``, ``max_insertions``, ``max_circumradius``
         of :class:`HeatGeodesics`.
 
     Returns
