@@ -36,7 +36,7 @@ from ._mkl import SparseProduct
 
 __all__ = [
     "HeatUnderflowWarning", "HeatUnderflowError", "HeatOperators", "mesh_operators", "intrinsic_operators",
-    "decouple", "fortran_copy", "Workspace", "batch_width", "store_fields", "Sources", "parse_sources", "source_points",
+    "decouple", "fortran_copy", "Workspace", "batch_width", "store_fields", "Sources", "parse_sources", "source_points", "face_points",
     "heat_rhs", "clear_rhs", "unit_rescaled", "lost_heat", "patch_underflow", "shift_to_sources",
     "negative_heat", "negative_distance", "Report",
 ]
@@ -601,6 +601,63 @@ def source_points(mesh, sources):
             b = np.asarray(item[1], dtype=float)
             out.append((b / b.sum()) @ P[mesh.fv_indices()[int(item[0]), :3]])
     return np.array(out).reshape(-1, 3)
+
+
+def face_points(mesh, sources):
+    """The items of a source set with every point as a ``(face, (b0, b1, b2))`` pair; vertex ids stay ints.
+
+    An ``(edge, t)`` point becomes the same point in a face of the edge (the
+    face of halfedge ``2e``, or of ``2e + 1`` on a boundary edge), with the
+    weights ``(1 - t, t)`` at the edge's ends and 0 at the third corner.
+    This is how a refined triangulation locates the points of any kind.
+
+    Parameters
+    ----------
+    mesh : SurfaceMesh
+    sources :
+        What :func:`parse_sources` accepts (validated by it).
+
+    Returns
+    -------
+    list
+        One item per source item: an int, or ``(face, (3,) ndarray)`` with
+        barycentric coordinates relative to ``mesh.fv_indices()[face]``.
+
+    Examples
+    --------
+    >>> import halfedge as he
+    >>> square = he.shapes.grid(1, 1)
+    >>> face_points(square, 3)
+    [3]
+    >>> f, b = face_points(square, [(0, 0.25)])[0]
+    >>> sorted(b.tolist())
+    [0.0, 0.25, 0.75]
+    """
+    parse_sources(mesh, sources)                         # validates every item
+    if _is_int(sources) or _is_point(sources) or _is_edge_point(sources):
+        sources = [sources]
+    items = sources.tolist() if isinstance(sources, np.ndarray) else list(sources)
+    fv = mesh.fv_indices()
+    out = []
+    for item in items:
+        if _is_int(item):
+            out.append(int(item))
+            continue
+        if _is_point(item):
+            f = int(item[0])
+            corners, weights, _ = _point_corners(mesh, item)
+        else:
+            e = int(item[0])
+            f0, f1 = mesh.ef_indices()[e]
+            f = int(f0 if f0 >= 0 else f1)
+            if f < 0:
+                raise ValueError(f"source edge {e} is in no face: the heat method has no triangle to put it in")
+            corners, weights, _ = _edge_point_ends(mesh, item)
+        b = np.zeros(3)
+        for c, w in zip(corners, weights):
+            b[np.flatnonzero(fv[f, :3] == c)[0]] += w
+        out.append((f, b))
+    return out
 
 
 def heat_rhs(parsed, n_vertices, order="C", out=None):
