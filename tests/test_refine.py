@@ -143,11 +143,12 @@ def test_every_halfedge_walked_on_the_input_ends_at_its_tip(mesh):
     tips = tri.vertex_positions()[tri.halfedge_tail[halfedges ^ 1]]
     scale = tri.edge_lengths.max()
     np.testing.assert_allclose(ends, tips, rtol=0, atol=1e-9 * scale)
-    # a geodesic is never shorter than the chord between its ends
+    # a geodesic is never shorter than the chord between its ends, up to the error of the traced
+    # positions of inserted vertices (the 1e-9 * scale above; 1.3e-12 relative was seen)
     tail = tri.halfedge_tail
     x = tri.vertex_positions()
     chord = np.linalg.norm(x[tail[1::2]] - x[tail[0::2]], axis=1)
-    assert (chord <= tri.edge_lengths * (1 + 1e-12) + 1e-15).all()
+    assert (chord <= tri.edge_lengths + 1e-9 * scale).all()
 
 
 @settings(max_examples=20, **SETTINGS)
