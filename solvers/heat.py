@@ -59,14 +59,131 @@ from ._heat_engine import (
 )
 
 __all__ = ["HeatGeodesics", "geodesic_distance", "HeatUnderflowError", "HeatUnderflowWarning",
-           "BOUNDARY_CONDITIONS", "INTRINSIC_MOLLIFY_FACTOR"]
+           "BOUNDARY_CONDITIONS", "INTRINSIC_MOLLIFY_FACTOR", "default_settings", "curvature_variation",
+           "DEFAULT_T_COEF", "CONSTANT_CURVATURE_T_COEF", "BOUNDARY_T_COEF", "CONSTANT_CURVATURE_TOLERANCE"]
 
 #: Boundary conditions for the heat step on meshes with boundary.
 BOUNDARY_CONDITIONS = ("neumann", "dirichlet", "average")
 
+#: The default rule (docs/heat-method.md, "The default rule", has the accuracy battery behind it):
+#: t_coef on closed meshes whose Gaussian curvature varies ...
+DEFAULT_T_COEF = 0.8
+#: ... on closed meshes of constant Gaussian curvature (spheres: the heat kernel is radially symmetric,
+#: so a longer time does not bend the direction field and only averages the discretisation noise) ...
+CONSTANT_CURVATURE_T_COEF = 2.0
+#: ... and on meshes with boundary, where the heat is the average of its Neumann and Dirichlet solutions.
+BOUNDARY_T_COEF = 1.0
+#: "Constant Gaussian curvature": :func:`curvature_variation` (the area-weighted standard deviation of
+#: the two-ring averaged Gaussian curvature, times the area over 4 pi) is below this.
+CONSTANT_CURVATURE_TOLERANCE = 0.5
+
 #: Intrinsic mollification of ``intrinsic_delaunay=True`` (geometry-central's robust heat method uses 1e-5):
 #: lengths grow only where a triangle is within 1e-5 mean edge lengths of degenerate.
 INTRINSIC_MOLLIFY_FACTOR = 1e-5
+
+
+def curvature_variation(mesh, mean_edge_length=None):
+    """How far the Gaussian curvature is from constant, independent of the resolution: ``std(K~) A / (4 pi)``.
+
+    ``K~`` is the Gaussian curvature averaged over each interior vertex's
+    two-ring (the angle defects, ``2 pi`` minus the corner angles, summed with
+    the weights of ``(I + adjacency)^2`` and divided by the barycentric areas
+    summed the same way: the pointwise angle defect over area is noisy on an
+    irregular triangulation of a sphere, its two-ring average is not); the
+    standard deviation is area-weighted over the interior vertices and
+    multiplied by the total area ``A`` over ``4 pi``, which makes it
+    dimensionless and the same for the same surface at any resolution. It is
+    0 on flat meshes, below 0.03 on meshes of a sphere (regular or random),
+    and above 1 on tori, pretzels, real and noisy meshes (docs/heat-method.md).
+
+    Parameters
+    ----------
+    mesh : SurfaceMesh
+        Triangle mesh.
+    mean_edge_length : float, optional
+        Unused (kept for the callers of the first version of the rule).
+
+    Returns
+    -------
+    float
+        ``0.0`` when the mesh has no interior vertex.
+
+    Examples
+    --------
+    >>> import halfedge as he
+    >>> curvature_variation(he.shapes.grid(4, 4))
+    0.0
+    >>> round(curvature_variation(he.shapes.icosphere(4)), 2)
+    0.0
+    >>> coarse, fine = (curvature_variation(he.shapes.torus(n, n // 2)) for n in (48, 192))
+    >>> bool(coarse > 1 and fine > 1)                 # a torus at any resolution
+    True
+    """
+    fv = np.asarray(mesh.fv_indices())
+    nv = mesh.n_vertices
+    angle_sum = np.bincount(fv.ravel(), weights=np.asarray(ops.corner_angles(mesh)).ravel(), minlength=nv)
+    area = np.bincount(fv.ravel(), weights=np.repeat(np.asarray(ops.face_areas(mesh)) / 3.0, 3), minlength=nv)
+    interior = ~np.asarray(mesh.boundary_vertex_mask()) & (area > 0)
+    if not interior.any():
+        return 0.0
+    ends = np.asarray(mesh.ev_indices())
+    ring = sp.coo_matrix((np.ones(2 * len(ends)), (ends.ravel(), ends[:, ::-1].ravel())), shape=(nv, nv)).tocsr()
+    ring = ring + sp.identity(nv, format="csr")
+    defect = np.where(interior, 2.0 * np.pi - angle_sum, 0.0)
+    inner_area = np.where(interior, area, 0.0)
+    summed_defect, summed_area = ring @ (ring @ defect), ring @ (ring @ inner_area)
+    a = area[interior]
+    k = summed_defect[interior] / summed_area[interior]
+    mean = float((a * k).sum() / a.sum())
+    return float(np.sqrt((a * (k - mean) ** 2).sum() / a.sum()) * area.sum() / (4.0 * np.pi))
+
+
+def default_settings(mesh, intrinsic_delaunay=True, mean_edge_length=None):
+    """The ``t_coef`` and boundary condition that ``HeatGeodesics(mesh)`` uses by default.
+
+    The rule, chosen on the accuracy battery of ``python -m benchmarks --stage
+    accuracy`` (docs/heat-method.md): on the intrinsic Delaunay triangulation,
+    with the average of the Neumann and Dirichlet heat on a mesh with
+    boundary, **t_coef = 2 where the Gaussian curvature is constant
+    (spheres, flat sheets: :func:`curvature_variation` below
+    ``CONSTANT_CURVATURE_TOLERANCE``), else 0.8 on a closed mesh and 1 on a
+    mesh with boundary**. With ``intrinsic_delaunay=False`` the defaults
+    are the practical's (``t_coef = 1``, Neumann), so that the solver equals
+    :func:`halfedge.solvers.geodesics_in_heat`.
+
+    Parameters
+    ----------
+    mesh : SurfaceMesh
+    intrinsic_delaunay : bool
+    mean_edge_length : float, optional
+        ``h`` of the curvature test (default: the mesh's).
+
+    Returns
+    -------
+    t_coef : float
+    boundary : str
+    reason : str
+        The clause of the rule that applied, for messages and reports.
+
+    Examples
+    --------
+    >>> import halfedge as he
+    >>> default_settings(he.shapes.icosphere(3))[:2]
+    (2.0, 'neumann')
+    >>> default_settings(he.shapes.torus(32, 16))[:2]
+    (0.8, 'neumann')
+    >>> default_settings(he.shapes.disk(4))[:2]          # flat: constant curvature
+    (2.0, 'average')
+    """
+    if not intrinsic_delaunay:
+        return 1.0, "neumann", "the practical's method (intrinsic_delaunay=False)"
+    closed = mesh.is_closed()
+    boundary = "neumann" if closed else "average"
+    where = "closed" if closed else "with boundary"
+    variation = curvature_variation(mesh, mean_edge_length)
+    if variation < CONSTANT_CURVATURE_TOLERANCE:
+        return CONSTANT_CURVATURE_T_COEF, boundary, f"{where}, constant Gaussian curvature ({variation:.2g})"
+    return (DEFAULT_T_COEF if closed else BOUNDARY_T_COEF), boundary, f"{where}, varying Gaussian curvature ({variation:.2g})"
 
 
 class HeatGeodesics:
@@ -78,24 +195,28 @@ class HeatGeodesics:
         Triangle mesh; positive cotan weights are not required.  Several
         connected components are fine (each is solved separately; those
         without a source get distance ``inf``).
-    t_coef : float
-        Time step ``t = t_coef * h^2``, h the mean edge length (the paper's
-        and libigl's / geometry-central's choice is ``t_coef = 1``).  Larger
-        ``t`` smooths the distance (more robust on bad meshes, but less
-        accurate near the source and around sharp features); smaller ``t``
-        is sharper but the heat underflows on large meshes
-        (:class:`HeatUnderflowWarning`).
-    boundary : {"neumann", "average", "dirichlet"}
+    t_coef : float or "auto", optional
+        Time step ``t = t_coef * h^2``, h the mean edge length (of the
+        intrinsic triangulation by default).  Default (``None`` or
+        ``"auto"``): the rule of :func:`default_settings`, chosen on the
+        accuracy battery (docs/heat-method.md): **2 where the Gaussian
+        curvature is constant (spheres, flat sheets), else 0.8 on a closed
+        mesh and 1 on a mesh with boundary** (``t_coef = 1`` with
+        ``intrinsic_delaunay=False``, the practical's).  Larger ``t`` smooths
+        the distance (more robust on bad meshes, less accurate near the
+        source and where the curvature varies); smaller ``t`` is sharper but
+        the heat underflows on large meshes (:class:`HeatUnderflowWarning`).
+    boundary : {"average", "neumann", "dirichlet"} or "auto", optional
         Boundary condition of the heat step on meshes with boundary:
         ``"neumann"`` (insulated, ``du/dn = 0``), ``"dirichlet"``
         (``u = 0`` on the boundary, which bends the distance isolines
         towards the boundary) or ``"average"``, the mean of the two heat
         solutions (the paper's section 3.2.2, libigl's choice).  Default
-        ``"neumann"``: at ``t_coef=1`` it is the most accurate of the three
-        against exact distances on bunnyhead and on flat grids, while
-        ``"average"`` wins at ``t_coef=2`` and on round disks (the measured
-        errors are in docs/heat-method.md).  Irrelevant on closed meshes.
-        The Poisson step always has natural boundary conditions.
+        (``None`` or ``"auto"``): ``"average"`` with the intrinsic Delaunay
+        triangulation (it beats Neumann on the battery's scanned and flat
+        meshes: 0.31% against 0.66% on a scanned patch), ``"neumann"`` with
+        ``intrinsic_delaunay=False`` (the practical's).  Irrelevant on closed
+        meshes.  The Poisson step always has natural boundary conditions.
     backend : str
         Linear solver backend of :func:`halfedge.solvers.linear.factorize`
         (``"auto"``, ``"scipy"``, ``"cholespy"``, ``"pardiso"``, ``"amg"``).
@@ -135,6 +256,12 @@ class HeatGeodesics:
         The time step actually used.
     mean_edge_length : float
     boundary : str
+        The boundary condition actually used.
+    t_coef : float
+        The ``t_coef`` actually used.
+    default_reason : str or None
+        Which clause of the default rule chose ``t_coef`` / ``boundary``
+        (None when both were given).
     backend, heat_backend : str
         Backend requested for the Poisson step and for the heat step (the
         same, except ``"auto"`` for the heat step when ``backend="amg"``).
@@ -147,13 +274,17 @@ class HeatGeodesics:
 
     Notes
     -----
-    **Sources.** A source set is a vertex id, a sequence of vertex ids, or
-    points inside faces given as ``(face, (b0, b1, b2))`` pairs with
-    barycentric coordinates relative to ``mesh.fv_indices()[face]`` (each
-    in [0, 1], summing to 1); a sequence may mix vertex ids and points.
-    The heat step's right-hand side is the integrated Dirac delta of the
-    source set: 1 at each source vertex, the barycentric coordinates at a
-    point's three corners.  For one vertex source this is the practical's
+    **Sources.** A source set is a vertex id, a sequence of vertex ids,
+    points on edges given as ``(edge, t)`` tuples with a float ``t`` in
+    [0, 1] (the point ``(1 - t) p0 + t p1`` of ``mesh.edge_vertices(edge)``,
+    as :meth:`SurfaceMesh.split_edge` places a vertex), or points inside
+    faces given as ``(face, (b0, b1, b2))`` pairs with barycentric
+    coordinates relative to ``mesh.fv_indices()[face]`` (each in [0, 1],
+    summing to 1); a sequence may mix them (``(3, 5)`` with an integer
+    second item is two vertex ids).  The heat step's right-hand side is the
+    integrated Dirac delta of the source set: 1 at each source vertex,
+    ``(1 - t, t)`` at an edge point's two ends, the barycentric coordinates
+    at a face point's three corners.  For one vertex source this is the practical's
     ``M U0`` up to the factor ``M_ss`` (irrelevant: only the direction of
     ``grad u`` is used).
 
@@ -211,25 +342,35 @@ class HeatGeodesics:
     True
     """
 
-    def __init__(self, mesh, t_coef=1.0, boundary="neumann", backend="auto", *, mass="barycentric",
+    def __init__(self, mesh, t_coef=None, boundary=None, backend="auto", *, mass="barycentric",
                  intrinsic_delaunay=True):
         mesh.require_triangles("HeatGeodesics")
-        t_coef = float(t_coef)
+        if mesh.n_faces == 0:
+            raise ValueError("HeatGeodesics needs a mesh with at least one face")
+        self.intrinsic_delaunay = bool(intrinsic_delaunay)
+        auto_t = t_coef is None or (isinstance(t_coef, str) and t_coef == "auto")
+        auto_bc = boundary is None or boundary == "auto"
+        self.default_reason = None
+        if auto_t or auto_bc:
+            rule_t, rule_bc, self.default_reason = default_settings(mesh, self.intrinsic_delaunay)
+            t_coef = rule_t if auto_t else t_coef
+            boundary = rule_bc if auto_bc else boundary
+        try:
+            t_coef = float(t_coef)
+        except (TypeError, ValueError):
+            raise ValueError(f"t_coef must be a positive number or 'auto', got {t_coef!r}") from None
         if not (np.isfinite(t_coef) and t_coef > 0):
             raise ValueError(f"t_coef must be positive and finite, got {t_coef}")
         if boundary not in BOUNDARY_CONDITIONS:
-            raise ValueError(f"boundary must be one of {BOUNDARY_CONDITIONS}, got {boundary!r}")
+            raise ValueError(f"boundary must be one of {BOUNDARY_CONDITIONS} or 'auto', got {boundary!r}")
         if backend != "auto" and backend not in linear.available_backends():
             linear.factorize(sp.eye(1, format="csr"), backend)  # raises the solver module's clear error
-        if mesh.n_faces == 0:
-            raise ValueError("HeatGeodesics needs a mesh with at least one face")
         self.mesh = mesh
         self.t_coef = t_coef
         self.boundary = boundary
         self.backend = backend
         self.heat_backend = "auto" if backend == "amg" else backend
         self.mass = check_mass_kind(mass)
-        self.intrinsic_delaunay = bool(intrinsic_delaunay)
         self.intrinsic = None
         if self.intrinsic_delaunay:
             # built now: t comes from its edges (the spacing the method runs on, as geometry-central)
@@ -390,10 +531,10 @@ class HeatGeodesics:
 
         Parameters
         ----------
-        sources : int, sequence, or (face, barycentric) pair
-            A vertex id, a sequence of vertex ids and/or ``(face, (b0, b1, b2))``
-            points (see the class notes).  Several sources give the distance
-            to the nearest one.
+        sources : int, sequence, (edge, t) or (face, barycentric) pair
+            A vertex id, a sequence of vertex ids and/or ``(edge, t)`` and
+            ``(face, (b0, b1, b2))`` points (see the class notes).  Several
+            sources give the distance to the nearest one.
 
         Returns
         -------
@@ -404,10 +545,11 @@ class HeatGeodesics:
         Raises
         ------
         IndexOutOfRangeError
-            A source vertex or face id is out of range.
+            A source vertex, edge or face id is out of range.
         ValueError
-            Empty source set, bad barycentric coordinates, a source on the
-            boundary with ``boundary="dirichlet"``.
+            Empty source set, bad barycentric coordinates, an edge position
+            ``t`` outside [0, 1], a source on the boundary with
+            ``boundary="dirichlet"``.
         HeatUnderflowError
             ``u`` underflowed even at time ``1024 t``: use a larger ``t_coef``.
 
@@ -425,6 +567,7 @@ class HeatGeodesics:
         >>> solver = HeatGeodesics(he.shapes.icosphere(2))
         >>> float(solver.distance(0)[0])                        # one source: exactly 0 there
         0.0
+        >>> d_edge = solver.distance((5, 0.25))                 # a quarter along edge 5
         >>> d = solver.distance([0, 7])                         # several: ~0 at each
         >>> bool(abs(d[[0, 7]]).max() < 1e-3 * d.max())
         True
