@@ -11,6 +11,7 @@ index maps matter) and never changes its argument; ``vertex_data`` and
 """
 
 from .decimation import METRICS, DecimationMaps, decimate, minimum_faces
+from .holes import fill_holes, triangulate_loop
 from .remeshing import feature_edges, remesh
 from .subdivision import (
     LOOP_WEIGHTS,
@@ -36,4 +37,6 @@ __all__ = [
     "METRICS",
     "remesh",
     "feature_edges",
+    "fill_holes",
+    "triangulate_loop",
 ]

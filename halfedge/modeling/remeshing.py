@@ -87,7 +87,7 @@ def feature_edges(mesh, feature_angle: float | None) -> np.ndarray:
 
 
 # ============================================================== state
-class _Remesher:
+class Remesher:
     """The working mesh and what each vertex and edge carries through the steps."""
 
     def __init__(self, mesh, length, feature_angle, preserve_boundary, locked_vertices=None, project=True):
@@ -507,7 +507,7 @@ def remesh(mesh, target_edge_length: float, iterations: int = 5, *, feature_angl
     (2, True)
     """
     length, iterations = _check(mesh, target_edge_length, iterations, feature_angle)
-    state = _Remesher(mesh, length, feature_angle, bool(preserve_boundary))
+    state = Remesher(mesh, length, feature_angle, bool(preserve_boundary))
     bar = None
     if progress:
         try:
