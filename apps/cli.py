@@ -18,15 +18,16 @@ import numpy as np
 
 import halfedge as he
 
-from . import (circulate, geodesics, gradient, heat, identities, info, laplace, laplacian,
-               practical, warmup)
+from . import (circulate, decimate, fill_holes, geodesics, gradient, heat, identities, info, laplace, laplacian,
+               practical, remesh, subdivide, warmup)
 from .common import Log
 from .viewer import GL_BACKENDS, RenderError
 
 __all__ = ["main", "build_parser", "COMMANDS"]
 
-#: Subcommand modules in the order of the practical.
-COMMANDS = (info, warmup, gradient, identities, laplacian, laplace, heat, geodesics, circulate, practical)
+#: Subcommand modules in the order of the practical, then the modeling commands.
+COMMANDS = (info, warmup, gradient, identities, laplacian, laplace, heat, geodesics, circulate, practical,
+            subdivide, decimate, remesh, fill_holes)
 
 
 def _size(text: str):

@@ -17,7 +17,7 @@ from hypothesis import strategies as st
 from halfedge import MeshError, NotATriangleMeshError, SurfaceMesh, modeling, shapes
 from halfedge.testing import meshes
 
-from conftest import require_package
+from conftest import missing, require_data, require_package, require_renderer
 
 # HALFEDGE_MODELING_EXAMPLES=500 for a longer search
 SETTINGS = settings(max_examples=int(os.environ.get("HALFEDGE_MODELING_EXAMPLES", 15)), deadline=None,
@@ -367,3 +367,95 @@ def test_fill_holes_closed_mesh_is_a_copy():
     copy = modeling.fill_holes(sphere)
     assert copy is not sphere
     assert_same_mesh(copy, sphere)
+
+
+# ============================================================== the commands
+MOCK = ["--gl", "mock", "--size", "320x240"]
+
+
+@pytest.fixture
+def polyscope():
+    return require_package("polyscope", "viz", reason="the commands draw with polyscope")
+
+
+def run_command(capsys, *argv):
+    from halfedge.apps.cli import main
+    code = main([str(a) for a in argv])
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+@pytest.mark.parametrize("command, data, extra, expect", [
+    ("subdivide", "spot.obj", [], ["5,856 -> 23,424 faces", "valid (manifold, oriented): True, True -> True, True"]),
+    ("subdivide", None, ["--scheme", "catmull-clark"], ["catmull-clark subdivision"]),
+    ("subdivide", "bunnyhead.obj", ["--scheme", "sqrt3", "--levels", "2"], ["3,000 -> 27,000 faces"]),
+    ("decimate", "spot.obj", ["--faces", "1000"], ["5,856 -> 1,000 faces", "Hausdorff distance to the input"]),
+    ("decimate", None, [], ["9,216 -> 922 faces"]),
+    ("remesh", "spot.obj", [], ["edges within [0.8, 1.33]", "Hausdorff distance to the input"]),
+    ("fill-holes", "bunnyhead.obj", [], ["1 -> 0 boundary loop(s)", "0, 2, 0"]),
+    ("fill-holes", None, ["--no-refine"], ["1 -> 0 boundary loop(s)"]),
+])
+def test_commands_write_the_result(polyscope, capsys, tmp_path, command, data, extra, expect):
+    import halfedge as he
+    mesh = [require_data(data)] if data else []
+    out_path = tmp_path / "out.obj"
+    code, out, err = run_command(capsys, command, *mesh, "-o", out_path, *MOCK, "--screenshot",
+                                 tmp_path / "p.png", *extra)
+    assert code == 0, err
+    for fragment in expect:
+        assert fragment in out, out
+    result = he.read_mesh(out_path)
+    result.validate()
+    assert f"wrote {out_path}" in out
+
+
+@pytest.mark.parametrize("argv, fragments", [
+    (["decimate", "--faces", "3"], ["below the topology's minimum of 14 faces"]),
+    (["remesh", "--length", "0"], ["target_edge_length must be a positive, finite length"]),
+    (["remesh", "--length", "-1"], ["target_edge_length must be a positive, finite length"]),
+    (["subdivide", "--levels", "-1"], ["levels must be an integer >= 0"]),
+])
+def test_commands_bad_arguments(capsys, tmp_path, argv, fragments):
+    code, out, err = run_command(capsys, *argv, "-o", tmp_path / "o.obj", "--no-screenshot")
+    assert code == 1
+    lines = [line for line in err.splitlines() if line.strip()]
+    assert len(lines) == 1 and "Traceback" not in err, err
+    for fragment in fragments:
+        assert fragment in lines[0]
+    assert not (tmp_path / "o.obj").exists()
+
+
+def test_commands_render_before_and_after_headless(tmp_path):
+    """The four commands render their before/after pictures with EGL (in parallel); both halves are drawn."""
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    require_renderer()
+    Image = require_package("PIL.Image", "bench", reason="the pictures are decoded with Pillow")
+    script = Path(sys.executable).with_name("halfedge")
+    if not script.exists():
+        missing("the halfedge console script is not installed beside this Python (pip install -e .)")
+    env = dict(os.environ)
+    for k in ("DISPLAY", "WAYLAND_DISPLAY", "HALFEDGE_GL"):
+        env.pop(k, None)
+    spot, bunny = require_data("spot.obj"), require_data("bunnyhead.obj")
+    jobs = {}
+    for command, mesh in (("subdivide", spot), ("decimate", spot), ("remesh", bunny), ("fill-holes", bunny)):
+        png = tmp_path / f"{command}.png"
+        argv = [str(script), command, str(mesh), "-o", str(tmp_path / f"{command}.obj"), "--gl", "egl",
+                "--size", "480x320", "--screenshot", str(png), "-q"]
+        jobs[command] = (subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env,
+                                          cwd=tmp_path), png)
+    for command, (proc, png) in jobs.items():
+        _out, err = proc.communicate(timeout=300)
+        assert proc.returncode == 0, f"{command}: {err}"
+        with Image.open(png) as im:
+            pixels = np.asarray(im.convert("RGB")).astype(int)
+        assert pixels.shape == (320, 480, 3)
+        drawn = (np.abs(pixels - 255).sum(axis=2) > 60)
+        left, right = drawn[:, :240], drawn[:, 240:]
+        assert left.mean() > 0.03 and right.mean() > 0.03, f"{command}: a panel is blank"
+        # the result is drawn blue-grey, the input grey: the right half has more blue than red
+        blue = (pixels[..., 2] - pixels[..., 0] > 20)
+        assert blue[:, 240:].mean() > blue[:, :240].mean(), f"{command}: the result panel is not the result's colour"

@@ -12,6 +12,7 @@ index maps matter) and never changes its argument; ``vertex_data`` and
 
 from .decimation import METRICS, DecimationMaps, decimate, minimum_faces
 from .holes import fill_holes, triangulate_loop
+from .quality import hausdorff_distance, mesh_quality
 from .remeshing import feature_edges, remesh
 from .subdivision import (
     LOOP_WEIGHTS,
@@ -39,4 +40,6 @@ __all__ = [
     "feature_edges",
     "fill_holes",
     "triangulate_loop",
+    "mesh_quality",
+    "hausdorff_distance",
 ]
