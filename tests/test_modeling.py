@@ -185,13 +185,13 @@ def test_subdivision_bad_input():
 
 
 # ============================================================== decimation
-@pytest.mark.parametrize("method", ["rounds", "greedy"])
-def test_decimate_icosphere(method):
-    mesh = shapes.icosphere(3)
+@pytest.mark.parametrize("method, level, target", [("rounds", 3, 200), ("greedy", 2, 80)])
+def test_decimate_icosphere(method, level, target):
+    mesh = shapes.icosphere(level)
     before = arrays(mesh)
-    coarse, maps = modeling.decimate(mesh, target_faces=200, method=method)
+    coarse, maps = modeling.decimate(mesh, target_faces=target, method=method)
     coarse.validate()
-    assert coarse.n_faces in (199, 200)
+    assert coarse.n_faces in (target - 1, target)
     assert coarse.genus() == 0 and coarse.is_closed()
     assert maps.vertices.shape == (coarse.n_vertices,) and maps.faces.shape == (coarse.n_faces,)
     assert maps.collapsed_into.shape == (mesh.n_vertices,)

@@ -85,7 +85,7 @@ _N_COEF = 10
 CANDIDATE_FRACTION = 0.5
 
 #: Cost buckets of a round's candidates: within one, the order is pseudo-random (see ``_bucketed``).
-COST_BUCKETS = 8
+COST_BUCKETS = 4
 
 #: ... or about this many times the collapses still needed, if fewer (the last rounds go slower).
 NEED_FACTOR = 3.0
@@ -527,7 +527,6 @@ def _progress_bar(progress, total):
 
 
 # ============================================================== greedy reference
-_DEBUG = []
 def _decimate_greedy(mesh, target_faces, target_error, metric, feature_angle, preserve_boundary, cos_limit):
     """The textbook loop: a priority queue, one checked ``collapse_edge`` at a time (small meshes)."""
     work = SurfaceMesh(np.asarray(mesh.positions), mesh.fv_indices())
@@ -608,7 +607,6 @@ def _decimate_greedy(mesh, target_faces, target_error, metric, feature_angle, pr
         if n_faces - gone < target - 1:
             continue
         survivor = work.collapse_edge(e, 1.0)             # tail(2e) = a goes, b survives (ids only)
-        _DEBUG.append(cost)
         removed_vertex = a if survivor == b else b
         kept_origin = origin[b] if remove == 0 else origin[a]
         for other in [w for w in work.adjacent_vertices(survivor)]:
@@ -625,12 +623,12 @@ def _decimate_greedy(mesh, target_faces, target_error, metric, feature_angle, pr
         origin[survivor] = kept_origin
         merged_into[removed_vertex] = survivor
         n_faces -= gone
+        # only the survivor's quadric and position changed: its edges get new costs (the entries of the
+        # others stay right; their link and normal conditions are checked again when they are popped)
         stamp[survivor] += 1
-        for w in work.adjacent_vertices(survivor):
-            stamp[w] += 1
-        for w in list(work.adjacent_vertices(survivor)):
-            for g in work.outgoing_halfedges(w):
-                push(work.edge(g))
+        stamp[removed_vertex] += 1
+        for g in list(work.outgoing_halfedges(survivor)):
+            push(work.edge(g))
     owner = []
     for v in range(len(merged_into)):                    # follow each vertex to the one that survived
         w = v
