@@ -459,3 +459,14 @@ def test_commands_render_before_and_after_headless(tmp_path):
         # the result is drawn blue-grey, the input grey: the right half has more blue than red
         blue = (pixels[..., 2] - pixels[..., 0] > 20)
         assert blue[:, 240:].mean() > blue[:, :240].mean(), f"{command}: the result panel is not the result's colour"
+
+
+# ============================================================== the docstring examples
+@pytest.mark.parametrize("name", ["", ".carry", ".closest", ".decimation", ".holes", ".quality", ".remeshing",
+                                  ".rounds", ".subdivision", ".vectors"])
+def test_docstring_examples(name):
+    import doctest
+    import importlib
+    module = importlib.import_module("halfedge.modeling" + name)
+    result = doctest.testmod(module, optionflags=doctest.NORMALIZE_WHITESPACE)
+    assert result.failed == 0

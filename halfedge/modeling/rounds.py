@@ -65,6 +65,21 @@ class WorkingMesh:
         An outgoing halfedge (-1 for isolated and deleted vertices).
     face_halfedge : (F,) int64
     vertex_deleted, edge_deleted, face_deleted : bool arrays
+
+    Examples
+    --------
+    Collapse two far-apart edges of an icosphere in one call, then compact:
+
+    >>> from halfedge import shapes
+    >>> W = WorkingMesh(shapes.icosphere(1))
+    >>> h = np.array([0, 2 * 100])
+    >>> bool(W.collapse_ok(h).all())
+    True
+    >>> W.collapse(h)
+    >>> _maps = W.compact()
+    >>> out = W.to_mesh()
+    >>> out.n_faces, out.euler_characteristic()
+    (76, 2)
     """
 
     def __init__(self, mesh: SurfaceMesh):
@@ -490,6 +505,18 @@ def independent_collapses(edge_vertices: np.ndarray, priority: np.ndarray, n_ver
     Returns
     -------
     (k,) int64 array of edge indices, in increasing order.
+
+    Examples
+    --------
+    On a path 0 - 1 - 2 - 3 - 4 the cheapest edge (1, 2) blocks every edge touching 0 .. 3; on a longer
+    path two local minima five edges apart are both taken.
+
+    >>> edges = np.array([[0, 1], [1, 2], [2, 3], [3, 4]])
+    >>> independent_collapses(edges, np.array([5.0, 1.0, 2.0, 3.0]), 5).tolist()
+    [1]
+    >>> independent_collapses(np.array([[0, 1], [1, 2], [2, 3], [3, 4], [4, 5], [5, 6]]),
+    ...                       np.array([1.0, 9, 9, 9, 9, 2]), 7).tolist()
+    [0, 5]
     """
     return independent_collapses_by_rank(edge_vertices, priority_ranks(priority), n_vertices)
 

@@ -694,7 +694,7 @@ def sqrt3_subdivide(mesh, levels: int = 1, *, method: str = "vectorized") -> Sur
     >>> from halfedge import shapes
     >>> m = sqrt3_subdivide(shapes.icosphere(0), levels=2)
     >>> m.n_vertices, m.n_faces
-    (102, 180)
+    (92, 180)
     """
     levels = _check_levels(levels)
     _check_input(mesh, "sqrt3_subdivide", triangles=True)
