@@ -444,6 +444,13 @@ def catmull_clark_matrix(mesh, *, method: str = "vectorized", return_faces: bool
 
     Returns ``S`` (csr, rows sum to 1), and with ``return_faces=True`` also the
     (C, 4) quads and their (C,) parent faces (:func:`catmull_clark_faces`).
+
+    Examples
+    --------
+    >>> from halfedge import shapes
+    >>> S, quads, parent = catmull_clark_matrix(shapes.cube(), return_faces=True)
+    >>> S.shape, quads.shape, bool(np.allclose(S.sum(axis=1), 1.0, rtol=0, atol=1e-12))
+    ((26, 8), (24, 4), True)
     """
     _check_input(mesh, "catmull_clark_matrix", triangles=False)
     _check_method(method, "catmull_clark_matrix")
@@ -650,6 +657,15 @@ def sqrt3_matrix(mesh, *, trisect_boundary: bool = False, method: str = "vectori
 
     Returns ``S`` (csr, (V', V), rows sum to 1) and with ``return_faces=True``
     also the faces and parents of :func:`sqrt3_faces`.
+
+    Examples
+    --------
+    >>> from halfedge import shapes
+    >>> S = sqrt3_matrix(shapes.icosphere(0))
+    >>> S.shape
+    (32, 12)
+    >>> S[12].data.round(6).tolist()          # row V + 0: the centre of face 0 is its centroid
+    [0.333333, 0.333333, 0.333333]
     """
     _check_input(mesh, "sqrt3_matrix", triangles=True)
     _check_method(method, "sqrt3_matrix")
