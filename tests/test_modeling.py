@@ -259,6 +259,34 @@ def test_decimate_bad_input():
     assert modeling.minimum_faces(shapes.torus(12, 8)) == 14
 
 
+def test_decimate_target_error_and_metric():
+    """A flat grid at error ~0 collapses to its two corner triangles; a larger error leaves fewer faces."""
+    flat, _ = modeling.decimate(shapes.grid(10, 10), target_error=1e-9)
+    flat.validate()
+    assert flat.n_faces == 2 and flat.n_boundary_loops == 1
+    np.testing.assert_allclose(np.asarray(flat.positions)[:, 2], 0.0, rtol=0, atol=1e-12)
+    sphere = shapes.icosphere(3)
+    counts = [modeling.decimate(sphere, target_error=e)[0].n_faces for e in (1e-4, 1e-2, 5e-2)]
+    assert counts[0] >= counts[1] >= counts[2] and counts[2] < sphere.n_faces
+    short, _ = modeling.decimate(sphere, target_faces=100, metric="edge_length")
+    short.validate()
+    assert short.n_faces in (99, 100) and short.genus() == 0
+
+
+def test_decimate_bunnyhead_keeps_its_boundary(bunnyhead):
+    coarse, _ = modeling.decimate(bunnyhead, target_faces=300)
+    coarse.validate()
+    assert coarse.n_faces <= 300 and coarse.n_boundary_loops == 1 and coarse.genus() == 0
+
+
+def test_decimate_warns_when_the_constraints_stop_it():
+    """A torus cannot reach the 14-face Moebius-Csaszar minimum by these collapses: a warning says where it stopped."""
+    with pytest.warns(UserWarning, match="decimate: stopped at"):
+        out, _ = modeling.decimate(shapes.torus(40, 20), target_faces=14)
+    out.validate()
+    assert out.genus() == 1
+
+
 def test_decimate_to_the_minimum_of_a_sphere():
     tetra, _ = modeling.decimate(shapes.icosphere(1), target_faces=4)
     tetra.validate()
