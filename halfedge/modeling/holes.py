@@ -12,7 +12,8 @@
    sub-polygons of one size) is one numpy step;
 2. **refinement**: the patch is remeshed (split, collapse, flip towards
    valence 6, tangential relaxation; :class:`halfedge.modeling.remeshing.Remesher`)
-   to the mean edge length of its loop, the mesh around it locked;
+   to the mean edge length of the faces along the loops, the mesh around it
+   locked;
 3. **fairing**: the new vertices solve ``L M^-1 L x = 0`` (cotan Laplacian
    ``L``, lumped mass ``M`` of the filled mesh) with every other vertex
    fixed: a membrane-bending-smooth patch that meets the surface with
@@ -187,8 +188,9 @@ def fill_holes(mesh, max_boundary_length: int | None = None, *, refine: bool = T
         Fill only loops of at most this many boundary edges (None: every
         loop). A loop through one vertex twice is left open (warning).
     refine : bool
-        Remesh each patch towards the mean edge length of its loop
-        (default); False keeps the bare triangulation (no new vertices).
+        Remesh the patches towards the mean edge length of the faces along
+        the loops (default); False keeps the bare triangulation (no new
+        vertices).
     fair : bool
         Move the patch's new vertices to the bi-Laplacian solution (default;
         no effect without ``refine``).
@@ -250,8 +252,9 @@ def fill_holes(mesh, max_boundary_length: int | None = None, *, refine: bool = T
     filled = SurfaceMesh(X, np.concatenate([fv, patch]))
     weights = sp.identity(n_v, format="csr")
     if refine:
-        loop_edges = np.concatenate([h for h in loops])
-        d = X[tail[loop_edges ^ 1]] - X[tail[loop_edges]]
+        # target length: the mean edge of the faces along the loops (a jagged loop's own edges are shorter)
+        along = fv[hface[np.concatenate(loops) ^ 1]]
+        d = X[along] - X[np.roll(along, 1, axis=1)]
         length = float(np.mean(np.sqrt(dot(d, d))))
         locked = np.ones(n_v, dtype=bool)
         state = Remesher(filled, length, None, True, locked_vertices=locked, project=False)
