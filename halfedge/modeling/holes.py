@@ -49,7 +49,9 @@ def triangulate_loop(points: np.ndarray, outside_normals: np.ndarray, forbidden=
     """Liepa's minimum-weight triangulation of a closed polygon: (n - 2, 3) indices into ``points``.
 
     Weight of a triangulation: the pair (largest dihedral angle between two
-    adjacent triangles, total area), compared lexicographically.
+    adjacent triangles, total area), compared lexicographically. Cost: about
+    ``n^3 / 6`` candidate triangles (a 500-vertex loop: 2e7, about 5 s) and
+    ``O(n^2)`` memory, one numpy step per sub-polygon size.
 
     Parameters
     ----------
