@@ -18,17 +18,16 @@ import numpy as np
 
 import halfedge as he
 
-from . import (circulate, exercise, geodesics, gradient, heat, identities, info, laplace, laplacian,
-               practical, warmup)
-from . import curvature, parameterize, smooth, spectrum
+from . import (circulate, curvature, decimate, exercise, fill_holes, geodesics, gradient, heat, identities, info,
+               laplace, laplacian, parameterize, practical, remesh, smooth, spectrum, subdivide, warmup)
 from .common import Log
 from .viewer import GL_BACKENDS, RenderError
 
 __all__ = ["main", "build_parser", "COMMANDS"]
 
-#: Subcommand modules in the order of the practical.
+#: Subcommand modules in the order of the practical, the neighbouring practicals, exercise mode, modeling.
 COMMANDS = (info, warmup, gradient, identities, laplacian, laplace, heat, geodesics, circulate, practical,
-            curvature, smooth, parameterize, spectrum, exercise)
+            curvature, smooth, parameterize, spectrum, exercise, subdivide, decimate, remesh, fill_holes)
 
 
 def _size(text: str):
