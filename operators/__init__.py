@@ -31,6 +31,13 @@ Modules
     :func:`boundary_geodesic_curvature`, :func:`gaussian_curvature`,
     :func:`mean_curvature_normal`, :func:`mean_curvature`,
     :func:`principal_curvatures` (Gauss-Bonnet holds exactly).
+:mod:`~halfedge.operators.polygon`
+    the same operators on any polygon mesh (de Goes, Butts and Desbrun 2020):
+    :func:`polygon_laplacian` (with its ``stabilization``), :func:`polygon_mass_matrix`
+    (lumped), :func:`polygon_gradient_matrix`, :func:`polygon_divergence_matrix`,
+    :func:`polygon_curl_matrix`, :func:`polygon_rotate` and the per-polygon
+    geometry (:func:`polygon_vector_areas`, :func:`polygon_centroids`, ...); equal
+    to the cotan operators on triangle meshes.
 :mod:`~halfedge.operators.intrinsic`
     the same Laplacian, mass and gradient from edge lengths only (for the
     mesh's lengths, or an intrinsic triangulation's): the cotangent chain
@@ -57,13 +64,14 @@ Results that depend only on the mesh (geometry arrays, matrices) are cached
 on it with ``mesh.cached``: arrays are returned read-only, sparse matrices as
 new ``csr_matrix`` objects sharing read-only buffers (``.copy()`` before
 writing). Positions are immutable, so a cache is never stale: move vertices
-with ``mesh.with_positions(V)``, which makes a new mesh. Triangle meshes only:
-polygon meshes raise :class:`halfedge.NotATriangleMeshError` (triangulate
-with ``mesh.triangulated()``). Sign conventions and the exact
+with ``mesh.with_positions(V)``, which makes a new mesh. The cotan operators
+take triangle meshes only: polygon meshes raise
+:class:`halfedge.NotATriangleMeshError` (use the ``polygon_*`` operators, or
+triangulate with ``mesh.triangulated()``). Sign conventions and the exact
 identities: docs/conventions.md.
 """
 
-from . import circulation as circulation, intrinsic as intrinsic   # the submodules, as attributes
+from . import circulation as circulation, intrinsic as intrinsic, polygon as polygon   # the submodules, as attributes
 from ._checks import DEGENERACY_TOLERANCE, METHODS
 from .curvature import (
     NORMAL_WEIGHTINGS,
@@ -99,6 +107,24 @@ from .intrinsic import (
     laplacian_from_edge_weights,
     mass_matrix_from_lengths,
     vertex_areas_from_lengths,
+)
+from .polygon import (
+    degenerate_polygons,
+    polygon_areas,
+    polygon_centroids,
+    polygon_curl,
+    polygon_curl_matrix,
+    polygon_degree_groups,
+    polygon_divergence,
+    polygon_divergence_matrix,
+    polygon_edge_vectors,
+    polygon_gradient,
+    polygon_gradient_matrix,
+    polygon_laplacian,
+    polygon_mass_matrix,
+    polygon_normals,
+    polygon_rotate,
+    polygon_vector_areas,
 )
 from .laplacian import MASS_KINDS, cotan_laplacian, laplace_beltrami, mass_matrix
 from .vector_calculus import (
@@ -156,4 +182,21 @@ __all__ = [
     "mass_matrix_from_lengths",
     "face_layouts_from_lengths",
     "gradient_matrix_from_lengths",
+    # polygon meshes (halfedge.operators.polygon, de Goes, Butts and Desbrun 2020)
+    "polygon_degree_groups",
+    "polygon_vector_areas",
+    "polygon_areas",
+    "polygon_normals",
+    "polygon_centroids",
+    "polygon_edge_vectors",
+    "degenerate_polygons",
+    "polygon_gradient",
+    "polygon_gradient_matrix",
+    "polygon_divergence",
+    "polygon_divergence_matrix",
+    "polygon_curl",
+    "polygon_curl_matrix",
+    "polygon_rotate",
+    "polygon_laplacian",
+    "polygon_mass_matrix",
 ]

@@ -27,11 +27,23 @@ II        Max's vertex normal, a face's shape           :func:`max_normal`, :fun
           its form, tangent frames, principal           :func:`tangent_frame`, :func:`rotate_onto`,
           curvatures                                    :func:`principal_curvatures`
 uv        mean-value weight (Tutte embedding)           :func:`mean_value_weight`
+P         polygon meshes (de Goes, Butts and Desbrun    :func:`polygon_vector_area`, :func:`polygon_centroid`,
+          2020): vector area, centroid, area and        :func:`polygon_area_and_normal`,
+          normal, hat gradients, gradient,              :func:`polygon_hat_gradients`, :func:`polygon_gradient`,
+          divergence, curl, rotation, the stabilized    :func:`polygon_gradient_matrix`, :func:`polygon_divergence`,
+          Laplacian's element matrix and assembly,      :func:`polygon_divergence_matrix`, :func:`polygon_curl`,
+          the lumped vertex area and mass matrix        :func:`polygon_curl_matrix`, :func:`polygon_rotate`,
+                                                        :func:`polygon_laplacian_element`,
+                                                        :func:`polygon_laplacian`, :func:`polygon_vertex_area`,
+                                                        :func:`polygon_mass_matrix`
 ========  ============================================  ===================================================
 
 Rows K to uv are the neighbouring practicals' one-ring formulas (curvature
 and parameterization): the specification of :mod:`halfedge.operators.curvature`
 and of the mean-value weights of :func:`halfedge.solvers.tutte_embedding`.
+Row P is the practical's operators on any polygon mesh, the specification of
+:mod:`halfedge.operators.polygon`: the practical's ``e_jk`` becomes the chord
+``x_prev - x_next`` between a corner's neighbours in its face.
 
 Notation (docs/conventions.md): a face ``t = (i, j, k)`` lists its vertices
 counter-clockwise around the outward normal ``n_t``; ``a_t`` is its area and
@@ -103,6 +115,22 @@ __all__ = [
     "rotate_onto",
     "principal_curvatures",
     "mean_value_weight",
+    # polygon meshes (de Goes, Butts and Desbrun 2020)
+    "polygon_vector_area",
+    "polygon_centroid",
+    "polygon_area_and_normal",
+    "polygon_hat_gradients",
+    "polygon_gradient",
+    "polygon_gradient_matrix",
+    "polygon_divergence",
+    "polygon_divergence_matrix",
+    "polygon_curl",
+    "polygon_curl_matrix",
+    "polygon_rotate",
+    "polygon_laplacian_element",
+    "polygon_laplacian",
+    "polygon_vertex_area",
+    "polygon_mass_matrix",
 ]
 
 
@@ -770,3 +798,273 @@ def mean_value_weight(mesh, h: int) -> float:
     alpha = corner_angle(mesh, h)                         # in face(h), at i
     beta = corner_angle(mesh, mesh.next(mesh.twin(h)))    # in the face across the edge, at i
     return (math.tan(alpha / 2) + math.tan(beta / 2)) / halfedge_vector(mesh, h).norm()
+
+
+# ======================= polygon meshes (de Goes, Butts and Desbrun 2020)
+def polygon_vector_area(mesh, f: int) -> Vec3:
+    """Vector area of polygon ``f = (x_0, ..., x_{d-1})``: ``1/2 sum_i (x_i - x_0) x (x_{i+1} - x_0)``.
+
+    Points outward (faces are counter-clockwise); its length is the area of
+    a planar polygon. For a triangle it is ``N / 2`` of :func:`face_normal`.
+
+    >>> from halfedge import shapes
+    >>> polygon_vector_area(shapes.cube(2.0), 1)             # the face z = +1
+    Vec3(0.0, 0.0, 4.0)
+    """
+    x = vertex_positions(mesh)
+    corners = list(mesh.face_vertices(f))
+    total = Vec3(0.0, 0.0, 0.0)
+    for a, b in zip(corners[1:-1], corners[2:]):          # the fan of triangles (x_0, x_a, x_b)
+        total = total + (x[a] - x[corners[0]]).cross(x[b] - x[corners[0]])
+    return total / 2
+
+
+def polygon_centroid(mesh, f: int) -> Vec3:
+    """The mean of the vertices of face ``f``; with the unit vector area it gives the best-fit plane.
+
+    >>> from halfedge import shapes
+    >>> polygon_centroid(shapes.cube(), 1)
+    Vec3(0.0, 0.0, 0.5)
+    """
+    x = vertex_positions(mesh)
+    corners = list(mesh.face_vertices(f))
+    total = Vec3(0.0, 0.0, 0.0)
+    for i in corners:
+        total = total + x[i]
+    return total / len(corners)
+
+
+def polygon_area_and_normal(mesh, f: int) -> tuple:
+    """``(A_f, n_f)``: the length and the direction of the vector area; raises for a zero-area face.
+
+    The test is that of the triangles (:data:`DEGENERACY_TOLERANCE`):
+    degenerate when ``4 A_f <= DEGENERACY_TOLERANCE * sum_i |e_i|^2``.
+
+    >>> from halfedge import shapes
+    >>> polygon_area_and_normal(shapes.grid(1, 1, quads=True), 0)
+    (1.0, Vec3(0.0, 0.0, 1.0))
+    """
+    a = polygon_vector_area(mesh, f)
+    area = a.norm()
+    total = sum(halfedge_vector(mesh, h).dot(halfedge_vector(mesh, h)) for h in mesh.face_halfedges(f))
+    if not (4 * area > DEGENERACY_TOLERANCE * total and math.isfinite(total)):
+        raise DegenerateGeometryError(
+            f"face {f} (vertices {list(mesh.face_vertices(f))}) has zero or near-zero vector area, or "
+            f"non-finite geometry: the polygon operators divide by its area")
+    return area, a / area
+
+
+def polygon_hat_gradients(mesh, f: int) -> list:
+    """The pairs ``(i, grad phi_i)`` of the corners of face ``f``: ``grad phi_i = n_f x (x_prev - x_next) / (2 A_f)``.
+
+    ``x_prev`` and ``x_next`` are the corners before and after ``i`` in ``f``
+    (for a triangle ``(i, j, k)``, ``x_prev - x_next = x_k - x_j = e_jk``: the
+    practical's ``grad phi_i``).
+
+    >>> from halfedge import shapes
+    >>> [(i, tuple(g)) for i, g in polygon_hat_gradients(shapes.grid(1, 1, quads=True), 0)][0]
+    (0, (-0.5, -0.5, 0.0))
+    """
+    x = vertex_positions(mesh)
+    area, n = polygon_area_and_normal(mesh, f)
+    corners = list(mesh.face_vertices(f))
+    d = len(corners)
+    pairs = []
+    for c, i in enumerate(corners):
+        prev, nxt = corners[c - 1], corners[(c + 1) % d]
+        pairs.append((i, n.cross(x[prev] - x[nxt]) / (2 * area)))
+    return pairs
+
+
+def polygon_gradient(mesh, f) -> np.ndarray:
+    """Per-face gradient on a polygon mesh: ``grad f_t = sum_{i in t} f_i grad phi_i`` (:func:`polygon_hat_gradients`).
+
+    >>> from halfedge import shapes
+    >>> mesh = shapes.grid(2, 2, quads=True)
+    >>> polygon_gradient(mesh, 3 * mesh.positions[:, 1])[0].round(12).tolist()
+    [0.0, 3.0, 0.0]
+    """
+    f = np.asarray(f, dtype=np.float64).tolist()
+    grad = []
+    for t in range(mesh.n_faces):
+        g = Vec3(0.0, 0.0, 0.0)
+        for i, grad_phi in polygon_hat_gradients(mesh, t):
+            g = g + f[i] * grad_phi
+        grad.append(tuple(g))
+    return np.array(grad, dtype=np.float64).reshape(mesh.n_faces, 3)
+
+
+def polygon_gradient_matrix(mesh) -> sp.csr_matrix:
+    """(3F, V): ``G[3t + c, i] = (grad phi_i)_c`` for every corner ``i`` of every face ``t``.
+
+    >>> from halfedge import shapes
+    >>> polygon_gradient_matrix(shapes.cube()).shape
+    (18, 8)
+    """
+    entries = []
+    for t in range(mesh.n_faces):
+        for i, grad_phi in polygon_hat_gradients(mesh, t):
+            entries += [(3 * t + c, i, value) for c, value in enumerate(grad_phi)]
+    return csr_from_triplets(entries, (3 * mesh.n_faces, mesh.n_vertices))
+
+
+def _chords_around(mesh, i: int):
+    """``(t, x_prev - x_next)`` for the faces ``t`` around vertex ``i``, counter-clockwise.
+
+    For the outgoing halfedge ``h = i -> next`` of face ``t``, the corner
+    before ``i`` in ``t`` is the tail of ``prev(h)``.
+    """
+    x = vertex_positions(mesh)
+    for h in mesh.outgoing_halfedges(i):
+        t = mesh.face(h)
+        if t == -1:
+            continue                                      # the outgoing boundary halfedge has no face
+        yield t, x[mesh.tail(mesh.prev(h))] - x[mesh.tip(h)]
+
+
+def polygon_divergence(mesh, U) -> np.ndarray:
+    """``div(U)_i = - sum over faces t around i of u_t . (n_t x (x_prev - x_next))`` (Q4 on polygons).
+
+    >>> from halfedge import shapes
+    >>> mesh = shapes.grid(2, 2, quads=True)
+    >>> f = -np.sum((mesh.positions - 0.5) ** 2, axis=1)     # maximum at the centre: a sink
+    >>> bool(polygon_divergence(mesh, polygon_gradient(mesh, f))[4] < 0)
+    True
+    """
+    u = _vectors(U)
+    div = [0.0] * mesh.n_vertices
+    for i in range(mesh.n_vertices):
+        for t, chord in _chords_around(mesh, i):
+            n = polygon_area_and_normal(mesh, t)[1]
+            div[i] -= u[t].dot(n.cross(chord))
+    return np.array(div, dtype=np.float64)
+
+
+def polygon_divergence_matrix(mesh) -> sp.csr_matrix:
+    """(V, 3F): ``D[i, 3t + c] = -(n_t x (x_prev - x_next))_c`` for each face ``t`` around ``i``.
+
+    >>> from halfedge import shapes
+    >>> polygon_divergence_matrix(shapes.cube()).shape
+    (8, 18)
+    """
+    entries = []
+    for i in range(mesh.n_vertices):
+        for t, chord in _chords_around(mesh, i):
+            n = polygon_area_and_normal(mesh, t)[1]
+            entries += [(i, 3 * t + c, -value) for c, value in enumerate(n.cross(chord))]
+    return csr_from_triplets(entries, (mesh.n_vertices, 3 * mesh.n_faces))
+
+
+def polygon_curl(mesh, U) -> np.ndarray:
+    """``curl(U)_i = sum over faces t around i of u_t . P_t (x_prev - x_next)`` (Q5 on polygons).
+
+    ``P_t c = c - (c . n_t) n_t`` keeps the part of the chord in the face's
+    best-fit plane (the whole chord on a planar face).
+
+    >>> from halfedge import shapes
+    >>> mesh = shapes.grid(2, 2, quads=True)
+    >>> f = np.sin(mesh.positions[:, 0]) * mesh.positions[:, 1]
+    >>> abs(float(polygon_curl(mesh, polygon_gradient(mesh, f))[4])) < 1e-14     # curl grad = 0 inside
+    True
+    """
+    u = _vectors(U)
+    result = [0.0] * mesh.n_vertices
+    for i in range(mesh.n_vertices):
+        for t, chord in _chords_around(mesh, i):
+            n = polygon_area_and_normal(mesh, t)[1]
+            result[i] += u[t].dot(chord - n * chord.dot(n))
+    return np.array(result, dtype=np.float64)
+
+
+def polygon_curl_matrix(mesh) -> sp.csr_matrix:
+    """(V, 3F): ``C[i, 3t + c] = (P_t (x_prev - x_next))_c`` for each face ``t`` around ``i``.
+
+    >>> from halfedge import shapes
+    >>> polygon_curl_matrix(shapes.cube()).shape
+    (8, 18)
+    """
+    entries = []
+    for i in range(mesh.n_vertices):
+        for t, chord in _chords_around(mesh, i):
+            n = polygon_area_and_normal(mesh, t)[1]
+            entries += [(i, 3 * t + c, value) for c, value in enumerate(chord - n * chord.dot(n))]
+    return csr_from_triplets(entries, (mesh.n_vertices, 3 * mesh.n_faces))
+
+
+def polygon_rotate(mesh, U) -> np.ndarray:
+    """``Rot u_t = n_t x u_t`` with the unit vector area ``n_t`` of each polygon.
+
+    >>> from halfedge import shapes
+    >>> polygon_rotate(shapes.grid(1, 1, quads=True), [[1.0, 0.0, 0.0]]).tolist()
+    [[0.0, 1.0, 0.0]]
+    """
+    u = _vectors(U)
+    rotated = [tuple(polygon_area_and_normal(mesh, t)[1].cross(u[t])) for t in range(mesh.n_faces)]
+    return np.array(rotated, dtype=np.float64).reshape(mesh.n_faces, 3)
+
+
+def polygon_laplacian_element(mesh, f: int, stabilization: float = 1.0) -> tuple:
+    """The (d, d) element matrix of face ``f``: ``A_f grad phi_a . grad phi_b + lambda sum_k r_k[a] r_k[b]``.
+
+    ``r_k`` is the residual of edge ``k`` (the halfedge from corner ``k`` to
+    ``k + 1``) for the hat functions: the exact difference
+    ``phi_b(x_{k+1}) - phi_b(x_k)`` minus the difference the face's constant
+    gradient predicts, ``e_k . grad phi_b``. For ``u = sum_b u_b phi_b``,
+    ``u^T K u = A_f |grad u|^2 + lambda sum_k ((u_{k+1} - u_k) - e_k . grad u)^2``.
+    Returns ``(corners, K)`` with ``K`` a list of rows.
+
+    >>> from halfedge import shapes
+    >>> corners, K = polygon_laplacian_element(shapes.grid(1, 1, quads=True), 0)
+    >>> corners, [round(value, 12) for value in K[0]]
+    ([0, 1, 3, 2], [1.5, -1.0, 0.5, -1.0])
+    """
+    area = polygon_area_and_normal(mesh, f)[0]
+    pairs = polygon_hat_gradients(mesh, f)
+    corners = [i for i, _ in pairs]
+    d = len(corners)
+    residuals = []                                        # residuals[k][b] = r_k of phi_b
+    for k, h in enumerate(mesh.face_halfedges(f)):        # h: corner k -> corner k + 1
+        e = halfedge_vector(mesh, h)
+        residuals.append([(1.0 if b == (k + 1) % d else 0.0) - (1.0 if b == k else 0.0) - e.dot(grad_phi)
+                          for b, (_, grad_phi) in enumerate(pairs)])
+    K = [[area * pairs[a][1].dot(pairs[b][1])
+          + stabilization * sum(r[a] * r[b] for r in residuals) for b in range(d)] for a in range(d)]
+    return corners, K
+
+
+def polygon_laplacian(mesh, stabilization: float = 1.0) -> sp.csr_matrix:
+    """(V, V) polygon Laplacian: the element matrices of :func:`polygon_laplacian_element` added face by face.
+
+    >>> from halfedge import shapes
+    >>> L = polygon_laplacian(shapes.cube())
+    >>> bool(abs(L.sum(axis=1)).max() < 1e-12)
+    True
+    """
+    entries = []
+    for f in range(mesh.n_faces):
+        corners, K = polygon_laplacian_element(mesh, f, stabilization)
+        entries += [(a, b, K[p][q]) for p, a in enumerate(corners) for q, b in enumerate(corners)]
+    L = csr_from_triplets(entries, (mesh.n_vertices, mesh.n_vertices))
+    return ((L + L.T) * 0.5).tocsr()
+
+
+def polygon_vertex_area(mesh, v: int) -> float:
+    """Lumped area of vertex ``v``: ``sum over faces t around v of A_t / d_t`` (a third of each triangle).
+
+    >>> from halfedge import shapes
+    >>> polygon_vertex_area(shapes.grid(1, 1, quads=True), 0)
+    0.25
+    """
+    return sum(polygon_vector_area(mesh, t).norm() / len(list(mesh.face_vertices(t))) for t in mesh.adjacent_faces(v))
+
+
+def polygon_mass_matrix(mesh) -> sp.csr_matrix:
+    """(V, V) diagonal lumped mass ``M_ii = polygon_vertex_area(mesh, i)``.
+
+    >>> from halfedge import shapes
+    >>> polygon_mass_matrix(shapes.cube(2.0)).diagonal().tolist()[:2]
+    [3.0, 3.0]
+    """
+    areas = [polygon_vertex_area(mesh, i) for i in range(mesh.n_vertices)]
+    n = mesh.n_vertices
+    return sp.csr_matrix((np.array(areas, dtype=np.float64), np.arange(n), np.arange(n + 1)), shape=(n, n))

@@ -1,0 +1,614 @@
+"""The practical's operators on polygon meshes (de Goes, Butts and Desbrun 2020).
+
+*Discrete Differential Operators on Polygonal Meshes* (SIGGRAPH 2020)
+extends the practical's gradient, divergence, curl and Laplacian from
+triangles to arbitrary polygons, planar or not, convex or not. A face ``f``
+with vertices ``x_0 ... x_{d-1}`` (counter-clockwise around the outward
+normal) has
+
+=====================  ==========================================================  ==========
+quantity               formula                                                     function
+=====================  ==========================================================  ==========
+vector area            ``a_f = 1/2 sum_i (x_i - x_0) x (x_{i+1} - x_0)``            :func:`polygon_vector_areas`
+area, normal           ``A_f = |a_f|``, ``n_f = a_f / A_f`` (the best-fit plane's) :func:`polygon_areas`, :func:`polygon_normals`
+centroid               ``c_f = (1/d) sum_i x_i`` (the best-fit plane passes it)    :func:`polygon_centroids`
+edge vectors           ``e_i = x_{i+1} - x_i`` (halfedge ``fh[f, i]``)             :func:`polygon_edge_vectors`
+hat gradient           ``grad phi_i = n_f x (x_{i-1} - x_{i+1}) / (2 A_f)``         :func:`polygon_gradient_matrix`
+=====================  ==========================================================  ==========
+
+The hat gradient is the practical's ``n x e_jk / (2 a)`` with the edge
+``e_jk`` opposite the corner replaced by the chord ``x_{i-1} - x_{i+1}``
+from the corner's next vertex to its previous one (for a triangle
+``(i, j, k)`` that chord is ``x_k - x_j = e_jk``). It is the paper's
+``G_f = -(1/A_f) [n_f]_x E_f^T A_f`` (``A_f`` averaging the two ends of
+each edge): by the divergence theorem, the mean gradient over the polygon
+of the function linear along its edges, exact for linear functions on
+planar polygons.
+
+Operators (``method="vectorized"`` here, ``"circulation"`` in
+:mod:`halfedge.operators.circulation`, tested equal):
+
+* :func:`polygon_gradient` / :func:`polygon_gradient_matrix` (3F, V): one
+  3-vector per face, tangent to its best-fit plane;
+* :func:`polygon_divergence` / :func:`polygon_divergence_matrix` (V, 3F),
+  the practical's unnormalised divergence
+  ``div(U)_i = -sum_{f ∋ i} u_f . (n_f x (x_prev - x_next))``, so that
+  ``D = -2 G^T A`` as on triangles;
+* :func:`polygon_curl` / :func:`polygon_curl_matrix`,
+  ``curl(U)_i = sum_{f ∋ i} u_f . P_f (x_prev - x_next)`` with ``P_f`` the
+  projection onto the face's plane (``curl(U) = -div(Rot U)``);
+  :func:`polygon_rotate` ``Rot u_f = n_f x u_f``;
+* :func:`polygon_laplacian` (V, V), ``L = sum_f A_f G_f^T G_f + lambda
+  (P_f D_f)^T (P_f D_f)``: the consistent part plus the stabilization
+  ``lambda`` times the squared residual of every edge difference that the
+  face's constant gradient does not explain,
+  ``r_k = (f_{k+1} - f_k) - e_k . grad f``. Symmetric positive
+  semi-definite, constants in its kernel, ``L f = 0`` at interior vertices
+  for linear ``f`` on a planar mesh (the residuals vanish);
+* :func:`polygon_mass_matrix` (V, V), lumped: ``M_ii = sum_{f ∋ i} A_f / d_f``.
+
+On a triangle every residual vanishes and each operator equals the
+practical's (cotan Laplacian, barycentric mass, gradient, divergence,
+curl) to rounding; the triangle operators of :mod:`halfedge.operators`
+keep their own code. The vectorized paths group the faces by degree and
+work on (F_d, d, 3) arrays, with no Python loop over faces.
+
+>>> from halfedge import shapes
+>>> from halfedge import operators as ops
+>>> mesh = shapes.torus(8, 6, quads=True)
+>>> L = ops.polygon_laplacian(mesh, stabilization=1.0)
+>>> bool(abs(L @ np.ones(mesh.n_vertices)).max() < 1e-12), bool(abs(L - L.T).max() < 1e-15)
+(True, True)
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import scipy.sparse as sp
+
+from halfedge.errors import MeshError
+
+from . import circulation
+from ._checks import (
+    DEGENERACY_TOLERANCE,
+    cached_array,
+    cached_matrix,
+    check_method,
+    csr_from_coo,
+    face_vector_field,
+    raise_degenerate_faces,
+    vertex_function,
+)
+
+__all__ = [
+    "polygon_degree_groups",
+    "polygon_vector_areas",
+    "polygon_areas",
+    "polygon_normals",
+    "polygon_centroids",
+    "polygon_edge_vectors",
+    "degenerate_polygons",
+    "polygon_gradient",
+    "polygon_gradient_matrix",
+    "polygon_divergence",
+    "polygon_divergence_matrix",
+    "polygon_curl",
+    "polygon_curl_matrix",
+    "polygon_rotate",
+    "polygon_laplacian",
+    "polygon_mass_matrix",
+]
+
+
+# ============================================================ degree groups
+def polygon_degree_groups(mesh) -> list:
+    """The faces grouped by degree: ``[(d, faces, corners, halfedges), ...]`` in increasing ``d``.
+
+    Parameters
+    ----------
+    mesh : SurfaceMesh
+        Any polygon mesh (triangles are the group ``d = 3``).
+
+    Returns
+    -------
+    list of (int, (F_d,) int64, (F_d, d) int64, (F_d, d) int64)
+        The degree, the face ids of that degree (increasing), their vertices
+        (``fv_indices`` rows cut to ``d``) and halfedges (``fh_indices``
+        rows: halfedge ``i`` goes from corner ``i`` to corner ``i + 1``).
+        Cached, read-only.
+
+    Examples
+    --------
+    >>> from halfedge import SurfaceMesh
+    >>> mesh = SurfaceMesh(np.eye(3).tolist() + [[1.0, 1.0, 0.0], [2.0, 0.0, 0.0]], [[0, 1, 2], [1, 0, 4, 3]])
+    >>> [(d, faces.tolist()) for d, faces, corners, halfedges in polygon_degree_groups(mesh)]
+    [(3, [0]), (4, [1])]
+    """
+    def compute():
+        sizes = np.asarray(mesh.face_sizes())
+        fv, fh = np.asarray(mesh.fv_indices()), np.asarray(mesh.fh_indices())
+        groups = []
+        for d in np.unique(sizes).tolist():
+            faces = np.flatnonzero(sizes == d)
+            corners, halfedges = fv[faces, :d].copy(), fh[faces, :d].copy()
+            for array in (faces, corners, halfedges):
+                array.flags.writeable = False
+            groups.append((int(d), faces, corners, halfedges))
+        return groups
+    return mesh.cached(("halfedge.operators", "polygon", "groups"), compute)
+
+
+def _group_geometry(mesh, corners):
+    """(X, a, E) of one degree group: positions (n, d, 3), vector areas (n, 3), edge vectors (n, d, 3)."""
+    X = np.asarray(mesh.positions)[corners]
+    E = np.roll(X, -1, axis=1) - X                           # e_i = x_{i+1} - x_i
+    R = X[:, 1:] - X[:, :1]                                  # x_i - x_0, i = 1 .. d-1
+    a = 0.5 * np.cross(R[:, :-1], R[:, 1:]).sum(axis=1)      # fan around x_0
+    return X, a, E
+
+
+def _per_face(mesh, compute_group, width: int, key: str) -> np.ndarray:
+    """Scatter a per-group (n, width) result into an (F, width) cached array."""
+    def compute():
+        out = np.zeros((mesh.n_faces, width))
+        for d, faces, corners, _ in polygon_degree_groups(mesh):
+            out[faces] = compute_group(d, corners)
+        return out
+    return cached_array(mesh, ("polygon", key), compute)
+
+
+# ============================================================ per-polygon geometry
+def polygon_vector_areas(mesh) -> np.ndarray:
+    """(F, 3) vector areas ``a_f = 1/2 sum_i (x_i - x_0) x (x_{i+1} - x_0)``, outward (counter-clockwise faces).
+
+    Equal to ``1/2 sum_i x_i x x_{i+1}`` (independent of the origin); its
+    length is the area of a planar polygon and, for a non-planar one, the
+    largest area of its projections, on the plane of normal ``a_f``.
+
+    >>> from halfedge import shapes
+    >>> polygon_vector_areas(shapes.cube(2.0))[1].tolist()     # the face z = +1: area 4, normal +z
+    [0.0, 0.0, 4.0]
+    """
+    return _per_face(mesh, lambda d, corners: _group_geometry(mesh, corners)[1], 3, "vector_areas").reshape(-1, 3)
+
+
+def polygon_areas(mesh) -> np.ndarray:
+    """(F,) areas ``A_f = |a_f|`` (:func:`polygon_vector_areas`); never raises.
+
+    >>> from halfedge import shapes
+    >>> polygon_areas(shapes.grid(2, 1, quads=True)).tolist()
+    [0.5, 0.5]
+    """
+    return cached_array(mesh, ("polygon", "areas"), lambda: np.linalg.norm(polygon_vector_areas(mesh), axis=1))
+
+
+def polygon_normals(mesh) -> np.ndarray:
+    """(F, 3) unit normals ``n_f = a_f / |a_f|``: the normal of each polygon's best-fit plane.
+
+    Raises DegenerateGeometryError naming the zero-area polygons
+    (:func:`degenerate_polygons`).
+
+    >>> from halfedge import shapes
+    >>> polygon_normals(shapes.cube())[0].tolist()              # the face z = -1/2
+    [0.0, 0.0, -1.0]
+    """
+    _check_polygons(mesh, "polygon_normals")
+    return cached_array(mesh, ("polygon", "normals"), lambda: polygon_vector_areas(mesh) / polygon_areas(mesh)[:, None])
+
+
+def polygon_centroids(mesh) -> np.ndarray:
+    """(F, 3) vertex centroids ``c_f = (1/d) sum_i x_i``; the best-fit plane is ``(x - c_f) . n_f = 0``.
+
+    >>> from halfedge import shapes
+    >>> polygon_centroids(shapes.cube())[1].tolist()
+    [0.0, 0.0, 0.5]
+    """
+    return _per_face(mesh, lambda d, corners: np.asarray(mesh.positions)[corners].mean(axis=1), 3,
+                     "centroids").reshape(-1, 3)
+
+
+def polygon_edge_vectors(mesh) -> np.ndarray:
+    """(F, kmax, 3) edge vectors per face: row ``[f, i]`` is ``x[fv[f, i+1]] - x[fv[f, i]]`` (zeros past the degree).
+
+    Row ``[f, i]`` is the edge vector of halfedge ``fh_indices()[f, i]``; the
+    ``d`` edges of a face sum to 0.
+
+    >>> from halfedge import shapes
+    >>> polygon_edge_vectors(shapes.grid(1, 1, quads=True))[0].tolist()
+    [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [-1.0, 0.0, 0.0], [0.0, -1.0, 0.0]]
+    """
+    def compute():
+        width = int(np.asarray(mesh.face_sizes()).max()) if mesh.n_faces else 0
+        out = np.zeros((mesh.n_faces, width, 3))
+        for d, faces, corners, _ in polygon_degree_groups(mesh):
+            out[faces, :d] = _group_geometry(mesh, corners)[2]
+        return out
+    return cached_array(mesh, ("polygon", "edge_vectors"), compute)
+
+
+def degenerate_polygons(mesh) -> np.ndarray:
+    """Ids of the faces with (near-)zero vector area: ``4 A_f <= DEGENERACY_TOLERANCE * sum_i |e_i|^2``.
+
+    The triangle test of :func:`halfedge.operators.degenerate_faces` (the
+    same on triangles), applied to the vector area; also true for
+    non-finite geometry. A face folded onto itself (a "bowtie" quad whose two
+    halves cancel) has zero vector area and is listed too.
+
+    >>> from halfedge import SurfaceMesh
+    >>> flat = SurfaceMesh([[0.0, 0, 0], [1, 0, 0], [2, 0, 0], [1, 1, 0]], [[0, 1, 2, 3], [0, 3, 2, 1]])
+    >>> degenerate_polygons(flat).tolist()                     # two quads folded onto each other: no
+    []
+    >>> line = SurfaceMesh([[0.0, 0, 0], [1, 0, 0], [2, 0, 0], [3, 0, 0]], [[0, 1, 2, 3]])
+    >>> degenerate_polygons(line).tolist()
+    [0]
+    """
+    def compute():
+        total = np.zeros(mesh.n_faces)
+        for d, faces, corners, _ in polygon_degree_groups(mesh):
+            E = _group_geometry(mesh, corners)[2]
+            total[faces] = np.einsum("nic,nic->n", E, E)                     # sum of squared edge lengths
+        area = polygon_areas(mesh)
+        with np.errstate(invalid="ignore", over="ignore"):
+            bad = ~(4.0 * area > DEGENERACY_TOLERANCE * total) | ~np.isfinite(total)
+        return np.flatnonzero(bad)
+    return cached_array(mesh, ("polygon", "degenerate"), compute)
+
+
+def _check_polygons(mesh, caller: str) -> None:
+    """Raise DegenerateGeometryError naming the degenerate polygons (see :func:`degenerate_polygons`)."""
+    bad = degenerate_polygons(mesh)
+    if bad.size:
+        raise_degenerate_faces(caller, bad)
+
+
+# ============================================================ per-face element arrays
+def _hat_gradients(mesh, corners):
+    """(n, d, 3) ``grad phi_i = n_f x (x_{i-1} - x_{i+1}) / (2 A_f)`` and (n,) areas, (n, 3) normals, (n, d, 3) edges."""
+    X, a, E = _group_geometry(mesh, corners)
+    area = np.linalg.norm(a, axis=1)
+    normal = a / area[:, None]
+    chord = np.roll(X, 1, axis=1) - np.roll(X, -1, axis=1)   # x_prev - x_next: the practical's e_jk
+    grad = np.cross(normal[:, None, :], chord) / (2.0 * area)[:, None, None]
+    return grad, area, normal, E, chord
+
+
+def _element_laplacians(mesh, corners, stabilization: float):
+    """(n, d, d) ``A_f G_f^T G_f + lambda R_f^T R_f`` with the edge residuals ``R_f = D_f - E_f G_f``."""
+    grad, area, _, E, _ = _hat_gradients(mesh, corners)
+    d = corners.shape[1]
+    K = area[:, None, None] * np.einsum("nic,njc->nij", grad, grad)
+    difference = np.roll(np.eye(d), 1, axis=1) - np.eye(d)   # D[k, k + 1] = 1, D[k, k] = -1
+    R = difference[None] - np.einsum("nkc,njc->nkj", E, grad)
+    return K + stabilization * np.einsum("nki,nkj->nij", R, R)
+
+
+def _check_stabilization(stabilization, caller: str) -> float:
+    try:
+        value = float(stabilization)
+    except (TypeError, ValueError):
+        raise ValueError(f"{caller}: stabilization must be a non-negative number, got {stabilization!r}") from None
+    if not (np.isfinite(value) and value >= 0):
+        raise ValueError(f"{caller}: stabilization must be a non-negative finite number, got {stabilization!r}")
+    return value
+
+
+# ============================================================ gradient
+def polygon_gradient_matrix(mesh, method: str = "vectorized") -> sp.csr_matrix:
+    """(3F, V) gradient of the functions linear along the polygons' edges (de Goes et al. 2020, ``G_f``).
+
+    Parameters
+    ----------
+    mesh : SurfaceMesh
+        Any polygon mesh (triangles, quads, mixed; planar or not).
+    method : {"vectorized", "circulation"}
+
+    Returns
+    -------
+    (3F, V) scipy.sparse.csr_matrix
+        Row ``3 f + c`` is component ``c`` on face ``f``:
+        ``G[3f + c, i] = (grad phi_i)_c``, ``grad phi_i = n_f x (x_prev - x_next) / (2 A_f)``
+        for each corner ``i`` of ``f`` (``x_prev``, ``x_next`` its neighbours in
+        ``f``). Rows sum to 0; tangent to the best-fit plane; exact for linear
+        functions on planar faces. On a triangle mesh equal to
+        :func:`~halfedge.operators.gradient_matrix`. Cached, read-only buffers.
+
+    Raises
+    ------
+    DegenerateGeometryError
+        A face has (near-)zero vector area (the message names it).
+
+    Examples
+    --------
+    >>> from halfedge import shapes
+    >>> mesh = shapes.grid(2, 2, quads=True)
+    >>> G = polygon_gradient_matrix(mesh)
+    >>> (G @ (3 * mesh.positions[:, 0])).reshape(-1, 3)[0].round(12).tolist()
+    [3.0, 0.0, 0.0]
+    """
+    check_method(method, "polygon_gradient_matrix")
+    _check_polygons(mesh, "polygon_gradient_matrix")
+
+    def vectorized():
+        rows, cols, vals = [], [], []
+        for d, faces, corners, _ in polygon_degree_groups(mesh):
+            grad = _hat_gradients(mesh, corners)[0]                          # (n, d, 3)
+            rows.append(np.broadcast_to((3 * faces)[:, None, None] + np.arange(3), grad.shape).ravel())
+            cols.append(np.broadcast_to(corners[:, :, None], grad.shape).ravel())
+            vals.append(grad.ravel())
+        return _assemble(rows, cols, vals, (3 * mesh.n_faces, mesh.n_vertices))
+    compute = vectorized if method == "vectorized" else lambda: circulation.polygon_gradient_matrix(mesh)
+    return cached_matrix(mesh, ("polygon_gradient_matrix", method), compute)
+
+
+def _assemble(rows, cols, vals, shape) -> sp.csr_matrix:
+    if not rows:
+        return sp.csr_matrix(shape)
+    return csr_from_coo(np.concatenate(vals), np.concatenate(rows), np.concatenate(cols), shape)
+
+
+def polygon_gradient(mesh, f, method: str = "vectorized") -> np.ndarray:
+    """Per-face gradient ``grad f_f = sum_{i in f} f_i grad phi_i`` of vertex values.
+
+    Parameters
+    ----------
+    mesh : SurfaceMesh
+    f : (V,) or (V, k) array_like of float
+    method : {"vectorized", "circulation"}
+
+    Returns
+    -------
+    (F, 3) or (F, 3, k) float64 array
+        The mean gradient over each polygon of the function linear along its
+        edges (tangent to the best-fit plane); ``a`` itself for ``f = a . x``
+        on a planar face with ``a`` in its plane.
+
+    Examples
+    --------
+    >>> from halfedge import shapes
+    >>> mesh = shapes.cube()
+    >>> polygon_gradient(mesh, mesh.positions[:, 0])[2].round(12).tolist()      # the face y = -1/2
+    [1.0, 0.0, 0.0]
+    """
+    check_method(method, "polygon_gradient")
+    values, squeeze = vertex_function(mesh, f, "polygon_gradient")
+    if method == "circulation":
+        _check_polygons(mesh, "polygon_gradient")
+        grad = np.stack([circulation.polygon_gradient(mesh, values[:, j]) for j in range(values.shape[1])], axis=-1) \
+            if values.shape[1] else np.zeros((mesh.n_faces, 3, 0))
+    else:
+        grad = (polygon_gradient_matrix(mesh) @ values).reshape(mesh.n_faces, 3, values.shape[1])
+    return grad[..., 0] if squeeze else grad
+
+
+# ============================================================ divergence, curl, rotation
+def polygon_divergence_matrix(mesh, method: str = "vectorized") -> sp.csr_matrix:
+    """(V, 3F) practical's divergence: ``D[i, 3f + c] = -(n_f x (x_prev - x_next))_c``; ``D = -2 G^T A``.
+
+    ``A`` is the (3F, 3F) diagonal of the face areas; ``-D G = 2 sum_f A_f G_f^T G_f``,
+    which is ``2 L`` for ``stabilization=0`` (and on triangles). Columns
+    ``3 f + c`` match ``U.reshape(-1)``.
+
+    >>> from halfedge import shapes
+    >>> polygon_divergence_matrix(shapes.cube()).shape
+    (8, 18)
+    """
+    check_method(method, "polygon_divergence_matrix")
+    _check_polygons(mesh, "polygon_divergence_matrix")
+
+    def vectorized():
+        G = polygon_gradient_matrix(mesh)
+        area = np.repeat(polygon_areas(mesh), 3)
+        return sp.csr_matrix(-2.0 * (G.T @ sp.diags(area)))
+    compute = vectorized if method == "vectorized" else lambda: circulation.polygon_divergence_matrix(mesh)
+    return cached_matrix(mesh, ("polygon_divergence_matrix", method), compute)
+
+
+def polygon_divergence(mesh, U, method: str = "vectorized") -> np.ndarray:
+    """The practical's vertex divergence on polygons: ``div(U)_i = -sum_{f ∋ i} u_f . (n_f x (x_prev - x_next))``.
+
+    Parameters
+    ----------
+    mesh : SurfaceMesh
+    U : (F, 3) or (F, 3, k) array_like of float
+    method : {"vectorized", "circulation"}
+
+    Returns
+    -------
+    (V,) or (V, k) float64 array
+        Not divided by any area: twice the weak divergence, ``-2 G^T A U``.
+        Positive at sources, negative at sinks.
+
+    Examples
+    --------
+    >>> from halfedge import shapes
+    >>> mesh = shapes.grid(2, 2, quads=True)
+    >>> f = -np.sum((mesh.positions - 0.5) ** 2, axis=1)        # a maximum at the centre: a sink
+    >>> bool(polygon_divergence(mesh, polygon_gradient(mesh, f))[4] < 0)
+    True
+    """
+    check_method(method, "polygon_divergence")
+    values, squeeze = face_vector_field(mesh, U, "polygon_divergence")
+    if method == "circulation":
+        _check_polygons(mesh, "polygon_divergence")
+        out = _columns(lambda u: circulation.polygon_divergence(mesh, u), values, mesh.n_vertices)
+    else:
+        out = polygon_divergence_matrix(mesh) @ values.reshape(3 * mesh.n_faces, -1)
+    return out[:, 0] if squeeze else out
+
+
+def _columns(compute, values, n) -> np.ndarray:
+    if values.shape[2] == 0:
+        return np.zeros((n, 0))
+    return np.stack([compute(values[:, :, j]) for j in range(values.shape[2])], axis=-1)
+
+
+def polygon_curl_matrix(mesh, method: str = "vectorized") -> sp.csr_matrix:
+    """(V, 3F) vertex curl: ``C[i, 3f + c] = (P_f (x_prev - x_next))_c``, ``P_f = I - n_f n_f^T``.
+
+    ``C = -D R`` with ``R`` the rotation of :func:`polygon_rotate`; on a
+    triangle mesh the practical's ``curl_matrix``.
+
+    >>> from halfedge import shapes
+    >>> polygon_curl_matrix(shapes.cube()).shape
+    (8, 18)
+    """
+    check_method(method, "polygon_curl_matrix")
+    _check_polygons(mesh, "polygon_curl_matrix")
+
+    def vectorized():
+        rows, cols, vals = [], [], []
+        for d, faces, corners, _ in polygon_degree_groups(mesh):
+            _, _, normal, _, chord = _hat_gradients(mesh, corners)
+            tangent = chord - np.einsum("nic,nc->ni", chord, normal)[:, :, None] * normal[:, None, :]
+            rows.append(np.broadcast_to(corners[:, :, None], tangent.shape).ravel())
+            cols.append(np.broadcast_to((3 * faces)[:, None, None] + np.arange(3), tangent.shape).ravel())
+            vals.append(tangent.ravel())
+        return _assemble(rows, cols, vals, (mesh.n_vertices, 3 * mesh.n_faces))
+    compute = vectorized if method == "vectorized" else lambda: circulation.polygon_curl_matrix(mesh)
+    return cached_matrix(mesh, ("polygon_curl_matrix", method), compute)
+
+
+def polygon_curl(mesh, U, method: str = "vectorized") -> np.ndarray:
+    """The practical's vertex curl on polygons: ``curl(U)_i = sum_{f ∋ i} u_f . P_f (x_prev - x_next)``.
+
+    ``curl(grad f) = 0`` at interior vertices of triangle and quad meshes
+    (planar or not); on faces of five or more vertices it is not exact.
+    ``curl(U) = -div(Rot U)`` and ``div(U) = curl(Rot U)`` for every ``U``.
+
+    >>> from halfedge import shapes
+    >>> mesh = shapes.torus(6, 4, quads=True)
+    >>> f = np.sin(3 * mesh.positions[:, 0])
+    >>> bool(abs(polygon_curl(mesh, polygon_gradient(mesh, f))).max() < 1e-12)
+    True
+    """
+    check_method(method, "polygon_curl")
+    values, squeeze = face_vector_field(mesh, U, "polygon_curl")
+    if method == "circulation":
+        _check_polygons(mesh, "polygon_curl")
+        out = _columns(lambda u: circulation.polygon_curl(mesh, u), values, mesh.n_vertices)
+    else:
+        out = polygon_curl_matrix(mesh) @ values.reshape(3 * mesh.n_faces, -1)
+    return out[:, 0] if squeeze else out
+
+
+def polygon_rotate(mesh, U, method: str = "vectorized") -> np.ndarray:
+    """``Rot u_f = n_f x u_f``: 90 degrees anticlockwise around the best-fit normal, seen from outside.
+
+    >>> from halfedge import shapes
+    >>> mesh = shapes.grid(1, 1, quads=True)
+    >>> polygon_rotate(mesh, [[1.0, 0.0, 0.0]]).tolist()
+    [[0.0, 1.0, 0.0]]
+    """
+    check_method(method, "polygon_rotate")
+    values, squeeze = face_vector_field(mesh, U, "polygon_rotate")
+    if method == "circulation":
+        _check_polygons(mesh, "polygon_rotate")
+        out = np.stack([circulation.polygon_rotate(mesh, values[:, :, j]) for j in range(values.shape[2])], axis=-1) \
+            if values.shape[2] else np.zeros((mesh.n_faces, 3, 0))
+    else:
+        out = np.cross(polygon_normals(mesh)[:, :, None], values, axis=1)
+    return out[..., 0] if squeeze else out
+
+
+# ============================================================ Laplacian and mass
+def polygon_laplacian(mesh, stabilization: float = 1.0, method: str = "vectorized") -> sp.csr_matrix:
+    """The weak polygon Laplacian of de Goes, Butts and Desbrun (2020), positive semi-definite.
+
+    Parameters
+    ----------
+    mesh : SurfaceMesh
+        Any polygon mesh (planar or non-planar, convex or not, with boundary).
+    stabilization : float
+        The paper's ``lambda >= 0`` (default 1, the paper's and
+        geometry-central's value): the weight of the edge residuals, which
+        control the functions the per-face gradient does not see (e.g. the
+        checkerboard ``+1, -1, +1, -1`` on a square). Without it (0) the
+        kernel grows on polygons of four or more vertices. It has no effect
+        on triangles (their residuals are 0) nor on linear functions of a
+        planar face.
+    method : {"vectorized", "circulation"}
+        numpy over the faces grouped by degree, or
+        :func:`halfedge.operators.circulation.polygon_laplacian`, a loop over
+        the faces adding each element matrix.
+
+    Returns
+    -------
+    (V, V) scipy.sparse.csr_matrix
+        ``L = sum_f (A_f G_f^T G_f + lambda R_f^T R_f)`` scattered to the face's
+        vertices, ``R_f = D_f - E_f G_f`` the (d, d) matrix of the edge residuals
+        ``r_k(u) = (u_{k+1} - u_k) - e_k . grad u`` (the paper's
+        ``D_f^T (A_f U_f^T U_f + lambda P_f^T P_f) D_f``). Symmetric, positive
+        semi-definite, rows sum to 0, kernel the constants on each component
+        (``lambda > 0``); ``(L u)_i = 0`` at interior vertices for linear ``u`` on
+        planar meshes; equal to :func:`~halfedge.operators.cotan_laplacian` on
+        triangle meshes (to rounding). Entries for every pair of vertices of a
+        face (diagonals of quads too). Cached, read-only buffers.
+
+    Raises
+    ------
+    DegenerateGeometryError
+        A face has (near-)zero vector area (the message names it).
+    ValueError
+        ``stabilization`` negative or not a number.
+
+    Examples
+    --------
+    >>> from halfedge import shapes
+    >>> mesh = shapes.grid(1, 1, quads=True)                     # one unit square
+    >>> L = polygon_laplacian(mesh, stabilization=1.0)
+    >>> L.toarray().round(6).tolist()[0]
+    [1.5, -1.0, -1.0, 0.5]
+
+    The circulation path, for each face ``f`` (see
+    :func:`halfedge.operators.circulation.polygon_laplacian_element`)::
+
+        for a, b in corner pairs of f:
+            L[a, b] += A_f grad_phi[a] . grad_phi[b] + lambda * sum over edges k of r_k[a] r_k[b]
+    """
+    check_method(method, "polygon_laplacian")
+    lam = _check_stabilization(stabilization, "polygon_laplacian")
+    _check_polygons(mesh, "polygon_laplacian")
+
+    def vectorized():
+        rows, cols, vals = [], [], []
+        for d, faces, corners, _ in polygon_degree_groups(mesh):
+            K = _element_laplacians(mesh, corners, lam)                         # (n, d, d)
+            rows.append(np.broadcast_to(corners[:, :, None], K.shape).ravel())
+            cols.append(np.broadcast_to(corners[:, None, :], K.shape).ravel())
+            vals.append(K.ravel())
+        L = _assemble(rows, cols, vals, (mesh.n_vertices, mesh.n_vertices))
+        return ((L + L.T) * 0.5).tocsr()                                        # exactly symmetric
+    compute = vectorized if method == "vectorized" else lambda: circulation.polygon_laplacian(mesh, lam)
+    return cached_matrix(mesh, ("polygon_laplacian", method, lam), compute)
+
+
+def polygon_mass_matrix(mesh, method: str = "vectorized") -> sp.csr_matrix:
+    """(V, V) lumped mass matrix: ``M_ii = sum_{f ∋ i} A_f / d_f`` (``d_f`` the degree of ``f``).
+
+    geometry-central's ``polygonVertexLumpedMassMatrix``; on a triangle mesh
+    the practical's barycentric mass (a third of each triangle). Sums to the
+    total area ``sum_f A_f`` (the vector areas' lengths). Never raises for
+    degeneracy.
+
+    >>> from halfedge import shapes
+    >>> polygon_mass_matrix(shapes.grid(1, 1, quads=True)).diagonal().tolist()
+    [0.25, 0.25, 0.25, 0.25]
+    """
+    check_method(method, "polygon_mass_matrix")
+
+    def vectorized():
+        area = polygon_areas(mesh)
+        m = np.zeros(mesh.n_vertices)
+        for d, faces, corners, _ in polygon_degree_groups(mesh):
+            m += np.bincount(corners.ravel(), np.repeat(area[faces] / d, d), minlength=mesh.n_vertices)
+        return sp.diags(m, format="csr")
+    compute = vectorized if method == "vectorized" else lambda: circulation.polygon_mass_matrix(mesh)
+    return cached_matrix(mesh, ("polygon_mass_matrix", method), compute)
+
+
+def check_polygon_mass(kind: str, caller: str) -> None:
+    """Raise a clear error for a mass kind the polygon operators do not have (only the lumped ``"barycentric"``)."""
+    if kind != "barycentric":
+        raise MeshError(f"{caller}: on a polygon mesh the mass matrix is the lumped one (polygon_mass_matrix, "
+                        f"the barycentric mass of triangles); mass={kind!r} needs triangles "
+                        f"(use mesh.triangulated())")
