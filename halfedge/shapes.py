@@ -20,6 +20,8 @@ shape                             V         F         loops   chi
 ``open_cone(k)``                  k+1       k         1       1
 ``l_shape(n)``                    3n^2+4n+1 6n^2      1       1
 ``pretzel(g, levels)``            varies    varies    0       2-2g
+``quad_sphere(n)`` (quads)        6n^2+2    6n^2      0       2
+``polygon_disk(k)`` (mixed)       3k        2k+1      1       1
 ================================  ========  ========  ======  =====
 
 :func:`subdivide` refines any triangle mesh 1-to-4 (midpoint subdivision),
@@ -51,6 +53,8 @@ __all__ = [
     "l_shape",
     "pretzel",
     "subdivide",
+    "quad_sphere",
+    "polygon_disk",
 ]
 
 
@@ -680,3 +684,92 @@ def pretzel(genus: int = 2, levels: int = 2, smoothing: int = 20) -> SurfaceMesh
         V += 0.5 * (W @ V - V)
         V -= 0.53 * (W @ V - V)
     return SurfaceMesh(V - V.mean(axis=0), F)
+
+
+# --------------------------------------------------------------- polygon meshes
+def quad_sphere(n: int = 8, radius: float = 1.0) -> SurfaceMesh:
+    """A cube-sphere: each face of a cube cut into ``n`` x ``n`` quads, pushed onto the sphere.
+
+    The grid on each cube face is equi-angular (``tan`` spacing, as in
+    cubed-sphere climate grids), so the quads are closer to square than
+    those of a uniform grid projected radially. The quads are not planar
+    (each is a patch of the sphere); their vertices lie on the sphere.
+
+    Parameters
+    ----------
+    n : int, optional
+        Quads along each edge of a cube face (>= 1).
+    radius : float, optional
+
+    Returns
+    -------
+    SurfaceMesh
+        V = 6 n^2 + 2, E = 12 n^2, F = 6 n^2 quads; closed, genus 0; outward
+        normals. The eight cube corners are the vertices of degree 3.
+
+    Examples
+    --------
+    >>> mesh = quad_sphere(4)
+    >>> mesh.n_vertices, mesh.n_faces, mesh.euler_characteristic(), mesh.is_triangle_mesh()
+    (98, 96, 2, False)
+    """
+    n = _check_at_least("n", n, 1)
+    ticks = np.arange(n + 1)
+    faces, keys, base = [], [], 0
+    for axis in range(3):
+        for side in (0, n):
+            u_axis, v_axis = (axis + 1) % 3, (axis + 2) % 3
+            uu, vv = np.meshgrid(ticks, ticks, indexing="xy")
+            lattice = np.zeros((n + 1, n + 1, 3), dtype=np.int64)
+            lattice[..., axis], lattice[..., u_axis], lattice[..., v_axis] = side, uu, vv
+            keys.append(lattice.reshape(-1, 3))
+            cells = grid_faces(n, n, wrap_u=False, wrap_v=False, quads=True) + base
+            base += (n + 1) ** 2
+            # (u, v) is counter-clockwise seen from +axis: keep it on the + side, reverse it on the - side
+            faces.append(cells if side == n else cells[:, ::-1])
+    keys = np.concatenate(keys)
+    unique, inverse = np.unique(keys, axis=0, return_inverse=True)
+    faces = inverse.reshape(-1)[np.concatenate(faces)]
+    cube_point = np.tan((unique / n - 0.5) * (np.pi / 2))          # equi-angular: in [-1, 1]
+    vertices = radius * cube_point / np.linalg.norm(cube_point, axis=1, keepdims=True)
+    return SurfaceMesh(vertices, faces)
+
+
+def polygon_disk(k: int = 5, height: float = 0.0) -> SurfaceMesh:
+    """A flat disk of mixed polygons: a central ``k``-gon, a ring of ``k`` quads, ``k`` triangles outside.
+
+    Vertex ``i < k`` is the central polygon's corner ``i`` (radius 1), vertex
+    ``k + i`` the outer corner of quad ``i`` (radius 2), vertex ``2k + i`` the
+    tip of triangle ``i`` (radius 3, halfway between). Face 0 is the
+    ``k``-gon, faces ``1 .. k`` the quads, faces ``k+1 .. 2k`` the triangles.
+
+    Parameters
+    ----------
+    k : int, optional
+        Degree of the central polygon (>= 3; 5 gives a triangle-quad-pentagon mesh).
+    height : float, optional
+        ``z`` of the ring of radius 2 (0: a planar mesh; otherwise the quads are
+        not planar, a test case for the polygon operators).
+
+    Returns
+    -------
+    SurfaceMesh
+        V = 3k, F = 2k + 1 (one k-gon, k quads, k triangles), one boundary loop.
+
+    Examples
+    --------
+    >>> mesh = polygon_disk(5)
+    >>> sorted(set(mesh.face_sizes().tolist())), mesh.n_boundary_loops
+    ([3, 4, 5], 1)
+    """
+    k = _check_at_least("k", k, 3)
+    angle = 2 * np.pi * np.arange(k) / k
+    half = angle + np.pi / k
+    ring = lambda r, a, z: np.stack([r * np.cos(a), r * np.sin(a), np.full(k, z)], axis=1)   # noqa: E731
+    vertices = np.concatenate([ring(1.0, angle, 0.0), ring(2.0, angle, height), ring(3.0, half, 0.0)])
+    i = np.arange(k)
+    j = (i + 1) % k
+    faces = [list(range(k))]
+    faces += np.stack([i, k + i, k + j, j], axis=1).tolist()
+    faces += np.stack([k + i, 2 * k + i, k + j], axis=1).tolist()
+    return SurfaceMesh(vertices, faces)
