@@ -396,9 +396,13 @@ def polygon_divergence_matrix(mesh, method: str = "vectorized") -> sp.csr_matrix
     _check_polygons(mesh, "polygon_divergence_matrix")
 
     def vectorized():
-        G = polygon_gradient_matrix(mesh)
-        area = np.repeat(polygon_areas(mesh), 3)
-        return sp.csr_matrix(-2.0 * (G.T @ sp.diags(area)))
+        rows, cols, vals = [], [], []
+        for d, faces, corners, _ in polygon_degree_groups(mesh):
+            grad, area = _hat_gradients(mesh, corners)[:2]                    # D = -2 G^T A, entry by entry
+            rows.append(np.broadcast_to(corners[:, :, None], grad.shape).ravel())
+            cols.append(np.broadcast_to((3 * faces)[:, None, None] + np.arange(3), grad.shape).ravel())
+            vals.append((-2.0 * area[:, None, None] * grad).ravel())
+        return _assemble(rows, cols, vals, (mesh.n_vertices, 3 * mesh.n_faces))
     compute = vectorized if method == "vectorized" else lambda: circulation.polygon_divergence_matrix(mesh)
     return cached_matrix(mesh, ("polygon_divergence_matrix", method), compute)
 

@@ -13,6 +13,7 @@ _STRATEGY_NAMES = (
     "convex_hull_spheres",
     "perturbed_tori",
     "multi_boundary_meshes",
+    "perturbed_quad_grids",
     "meshes",
     "MESH_KINDS",
     "ANGLE_FLOOR",

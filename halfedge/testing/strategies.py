@@ -12,6 +12,8 @@ strategy                        surface                boundary loops  chi
 :func:`perturbed_tori`          bumpy torus            0               0
 :func:`multi_boundary_meshes`   disk/sphere/tube with  >= 2            2 - loops
                                 holes
+:func:`perturbed_quad_grids`    flat quad grid in a    1               1
+                                random plane
 ==============================  =====================  ==============  ============
 
 :func:`meshes` draws from any of them. All strategies share the keyword
@@ -68,6 +70,7 @@ __all__ = [
     "convex_hull_spheres",
     "perturbed_tori",
     "multi_boundary_meshes",
+    "perturbed_quad_grids",
     "meshes",
     "MESH_KINDS",
     "ANGLE_FLOOR",
@@ -524,6 +527,61 @@ def perturbed_tori(draw, min_points: int = 9, max_points: int = 120,
     rng = np.random.default_rng(draw(_SEEDS, label="seed"))
     vertices, faces = _torus_arrays(rng, n_major, n_minor, spaced)
     return _finish(rng, vertices, faces, min_angle, relabel, polygons)
+
+
+@st.composite
+def perturbed_quad_grids(draw, min_cells: int = 2, max_cells: int = 8, jitter: float = 0.3,
+                         relabel: bool = False) -> SurfaceMesh:
+    """Planar quad meshes: an ``nx`` x ``ny`` grid of quads, interior vertices moved, in a random plane.
+
+    The unit-spaced grid's interior vertices move by up to ``jitter`` cell
+    sizes in each direction (so every quad stays convex for ``jitter < 0.5``),
+    the cells get random aspect, and the grid is rotated into a random plane
+    of 3-space and translated. Every face is planar (the whole mesh is), the
+    test case of the polygon operators' linear precision.
+
+    Parameters
+    ----------
+    min_cells, max_cells : int, optional
+        Range of ``nx`` and ``ny`` (drawn independently, at least 1).
+    jitter : float, optional
+        Largest displacement of an interior vertex, in cells (below 0.5).
+    relabel : bool, optional
+        See the module docstring.
+
+    Returns
+    -------
+    SearchStrategy[SurfaceMesh]
+        ``(nx + 1)(ny + 1)`` vertices, ``nx ny`` convex planar quads, one boundary loop.
+
+    Examples
+    --------
+    >>> from hypothesis import given, settings
+    >>> @settings(max_examples=5, deadline=None)
+    ... @given(perturbed_quad_grids())
+    ... def test_quads(mesh):
+    ...     assert set(mesh.face_sizes().tolist()) == {4}
+    >>> test_quads()
+    """
+    if not 1 <= min_cells <= max_cells:
+        raise ValueError(f"perturbed_quad_grids: need 1 <= min_cells <= max_cells, got {min_cells}, {max_cells}")
+    if not 0 <= jitter < 0.5:
+        raise ValueError(f"perturbed_quad_grids: jitter must be in [0, 0.5), got {jitter}")
+    nx = draw(st.integers(min_cells, max_cells), label="nx")
+    ny = draw(st.integers(min_cells, max_cells), label="ny")
+    rng = np.random.default_rng(draw(_SEEDS, label="seed"))
+    i, j = np.meshgrid(np.arange(nx + 1), np.arange(ny + 1), indexing="xy")
+    uv = np.stack([i.ravel(), j.ravel()], axis=1).astype(float)
+    interior = (uv[:, 0] > 0) & (uv[:, 0] < nx) & (uv[:, 1] > 0) & (uv[:, 1] < ny)
+    uv[interior] += rng.uniform(-jitter, jitter, size=(int(interior.sum()), 2))
+    uv *= rng.uniform(0.5, 2.0, size=2)
+    vertices = np.concatenate([uv, np.zeros((uv.shape[0], 1))], axis=1) @ _random_rotation(rng).T
+    vertices += rng.uniform(-2.0, 2.0, size=3)
+    faces = grid_faces(nx, ny, wrap_u=False, wrap_v=False, quads=True)
+    if relabel:
+        vertices, face_list = _relabel(rng, vertices, faces.tolist())
+        faces = np.asarray(face_list, dtype=np.int64)
+    return SurfaceMesh(vertices, faces)
 
 
 @st.composite
