@@ -178,6 +178,38 @@ def mesh_operators(mesh, mass):
     return HeatOperators(L, M, G, Dh, np.asarray(mesh.fv_indices()), frame)
 
 
+def polygon_operators(mesh, mass, stabilization):
+    """:class:`HeatOperators` of a polygon mesh: de Goes, Butts and Desbrun's (2020) operators.
+
+    ``L`` is :func:`halfedge.operators.polygon_laplacian` (with its
+    ``stabilization``), ``M`` the lumped :func:`~halfedge.operators.polygon_mass_matrix`
+    (the barycentric mass on triangles), ``G`` the polygon gradient in an
+    orthonormal frame of each face's best-fit plane (the gradient is tangent
+    to it, so two components carry it exactly) and ``Dh = G^T diag(area)``,
+    which is ``-div / 2`` for the polygon divergence ``D = -2 G^T A``. As in
+    geometry-central's ``PolygonMeshHeatSolver`` the Poisson step solves with
+    the stabilized ``L`` against the divergence of the unit field. ``faces``
+    holds each face's corners, padded with its first corner (not -1), so
+    that a face's corners index vertex arrays directly.
+    """
+    import halfedge.operators as ops
+    ops.polygon.check_polygon_mass(mass, "HeatGeodesics")
+    L = sp.csr_matrix(ops.polygon_laplacian(mesh, stabilization=stabilization))
+    M = sp.csr_matrix(ops.polygon_mass_matrix(mesh))
+    P, fv = np.asarray(mesh.positions), np.asarray(mesh.fv_indices())
+    normals = np.asarray(ops.polygon_normals(mesh))
+    e1 = P[fv[:, 1]] - P[fv[:, 0]]
+    e1 -= np.einsum("ij,ij->i", e1, normals)[:, None] * normals     # into the best-fit plane
+    e1 /= np.linalg.norm(e1, axis=1, keepdims=True)
+    frame = np.stack([e1, np.cross(normals, e1)])
+    G = in_plane_gradient(sp.csr_matrix(ops.polygon_gradient_matrix(mesh)), frame)
+    area = np.tile(np.asarray(ops.polygon_areas(mesh), dtype=float), 2)
+    Dh = G.T.tocsr()
+    Dh.data *= area[Dh.indices]
+    faces = np.where(fv >= 0, fv, fv[:, :1])
+    return HeatOperators(L, M, G, Dh, faces, frame)
+
+
 def intrinsic_operators(idt, mass):
     """:class:`HeatOperators` of an intrinsic triangulation, from edge lengths only.
 
@@ -219,8 +251,8 @@ class HeatOperators:
     Dh, Dh_csc : sparse matrix, shape (V, 2F)
         ``-div / 2 = G^T diag(area)`` as CSR and CSC (the same products,
         summed in the same order).
-    faces : ndarray, shape (F, 3)
-        The vertices of each triangle of ``G``'s rows.
+    faces : ndarray, shape (F, 3), or (F, kmax) on a polygon mesh
+        The vertices of each face of ``G``'s rows (a polygon padded with its first vertex).
     frame : ndarray, shape (2, F, 3), or None
         The in-plane axes of the mesh's faces (None on an intrinsic
         triangulation, whose triangles are not the mesh's).
@@ -500,6 +532,9 @@ def _point_corners(mesh, item):
                          "be in [0, 1] and sum to 1")
     b = np.clip(b, 0.0, None)
     b = b / b.sum()
+    if not mesh.is_triangle_mesh() and int(mesh.face_sizes()[f]) != 3:
+        raise ValueError(f"source face {f} has {int(mesh.face_sizes()[f])} vertices: a (face, (b0, b1, b2)) "
+                         "point needs a triangle; on a polygon face give a vertex or an (edge, t) point")
     corners = mesh.fv_indices()[f, :3]
     P = np.asarray(mesh.positions)[corners]
     return corners, b, np.linalg.norm(P - b @ P, axis=1)

@@ -34,6 +34,7 @@ import numpy as np
 import scipy.sparse as sp
 
 import halfedge.operators as ops
+from halfedge.errors import NotATriangleMeshError
 
 from . import linear
 from ._common import check_mass_kind, component_first_vertices
@@ -55,6 +56,7 @@ from ._heat_engine import (
     negative_heat,
     parse_sources,
     patch_underflow,
+    polygon_operators,
     shift_to_sources,
     source_points,
     store_fields,
@@ -199,7 +201,8 @@ class HeatGeodesics:
     Parameters
     ----------
     mesh : SurfaceMesh
-        Triangle mesh; positive cotan weights are not required.  Several
+        Triangle mesh (positive cotan weights are not required), or a
+        polygon mesh with ``intrinsic_delaunay=False`` (see that parameter).  Several
         connected components are fine (each is solved separately; those
         without a source get distance ``inf``).
     t_coef : float or "auto", optional
@@ -236,8 +239,9 @@ class HeatGeodesics:
     mass : {"barycentric", "voronoi"}
         Lumped mass matrix (barycentric: the practical's, and
         geometry-central's / potpourri3d's).
-    intrinsic_delaunay : bool
-        True (default): run the three steps on the intrinsic Delaunay
+    intrinsic_delaunay : bool or None
+        None (default): True on a triangle mesh, False on a polygon mesh.
+        True: run the three steps on the intrinsic Delaunay
         triangulation of the mesh's tufted cover
         (:func:`halfedge.intrinsic.intrinsic_delaunay` with ``tufted=True``:
         same vertices and metric, edges flipped by their lengths until every
@@ -254,7 +258,14 @@ class HeatGeodesics:
         that is already Delaunay the two are identical.
         ``normalized_gradient`` then shows ``-grad u / |grad u|`` of the same
         heat ``u`` on the mesh's faces (the Poisson step integrates X on the
-        intrinsic triangles).
+        intrinsic triangles). On a polygon mesh (quads, mixed; only
+        ``intrinsic_delaunay=False``) the three steps use the polygon operators
+        of de Goes, Butts and Desbrun (2020), which are the practical's on
+        triangles: :func:`halfedge.operators.polygon_laplacian`, the lumped
+        :func:`~halfedge.operators.polygon_mass_matrix` and the polygon
+        gradient and divergence (as geometry-central's
+        ``PolygonMeshHeatSolver``); sources are vertices or ``(edge, t)``
+        points (a ``(face, b)`` point needs a triangle face).
     refine : bool
         True: run the three steps on the intrinsic Delaunay *refinement* of
         the mesh (:func:`halfedge.intrinsic.refine_delaunay`, mollified like
@@ -285,6 +296,10 @@ class HeatGeodesics:
         method's error grows with the spacing, and refining does not change
         the surface); a mesh finer than that is left to the angle bound.
         None: the angle bound only.
+    stabilization : float
+        The polygon Laplacian's stabilization (``lambda`` of
+        :func:`halfedge.operators.polygon_laplacian`, default 1); used on
+        polygon meshes only (it has no effect on triangles).
 
     Attributes
     ----------
@@ -382,11 +397,22 @@ class HeatGeodesics:
     """
 
     def __init__(self, mesh, t_coef=None, boundary=None, backend="auto", *, mass="barycentric",
-                 intrinsic_delaunay=True, refine=False, min_angle=25.0, max_insertions=None,
-                 max_circumradius="auto"):
-        mesh.require_triangles("HeatGeodesics")
+                 intrinsic_delaunay=None, refine=False, min_angle=25.0, max_insertions=None,
+                 max_circumradius="auto", stabilization=1.0):
         if mesh.n_faces == 0:
             raise ValueError("HeatGeodesics needs a mesh with at least one face")
+        self.polygon = not mesh.is_triangle_mesh()
+        if intrinsic_delaunay is None:
+            intrinsic_delaunay = not self.polygon
+        if self.polygon and (intrinsic_delaunay or refine):
+            raise NotATriangleMeshError(
+                f"HeatGeodesics: {'refine=True' if refine else 'intrinsic_delaunay=True'} needs a triangle mesh; "
+                f"on a polygon mesh (face {int(np.flatnonzero(np.asarray(mesh.face_sizes()) != 3)[0])} is not a "
+                "triangle) use intrinsic_delaunay=False (the polygon operators, the default there) or "
+                "mesh.triangulated()")
+        if self.polygon:
+            ops.polygon.check_polygon_mass(mass, "HeatGeodesics")
+        self.stabilization = float(stabilization)
         self.intrinsic_delaunay = bool(intrinsic_delaunay)
         auto_t = t_coef is None or (isinstance(t_coef, str) and t_coef == "auto")
         auto_bc = boundary is None or boundary == "auto"
@@ -477,8 +503,12 @@ class HeatGeodesics:
     def _operators(self):
         """L, M, the in-plane gradient G (2F, V) and ``-div / 2`` (V, 2F): a HeatOperators, made once."""
         if self._ops is None:
-            self._ops = (intrinsic_operators(self.intrinsic, self.mass) if self.intrinsic_delaunay
-                         else mesh_operators(self.mesh, self.mass))
+            if self.intrinsic_delaunay:
+                self._ops = intrinsic_operators(self.intrinsic, self.mass)
+            elif self.polygon:
+                self._ops = polygon_operators(self.mesh, self.mass, self.stabilization)
+            else:
+                self._ops = mesh_operators(self.mesh, self.mass)
         return self._ops
 
     def _factor(self, name, scale=1):

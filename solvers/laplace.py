@@ -1,4 +1,4 @@
-"""Laplace, Poisson and heat-diffusion problems on triangle meshes (practical Q7-Q8).
+"""Laplace, Poisson and heat-diffusion problems on triangle and polygon meshes (practical Q7-Q8).
 
 All three use the weak cotan Laplacian ``L`` of :func:`halfedge.operators.cotan_laplacian`
 (symmetric positive semi-definite: ``L_ii = sum_j w_ij``, ``L_ij = -w_ij``,
@@ -15,6 +15,14 @@ problem                   smooth                      discrete (solved here)
 :func:`solve_poisson`     -Delta u = f, u = g on S    L u = M f on free rows, u = g on S
 :func:`heat_diffusion`    du/dt = Delta u             (M + t L) U = M U0 (backward Euler)
 ========================  ==========================  ====================================
+
+On a polygon mesh (quads, mixed, non-planar faces) ``L`` is
+:func:`halfedge.operators.polygon_laplacian` (de Goes, Butts and Desbrun
+2020, with its ``stabilization``, default 1) and ``M`` the lumped
+:func:`halfedge.operators.polygon_mass_matrix`; both are the cotan
+Laplacian and the barycentric mass on triangles, and ``L`` is exact on
+linear functions of a planar mesh, so the statements below hold there too.
+Only ``mass="barycentric"`` (the lumped mass) exists on polygon meshes.
 
 Fixed (Dirichlet) vertices are eliminated from the system, not penalised:
 :class:`halfedge.solvers.linear.DirichletSolver` factors the free block
@@ -61,13 +69,21 @@ def _component_sums(labels, X, ncomp):
     return np.asarray(S @ X)
 
 
+def _operators(mesh, caller, mass="barycentric", stabilization=1.0):
+    """``(L, M)``: the cotan Laplacian and ``mass`` on a triangle mesh; the polygon ones on a polygon mesh."""
+    if mesh.is_triangle_mesh():
+        return ops.cotan_laplacian(mesh), ops.mass_matrix(mesh, kind=mass)
+    ops.polygon.check_polygon_mass(mass, caller)
+    return ops.polygon_laplacian(mesh, stabilization=stabilization), ops.polygon_mass_matrix(mesh)
+
+
 def _fixed_vertices(mesh, fixed):
     if fixed is None:
         return np.flatnonzero(mesh.boundary_vertex_mask())
     return vertex_index_array(fixed, mesh.n_vertices, "fixed")
 
 
-def solve_laplace(mesh, fixed=None, values=None, *, backend="auto", intrinsic_delaunay=False):
+def solve_laplace(mesh, fixed=None, values=None, *, backend="auto", intrinsic_delaunay=False, stabilization=1.0):
     """Harmonic interpolation: solve ``L u = 0`` with ``u[fixed] = values`` (practical Q7).
 
     The fixed rows and columns of ``L`` are eliminated and the free block
@@ -81,7 +97,7 @@ def solve_laplace(mesh, fixed=None, values=None, *, backend="auto", intrinsic_de
     Parameters
     ----------
     mesh : SurfaceMesh
-        Triangle mesh.
+        Triangle or polygon mesh.
     fixed : array_like, optional
         Boolean mask (V,) or vertex ids (no duplicates) of the Dirichlet
         vertices.  Default: the boundary vertices ``mesh.boundary_vertex_mask()``.
@@ -93,6 +109,8 @@ def solve_laplace(mesh, fixed=None, values=None, *, backend="auto", intrinsic_de
         array, e.g. ``lambda p: p[:, 0] ** 2``.  Required.
     backend : str
         Linear solver backend, see :func:`halfedge.solvers.linear.factorize`.
+    stabilization : float
+        Of :func:`halfedge.operators.polygon_laplacian`, on polygon meshes only.
     intrinsic_delaunay : bool
         Use the cotan Laplacian of the intrinsic Delaunay triangulation
         (:func:`halfedge.intrinsic.intrinsic_delaunay`), whose interior
@@ -118,7 +136,7 @@ def solve_laplace(mesh, fixed=None, values=None, *, backend="auto", intrinsic_de
         (or an isolated vertex) has no fixed vertex, so ``u`` would only be
         defined up to a constant there (the message names it).
     NotATriangleMeshError
-        Polygon faces.
+        ``intrinsic_delaunay=True`` on a polygon mesh.
     IndexOutOfRangeError
         A fixed vertex id is out of range.
 
@@ -131,7 +149,8 @@ def solve_laplace(mesh, fixed=None, values=None, *, backend="auto", intrinsic_de
     >>> bool(abs(u - mesh.positions[:, 0]).max() < 1e-12)
     True
     """
-    mesh.require_triangles("solve_laplace")
+    if intrinsic_delaunay:
+        mesh.require_triangles("solve_laplace(intrinsic_delaunay=True)")
     if values is None:
         raise ValueError("solve_laplace needs Dirichlet values (array, scalar or callable of positions)")
     fixed = _fixed_vertices(mesh, fixed)
@@ -151,11 +170,11 @@ def solve_laplace(mesh, fixed=None, values=None, *, backend="auto", intrinsic_de
         from halfedge.intrinsic import intrinsic_delaunay as build_intrinsic
         L = build_intrinsic(mesh).laplacian()
     else:
-        L = ops.cotan_laplacian(mesh)
+        L = _operators(mesh, "solve_laplace", stabilization=stabilization)[0]
     return linear.DirichletSolver(L, fixed, backend=backend, check_symmetric=False).solve(None, vals)
 
 
-def solve_poisson(mesh, f, fixed=None, values=None, *, mass="barycentric", backend="auto"):
+def solve_poisson(mesh, f, fixed=None, values=None, *, mass="barycentric", backend="auto", stabilization=1.0):
     """Solve the Poisson problem ``L u = M f`` (i.e. ``-Delta_cotan u = f``) with Dirichlet data.
 
     Sign: ``L`` is positive semi-definite, so this is ``-Delta u = f`` for the
@@ -175,7 +194,7 @@ def solve_poisson(mesh, f, fixed=None, values=None, *, mass="barycentric", backe
     Parameters
     ----------
     mesh : SurfaceMesh
-        Triangle mesh.
+        Triangle or polygon mesh.
     f : array_like or callable
         Vertex function (V,) or (V, k), or a callable of the (V, 3) positions.
     fixed : array_like, optional
@@ -188,6 +207,8 @@ def solve_poisson(mesh, f, fixed=None, values=None, *, mass="barycentric", backe
         Mass matrix of :func:`halfedge.operators.mass_matrix`.
     backend : str
         Linear solver backend, see :func:`halfedge.solvers.linear.factorize`.
+    stabilization : float
+        Of :func:`halfedge.operators.polygon_laplacian`, on polygon meshes only.
 
     Returns
     -------
@@ -201,10 +222,9 @@ def solve_poisson(mesh, f, fixed=None, values=None, *, mass="barycentric", backe
     ValueError
         Shape errors; an isolated vertex (no face, zero mass) that is not
         fixed.
-    NotATriangleMeshError
-        Polygon faces.
+    MeshError
+        ``mass="voronoi"`` on a polygon mesh.
     """
-    mesh.require_triangles("solve_poisson")
     check_mass_kind(mass)
     n = mesh.n_vertices
     fv = np.asarray(f(np.array(mesh.positions)) if callable(f) else f, dtype=float)
@@ -218,8 +238,8 @@ def solve_poisson(mesh, f, fixed=None, values=None, *, mass="barycentric", backe
     ncomp = int(labels.max()) + 1 if n else 0
     has_fixed = np.zeros(ncomp, bool)
     has_fixed[labels[fixed]] = True
-    L = ops.cotan_laplacian(mesh)
-    m = np.asarray(ops.mass_matrix(mesh, kind=mass).diagonal(), dtype=float)
+    L, M = _operators(mesh, "solve_poisson", mass, stabilization)
+    m = np.asarray(M.diagonal(), dtype=float)
     free_comp = np.flatnonzero(~has_fixed)
     comp_mass = np.bincount(labels, m, minlength=ncomp)
     empty = free_comp[comp_mass[free_comp] <= 0]
@@ -251,7 +271,7 @@ def solve_poisson(mesh, f, fixed=None, values=None, *, mass="barycentric", backe
     return u
 
 
-def heat_diffusion(mesh, u0, t, steps=1, *, mass="barycentric", backend="auto"):
+def heat_diffusion(mesh, u0, t, steps=1, *, mass="barycentric", backend="auto", stabilization=1.0):
     """Diffuse heat by backward Euler steps ``(M + t L) U_{n+1} = M U_n`` (practical Q8).
 
     One step is the practical's ``(M + t L) U = M U0``: the implicit
@@ -266,7 +286,7 @@ def heat_diffusion(mesh, u0, t, steps=1, *, mass="barycentric", backend="auto"):
     Parameters
     ----------
     mesh : SurfaceMesh
-        Triangle mesh.
+        Triangle or polygon mesh.
     u0 : array_like, shape (V,) or (V, k)
         Initial temperature per vertex (k fields at once for 2-D input).
         A Dirac source of unit heat at vertex s is ``u0 = e_s / M_ss``.
@@ -279,6 +299,8 @@ def heat_diffusion(mesh, u0, t, steps=1, *, mass="barycentric", backend="auto"):
         Mass matrix (see :func:`halfedge.operators.mass_matrix`).
     backend : str
         Linear solver backend, see :func:`halfedge.solvers.linear.factorize`.
+    stabilization : float
+        Of :func:`halfedge.operators.polygon_laplacian`, on polygon meshes only.
 
     Returns
     -------
@@ -286,7 +308,6 @@ def heat_diffusion(mesh, u0, t, steps=1, *, mass="barycentric", backend="auto"):
         Temperature after ``steps`` steps.  Isolated vertices (in no face)
         exchange no heat and keep their ``u0``.
     """
-    mesh.require_triangles("heat_diffusion")
     check_mass_kind(mass)
     n = mesh.n_vertices
     U = np.array(u0, dtype=float)
@@ -299,8 +320,7 @@ def heat_diffusion(mesh, u0, t, steps=1, *, mass="barycentric", backend="auto"):
         raise ValueError(f"t must be a positive finite time step, got {t}")
     if int(steps) != steps or steps < 1:
         raise ValueError(f"steps must be an integer >= 1, got {steps!r}")
-    L = ops.cotan_laplacian(mesh)
-    M = ops.mass_matrix(mesh, kind=mass)
+    L, M = _operators(mesh, "heat_diffusion", mass, stabilization)
     m = np.asarray(M.diagonal(), dtype=float)
     A = (M + t * L).tocsr()
     used = mesh.vertex_halfedge >= 0
