@@ -32,6 +32,8 @@ from halfedge import operators as ops
 from halfedge.operators import circulation
 from halfedge.testing import meshes, perturbed_quad_grids
 
+from conftest import require_package
+
 FAST = settings(max_examples=15, deadline=None)
 
 
@@ -322,3 +324,63 @@ def test_results_are_cached_and_read_only():
     assert not ops.polygon_areas(mesh).flags.writeable
     moved = mesh.with_positions(2 * mesh.positions)
     assert np.isclose(ops.polygon_areas(moved).sum(), 4 * ops.polygon_areas(mesh).sum(), rtol=1e-12, atol=0)
+
+
+# ------------------------------------------------------------------ solvers on polygon meshes
+def test_heat_geodesics_on_polygon_meshes_use_the_polygon_operators():
+    from halfedge.solvers import HeatGeodesics
+    mesh = shapes.quad_sphere(12)
+    solver = HeatGeodesics(mesh)
+    assert solver.intrinsic_delaunay is False and solver.polygon
+    s = int(np.argmax(mesh.positions[:, 2]))                # the centre of the cube face z = +1
+    d = solver.distance(s)
+    exact = np.arccos(np.clip(mesh.positions @ mesh.positions[s], -1.0, 1.0))      # great-circle distance
+    assert d[s] == 0.0 and np.abs(d - exact).mean() < 0.07 * exact.mean()          # 5.2% measured
+    with pytest.raises(he.NotATriangleMeshError, match="intrinsic_delaunay=False"):
+        HeatGeodesics(mesh, intrinsic_delaunay=True)
+    with pytest.raises(he.MeshError, match="lumped"):
+        HeatGeodesics(mesh, mass="voronoi")
+    with pytest.raises(ValueError, match="needs a triangle"):
+        solver.distance((0, (0.2, 0.3, 0.5)))
+    # on a triangle mesh nothing changes: the default is still the intrinsic Delaunay triangulation
+    assert HeatGeodesics(shapes.icosphere(1)).intrinsic_delaunay is True
+
+
+def test_heat_geodesics_equal_potpourri3d_polygon_solver():
+    pp3d = require_package("potpourri3d", "test", "the polygon heat method is compared with potpourri3d's")
+    from halfedge.modeling import catmull_clark
+    from halfedge.solvers import HeatGeodesics
+    mesh = catmull_clark(shapes.polygon_disk(6, height=0.4), 2)
+    mesh = mesh.with_positions(mesh.positions + np.random.default_rng(1).normal(scale=0.02, size=mesh.positions.shape))
+    faces = [list(mesh.face_vertices(f)) for f in range(mesh.n_faces)]
+    theirs = pp3d.PolygonMeshHeatSolver(np.asarray(mesh.positions), faces).compute_distance(np.array([3]))
+    ours = HeatGeodesics(mesh).distance(3)
+    assert np.allclose(ours, theirs - theirs[3], rtol=0, atol=1e-10 * theirs.max())
+
+
+def test_laplace_poisson_heat_on_polygon_meshes():
+    from halfedge.solvers import heat_diffusion, solve_laplace, solve_poisson
+    grid = shapes.grid(5, 4, quads=True)
+    P = grid.positions.copy()
+    inside = interior(grid)
+    P[inside, :2] += np.random.default_rng(5).uniform(-0.04, 0.04, size=(int(inside.sum()), 2))
+    grid = grid.with_positions(P)
+    u = solve_laplace(grid, values=lambda p: 2 * p[:, 0] - p[:, 1] + 1)            # linear data: exact
+    assert np.allclose(u, 2 * P[:, 0] - P[:, 1] + 1, rtol=0, atol=1e-12)
+    with pytest.raises(he.NotATriangleMeshError):
+        solve_laplace(grid, values=0.0, intrinsic_delaunay=True)
+    sphere = shapes.quad_sphere(8)
+    z = sphere.positions[:, 2]
+    u = solve_poisson(sphere, 2 * z, fixed=[])                                     # -Delta z = 2 z on the sphere
+    assert np.abs(u - z).max() < 0.02
+    with pytest.raises(he.MeshError, match="lumped"):
+        solve_poisson(sphere, z, fixed=[], mass="voronoi")
+    m = ops.polygon_mass_matrix(sphere).diagonal()
+    U = heat_diffusion(sphere, np.eye(sphere.n_vertices)[0] / m[0], 0.01, steps=3)
+    assert np.isclose(m @ U, 1.0, rtol=1e-12, atol=0)          # heat is conserved (not positive everywhere: L has
+    #                                                            positive off-diagonal entries, no maximum principle)
+    # triangle meshes: the same results as before (the cotan operators)
+    tri = shapes.disk(4)
+    expected = sp.linalg.spsolve(sp.csc_matrix(ops.mass_matrix(tri) + 0.1 * ops.cotan_laplacian(tri)),
+                                 ops.mass_matrix(tri) @ tri.positions[:, 0])
+    assert np.allclose(heat_diffusion(tri, tri.positions[:, 0], 0.1), expected, rtol=1e-10, atol=1e-12)

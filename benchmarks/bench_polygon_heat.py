@@ -1,0 +1,99 @@
+"""Heat geodesics on polygon meshes: ours (polygon operators) against potpourri3d's PolygonMeshHeatSolver.
+
+Reference: exact polyhedral distances (pygeodesic, Mitchell-Mount-Papadimitriou)
+on the fan triangulation of each polygon mesh (``mesh.triangulated()``: the
+same vertices). Error: mean |d - d_exact| over the vertices, relative to the
+mean exact distance, averaged over a few source vertices. Time: one solver
+built and one distance solved, median of the repeats (ours and
+potpourri3d's alternating), factorizations included.
+
+    nice -n 15 python -m benchmarks.bench_polygon_heat [--quick]
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+import numpy as np
+
+
+def _meshes(quick: bool):
+    from halfedge import shapes
+    from halfedge.modeling import catmull_clark
+    yield "quad torus 48x24", shapes.torus(48, 24, quads=True)
+    yield "quad sphere 6x16^2", shapes.quad_sphere(16)
+    if not quick:
+        yield "quad torus 96x48", shapes.torus(96, 48, quads=True)
+        yield "quad sphere 6x32^2", shapes.quad_sphere(32)
+        yield "Catmull-Clark cube (4 levels)", catmull_clark(shapes.cube(), 4)
+        yield "Catmull-Clark pentagon disk (3 levels)", catmull_clark(shapes.polygon_disk(5, height=0.4), 3)
+
+
+def _exact(mesh, source):
+    import pygeodesic.geodesic as geodesic
+    tri = mesh.triangulated()
+    algorithm = geodesic.PyGeodesicAlgorithmExact(np.asarray(tri.positions, dtype=float),
+                                                  np.asarray(tri.fv_indices(), dtype=np.int32))
+    return algorithm.geodesicDistances(np.array([source], dtype=np.int32))[0]
+
+
+def _ours(mesh, source, **kwargs):
+    from halfedge.solvers import HeatGeodesics
+    return HeatGeodesics(mesh, **kwargs).distance(source)
+
+
+def _potpourri(mesh, source, V, F):
+    import potpourri3d as pp3d
+    return pp3d.PolygonMeshHeatSolver(V, F).compute_distance(np.array([source], dtype=np.int64))
+
+
+def run(quick: bool = False, repeats: int = 3, variants=None):
+    variants = variants or {"ours": {}}
+    rows = []
+    for name, mesh in _meshes(quick):
+        V = np.asarray(mesh.positions, dtype=float)
+        F = [list(mesh.face_vertices(f)) for f in range(mesh.n_faces)]
+        rng = np.random.default_rng(0)
+        sources = rng.choice(mesh.n_vertices, size=3, replace=False).tolist()
+        errors = {key: [] for key in list(variants) + ["potpourri3d"]}
+        for s in sources:
+            exact = _exact(mesh, s)
+            for key, kwargs in variants.items():
+                errors[key].append(np.abs(_ours(mesh, s, **kwargs) - exact).mean() / exact.mean())
+            d = _potpourri(mesh, s, V, F)
+            errors["potpourri3d"].append(np.abs(d - d[s] - exact).mean() / exact.mean())
+        times = {"ours": [], "potpourri3d": []}
+        for r in range(repeats):
+            order = ("ours", "potpourri3d") if r % 2 == 0 else ("potpourri3d", "ours")
+            for key in order:
+                fresh = mesh.with_positions(mesh.positions)       # nothing cached
+                start = time.perf_counter()
+                if key == "ours":
+                    _ours(fresh, sources[0])
+                else:
+                    _potpourri(fresh, sources[0], V, F)
+                times[key].append(time.perf_counter() - start)
+        row = {"mesh": name, "V": mesh.n_vertices, "F": mesh.n_faces}
+        row.update({f"err {k}": float(np.mean(v)) for k, v in errors.items()})
+        row.update({f"time {k}": float(np.median(v)) for k, v in times.items()})
+        rows.append(row)
+        print(row, flush=True)
+    return rows
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--quick", action="store_true")
+    parser.add_argument("--repeats", type=int, default=3)
+    args = parser.parse_args(argv)
+    rows = run(args.quick, args.repeats)
+    print("| mesh | V | mean error ours | mean error potpourri3d | time ours (s) | time potpourri3d (s) | ratio |")
+    print("| --- | ---: | ---: | ---: | ---: | ---: | ---: |")
+    for r in rows:
+        print(f"| {r['mesh']} | {r['V']} | {100 * r['err ours']:.2f}% | {100 * r['err potpourri3d']:.2f}% | "
+              f"{r['time ours']:.3f} | {r['time potpourri3d']:.3f} | {r['time ours'] / r['time potpourri3d']:.2f} |")
+
+
+if __name__ == "__main__":
+    main()
