@@ -254,7 +254,18 @@ def make_solver(mesh, args, log: Log):
     refine = getattr(args, "refine", False)
     n = fmt_count(mesh.n_vertices)
     warm_up_backend(args.solver, log, mesh.n_vertices)
-    if refine:
+    if not mesh.is_triangle_mesh():
+        if refine:
+            raise ValueError("--refine runs on an intrinsic triangulation: a polygon mesh needs triangles "
+                             "(triangulate it first)")
+        solver = solvers.HeatGeodesics(mesh, t_coef=args.t_coef, boundary=args.boundary, backend=args.solver,
+                                       intrinsic_delaunay=False)
+        with log.stage("assembling the polygon operators (de Goes et al. 2020): L, M, gradient, divergence",
+                       key="assemble"):
+            ops.polygon_laplacian(mesh)
+            ops.polygon_mass_matrix(mesh)
+            ops.polygon_gradient_matrix(mesh)
+    elif refine:
         if not intrinsic:
             raise ValueError("--refine runs on an intrinsic triangulation: it cannot be combined with --cotan")
         with log.stage(f"intrinsic Delaunay refinement (min angle {args.min_angle:g} degrees)", key="assemble"):

@@ -384,3 +384,16 @@ def test_laplace_poisson_heat_on_polygon_meshes():
     expected = sp.linalg.spsolve(sp.csc_matrix(ops.mass_matrix(tri) + 0.1 * ops.cotan_laplacian(tri)),
                                  ops.mass_matrix(tri) @ tri.positions[:, 0])
     assert np.allclose(heat_diffusion(tri, tri.positions[:, 0], 0.1), expected, rtol=1e-10, atol=1e-12)
+
+
+def test_geodesics_command_on_a_quad_mesh(tmp_path):
+    from halfedge.apps.cli import main
+    from halfedge.solvers import HeatGeodesics
+    path, out = tmp_path / "quads.obj", tmp_path / "d.npz"
+    mesh = shapes.quad_sphere(6)
+    he.write_mesh(path, mesh)
+    assert main(["geodesics", str(path), "--no-screenshot", "-q", "--save", str(out)]) == 0
+    saved = np.load(out)
+    d = saved["vertex/distance"]
+    assert np.allclose(d, HeatGeodesics(he.read_mesh(path)).distance(0), rtol=1e-12, atol=1e-12)
+    assert main(["geodesics", str(path), "--no-screenshot", "-q", "--refine"]) != 0      # needs triangles
