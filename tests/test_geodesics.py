@@ -426,8 +426,9 @@ def test_bad_input():
         solver.distance([0, "a"])
     with pytest.raises(ValueError, match="non-empty sequence"):
         solver.distances([])
-    with pytest.raises(he.NotATriangleMeshError, match="face 0 has 4 vertices"):
-        HeatGeodesics(he.shapes.grid(3, 3, quads=True))
+    # a polygon mesh runs on the polygon operators (tests/test_polygon.py); the intrinsic triangulation needs triangles
+    with pytest.raises(he.NotATriangleMeshError, match="face 0 is not a triangle"):
+        HeatGeodesics(he.shapes.grid(3, 3, quads=True), intrinsic_delaunay=True)
     with pytest.raises(ValueError, match="boundary must be"):
         HeatGeodesics(mesh, boundary="robin")
     with pytest.raises(ValueError, match="t_coef"):

@@ -117,8 +117,9 @@ def test_laplace_errors():
         solve_laplace(he.shapes.grid(3, 3), values=np.zeros(3))
     with pytest.raises(he.IndexOutOfRangeError):
         solve_laplace(sphere, fixed=[100], values=[0.0])
+    # polygon meshes are solved with the polygon Laplacian (tests/test_polygon.py); the intrinsic one needs triangles
     with pytest.raises(he.NotATriangleMeshError, match="face 0 has 4 vertices"):
-        solve_laplace(he.shapes.grid(3, 3, quads=True), values=0.0)
+        solve_laplace(he.shapes.grid(3, 3, quads=True), values=0.0, intrinsic_delaunay=True)
     with_isolated = he.SurfaceMesh(np.vstack([he.shapes.grid(2, 2).positions, [[5.0, 5, 5]]]),
                                    he.shapes.grid(2, 2).fv_indices())
     with pytest.raises(ValueError, match="vertex 9 is isolated"):
@@ -204,8 +205,8 @@ def test_poisson_with_fixed_list_and_neumann_elsewhere():
 def test_poisson_errors():
     with pytest.raises(ValueError, match="f must have shape"):
         solve_poisson(he.shapes.icosphere(1), np.zeros(3))
-    with pytest.raises(he.NotATriangleMeshError):
-        solve_poisson(he.shapes.grid(2, 2, quads=True), np.zeros(9))
+    with pytest.raises(he.MeshError, match="lumped"):           # polygon meshes: only the lumped mass
+        solve_poisson(he.shapes.grid(2, 2, quads=True), np.zeros(9), mass="voronoi")
     with pytest.raises(ValueError, match="mass"):
         solve_poisson(he.shapes.icosphere(1), np.zeros(42), mass="lumped")
 
