@@ -204,6 +204,19 @@ def test_linear_precision_on_perturbed_planar_quad_grids(mesh, stabilization):
     assert np.allclose(ops.polygon_gradient(mesh, x @ a), tangent, rtol=0, atol=1e-12 * np.abs(a).max())
 
 
+@FAST
+@given(meshes(kind="disk", min_points=8, max_points=50, min_angle=5.0, relabel=True, polygons=True),
+       st.sampled_from([0.0, 1.0]))
+def test_linear_precision_on_random_planar_polygon_disks(mesh, stabilization):
+    # Delaunay disks with adjacent triangles merged into convex quads: planar, mixed triangles and quads
+    L = ops.polygon_laplacian(mesh, stabilization=stabilization)
+    x = mesh.positions
+    scale = np.abs(L).max() * np.abs(x).max()
+    inside = interior(mesh)
+    for a in (x[:, 0], x[:, 1], x @ [0.7, -0.4, 0.0] + 1.0):
+        assert np.all(np.abs((L @ a)[inside]) <= 1e-12 * scale)
+
+
 def test_linear_precision_fails_off_the_plane_only_through_the_geometry():
     # the same L on a non-planar mesh does not reproduce linear functions: the test above is not vacuous
     mesh = shapes.polygon_disk(5, height=0.4)
