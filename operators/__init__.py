@@ -109,6 +109,7 @@ from .intrinsic import (
     vertex_areas_from_lengths,
 )
 from .polygon import (
+    POLYGON_LAPLACIANS,
     degenerate_polygons,
     polygon_areas,
     polygon_centroids,
@@ -125,6 +126,7 @@ from .polygon import (
     polygon_normals,
     polygon_rotate,
     polygon_vector_areas,
+    virtual_vertex_weights,
 )
 from .laplacian import MASS_KINDS, cotan_laplacian, laplace_beltrami, mass_matrix
 from .vector_calculus import (
@@ -199,4 +201,6 @@ __all__ = [
     "polygon_rotate",
     "polygon_laplacian",
     "polygon_mass_matrix",
+    "virtual_vertex_weights",
+    "POLYGON_LAPLACIANS",
 ]

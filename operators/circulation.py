@@ -32,10 +32,12 @@ P         polygon meshes (de Goes, Butts and Desbrun    :func:`polygon_vector_ar
           normal, hat gradients, gradient,              :func:`polygon_hat_gradients`, :func:`polygon_gradient`,
           divergence, curl, rotation, the stabilized    :func:`polygon_gradient_matrix`, :func:`polygon_divergence`,
           Laplacian's element matrix and assembly,      :func:`polygon_divergence_matrix`, :func:`polygon_curl`,
-          the lumped vertex area and mass matrix        :func:`polygon_curl_matrix`, :func:`polygon_rotate`,
-                                                        :func:`polygon_laplacian_element`,
-                                                        :func:`polygon_laplacian`, :func:`polygon_vertex_area`,
-                                                        :func:`polygon_mass_matrix`
+          the lumped vertex area and mass matrix;       :func:`polygon_curl_matrix`, :func:`polygon_rotate`,
+          the virtual refinement of Bunge et al.        :func:`polygon_laplacian_element`,
+          (2020): virtual vertex, element, Laplacian    :func:`polygon_laplacian`, :func:`polygon_vertex_area`,
+                                                        :func:`polygon_mass_matrix`, :func:`polygon_virtual_vertex`,
+                                                        :func:`polygon_virtual_refinement_element`,
+                                                        :func:`polygon_virtual_refinement_laplacian`
 ========  ============================================  ===================================================
 
 Rows K to uv are the neighbouring practicals' one-ring formulas (curvature
@@ -131,6 +133,9 @@ __all__ = [
     "polygon_laplacian",
     "polygon_vertex_area",
     "polygon_mass_matrix",
+    "polygon_virtual_vertex",
+    "polygon_virtual_refinement_element",
+    "polygon_virtual_refinement_laplacian",
 ]
 
 
@@ -1068,3 +1073,93 @@ def polygon_mass_matrix(mesh) -> sp.csr_matrix:
     areas = [polygon_vertex_area(mesh, i) for i in range(mesh.n_vertices)]
     n = mesh.n_vertices
     return sp.csr_matrix((np.array(areas, dtype=np.float64), np.arange(n), np.arange(n + 1)), shape=(n, n))
+
+
+def polygon_virtual_vertex(mesh, f: int) -> tuple:
+    """Bunge et al.'s (2020) virtual vertex of face ``f``: ``(weights, p)`` with ``p = sum_i w_i x_i``.
+
+    ``p`` minimizes ``sum_i |(x_i - p) x (x_{i+1} - p)|^2``, the squared areas
+    of the fan of triangles around it: with ``e_i = x_{i+1} - x_i`` and
+    ``c_i = x_i x x_{i+1}`` (coordinates centred at the vertex mean) that area
+    vector is ``c_i + e_i x p``, and the normal equations are
+    ``sum_i (|e_i|^2 I - e_i e_i^T) p = sum_i e_i x c_i``. The weights are the
+    minimum-norm affine ones (``sum w_i = 1``) reproducing ``p``.
+
+    >>> from halfedge import shapes
+    >>> w, p = polygon_virtual_vertex(shapes.grid(1, 1, quads=True), 0)
+    >>> [round(x, 12) for x in w], p
+    ([0.25, 0.25, 0.25, 0.25], Vec3(0.5, 0.5, 0.0))
+    """
+    x = vertex_positions(mesh)
+    corners = list(mesh.face_vertices(f))
+    d = len(corners)
+    centre = polygon_centroid(mesh, f)
+    y = [x[i] - centre for i in corners]
+    A = np.zeros((3, 3))
+    rhs = Vec3(0.0, 0.0, 0.0)
+    for k in range(d):
+        e, c = y[(k + 1) % d] - y[k], y[k].cross(y[(k + 1) % d])
+        A += e.dot(e) * np.eye(3) - np.outer(tuple(e), tuple(e))
+        rhs = rhs + e.cross(c)
+    p = np.linalg.solve(A, np.array(tuple(rhs)))
+    B = np.array([[*tuple(v), 1.0] for v in y]).T          # (4, d): sum_i w_i (y_i, 1) = (p, 1)
+    w = np.linalg.pinv(B) @ np.append(p, 1.0)
+    return w.tolist(), Vec3(*p.tolist()) + centre
+
+
+def polygon_virtual_refinement_element(mesh, f: int) -> tuple:
+    """``(corners, K)``: the (d, d) element matrix of face ``f`` in the virtual-refinement Laplacian.
+
+    The fan triangles ``(x_i, x_{i+1}, p)`` around the virtual vertex ``p``
+    (:func:`polygon_virtual_vertex`) get the practical's cotan weights on the
+    d + 1 nodes (``p`` last); the value at ``p`` is ``sum_i w_i u_i``, so node
+    ``p``'s rows and columns are spread onto the corners with the weights:
+    ``K = Q^T K_fan Q``, ``Q = [I; w^T]``.
+
+    >>> from halfedge import shapes
+    >>> corners, K = polygon_virtual_refinement_element(shapes.grid(1, 1, quads=True), 0)
+    >>> corners, [round(value, 12) for value in K[0]]
+    ([0, 1, 3, 2], [0.75, -0.25, -0.25, -0.25])
+    """
+    x = vertex_positions(mesh)
+    weights, p = polygon_virtual_vertex(mesh, f)
+    corners = list(mesh.face_vertices(f))
+    d = len(corners)
+    fan = [[0.0] * (d + 1) for _ in range(d + 1)]            # node d is the virtual vertex
+    for k in range(d):
+        nodes = (k, (k + 1) % d, d)
+        points = (x[corners[k]], x[corners[(k + 1) % d]], p)
+        for c in range(3):                                   # the corner c, opposite the edge (c + 1, c + 2)
+            o, u, v = points[c], points[(c + 1) % 3], points[(c + 2) % 3]
+            two_area = (u - o).cross(v - o).norm()
+            total = (u - o).dot(u - o) + (v - o).dot(v - o) + (v - u).dot(v - u)
+            if not 2 * two_area > DEGENERACY_TOLERANCE * total:
+                raise DegenerateGeometryError(
+                    f"face {f} (vertices {corners}): the fan triangle {k} around its virtual vertex has zero area")
+            half_cot = (u - o).dot(v - o) / two_area / 2
+            a, b = nodes[(c + 1) % 3], nodes[(c + 2) % 3]
+            fan[a][b] -= half_cot
+            fan[b][a] -= half_cot
+            fan[a][a] += half_cot
+            fan[b][b] += half_cot
+    Q = [[1.0 if r == s else 0.0 for s in range(d)] for r in range(d)] + [weights]
+    K = [[sum(Q[r][a] * fan[r][s] * Q[s][b] for r in range(d + 1) for s in range(d + 1)) for b in range(d)]
+         for a in range(d)]
+    return corners, K
+
+
+def polygon_virtual_refinement_laplacian(mesh) -> sp.csr_matrix:
+    """(V, V) virtual-refinement Laplacian (Bunge et al. 2020): the elements of :func:`polygon_virtual_refinement_element`.
+
+    >>> from halfedge import shapes
+    >>> L = polygon_virtual_refinement_laplacian(shapes.cube())
+    >>> bool(abs(L.sum(axis=1)).max() < 1e-12)
+    True
+    """
+    entries = []
+    for f in range(mesh.n_faces):
+        polygon_area_and_normal(mesh, f)                     # raises for a zero-area polygon
+        corners, K = polygon_virtual_refinement_element(mesh, f)
+        entries += [(a, b, K[p][q]) for p, a in enumerate(corners) for q, b in enumerate(corners)]
+    L = csr_from_triplets(entries, (mesh.n_vertices, mesh.n_vertices))
+    return ((L + L.T) * 0.5).tocsr()

@@ -66,7 +66,7 @@ from __future__ import annotations
 import numpy as np
 import scipy.sparse as sp
 
-from halfedge.errors import MeshError
+from halfedge.errors import DegenerateGeometryError, MeshError
 
 from . import circulation
 from ._checks import (
@@ -76,11 +76,16 @@ from ._checks import (
     check_method,
     csr_from_coo,
     face_vector_field,
-    raise_degenerate_faces,
+    few,
     vertex_function,
 )
 
+#: The kinds of :func:`polygon_laplacian`: de Goes, Butts and Desbrun's (2020) and the
+#: virtual refinement of Bunge, Herholz, Kazhdan and Botsch (2020).
+POLYGON_LAPLACIANS = ("de_goes", "virtual_refinement")
+
 __all__ = [
+    "POLYGON_LAPLACIANS",
     "polygon_degree_groups",
     "polygon_vector_areas",
     "polygon_areas",
@@ -97,6 +102,7 @@ __all__ = [
     "polygon_rotate",
     "polygon_laplacian",
     "polygon_mass_matrix",
+    "virtual_vertex_weights",
 ]
 
 
@@ -258,7 +264,16 @@ def _check_polygons(mesh, caller: str) -> None:
     """Raise DegenerateGeometryError naming the degenerate polygons (see :func:`degenerate_polygons`)."""
     bad = degenerate_polygons(mesh)
     if bad.size:
-        raise_degenerate_faces(caller, bad)
+        _raise_degenerate(caller, bad, "zero or near-zero vector area (its vertices on a line, or two halves "
+                                       "that cancel), or non-finite geometry: the polygon operators divide by it")
+
+
+def _raise_degenerate(caller: str, faces, why: str) -> None:
+    faces = np.asarray(faces)
+    noun = "face" if faces.size == 1 else "faces"
+    raise DegenerateGeometryError(
+        f"{caller}: {faces.size} degenerate polygon {noun}: {noun} {few(faces)} (each has {why}); fix or remove "
+        f"{'it' if faces.size == 1 else 'them'} (halfedge.operators.degenerate_polygons lists them)")
 
 
 # ============================================================ per-face element arrays
@@ -290,6 +305,94 @@ def _check_stabilization(stabilization, caller: str) -> float:
     if not (np.isfinite(value) and value >= 0):
         raise ValueError(f"{caller}: stabilization must be a non-negative finite number, got {stabilization!r}")
     return value
+
+
+# ============================================================ virtual refinement (Bunge et al. 2020)
+def _virtual_weights(X) -> np.ndarray:
+    """(n, d) affine weights of the virtual vertex of each polygon of X (n, d, 3).
+
+    The point ``p`` minimizing the sum of the squared areas of the fan
+    triangles ``(x_i, x_{i+1}, p)`` solves the 3x3 normal equations
+    ``sum_i (|e_i|^2 I - e_i e_i^T) p = sum_i e_i x (x_i x x_{i+1})`` (in
+    coordinates centred at the vertex centroid); its weights are the
+    minimum-norm ``w`` with ``sum_i w_i x_i = p`` and ``sum_i w_i = 1``.
+    """
+    c = X.mean(axis=1)
+    Y = X - c[:, None, :]
+    E = np.roll(Y, -1, axis=1) - Y
+    C = np.cross(Y, np.roll(Y, -1, axis=1))
+    A = np.einsum("nd,ij->nij", np.einsum("ndc,ndc->nd", E, E), np.eye(3)) - np.einsum("ndi,ndj->nij", E, E)
+    p = np.linalg.solve(A, np.cross(E, C).sum(axis=1)[:, :, None])[:, :, 0]
+    B = np.concatenate([np.swapaxes(Y, 1, 2), np.ones((X.shape[0], 1, X.shape[1]))], axis=1)   # (n, 4, d)
+    target = np.concatenate([p, np.ones((X.shape[0], 1))], axis=1)[:, :, None]
+    return (np.linalg.pinv(B) @ target)[:, :, 0]
+
+
+def virtual_vertex_weights(mesh) -> np.ndarray:
+    """(F, kmax) affine weights of each polygon's virtual vertex (Bunge, Herholz, Kazhdan and Botsch 2020).
+
+    The virtual vertex ``p_f = sum_i w[f, i] x[fv[f, i]]`` minimizes the sum
+    of the squared areas of the triangles ``(x_i, x_{i+1}, p_f)`` of the fan
+    around it; ``w`` are the minimum-norm affine weights giving it (they sum
+    to 1; zeros past the degree). For a triangle they are the barycentric
+    coordinates of its centroid, for a regular polygon ``1 / d`` each.
+
+    Raises DegenerateGeometryError for a zero-area polygon.
+
+    >>> from halfedge import shapes
+    >>> virtual_vertex_weights(shapes.grid(1, 1, quads=True)).round(12).tolist()
+    [[0.25, 0.25, 0.25, 0.25]]
+    """
+    _check_polygons(mesh, "virtual_vertex_weights")
+
+    def compute():
+        width = int(np.asarray(mesh.face_sizes()).max()) if mesh.n_faces else 0
+        out = np.zeros((mesh.n_faces, width))
+        for d, faces, corners, _ in polygon_degree_groups(mesh):
+            out[faces, :d] = _virtual_weights(np.asarray(mesh.positions)[corners])
+        return out
+    return cached_array(mesh, ("polygon", "virtual_weights"), compute)
+
+
+def _cotangents(o, u, v):
+    """cot of the angle at ``o`` between ``u - o`` and ``v - o`` (arrays (..., 3)), and ``|(u - o) x (v - o)|``."""
+    a, b = u - o, v - o
+    cross = np.linalg.norm(np.cross(a, b), axis=-1)
+    return np.einsum("...c,...c->...", a, b) / cross, cross
+
+
+def _virtual_refinement_elements(mesh, faces, corners):
+    """(n, d, d) element matrices ``Q^T K Q``: the cotan Laplacian ``K`` of the fan around the virtual vertex.
+
+    ``Q = [I; w^T]`` ((d + 1, d)) prolongs the corner values to the fan's
+    d + 1 vertices (the virtual one last).
+    """
+    X = np.asarray(mesh.positions)[corners]
+    n, d = corners.shape
+    w = _virtual_weights(X)
+    p = np.broadcast_to(np.einsum("nd,ndc->nc", w, X)[:, None, :], X.shape)
+    a, b = X, np.roll(X, -1, axis=1)                           # fan triangle i = (x_i, x_{i+1}, p)
+    cot_p, cross = _cotangents(p, a, b)                        # opposite the polygon's edge i
+    cot_a = _cotangents(a, b, p)[0]                            # at x_i, opposite the edge x_{i+1} - p
+    cot_b = _cotangents(b, p, a)[0]                            # at x_{i+1}, opposite the edge p - x_i
+    total = (np.einsum("ndc,ndc->nd", b - a, b - a) + np.einsum("ndc,ndc->nd", p - a, p - a)
+             + np.einsum("ndc,ndc->nd", p - b, p - b))
+    bad = ~(2.0 * cross > DEGENERACY_TOLERANCE * total).all(axis=1)
+    if bad.any():
+        _raise_degenerate("polygon_laplacian(kind='virtual_refinement')", faces[bad],
+                          "a zero-area triangle in the fan around its virtual vertex")
+    K = np.zeros((n, d + 1, d + 1))
+    i = np.arange(d)
+    j = (i + 1) % d
+    for first, second, cot in ((i, j, cot_p), (j, np.full(d, d), cot_a), (np.full(d, d), i, cot_b)):
+        for c in range(d):                                     # the d fan triangles, all faces at once
+            half = cot[:, c] / 2
+            K[:, first[c], second[c]] -= half
+            K[:, second[c], first[c]] -= half
+            K[:, first[c], first[c]] += half
+            K[:, second[c], second[c]] += half
+    Q = np.concatenate([np.broadcast_to(np.eye(d), (n, d, d)), w[:, None, :]], axis=1)
+    return np.einsum("nki,nkl,nlj->nij", Q, K, Q)
 
 
 # ============================================================ gradient
@@ -515,7 +618,8 @@ def polygon_rotate(mesh, U, method: str = "vectorized") -> np.ndarray:
 
 
 # ============================================================ Laplacian and mass
-def polygon_laplacian(mesh, stabilization: float = 1.0, method: str = "vectorized") -> sp.csr_matrix:
+def polygon_laplacian(mesh, stabilization: float = 1.0, method: str = "vectorized",
+                      kind: str = "de_goes") -> sp.csr_matrix:
     """The weak polygon Laplacian of de Goes, Butts and Desbrun (2020), positive semi-definite.
 
     Parameters
@@ -534,6 +638,18 @@ def polygon_laplacian(mesh, stabilization: float = 1.0, method: str = "vectorize
         numpy over the faces grouped by degree, or
         :func:`halfedge.operators.circulation.polygon_laplacian`, a loop over
         the faces adding each element matrix.
+    kind : {"de_goes", "virtual_refinement"}
+        ``"de_goes"`` (default): the operator below. ``"virtual_refinement"``:
+        Bunge, Herholz, Kazhdan and Botsch (2020), *Polygon Laplacian Made
+        Simple*: each polygon is split into the fan of triangles around its
+        virtual vertex (:func:`virtual_vertex_weights`), whose value is the
+        affine combination ``w . u`` of the corners', and ``L = P^T L_fan P``
+        with ``L_fan`` the cotan Laplacian of the fan and ``P`` that
+        prolongation (``stabilization`` is not used). Also symmetric positive
+        semi-definite with the constants in its kernel (when the fan
+        triangles are not degenerate), exact on linear functions of planar
+        meshes, the cotan Laplacian on triangles; its weights can be
+        negative like the cotan ones.
 
     Returns
     -------
@@ -570,20 +686,30 @@ def polygon_laplacian(mesh, stabilization: float = 1.0, method: str = "vectorize
             L[a, b] += A_f grad_phi[a] . grad_phi[b] + lambda * sum over edges k of r_k[a] r_k[b]
     """
     check_method(method, "polygon_laplacian")
+    if kind not in POLYGON_LAPLACIANS:
+        raise ValueError(f"polygon_laplacian: kind must be one of {POLYGON_LAPLACIANS}, got {kind!r}")
     lam = _check_stabilization(stabilization, "polygon_laplacian")
     _check_polygons(mesh, "polygon_laplacian")
+    if kind == "virtual_refinement":
+        lam = None                                                              # not used: one cache entry
 
     def vectorized():
         rows, cols, vals = [], [], []
         for d, faces, corners, _ in polygon_degree_groups(mesh):
-            K = _element_laplacians(mesh, corners, lam)                         # (n, d, d)
+            K = (_element_laplacians(mesh, corners, lam) if lam is not None     # (n, d, d)
+                 else _virtual_refinement_elements(mesh, faces, corners))
             rows.append(np.broadcast_to(corners[:, :, None], K.shape).ravel())
             cols.append(np.broadcast_to(corners[:, None, :], K.shape).ravel())
             vals.append(K.ravel())
         L = _assemble(rows, cols, vals, (mesh.n_vertices, mesh.n_vertices))
         return ((L + L.T) * 0.5).tocsr()                                        # exactly symmetric
-    compute = vectorized if method == "vectorized" else lambda: circulation.polygon_laplacian(mesh, lam)
-    return cached_matrix(mesh, ("polygon_laplacian", method, lam), compute)
+    if method == "vectorized":
+        compute = vectorized
+    elif lam is None:
+        compute = lambda: circulation.polygon_virtual_refinement_laplacian(mesh)     # noqa: E731
+    else:
+        compute = lambda: circulation.polygon_laplacian(mesh, lam)                    # noqa: E731
+    return cached_matrix(mesh, ("polygon_laplacian", method, kind, lam), compute)
 
 
 def polygon_mass_matrix(mesh, method: str = "vectorized") -> sp.csr_matrix:

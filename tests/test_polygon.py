@@ -339,6 +339,67 @@ def test_results_are_cached_and_read_only():
     assert np.isclose(ops.polygon_areas(moved).sum(), 4 * ops.polygon_areas(mesh).sum(), rtol=1e-12, atol=0)
 
 
+# ------------------------------------------------------------------ the virtual refinement (Bunge et al. 2020)
+VR = {"kind": "virtual_refinement"}
+
+
+@FAST
+@given(meshes(kind="any", max_points=30, min_angle=5.0, relabel=True))
+def test_virtual_refinement_is_the_cotan_laplacian_on_triangles(mesh):
+    assert rel(ops.polygon_laplacian(mesh, **VR), ops.cotan_laplacian(mesh)) < 1e-12
+    w = ops.virtual_vertex_weights(mesh)          # a triangle's virtual vertex: its centroid
+    assert np.allclose(w, 1.0 / 3.0, rtol=0, atol=1e-12)
+
+
+def test_virtual_refinement_paths_agree_and_are_psd(polygon_mesh):
+    mesh = polygon_mesh
+    A = ops.polygon_laplacian(mesh, method="vectorized", **VR)
+    B = ops.polygon_laplacian(mesh, method="circulation", **VR)
+    assert rel(B, A) < 1e-12 and same_pattern(A, B)
+    assert abs(A - A.T).max() == 0.0
+    assert np.abs(A @ np.ones(mesh.n_vertices)).max() < 1e-12 * np.abs(A).max()
+    eig = np.linalg.eigvalsh(A.toarray())
+    assert eig[0] >= -1e-10 * eig[-1] and eig[1] > 1e-6 * eig[-1]
+    w = ops.virtual_vertex_weights(mesh)
+    assert np.allclose(w.sum(axis=1), 1.0, rtol=0, atol=1e-12)
+    for f in range(mesh.n_faces):
+        d = len(list(mesh.face_vertices(f)))
+        weights, p = circulation.polygon_virtual_vertex(mesh, f)
+        assert np.allclose(weights, w[f, :d], rtol=0, atol=1e-12)
+        assert np.allclose(tuple(p), w[f, :d] @ mesh.positions[mesh.fv_indices()[f, :d]], rtol=0, atol=1e-12)
+
+
+def test_the_virtual_vertex_minimizes_the_squared_fan_areas():
+    mesh = shapes.polygon_disk(6, height=0.4)
+    rng = np.random.default_rng(6)
+    for f in range(mesh.n_faces):
+        X = mesh.positions[list(mesh.face_vertices(f))]
+        p = ops.virtual_vertex_weights(mesh)[f, :len(X)] @ X
+
+        def energy(q):
+            return float((np.linalg.norm(np.cross(X - q, np.roll(X, -1, axis=0) - q), axis=1) ** 2).sum())
+        for _ in range(5):
+            assert energy(p) <= energy(p + 1e-3 * rng.normal(size=3))
+
+
+@FAST
+@given(perturbed_quad_grids(relabel=True))
+def test_virtual_refinement_linear_precision_on_perturbed_quad_grids(mesh):
+    L = ops.polygon_laplacian(mesh, **VR)
+    x = mesh.positions
+    scale = np.abs(L).max() * np.abs(x).max()
+    for a in (x[:, 0], x[:, 1], x @ [0.3, -1.2, 2.0] + 5.0):
+        assert np.abs((L @ a)[interior(mesh)]).max() <= 1e-12 * scale
+
+
+def test_virtual_refinement_options():
+    with pytest.raises(ValueError, match="kind must be one of"):
+        ops.polygon_laplacian(shapes.cube(), kind="bunge")
+    assert ops.POLYGON_LAPLACIANS == ("de_goes", "virtual_refinement")
+    # the stabilization does not enter the virtual refinement
+    assert rel(ops.polygon_laplacian(shapes.cube(), stabilization=5.0, **VR), ops.polygon_laplacian(shapes.cube(), **VR)) == 0
+
+
 # ------------------------------------------------------------------ solvers on polygon meshes
 def test_heat_geodesics_on_polygon_meshes_use_the_polygon_operators():
     from halfedge.solvers import HeatGeodesics
