@@ -30,10 +30,14 @@ def add_arguments(p) -> None:
 def compute(mesh, kind: str) -> dict:
     """Areas, normals, f, grad f and div(grad f)."""
     f = example_function(mesh, kind)
-    areas = ops.face_areas(mesh)
-    normals = ops.face_normals(mesh)
-    grad = ops.gradient(mesh, f)
-    div = ops.divergence(mesh, grad)
+    if mesh.is_triangle_mesh():
+        areas, normals = ops.face_areas(mesh), ops.face_normals(mesh)
+        grad = ops.gradient(mesh, f)
+        div = ops.divergence(mesh, grad)
+    else:                                  # the polygon operators (de Goes et al. 2020)
+        areas, normals = ops.polygon_areas(mesh), ops.polygon_normals(mesh)
+        grad = ops.polygon_gradient(mesh, f)
+        div = ops.polygon_divergence(mesh, grad)
     return {"f": f, "areas": areas, "normals": normals, "grad": grad, "div": div}
 
 

@@ -32,7 +32,7 @@ def add_arguments(p) -> None:
 def compute(solver, sources) -> dict:
     mesh = solver.mesh
     u = solver.heat(sources)
-    grad = ops.gradient(mesh, u)
+    grad = ops.gradient(mesh, u) if mesh.is_triangle_mesh() else ops.polygon_gradient(mesh, u)
     X = solver.normalized_gradient(sources)
     div = solver.divergence_of_x(sources)
     return {"u": u, "grad": grad, "X": X, "div": div}

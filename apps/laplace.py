@@ -41,7 +41,7 @@ def compute(mesh, kind: str = "linear", backend: str = "auto", log=None) -> dict
     g = example_function(mesh, kind)
     g0 = g[boundary]
     u = solvers.solve_laplace(mesh, values=g0, backend=backend)
-    L = ops.cotan_laplacian(mesh)
+    L = ops.cotan_laplacian(mesh) if mesh.is_triangle_mesh() else ops.polygon_laplacian(mesh)
     free = ~boundary & (np.asarray(mesh.vertex_halfedge) >= 0)
     residual = float(np.abs((L @ u)[free]).max(initial=0.0))
     g0_field = np.where(boundary, g, np.nan)

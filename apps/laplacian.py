@@ -31,10 +31,16 @@ def add_arguments(p) -> None:
 
 
 def compute(mesh, mass: str = "barycentric") -> dict:
-    L = ops.cotan_laplacian(mesh)
-    M = ops.mass_matrix(mesh, kind=mass)
     fs = {k: example_function(mesh, k) for k in FUNCTIONS}
-    lap = {k: ops.laplace_beltrami(mesh, f, kind=mass) for k, f in fs.items()}
+    if mesh.is_triangle_mesh():
+        L = ops.cotan_laplacian(mesh)
+        M = ops.mass_matrix(mesh, kind=mass)
+        lap = {k: ops.laplace_beltrami(mesh, f, kind=mass) for k, f in fs.items()}
+    else:                                  # the polygon operators (de Goes et al. 2020) and the lumped mass
+        ops.polygon.check_polygon_mass(mass, "laplacian")
+        L, M = ops.polygon_laplacian(mesh), ops.polygon_mass_matrix(mesh)
+        area = M.diagonal()
+        lap = {k: np.where(area > 0, L @ f / np.where(area > 0, area, 1.0), 0.0) for k, f in fs.items()}
     return {"L": L, "M": M, "f": fs, "lap": lap}
 
 

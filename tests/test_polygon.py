@@ -471,3 +471,18 @@ def test_geodesics_command_on_a_quad_mesh(tmp_path):
     d = saved["vertex/distance"]
     assert np.allclose(d, HeatGeodesics(he.read_mesh(path)).distance(0), rtol=1e-12, atol=1e-12)
     assert main(["geodesics", str(path), "--no-screenshot", "-q", "--refine"]) != 0      # needs triangles
+
+
+@pytest.mark.parametrize("command", ["heat", "gradient", "laplacian", "laplace"])
+def test_practical_commands_on_polygon_meshes(command, tmp_path):
+    from halfedge.apps.cli import main
+    path = tmp_path / "polygons.obj"
+    he.write_mesh(path, shapes.polygon_disk(7) if command == "laplace" else shapes.quad_sphere(4))
+    argv = [command, str(path), "--no-screenshot", "-q"]
+    if command == "gradient":
+        argv += ["--save", str(tmp_path / "g.npz")]
+    assert main(argv) == 0
+    if command == "gradient":
+        mesh = he.read_mesh(path)
+        saved = np.load(tmp_path / "g.npz")
+        assert np.allclose(saved["face/grad_f"], ops.polygon_gradient(mesh, saved["vertex/f"]), rtol=1e-12, atol=1e-12)
