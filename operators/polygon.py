@@ -167,10 +167,21 @@ def _per_face(mesh, compute_group, width: int, key: str) -> np.ndarray:
 def polygon_vector_areas(mesh) -> np.ndarray:
     """(F, 3) vector areas ``a_f = 1/2 sum_i (x_i - x_0) x (x_{i+1} - x_0)``, outward (counter-clockwise faces).
 
-    Equal to ``1/2 sum_i x_i x x_{i+1}`` (independent of the origin); its
-    length is the area of a planar polygon and, for a non-planar one, the
-    largest area of its projections, on the plane of normal ``a_f``.
+    Parameters
+    ----------
+    mesh : SurfaceMesh
+        Any polygon mesh.
 
+    Returns
+    -------
+    (F, 3) float64 array, read-only
+        Equal to ``1/2 sum_i x_i x x_{i+1}`` (independent of the origin); its
+        length is the area of a planar polygon and, for a non-planar one, the
+        largest area of its projections, on the plane of normal ``a_f``. Half
+        the triangle code's ``N`` on triangles. Never raises.
+
+    Examples
+    --------
     >>> from halfedge import shapes
     >>> polygon_vector_areas(shapes.cube(2.0))[1].tolist()     # the face z = +1: area 4, normal +z
     [0.0, 0.0, 4.0]
@@ -181,6 +192,18 @@ def polygon_vector_areas(mesh) -> np.ndarray:
 def polygon_areas(mesh) -> np.ndarray:
     """(F,) areas ``A_f = |a_f|`` (:func:`polygon_vector_areas`); never raises.
 
+    Parameters
+    ----------
+    mesh : SurfaceMesh
+        Any polygon mesh.
+
+    Returns
+    -------
+    (F,) float64 array, read-only
+        ``face_areas`` on triangles; 0 for a polygon whose halves cancel.
+
+    Examples
+    --------
     >>> from halfedge import shapes
     >>> polygon_areas(shapes.grid(2, 1, quads=True)).tolist()
     [0.5, 0.5]
@@ -191,9 +214,23 @@ def polygon_areas(mesh) -> np.ndarray:
 def polygon_normals(mesh) -> np.ndarray:
     """(F, 3) unit normals ``n_f = a_f / |a_f|``: the normal of each polygon's best-fit plane.
 
-    Raises DegenerateGeometryError naming the zero-area polygons
-    (:func:`degenerate_polygons`).
+    Parameters
+    ----------
+    mesh : SurfaceMesh
+        Any polygon mesh.
 
+    Returns
+    -------
+    (F, 3) float64 array, read-only
+        Outward unit normals (``face_normals`` on triangles).
+
+    Raises
+    ------
+    DegenerateGeometryError
+        Zero-area polygons (named; :func:`degenerate_polygons`).
+
+    Examples
+    --------
     >>> from halfedge import shapes
     >>> polygon_normals(shapes.cube())[0].tolist()              # the face z = -1/2
     [0.0, 0.0, -1.0]
@@ -205,6 +242,17 @@ def polygon_normals(mesh) -> np.ndarray:
 def polygon_centroids(mesh) -> np.ndarray:
     """(F, 3) vertex centroids ``c_f = (1/d) sum_i x_i``; the best-fit plane is ``(x - c_f) . n_f = 0``.
 
+    Parameters
+    ----------
+    mesh : SurfaceMesh
+        Any polygon mesh.
+
+    Returns
+    -------
+    (F, 3) float64 array, read-only
+
+    Examples
+    --------
     >>> from halfedge import shapes
     >>> polygon_centroids(shapes.cube())[1].tolist()
     [0.0, 0.0, 0.5]
@@ -216,9 +264,19 @@ def polygon_centroids(mesh) -> np.ndarray:
 def polygon_edge_vectors(mesh) -> np.ndarray:
     """(F, kmax, 3) edge vectors per face: row ``[f, i]`` is ``x[fv[f, i+1]] - x[fv[f, i]]`` (zeros past the degree).
 
-    Row ``[f, i]`` is the edge vector of halfedge ``fh_indices()[f, i]``; the
-    ``d`` edges of a face sum to 0.
+    Parameters
+    ----------
+    mesh : SurfaceMesh
+        Any polygon mesh.
 
+    Returns
+    -------
+    (F, kmax, 3) float64 array, read-only
+        Row ``[f, i]`` is the edge vector of halfedge ``fh_indices()[f, i]``; the
+        ``d`` edges of a face sum to 0.
+
+    Examples
+    --------
     >>> from halfedge import shapes
     >>> polygon_edge_vectors(shapes.grid(1, 1, quads=True))[0].tolist()
     [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [-1.0, 0.0, 0.0], [0.0, -1.0, 0.0]]
@@ -240,6 +298,18 @@ def degenerate_polygons(mesh) -> np.ndarray:
     non-finite geometry. A face folded onto itself (a "bowtie" quad whose two
     halves cancel) has zero vector area and is listed too.
 
+    Parameters
+    ----------
+    mesh : SurfaceMesh
+        Any polygon mesh.
+
+    Returns
+    -------
+    (n,) int64 array, read-only
+        Increasing face ids.
+
+    Examples
+    --------
     >>> from halfedge import SurfaceMesh
     >>> flat = SurfaceMesh([[0.0, 0, 0], [1, 0, 0], [2, 0, 0], [1, 1, 0]], [[0, 1, 2, 3], [0, 3, 2, 1]])
     >>> degenerate_polygons(flat).tolist()                     # two quads folded onto each other: no
@@ -337,8 +407,22 @@ def virtual_vertex_weights(mesh) -> np.ndarray:
     to 1; zeros past the degree). For a triangle they are the barycentric
     coordinates of its centroid, for a regular polygon ``1 / d`` each.
 
-    Raises DegenerateGeometryError for a zero-area polygon.
+    Parameters
+    ----------
+    mesh : SurfaceMesh
+        Any polygon mesh.
 
+    Returns
+    -------
+    (F, kmax) float64 array, read-only
+
+    Raises
+    ------
+    DegenerateGeometryError
+        A zero-area polygon (named).
+
+    Examples
+    --------
     >>> from halfedge import shapes
     >>> virtual_vertex_weights(shapes.grid(1, 1, quads=True)).round(12).tolist()
     [[0.25, 0.25, 0.25, 0.25]]
@@ -491,6 +575,24 @@ def polygon_divergence_matrix(mesh, method: str = "vectorized") -> sp.csr_matrix
     which is ``2 L`` for ``stabilization=0`` (and on triangles). Columns
     ``3 f + c`` match ``U.reshape(-1)``.
 
+    Parameters
+    ----------
+    mesh : SurfaceMesh
+        Any polygon mesh.
+    method : {"vectorized", "circulation"}
+
+    Returns
+    -------
+    (V, 3F) scipy.sparse.csr_matrix
+        Cached, read-only buffers; ``divergence_matrix`` on triangles.
+
+    Raises
+    ------
+    DegenerateGeometryError
+        Zero-area polygons (named).
+
+    Examples
+    --------
     >>> from halfedge import shapes
     >>> polygon_divergence_matrix(shapes.cube()).shape
     (8, 18)
@@ -555,6 +657,19 @@ def polygon_curl_matrix(mesh, method: str = "vectorized") -> sp.csr_matrix:
     ``C = -D R`` with ``R`` the rotation of :func:`polygon_rotate`; on a
     triangle mesh the practical's ``curl_matrix``.
 
+    Parameters
+    ----------
+    mesh : SurfaceMesh
+        Any polygon mesh.
+    method : {"vectorized", "circulation"}
+
+    Returns
+    -------
+    (V, 3F) scipy.sparse.csr_matrix
+        Cached, read-only buffers.
+
+    Examples
+    --------
     >>> from halfedge import shapes
     >>> polygon_curl_matrix(shapes.cube()).shape
     (8, 18)
@@ -582,6 +697,18 @@ def polygon_curl(mesh, U, method: str = "vectorized") -> np.ndarray:
     (planar or not); on faces of five or more vertices it is not exact.
     ``curl(U) = -div(Rot U)`` and ``div(U) = curl(Rot U)`` for every ``U``.
 
+    Parameters
+    ----------
+    mesh : SurfaceMesh
+    U : (F, 3) or (F, 3, k) array_like of float
+    method : {"vectorized", "circulation"}
+
+    Returns
+    -------
+    (V,) or (V, k) float64 array
+
+    Examples
+    --------
     >>> from halfedge import shapes
     >>> mesh = shapes.torus(6, 4, quads=True)
     >>> f = np.sin(3 * mesh.positions[:, 0])
@@ -601,6 +728,19 @@ def polygon_curl(mesh, U, method: str = "vectorized") -> np.ndarray:
 def polygon_rotate(mesh, U, method: str = "vectorized") -> np.ndarray:
     """``Rot u_f = n_f x u_f``: 90 degrees anticlockwise around the best-fit normal, seen from outside.
 
+    Parameters
+    ----------
+    mesh : SurfaceMesh
+    U : (F, 3) or (F, 3, k) array_like of float
+    method : {"vectorized", "circulation"}
+
+    Returns
+    -------
+    (F, 3) or (F, 3, k) float64 array
+        ``Rot Rot u = -u`` for tangent ``u``.
+
+    Examples
+    --------
     >>> from halfedge import shapes
     >>> mesh = shapes.grid(1, 1, quads=True)
     >>> polygon_rotate(mesh, [[1.0, 0.0, 0.0]]).tolist()
@@ -720,6 +860,19 @@ def polygon_mass_matrix(mesh, method: str = "vectorized") -> sp.csr_matrix:
     total area ``sum_f A_f`` (the vector areas' lengths). Never raises for
     degeneracy.
 
+    Parameters
+    ----------
+    mesh : SurfaceMesh
+        Any polygon mesh.
+    method : {"vectorized", "circulation"}
+
+    Returns
+    -------
+    (V, V) scipy.sparse.csr_matrix
+        Diagonal, non-negative; cached, read-only buffers.
+
+    Examples
+    --------
     >>> from halfedge import shapes
     >>> polygon_mass_matrix(shapes.grid(1, 1, quads=True)).diagonal().tolist()
     [0.25, 0.25, 0.25, 0.25]
