@@ -85,6 +85,23 @@ __all__ = [
 
 #: The result of :func:`principal_curvatures`: unpacks as ``k_max, k_min, d_max, d_min``.
 PrincipalCurvatures = namedtuple("PrincipalCurvatures", "k_max k_min d_max d_min")
+PrincipalCurvatures.__doc__ = """Principal curvatures and directions per vertex (what :func:`principal_curvatures` returns).
+
+Attributes
+----------
+k_max, k_min : (V,) ndarray
+    The larger and the smaller principal curvature (``k_max >= k_min``); on a sphere of
+    radius R, with its outward normals, both are ``1 / R``.
+d_max, d_min : (V, 3) ndarray
+    Unit principal directions, orthogonal to each other and to the vertex normal.
+
+Examples
+--------
+>>> import halfedge as he, halfedge.operators as ops
+>>> k_max, k_min, d_max, d_min = ops.principal_curvatures(he.shapes.icosphere(3, radius=2.0))
+>>> bool(abs(k_min.mean() - 0.5) < 1e-2)
+True
+"""
 
 #: Vertex normals :func:`principal_curvatures` can differentiate: Max's weights (default, exact on
 #: spheres), or those of :func:`halfedge.operators.vertex_normals`.

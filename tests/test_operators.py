@@ -594,6 +594,8 @@ def test_docstring_examples(module):
 def test_every_public_operator_has_a_numpydoc_docstring():
     for name in ops.__all__:
         obj = getattr(ops, name)
-        if callable(obj):
-            doc = obj.__doc__ or ""
+        doc = obj.__doc__ or ""
+        if isinstance(obj, type):           # result types: their fields are documented
+            assert "Attributes" in doc and "Examples" in doc, name
+        elif callable(obj):
             assert "Parameters" in doc and "Returns" in doc and "Examples" in doc, name
