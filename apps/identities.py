@@ -24,6 +24,9 @@ values) with a relative tolerance:
   vectorized = circulation  both implementations of L agree (meshes < 50k vertices)
 
 Exit status 1 if a check fails. Without MESH: a flat disk (so every check applies).
+On a polygon mesh the same checks run on the polygon operators (de Goes,
+Butts and Desbrun 2020): -div(grad f) = 2 L f with L's stabilization 0, and
+curl(grad f) = 0 on triangle and quad meshes only.
 """
 
 RENDERS = False
@@ -45,23 +48,34 @@ def checks(mesh, seed: int = 0, circulation_limit: int = 50_000) -> list:
     rng = np.random.default_rng(seed)
     f = example_function(mesh, "sin")
     interior = ~mesh.boundary_vertex_mask() & (np.asarray(mesh.vertex_halfedge) >= 0)
-    L = ops.cotan_laplacian(mesh)
-    M = ops.mass_matrix(mesh)
-    g = ops.gradient(mesh, f)
+    triangles = mesh.is_triangle_mesh()
+    if triangles:
+        laplacian, mass, areas = ops.cotan_laplacian, ops.mass_matrix, ops.face_areas
+        gradient, divergence, curl, rotate = ops.gradient, ops.divergence, ops.curl, ops.rotate
+        L0 = L = laplacian(mesh)
+    else:                                  # the polygon operators (de Goes et al. 2020)
+        laplacian, mass, areas = ops.polygon_laplacian, ops.polygon_mass_matrix, ops.polygon_areas
+        gradient, divergence = ops.polygon_gradient, ops.polygon_divergence
+        curl, rotate = ops.polygon_curl, ops.polygon_rotate
+        L, L0 = laplacian(mesh), laplacian(mesh, stabilization=0.0)
+    M = mass(mesh)
+    g = gradient(mesh, f)
     rows = []
 
-    c = ops.curl(mesh, g)
+    c = curl(mesh, g)
+    exact = triangles or int(np.asarray(mesh.face_sizes()).max()) <= 4
     rows.append(("curl(grad f) = 0 (interior vertices)", np.abs(c[interior]).max(initial=0.0),
-                 np.abs(ops.divergence(mesh, g)).max(initial=0.0), True, ""))
+                 np.abs(divergence(mesh, g)).max(initial=0.0), exact,
+                 "" if exact else "faces of 5 or more vertices: not exact there"))
 
     U = rng.standard_normal((mesh.n_faces, 3))
-    div_u = ops.divergence(mesh, U)
-    rows.append(("div(U) = curl(Rot U) (random U)", np.abs(div_u - ops.curl(mesh, ops.rotate(mesh, U))).max(),
+    div_u = divergence(mesh, U)
+    rows.append(("div(U) = curl(Rot U) (random U)", np.abs(div_u - curl(mesh, rotate(mesh, U))).max(),
                  np.abs(div_u).max(), True, ""))
 
-    two_lf = 2.0 * (L @ f)
-    rows.append(("-div(grad f) = 2 L f", np.abs(-ops.divergence(mesh, g) - two_lf).max(),
-                 np.abs(two_lf).max(), True, ""))
+    two_lf = 2.0 * (L0 @ f)
+    rows.append(("-div(grad f) = 2 L f" + ("" if triangles else " (stabilization 0)"),
+                 np.abs(-divergence(mesh, g) - two_lf).max(), np.abs(two_lf).max(), True, ""))
 
     ones = np.ones(mesh.n_vertices)
     diag = np.abs(L.diagonal()).max()
@@ -75,11 +89,11 @@ def checks(mesh, seed: int = 0, circulation_limit: int = 50_000) -> list:
     rows.append(("L x = 0 at interior vertices (linear x)", np.abs(Lx[interior]).max(initial=0.0), scale, flat,
                  "" if flat else "curved mesh: L x is the mean-curvature normal, not 0"))
 
-    area = ops.face_areas(mesh).sum()
+    area = areas(mesh).sum()
     rows.append(("sum(M) = surface area", abs(M.diagonal().sum() - area), area, True, ""))
 
     if mesh.n_vertices <= circulation_limit:
-        Lc = ops.cotan_laplacian(mesh, method="circulation")
+        Lc = laplacian(mesh, method="circulation")
         rows.append(("L vectorized = L circulation", abs(L - Lc).max() if L.nnz else 0.0, diag, True, ""))
     else:
         rows.append(("L vectorized = L circulation", float("nan"), diag, False,

@@ -473,12 +473,12 @@ def test_geodesics_command_on_a_quad_mesh(tmp_path):
     assert main(["geodesics", str(path), "--no-screenshot", "-q", "--refine"]) != 0      # needs triangles
 
 
-@pytest.mark.parametrize("command", ["heat", "gradient", "laplacian", "laplace"])
+@pytest.mark.parametrize("command", ["heat", "gradient", "laplacian", "laplace", "identities"])
 def test_practical_commands_on_polygon_meshes(command, tmp_path):
     from halfedge.apps.cli import main
     path = tmp_path / "polygons.obj"
     he.write_mesh(path, shapes.polygon_disk(7) if command == "laplace" else shapes.quad_sphere(4))
-    argv = [command, str(path), "--no-screenshot", "-q"]
+    argv = [command, str(path), "-q"] + ([] if command == "identities" else ["--no-screenshot"])
     if command == "gradient":
         argv += ["--save", str(tmp_path / "g.npz")]
     assert main(argv) == 0
