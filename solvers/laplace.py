@@ -69,12 +69,19 @@ def _component_sums(labels, X, ncomp):
     return np.asarray(S @ X)
 
 
+def _laplacian(mesh, stabilization=1.0):
+    """The cotan Laplacian on a triangle mesh; the polygon Laplacian on a polygon mesh."""
+    if mesh.is_triangle_mesh():
+        return ops.cotan_laplacian(mesh)
+    return ops.polygon_laplacian(mesh, stabilization=stabilization)
+
+
 def _operators(mesh, caller, mass="barycentric", stabilization=1.0):
     """``(L, M)``: the cotan Laplacian and ``mass`` on a triangle mesh; the polygon ones on a polygon mesh."""
     if mesh.is_triangle_mesh():
         return ops.cotan_laplacian(mesh), ops.mass_matrix(mesh, kind=mass)
     ops.polygon.check_polygon_mass(mass, caller)
-    return ops.polygon_laplacian(mesh, stabilization=stabilization), ops.polygon_mass_matrix(mesh)
+    return _laplacian(mesh, stabilization), ops.polygon_mass_matrix(mesh)
 
 
 def _fixed_vertices(mesh, fixed):
@@ -170,7 +177,7 @@ def solve_laplace(mesh, fixed=None, values=None, *, backend="auto", intrinsic_de
         from halfedge.intrinsic import intrinsic_delaunay as build_intrinsic
         L = build_intrinsic(mesh).laplacian()
     else:
-        L = _operators(mesh, "solve_laplace", stabilization=stabilization)[0]
+        L = _laplacian(mesh, stabilization)
     return linear.DirichletSolver(L, fixed, backend=backend, check_symmetric=False).solve(None, vals)
 
 
