@@ -153,6 +153,14 @@ def _group_geometry(mesh, corners):
     return X, a, E
 
 
+def _face_sums(mesh) -> np.ndarray:
+    """(F, 4) cached: the vector area (columns 0-2) and the sum of the squared edge lengths (column 3), one pass."""
+    def compute(d, corners):
+        X, a, E = _group_geometry(mesh, corners)
+        return np.concatenate([a, np.einsum("nic,nic->n", E, E)[:, None]], axis=1)
+    return _per_face(mesh, compute, 4, "face_sums")
+
+
 def _per_face(mesh, compute_group, width: int, key: str) -> np.ndarray:
     """Scatter a per-group (n, width) result into an (F, width) cached array."""
     def compute():
@@ -186,7 +194,7 @@ def polygon_vector_areas(mesh) -> np.ndarray:
     >>> polygon_vector_areas(shapes.cube(2.0))[1].tolist()     # the face z = +1: area 4, normal +z
     [0.0, 0.0, 4.0]
     """
-    return _per_face(mesh, lambda d, corners: _group_geometry(mesh, corners)[1], 3, "vector_areas").reshape(-1, 3)
+    return cached_array(mesh, ("polygon", "vector_areas"), lambda: _face_sums(mesh)[:, :3])
 
 
 def polygon_areas(mesh) -> np.ndarray:
@@ -319,10 +327,7 @@ def degenerate_polygons(mesh) -> np.ndarray:
     [0]
     """
     def compute():
-        total = np.zeros(mesh.n_faces)
-        for d, faces, corners, _ in polygon_degree_groups(mesh):
-            E = _group_geometry(mesh, corners)[2]
-            total[faces] = np.einsum("nic,nic->n", E, E)                     # sum of squared edge lengths
+        total = _face_sums(mesh)[:, 3]                                       # sum of squared edge lengths
         area = polygon_areas(mesh)
         with np.errstate(invalid="ignore", over="ignore"):
             bad = ~(4.0 * area > DEGENERACY_TOLERANCE * total) | ~np.isfinite(total)
@@ -347,24 +352,29 @@ def _raise_degenerate(caller: str, faces, why: str) -> None:
 
 
 # ============================================================ per-face element arrays
-def _hat_gradients(mesh, corners):
+def _hat_gradients(mesh, faces, corners):
     """(n, d, 3) ``grad phi_i = n_f x (x_{i-1} - x_{i+1}) / (2 A_f)`` and (n,) areas, (n, 3) normals, (n, d, 3) edges."""
-    X, a, E = _group_geometry(mesh, corners)
-    area = np.linalg.norm(a, axis=1)
-    normal = a / area[:, None]
+    X = np.asarray(mesh.positions)[corners]
+    E = np.roll(X, -1, axis=1) - X                           # e_i = x_{i+1} - x_i
+    area = polygon_areas(mesh)[faces]
+    normal = polygon_vector_areas(mesh)[faces] / area[:, None]
     chord = np.roll(X, 1, axis=1) - np.roll(X, -1, axis=1)   # x_prev - x_next: the practical's e_jk
     grad = np.cross(normal[:, None, :], chord) / (2.0 * area)[:, None, None]
     return grad, area, normal, E, chord
 
 
-def _element_laplacians(mesh, corners, stabilization: float):
+def _element_laplacians(mesh, faces, corners, stabilization: float):
     """(n, d, d) ``A_f G_f^T G_f + lambda R_f^T R_f`` with the edge residuals ``R_f = D_f - E_f G_f``."""
-    grad, area, _, E, _ = _hat_gradients(mesh, corners)
+    grad, area, _, E, _ = _hat_gradients(mesh, faces, corners)
     d = corners.shape[1]
-    K = area[:, None, None] * np.einsum("nic,njc->nij", grad, grad)
+    gradT = np.swapaxes(grad, 1, 2)                            # (n, 3, d)
+    K = area[:, None, None] * (grad @ gradT)
+    if stabilization == 0:
+        return K
     difference = np.roll(np.eye(d), 1, axis=1) - np.eye(d)   # D[k, k + 1] = 1, D[k, k] = -1
-    R = difference[None] - np.einsum("nkc,njc->nkj", E, grad)
-    return K + stabilization * np.einsum("nki,nkj->nij", R, R)
+    R = difference[None] - E @ gradT                         # R[f, k, j]: residual of edge k for phi_j
+    K += stabilization * (np.swapaxes(R, 1, 2) @ R)
+    return K
 
 
 def _check_stabilization(stabilization, caller: str) -> float:
@@ -518,7 +528,7 @@ def polygon_gradient_matrix(mesh, method: str = "vectorized") -> sp.csr_matrix:
     def vectorized():
         rows, cols, vals = [], [], []
         for d, faces, corners, _ in polygon_degree_groups(mesh):
-            grad = _hat_gradients(mesh, corners)[0]                          # (n, d, 3)
+            grad = _hat_gradients(mesh, faces, corners)[0]                   # (n, d, 3)
             rows.append(np.broadcast_to((3 * faces)[:, None, None] + np.arange(3), grad.shape).ravel())
             cols.append(np.broadcast_to(corners[:, :, None], grad.shape).ravel())
             vals.append(grad.ravel())
@@ -603,7 +613,7 @@ def polygon_divergence_matrix(mesh, method: str = "vectorized") -> sp.csr_matrix
     def vectorized():
         rows, cols, vals = [], [], []
         for d, faces, corners, _ in polygon_degree_groups(mesh):
-            grad, area = _hat_gradients(mesh, corners)[:2]                    # D = -2 G^T A, entry by entry
+            grad, area = _hat_gradients(mesh, faces, corners)[:2]             # D = -2 G^T A, entry by entry
             rows.append(np.broadcast_to(corners[:, :, None], grad.shape).ravel())
             cols.append(np.broadcast_to((3 * faces)[:, None, None] + np.arange(3), grad.shape).ravel())
             vals.append((-2.0 * area[:, None, None] * grad).ravel())
@@ -680,7 +690,7 @@ def polygon_curl_matrix(mesh, method: str = "vectorized") -> sp.csr_matrix:
     def vectorized():
         rows, cols, vals = [], [], []
         for d, faces, corners, _ in polygon_degree_groups(mesh):
-            _, _, normal, _, chord = _hat_gradients(mesh, corners)
+            _, _, normal, _, chord = _hat_gradients(mesh, faces, corners)
             tangent = chord - np.einsum("nic,nc->ni", chord, normal)[:, :, None] * normal[:, None, :]
             rows.append(np.broadcast_to(corners[:, :, None], tangent.shape).ravel())
             cols.append(np.broadcast_to((3 * faces)[:, None, None] + np.arange(3), tangent.shape).ravel())
@@ -836,7 +846,7 @@ def polygon_laplacian(mesh, stabilization: float = 1.0, method: str = "vectorize
     def vectorized():
         rows, cols, vals = [], [], []
         for d, faces, corners, _ in polygon_degree_groups(mesh):
-            K = (_element_laplacians(mesh, corners, lam) if lam is not None     # (n, d, d)
+            K = (_element_laplacians(mesh, faces, corners, lam) if lam is not None   # (n, d, d)
                  else _virtual_refinement_elements(mesh, faces, corners))
             rows.append(np.broadcast_to(corners[:, :, None], K.shape).ravel())
             cols.append(np.broadcast_to(corners[:, None, :], K.shape).ravel())
