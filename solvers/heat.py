@@ -412,7 +412,12 @@ class HeatGeodesics:
                 "mesh.triangulated()")
         if self.polygon:
             ops.polygon.check_polygon_mass(mass, "HeatGeodesics")
-        self.stabilization = float(stabilization)
+        try:
+            self.stabilization = float(stabilization)
+        except (TypeError, ValueError):
+            raise ValueError(f"stabilization must be a non-negative number, got {stabilization!r}") from None
+        if not (np.isfinite(self.stabilization) and self.stabilization >= 0):
+            raise ValueError(f"stabilization must be a non-negative finite number, got {stabilization!r}")
         self.intrinsic_delaunay = bool(intrinsic_delaunay)
         auto_t = t_coef is None or (isinstance(t_coef, str) and t_coef == "auto")
         auto_bc = boundary is None or boundary == "auto"

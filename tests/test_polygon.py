@@ -416,6 +416,11 @@ def test_heat_geodesics_on_polygon_meshes_use_the_polygon_operators():
         HeatGeodesics(mesh, mass="voronoi")
     with pytest.raises(ValueError, match="needs a triangle"):
         solver.distance((0, (0.2, 0.3, 0.5)))
+    with pytest.raises(ValueError, match="stabilization"):
+        HeatGeodesics(mesh, stabilization=-1.0)
+    # the stabilization is the polygon Laplacian's: a larger one changes the distances, a little
+    d3 = HeatGeodesics(mesh, stabilization=3.0).distance(s)
+    assert 0 < np.abs(d3 - d).max() < 0.1 * d.max()
     # on a triangle mesh nothing changes: the default is still the intrinsic Delaunay triangulation
     assert HeatGeodesics(shapes.icosphere(1)).intrinsic_delaunay is True
 
