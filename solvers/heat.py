@@ -297,9 +297,11 @@ class HeatGeodesics:
         the surface); a mesh finer than that is left to the angle bound.
         None: the angle bound only.
     stabilization : float
-        The polygon Laplacian's stabilization (``lambda`` of
-        :func:`halfedge.operators.polygon_laplacian`, default 1); used on
-        polygon meshes only (it has no effect on triangles).
+        The polygon Laplacian's stabilization (``lambda > 0`` of
+        :func:`halfedge.operators.polygon_laplacian`, default 1, as
+        potpourri3d's ``PolygonMeshHeatSolver``); used on polygon meshes only
+        (it has no effect on triangles). It changes the accuracy
+        (docs/heat-method.md, "Polygon meshes").
 
     Attributes
     ----------
@@ -416,8 +418,9 @@ class HeatGeodesics:
             self.stabilization = float(stabilization)
         except (TypeError, ValueError):
             raise ValueError(f"stabilization must be a non-negative number, got {stabilization!r}") from None
-        if not (np.isfinite(self.stabilization) and self.stabilization >= 0):
-            raise ValueError(f"stabilization must be a non-negative finite number, got {stabilization!r}")
+        if not (np.isfinite(self.stabilization) and self.stabilization > 0):
+            raise ValueError(f"stabilization must be a positive finite number (with 0 the polygon Laplacian has "
+                             f"checkerboard functions in its kernel and cannot be factored), got {stabilization!r}")
         self.intrinsic_delaunay = bool(intrinsic_delaunay)
         auto_t = t_coef is None or (isinstance(t_coef, str) and t_coef == "auto")
         auto_bc = boundary is None or boundary == "auto"

@@ -73,6 +73,9 @@ def _laplacian(mesh, stabilization=1.0):
     """The cotan Laplacian on a triangle mesh; the polygon Laplacian on a polygon mesh."""
     if mesh.is_triangle_mesh():
         return ops.cotan_laplacian(mesh)
+    if not (isinstance(stabilization, (int, float, np.integer, np.floating)) and stabilization > 0):
+        raise ValueError(f"stabilization must be a positive number on a polygon mesh (with 0 the polygon "
+                         f"Laplacian has checkerboard functions in its kernel), got {stabilization!r}")
     return ops.polygon_laplacian(mesh, stabilization=stabilization)
 
 
@@ -117,7 +120,7 @@ def solve_laplace(mesh, fixed=None, values=None, *, backend="auto", intrinsic_de
     backend : str
         Linear solver backend, see :func:`halfedge.solvers.linear.factorize`.
     stabilization : float
-        Of :func:`halfedge.operators.polygon_laplacian`, on polygon meshes only.
+        ``lambda > 0`` of :func:`halfedge.operators.polygon_laplacian`, on polygon meshes only.
     intrinsic_delaunay : bool
         Use the cotan Laplacian of the intrinsic Delaunay triangulation
         (:func:`halfedge.intrinsic.intrinsic_delaunay`), whose interior
@@ -215,7 +218,7 @@ def solve_poisson(mesh, f, fixed=None, values=None, *, mass="barycentric", backe
     backend : str
         Linear solver backend, see :func:`halfedge.solvers.linear.factorize`.
     stabilization : float
-        Of :func:`halfedge.operators.polygon_laplacian`, on polygon meshes only.
+        ``lambda > 0`` of :func:`halfedge.operators.polygon_laplacian`, on polygon meshes only.
 
     Returns
     -------
@@ -307,7 +310,7 @@ def heat_diffusion(mesh, u0, t, steps=1, *, mass="barycentric", backend="auto", 
     backend : str
         Linear solver backend, see :func:`halfedge.solvers.linear.factorize`.
     stabilization : float
-        Of :func:`halfedge.operators.polygon_laplacian`, on polygon meshes only.
+        ``lambda > 0`` of :func:`halfedge.operators.polygon_laplacian`, on polygon meshes only.
 
     Returns
     -------

@@ -416,11 +416,12 @@ def test_heat_geodesics_on_polygon_meshes_use_the_polygon_operators():
         HeatGeodesics(mesh, mass="voronoi")
     with pytest.raises(ValueError, match="needs a triangle"):
         solver.distance((0, (0.2, 0.3, 0.5)))
-    with pytest.raises(ValueError, match="stabilization"):
-        HeatGeodesics(mesh, stabilization=-1.0)
-    # the stabilization is the polygon Laplacian's: a larger one changes the distances, a little
-    d3 = HeatGeodesics(mesh, stabilization=3.0).distance(s)
-    assert 0 < np.abs(d3 - d).max() < 0.1 * d.max()
+    for bad in (-1.0, 0.0):
+        with pytest.raises(ValueError, match="stabilization"):
+            HeatGeodesics(mesh, stabilization=bad)
+    # the stabilization reaches the polygon Laplacian: 0.3 is more accurate on this sphere (docs/heat-method.md)
+    d3 = HeatGeodesics(mesh, stabilization=0.3).distance(s)
+    assert np.abs(d3 - exact).mean() < 0.5 * np.abs(d - exact).mean()
     # on a triangle mesh nothing changes: the default is still the intrinsic Delaunay triangulation
     assert HeatGeodesics(shapes.icosphere(1)).intrinsic_delaunay is True
 
@@ -448,6 +449,8 @@ def test_laplace_poisson_heat_on_polygon_meshes():
     assert np.allclose(u, 2 * P[:, 0] - P[:, 1] + 1, rtol=0, atol=1e-12)
     with pytest.raises(he.NotATriangleMeshError):
         solve_laplace(grid, values=0.0, intrinsic_delaunay=True)
+    with pytest.raises(ValueError, match="stabilization"):
+        solve_laplace(grid, values=0.0, stabilization=0.0)
     sphere = shapes.quad_sphere(8)
     z = sphere.positions[:, 2]
     u = solve_poisson(sphere, 2 * z, fixed=[])                                     # -Delta z = 2 z on the sphere
