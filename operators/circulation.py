@@ -1103,7 +1103,7 @@ def polygon_virtual_vertex(mesh, f: int) -> tuple:
         rhs = rhs + e.cross(c)
     p = np.linalg.solve(A, np.array(tuple(rhs)))
     B = np.array([[*tuple(v), 1.0] for v in y]).T          # (4, d): sum_i w_i (y_i, 1) = (p, 1)
-    w = np.linalg.pinv(B) @ np.append(p, 1.0)
+    w = np.linalg.pinv(B, rcond=1e-10) @ np.append(p, 1.0)       # a planar polygon: B has rank 3
     return w.tolist(), Vec3(*p.tolist()) + centre
 
 

@@ -388,6 +388,11 @@ def _check_stabilization(stabilization, caller: str) -> float:
 
 
 # ============================================================ virtual refinement (Bunge et al. 2020)
+#: Relative cut-off of the singular values in the virtual vertex's minimum-norm weights: a planar polygon's
+#: (4, d) system has rank 3, and its rounding-level fourth singular value must not be inverted.
+PINV_RCOND = 1e-10
+
+
 def _virtual_weights(X) -> np.ndarray:
     """(n, d) affine weights of the virtual vertex of each polygon of X (n, d, 3).
 
@@ -405,7 +410,7 @@ def _virtual_weights(X) -> np.ndarray:
     p = np.linalg.solve(A, np.cross(E, C).sum(axis=1)[:, :, None])[:, :, 0]
     B = np.concatenate([np.swapaxes(Y, 1, 2), np.ones((X.shape[0], 1, X.shape[1]))], axis=1)   # (n, 4, d)
     target = np.concatenate([p, np.ones((X.shape[0], 1))], axis=1)[:, :, None]
-    return (np.linalg.pinv(B) @ target)[:, :, 0]
+    return (np.linalg.pinv(B, rcond=PINV_RCOND) @ target)[:, :, 0]
 
 
 def virtual_vertex_weights(mesh) -> np.ndarray:
