@@ -167,9 +167,12 @@ def test_circulation_equals_vectorized(polygon_mesh):
 
 
 @FAST
-@given(meshes(kind=["disk", "torus"], max_points=40, min_angle=5.0, relabel=True, polygons=True))
+@given(meshes(kind="any", max_points=40, min_angle=5.0, relabel=True, polygons=True))
 def test_circulation_equals_vectorized_on_random_polygon_meshes(mesh):
+    # disks, spheres, tori and meshes with several holes, some triangle pairs merged into quads
     assert rel(ops.polygon_laplacian(mesh, method="circulation"), ops.polygon_laplacian(mesh)) < 1e-12
+    L = ops.polygon_laplacian(mesh)
+    assert abs(L - L.T).max() == 0.0 and np.abs(L @ np.ones(mesh.n_vertices)).max() < 1e-12 * np.abs(L).max()
     assert rel(ops.polygon_gradient_matrix(mesh, method="circulation"), ops.polygon_gradient_matrix(mesh)) < 1e-12
     assert rel(ops.polygon_mass_matrix(mesh, method="circulation"), ops.polygon_mass_matrix(mesh)) < 1e-12
 
