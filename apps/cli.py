@@ -19,7 +19,7 @@ import numpy as np
 import halfedge as he
 
 from . import (circulate, curvature, decimate, exercise, fill_holes, geodesics, gradient, heat, identities, info,
-               laplace, laplacian, parameterize, practical, remesh, smooth, spectrum, subdivide, warmup)
+               laplace, laplacian, parameterize, practical, remesh, repair, smooth, spectrum, subdivide, warmup)
 from .common import Log
 from .viewer import GL_BACKENDS, RenderError
 
@@ -27,7 +27,7 @@ __all__ = ["main", "build_parser", "COMMANDS"]
 
 #: Subcommand modules in the order of the practical, the neighbouring practicals, exercise mode, modeling.
 COMMANDS = (info, warmup, gradient, identities, laplacian, laplace, heat, geodesics, circulate, practical,
-            curvature, smooth, parameterize, spectrum, exercise, subdivide, decimate, remesh, fill_holes)
+            curvature, smooth, parameterize, spectrum, exercise, subdivide, decimate, remesh, fill_holes, repair)
 
 
 def _size(text: str):

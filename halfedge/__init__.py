@@ -12,6 +12,7 @@ from .errors import __all__ as _error_names
 from .mesh import SurfaceMesh
 from .io import read_mesh, write_mesh, read_obj, write_obj, read_off, write_off, read_ply, write_ply
 from . import shapes
+from .repair import repair, RepairReport
 
 __version__ = "0.1.0"
 
@@ -20,5 +21,6 @@ __all__ = [
     "read_mesh", "write_mesh", "read_obj", "write_obj",
     "read_off", "write_off", "read_ply", "write_ply",
     "shapes",
+    "repair", "RepairReport",
     *_error_names,
 ]

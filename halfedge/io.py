@@ -50,6 +50,7 @@ from .errors import MeshError, MeshFileError
 
 __all__ = [
     "read_mesh",
+    "read_repaired",
     "write_mesh",
     "read_mesh_arrays",
     "read_obj",
@@ -1778,7 +1779,7 @@ def read_mesh_arrays(path) -> MeshArrays:
     return _READERS[_suffix(path)](path)
 
 
-def read_mesh(path):
+def read_mesh(path, repair: bool = False):
     """Read an OBJ, OFF or PLY file into a :class:`~halfedge.SurfaceMesh`, by its suffix.
 
     The suffix is matched case-insensitively (``.obj``, ``.off``, ``.ply``).
@@ -1789,11 +1790,19 @@ def read_mesh(path):
     ----------
     path : str or os.PathLike
         The file to read.
+    repair : bool, default False
+        False: a file whose faces do not form a manifold mesh raises (as
+        below). True: the faces go through :func:`halfedge.repair`
+        (exact duplicate vertices merged, repeated and degenerate faces
+        removed, non-manifold edges and vertices split, orientation made
+        consistent), PLY properties follow the report's maps, and if
+        anything changed a :class:`UserWarning` gives the report's summary.
 
     Returns
     -------
     SurfaceMesh
-        The mesh, with vertices and faces in file order.
+        The mesh, with vertices and faces in file order (after repair: the
+        order of :func:`halfedge.repair`).
 
     Raises
     ------
@@ -1801,8 +1810,8 @@ def read_mesh(path):
         Unknown suffix (the message lists the supported ones), or the file
         cannot be read or parsed.
     MeshError
-        The faces do not form a manifold mesh; the message starts with the
-        file name.
+        The faces do not form a manifold mesh (with ``repair=False``); the
+        message starts with the file name.
 
     Examples
     --------
@@ -1810,8 +1819,74 @@ def read_mesh(path):
     >>> mesh = he.read_mesh("spot.obj")          # doctest: +SKIP
     >>> mesh.n_vertices, mesh.n_faces            # doctest: +SKIP
     (2930, 5856)
+    >>> mesh = he.read_mesh("scan.ply", repair=True)   # doctest: +SKIP
+    UserWarning: scan.ply: repair: 812 merged vertices, 3 non manifold edges, ...
     """
-    return _MESH_READERS[_suffix(path)](path)
+    suffix = _suffix(path)
+    if not repair:
+        return _MESH_READERS[suffix](path)
+    mesh, report = read_repaired(path)
+    if report:
+        warnings.warn(f"{_name(path)}: {report.summary()} (halfedge.repair lists every change)", UserWarning,
+                      stacklevel=2)
+    return mesh
+
+
+def read_repaired(path, merge_tolerance: float = 0.0, remove_unused: bool = False):
+    """Read a mesh file through :func:`halfedge.repair`: the mesh and the report of what changed.
+
+    What ``read_mesh(path, repair=True)`` does, without the warning: the
+    file's vertices and faces (OBJ, OFF, PLY, by suffix) go through
+    :func:`halfedge.repair`, and a PLY file's vertex and face properties
+    follow ``report.vertex_map`` and ``report.face_map``.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The file to read.
+    merge_tolerance, remove_unused
+        Passed to :func:`halfedge.repair`.
+
+    Returns
+    -------
+    mesh : SurfaceMesh
+    report : halfedge.RepairReport
+
+    Raises
+    ------
+    MeshFileError
+        The file cannot be read or parsed.
+    MeshError
+        What :func:`halfedge.repair` raises (out-of-range indices), the
+        message starting with the file name.
+
+    Examples
+    --------
+    >>> from halfedge.io import read_repaired
+    >>> mesh, report = read_repaired("scan.obj")      # doctest: +SKIP
+    >>> print(report)                                 # doctest: +SKIP
+    repair: 2 split vertices
+      vertex 9 split into 9, 1204 (2 fans)
+      ...
+    """
+    from .repair import repair
+
+    suffix = _suffix(path)
+    if suffix == ".ply":
+        name, vertices, faces, vertex_attributes, face_attributes = _read_ply(path, properties=True)
+    else:
+        name = _name(path)
+        vertices, faces = _READERS[suffix](path)
+        vertex_attributes, face_attributes = {}, {}
+    try:
+        mesh, report = repair(vertices, faces, merge_tolerance, remove_unused=remove_unused)
+    except MeshError as error:
+        raise type(error)(f"{name}: {error}") from error
+    for attribute, values in vertex_attributes.items():
+        mesh.vertex_data[attribute] = np.asarray(values)[report.vertex_map]
+    for attribute, values in face_attributes.items():
+        mesh.face_data[attribute] = np.asarray(values)[report.face_map]
+    return mesh, report
 
 
 def write_mesh(path, mesh, **options) -> None:
