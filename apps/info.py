@@ -5,6 +5,8 @@ from __future__ import annotations
 import numpy as np
 
 from halfedge import operators as ops
+from halfedge.errors import NonFiniteCoordinatesError
+from halfedge.intrinsic import mesh_edge_lengths
 
 from .common import DEFAULT_CLOSED, fmt_count, load_mesh, save_fields
 from .viewer import Viewer
@@ -46,12 +48,16 @@ def summary(mesh) -> dict:
     s["triangles_only"] = mesh.is_triangle_mesh()
     x = mesh.positions
     s["bbox_min"], s["bbox_max"] = x.min(axis=0), x.max(axis=0)
-    ev = mesh.ev_indices()
-    lengths = np.linalg.norm(x[ev[:, 1]] - x[ev[:, 0]], axis=1)
+    lengths = mesh_edge_lengths(mesh)
     s["edge_length_mean"], s["edge_length_min"], s["edge_length_max"] = (
         lengths.mean(), lengths.min(), lengths.max())
     tri = mesh if s["triangles_only"] else mesh.triangulated()
     angles = ops.corner_angles(tri)
+    if not np.isfinite(angles).all():   # an edge vector overflowed: say so rather than skip those faces
+        bad = np.flatnonzero(~np.isfinite(angles).all(axis=1))
+        raise NonFiniteCoordinatesError(
+            f"coordinates out of range: the edge vectors of face {_few(bad)} overflow (largest coordinate "
+            f"{np.abs(x).max():.3g}; differences must stay below {np.finfo(float).max:.3g})")
     s["smallest_angle_deg"] = float(np.degrees(np.nanmin(angles))) if angles.size else float("nan")
     s["largest_angle_deg"] = float(np.degrees(np.nanmax(angles))) if angles.size else float("nan")
     s["obtuse_faces"] = int((angles > np.pi / 2 + 1e-12).any(axis=1).sum())

@@ -516,10 +516,22 @@ def face_edge_lengths(vertices, faces) -> np.ndarray:
         x = points.take(faces[part].T, axis=1)                     # (component, corner, block)
         for i in range(3):
             d = x[:, (i + 2) % 3] - x[:, (i + 1) % 3]
+            # scale before squaring (by an exact power of two) where a square could under- or overflow
+            peak = np.abs(d).max(axis=0)
+            k = None
+            if not ((peak > 2.0 ** -500) & (peak < 2.0 ** 500)).all():
+                _, k = np.frexp(peak)
+                k[~np.isfinite(peak)] = 0
+                d = np.ldexp(d, -k)
             d *= d
             total = d[0] + d[1]
             total += d[2]
-            np.sqrt(total, out=lengths[i, part])
+            if k is None:
+                np.sqrt(total, out=lengths[i, part])
+            else:
+                np.sqrt(total, out=total)
+                with np.errstate(over="ignore"):
+                    np.ldexp(total, k, out=lengths[i, part])
     return lengths.T
 
 
@@ -693,10 +705,16 @@ def refine_delaunay(mesh, min_angle: float = 25.0, max_insertions: int | None = 
 
 
 def mesh_edge_lengths(mesh) -> np.ndarray:
-    """(E,) length of every edge of the mesh."""
+    """(E,) length of every edge of the mesh (``hypot``: no overflow for coordinates up to ~1e307).
+
+    >>> from halfedge import shapes
+    >>> mesh_edge_lengths(shapes.grid(1, 1).with_positions(shapes.grid(1, 1).positions * 1e300)).max()
+    np.float64(1.4142135623730952e+300)
+    """
     P = np.asarray(mesh.positions, dtype=float)
     tail = np.asarray(mesh.halfedge_tail)
-    return np.linalg.norm(P[tail[1::2]] - P[tail[0::2]], axis=1)
+    d = P[tail[1::2]] - P[tail[0::2]]
+    return np.hypot(np.hypot(d[:, 0], d[:, 1]), d[:, 2])
 
 
 def _check_min_angle(min_angle) -> float:

@@ -149,7 +149,8 @@ class Vec3:
                     self.x * other.y - self.y * other.x)
 
     def norm(self) -> float:
-        return math.sqrt(self.dot(self))
+        # math.hypot scales before squaring: exact for tiny and huge vectors (1e-300 .. 1e300)
+        return math.hypot(self.x, self.y, self.z)
 
     def __iter__(self):
         yield self.x

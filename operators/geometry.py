@@ -96,7 +96,19 @@ __all__ = [
 #: ``cot[i] = corner_dots[i] / |N|``; ``sq_lengths`` (3, F): ``|e_i|^2``;
 #: ``degenerate`` (F,) bool; ``two_area`` (F,): the doubled area divided by (``|N|``, clamped in
 #: clamp mode, inf for a dropped face); ``inv_two_area`` (F,): ``1 / two_area`` (0 if dropped).
-FaceGeometry = namedtuple("FaceGeometry", "edges cross area corner_dots sq_lengths degenerate two_area inv_two_area")
+#:
+#: Scale before squaring: the products of a face whose doubled area falls outside [2^-450, 2^450]
+#: are computed on its edges divided by ``2^exponent`` (``exponent`` (F,) int: that of the face's
+#: largest edge component, 0 for the other faces). Powers of two scale exactly, so for ordinary
+#: coordinates the values are the same bits as unscaled arithmetic; for coordinates near 1e-150 or 1e150 the
+#: ``scaled_*`` fields (``scaled_cross``, ``scaled_dots``, ``scaled_sq``, ``scaled_two_area``: the
+#: same quantities in units of ``2^(2 exponent)``) stay exact where the squares would under- or
+#: overflow. Scale-invariant results (angles, cotangents, normals, the degeneracy test) are
+#: computed from them; the fields in true units are ``ldexp(scaled, 2 exponent)`` (inf or 0 when
+#: the true value is out of the float range). ``scaled_divisor`` (F,): ``scaled_two_area`` after the
+#: degeneracy policy (as ``two_area``), for the unit normals.
+FaceGeometry = namedtuple("FaceGeometry", "edges cross area corner_dots sq_lengths degenerate two_area inv_two_area "
+                                          "exponent scaled_cross scaled_dots scaled_sq scaled_two_area scaled_divisor")
 
 #: Faces per block of the vectorized passes: the temporaries of a block stay in cache.
 BLOCK = 1 << 14
@@ -114,6 +126,11 @@ def _raw_face_geometry(mesh) -> FaceGeometry:
     Computed block by block (explicit component arithmetic on (block,) arrays
     into preallocated outputs, so that the temporaries of one block stay in
     cache): a few dozen numpy calls per block, no Python loop over faces.
+    Faces whose doubled area is outside ``[2^-450, 2^450]`` (where a square
+    may have under- or overflowed: coordinates near 1e-150 or 1e150, or flat
+    faces) are computed again on their edges scaled by a power of two (see
+    :data:`FaceGeometry`), so that nothing under- or overflows for
+    coordinates between about 1e-300 and 1e300.
     """
     fv = mesh.fv_indices()
     n_faces = fv.shape[0]
@@ -126,63 +143,95 @@ def _raw_face_geometry(mesh) -> FaceGeometry:
     sq_lengths = np.empty((3, n_faces))
     degenerate = np.empty(n_faces, dtype=bool)
     scratch = np.empty(BLOCK)
-    with np.errstate(over="ignore", invalid="ignore"):
+    with np.errstate(over="ignore", invalid="ignore", under="ignore"):
         for part in blocks(n_faces, BLOCK):
-            tmp = scratch[:part.stop - part.start]
             x = points.take(corners_of[:, part], axis=1)      # (component, corner, block)
             e = edges[:, :, part]                             # (edge, component, block)
             for i in range(3):
                 np.subtract(x[:, (i + 1) % 3], x[:, i], out=e[i])
-            (ax, ay, az), (bx, by, bz), _ = e                # e0, e1
-            n = cross[:, part]
-            for d, (p, q, r, s) in enumerate(((ay, bz, az, by), (az, bx, ax, bz), (ax, by, ay, bx))):
-                np.multiply(p, q, out=n[d])
-                np.multiply(r, s, out=tmp)
-                n[d] -= tmp                                   # N = e0 x e1
-            w = two_area[part]
-            np.multiply(n[0], n[0], out=w)
-            for d in (1, 2):
-                np.multiply(n[d], n[d], out=tmp)
-                w += tmp
-            np.sqrt(w, out=w)                                 # |N| = 2 area
-            dots = corner_dots[:, part]
-            for i in range(3):                                # -e_{i+1} . e_{i+2}
-                p, q = e[(i + 1) % 3], e[(i + 2) % 3]
-                np.multiply(p[0], q[0], out=dots[i])
-                for d in (1, 2):
-                    np.multiply(p[d], q[d], out=tmp)
-                    dots[i] += tmp
-                np.negative(dots[i], out=dots[i])
-            sq = sq_lengths[:, part]
-            for i in range(3):                                # |e_i|^2 = -e_i . (e_{i+1} + e_{i+2})
-                np.add(dots[(i + 1) % 3], dots[(i + 2) % 3], out=sq[i])
-            # degenerate unless 4 area > tol * (l0^2 + l1^2 + l2^2), i.e. |N| > tol / 2 * sum;
-            # the comparison is False for NaN, so non-finite faces are caught too
-            np.add(sq[0], sq[1], out=tmp)
-            tmp += sq[2]
-            tmp *= 0.5 * DEGENERACY_TOLERANCE
-            np.greater(w, tmp, out=degenerate[part])
-            np.logical_not(degenerate[part], out=degenerate[part])
-    for array in (edges, cross, corner_dots, sq_lengths, two_area, degenerate):
+            _products(e, cross[:, part], two_area[part], corner_dots[:, part], sq_lengths[:, part],
+                      degenerate[part], scratch[:part.stop - part.start])
+        exponent = np.zeros(n_faces, dtype=np.int32)
+        scaled = [cross, corner_dots, sq_lengths, two_area]
+        # scale before squaring where a square may have under- or overflowed
+        rescue = np.flatnonzero(~((two_area > 2.0 ** -450) & (two_area < 2.0 ** 450)))
+        if rescue.size:
+            e = edges[:, :, rescue]
+            _, k = np.frexp(np.abs(e).max(axis=(0, 1)))
+            k[~np.isfinite(e).all(axis=(0, 1))] = 0
+            m = rescue.size
+            parts = [np.empty((3, m)), np.empty((3, m)), np.empty((3, m)), np.empty(m)]
+            flat = np.empty(m, dtype=bool)
+            _products(np.ldexp(e, -k), parts[0], parts[3], parts[1], parts[2], flat, np.empty(m))
+            exponent[rescue] = k
+            degenerate[rescue] = flat
+            scaled = [array.copy() for array in scaled]
+            for true, scaled_array, part in zip((cross, corner_dots, sq_lengths, two_area), scaled, parts):
+                scaled_array[..., rescue] = part
+                true[..., rescue] = np.ldexp(part, 2 * k)       # exact, or 0 / inf out of the float range
+    scaled_cross, scaled_dots, scaled_sq, scaled_two_area = scaled
+    for array in (edges, cross, corner_dots, sq_lengths, two_area, degenerate, exponent, *scaled):
         array.flags.writeable = False
     return FaceGeometry(edges, cross, readonly(0.5 * two_area), corner_dots, sq_lengths, degenerate,
-                        two_area, None)
+                        two_area, None, exponent, scaled_cross, scaled_dots, scaled_sq, scaled_two_area, None)
+
+
+def _products(e, n, w, dots, sq, degenerate, tmp) -> None:
+    """Cross product, its length, corner dots, squared lengths and the degeneracy test of (3, 3, m) edges.
+
+    Writes ``n`` (3, m) ``= e0 x e1``, ``w`` (m,) ``= |n|``, ``dots`` (3, m)
+    ``= -e_{i+1} . e_{i+2}``, ``sq`` (3, m) ``= |e_i|^2`` and ``degenerate``
+    (m,) ``~(|N| > tol / 2 * sum l^2)``; ``tmp`` is (m,) scratch.
+    """
+    (ax, ay, az), (bx, by, bz), _ = e                        # e0, e1
+    for d, (p, q, r, t) in enumerate(((ay, bz, az, by), (az, bx, ax, bz), (ax, by, ay, bx))):
+        np.multiply(p, q, out=n[d])
+        np.multiply(r, t, out=tmp)
+        n[d] -= tmp                                           # N = e0 x e1
+    np.multiply(n[0], n[0], out=w)
+    for d in (1, 2):
+        np.multiply(n[d], n[d], out=tmp)
+        w += tmp
+    np.sqrt(w, out=w)                                         # |N| = 2 area
+    for i in range(3):                                        # -e_{i+1} . e_{i+2}
+        p, q = e[(i + 1) % 3], e[(i + 2) % 3]
+        np.multiply(p[0], q[0], out=dots[i])
+        for d in (1, 2):
+            np.multiply(p[d], q[d], out=tmp)
+            dots[i] += tmp
+        np.negative(dots[i], out=dots[i])
+    for i in range(3):                                        # |e_i|^2 = -e_i . (e_{i+1} + e_{i+2})
+        np.add(dots[(i + 1) % 3], dots[(i + 2) % 3], out=sq[i])
+    # degenerate unless 4 area > tol * (l0^2 + l1^2 + l2^2), i.e. |N| > tol / 2 * sum (scale-invariant);
+    # the comparison is False for NaN, so non-finite faces are caught too
+    np.add(sq[0], sq[1], out=tmp)
+    tmp += sq[2]
+    tmp *= 0.5 * DEGENERACY_TOLERANCE
+    np.greater(w, tmp, out=degenerate)
+    np.logical_not(degenerate, out=degenerate)
+
+
+def _clamped(two_area, sq_lengths, degenerate):
+    """``two_area`` after the clamp policy: raised to ``tol / 2 * sum l^2`` where degenerate, inf if dropped."""
+    total = sq_lengths.sum(axis=0)
+    out = np.where(degenerate, np.maximum(two_area, 0.5 * DEGENERACY_TOLERANCE * total), two_area)
+    dropped = ~(np.isfinite(out) & (out > 0)) | ~np.isfinite(total)
+    out[dropped] = np.inf
+    return out, dropped
 
 
 def _finish(raw: FaceGeometry, clamp: bool) -> FaceGeometry:
-    """Add the divided-by quantities: ``|N|`` (clamped or not) and its inverse."""
-    two_area = raw.two_area
+    """Add the divided-by quantities: ``|N|`` (clamped or not) and its inverse, in true and scaled units."""
+    two_area, scaled = raw.two_area, raw.scaled_two_area
     with np.errstate(divide="ignore", over="ignore", invalid="ignore"):
         if clamp and raw.degenerate.any():
-            total = raw.sq_lengths.sum(axis=0)
-            two_area = np.where(raw.degenerate, np.maximum(two_area, 0.5 * DEGENERACY_TOLERANCE * total),
-                                two_area)
-            dropped = ~(np.isfinite(two_area) & (two_area > 0)) | ~np.isfinite(total)
-            two_area[dropped] = np.inf
+            two_area, dropped = _clamped(two_area, raw.sq_lengths, raw.degenerate)
+            scaled, _ = _clamped(scaled, raw.scaled_sq, raw.degenerate)
+            scaled[dropped] = np.inf
             inv = np.where(dropped, 0.0, 1.0 / two_area)
         else:
             inv = 1.0 / two_area
-    return raw._replace(two_area=readonly(two_area), inv_two_area=readonly(inv))
+    return raw._replace(two_area=readonly(two_area), inv_two_area=readonly(inv), scaled_divisor=readonly(scaled))
 
 
 def raw_face_geometry(mesh, caller: str) -> FaceGeometry:
@@ -286,7 +335,10 @@ def face_normals(mesh, degenerate: str = "raise") -> np.ndarray:
     [0.0, 0.0, 1.0]
     """
     geo = face_geometry(mesh, degenerate, "face_normals")
-    return cached_array(mesh, ("face_normals", degenerate), lambda: (geo.cross * geo.inv_two_area).T)
+    def compute():
+        with np.errstate(divide="ignore", invalid="ignore"):
+            return (geo.scaled_cross * (1.0 / geo.scaled_divisor)).T   # scale-invariant: from the scaled fields
+    return cached_array(mesh, ("face_normals", degenerate), compute)
 
 
 def edge_vectors(mesh) -> np.ndarray:
@@ -352,9 +404,10 @@ def corner_angles(mesh) -> np.ndarray:
     geo = raw_face_geometry(mesh, "corner_angles")
 
     def compute():
-        raw_two_area = 2.0 * geo.area
-        # corner c is opposite fh[:, c + 1]; |a x b| = |N| at every corner
-        return np.stack([np.arctan2(raw_two_area, geo.corner_dots[(c + 1) % 3]) for c in range(3)], axis=1)
+        # corner c is opposite fh[:, c + 1]; |a x b| = |N| at every corner; atan2 of the scaled
+        # values (the same ratio), so that tiny and huge coordinates give the same angles
+        w = geo.scaled_two_area
+        return np.stack([np.arctan2(w, geo.scaled_dots[(c + 1) % 3]) for c in range(3)], axis=1)
     return cached_array(mesh, ("corner_angles",), compute)
 
 
@@ -504,15 +557,23 @@ def vertex_normals(mesh, weighting: str = "area", degenerate: str = "raise") -> 
         fv = mesh.fv_indices()
         n_v = mesh.n_vertices
         if weighting == "area":
-            weighted = [np.repeat(geo.cross[d], 3) for d in range(3)]     # N_t at each corner
+            # N_t at each corner, relative to the largest face's scale (2^(2 exponent)): the weights of
+            # faces far smaller than the largest underflow to 0, as they should
+            top = int(geo.exponent.max()) if geo.exponent.size else 0
+            relative = np.ldexp(geo.scaled_cross, 2 * (geo.exponent.astype(np.int64) - top))
+            weighted = [np.repeat(relative[d], 3) for d in range(3)]
             corners = fv.ravel()
         else:
-            unit = geo.cross * geo.inv_two_area
+            with np.errstate(divide="ignore", invalid="ignore"):
+                unit = geo.scaled_cross * (1.0 / geo.scaled_divisor)
             angles = corner_angles(mesh).T                                 # (3 corners, F)
             weighted = [(angles * unit[d]).ravel() for d in range(3)]
             corners = fv.T.ravel()
         total = np.stack([np.bincount(corners, weights=w, minlength=n_v) for w in weighted], axis=1)
-        length = np.sqrt((total * total).sum(axis=1))
+        # scale before squaring by a power of two (exact) so that the length neither under- nor overflows
+        _, peak = np.frexp(np.abs(total).max(axis=1))
+        direction = np.ldexp(total, -peak[:, None])
+        length = np.sqrt((direction * direction).sum(axis=1))
         used = mesh.vertex_halfedge >= 0
         bad = used & ~(length > 0)
         if bad.any() and degenerate == "raise":
@@ -520,5 +581,5 @@ def vertex_normals(mesh, weighting: str = "area", degenerate: str = "raise") -> 
                 f"vertex_normals: the weighted normal sum vanishes at vertex {few(np.flatnonzero(bad))} "
                 f"(faces folded onto each other); pass degenerate='clamp' to get zero vectors there")
         with np.errstate(invalid="ignore", divide="ignore"):
-            return np.where((length > 0)[:, None], total / length[:, None], 0.0)
+            return np.where((length > 0)[:, None], direction / length[:, None], 0.0)
     return cached_array(mesh, ("vertex_normals", weighting, degenerate), compute)

@@ -138,6 +138,15 @@ def _kernel(la, lb, lc, tolerance):
     with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
         for part in _blocks(n):
             a, b, c = la[part], lb[part], lc[part]
+            # scale before squaring where a product of four sums (~ l^4) could under- or overflow:
+            # divide by the power of two k of the longest side (exact: the same bits elsewhere)
+            longest = np.maximum(np.maximum(a, b), c)
+            if not ((longest > 2.0 ** -225) & (longest < 2.0 ** 225)).all():
+                _, k = np.frexp(longest)
+                k[~(np.isfinite(a) & np.isfinite(b) & np.isfinite(c))] = 0
+                a, b, c = np.ldexp(a, -k), np.ldexp(b, -k), np.ldexp(c, -k)
+            else:
+                k = None
             # Kahan: sort x >= y >= z, then 16 A^2 = (x+(y+z)) (z-(x-y)) (z+(x-y)) (x+(y-z))
             low, high = np.minimum(a, b), np.maximum(a, b)
             z, middle = np.minimum(low, c), np.maximum(low, c)
@@ -157,10 +166,12 @@ def _kernel(la, lb, lc, tolerance):
                 np.multiply(opposite, -2.0, out=out)
                 out += total
                 out /= area4
-            if flags is not None:                               # NaN compares False: flagged
+            if flags is not None:                               # NaN compares False: flagged (scale-invariant)
                 total *= tolerance
                 np.less_equal(area4, total, out=flags[part])
                 flags[part] |= ~(area4 == area4) | ~(total == total)
+            if k is not None:
+                np.ldexp(area4, 2 * k, out=area4)               # 4 A in true units
         flat = four_area == 0.0
         if flat.any():                                          # 0 / 0 -> +inf
             cot[:, flat] = np.where(cot[:, flat] < 0, -np.inf, np.inf)
@@ -308,7 +319,12 @@ def degenerate_triangles_from_lengths(lengths, tolerance: float = DEGENERACY_TOL
         return triangle_geometry_from_lengths(lengths, "clamp", tolerance).degenerate
     la, lb, lc = _columns(lengths)
     with np.errstate(invalid="ignore", over="ignore"):
-        return ~(4.0 * np.asarray(areas, dtype=np.float64) > tolerance * (la * la + lb * lb + lc * lc))
+        # in units of the longest side's power of two (scale-invariant; nothing under- or overflows)
+        _, k = np.frexp(np.maximum(np.maximum(la, lb), lc))
+        k[~(np.isfinite(la) & np.isfinite(lb) & np.isfinite(lc))] = 0
+        la, lb, lc = np.ldexp(la, -k), np.ldexp(lb, -k), np.ldexp(lc, -k)
+        four_area = 4.0 * np.ldexp(np.asarray(areas, dtype=np.float64), -2 * k)
+        return ~(four_area > tolerance * (la * la + lb * lb + lc * lc))
 
 
 # ====================================================== cotangent chain

@@ -19,10 +19,18 @@ def _corner_angles(X, fv):
     out = np.empty(fv.shape, dtype=np.float64)
     for k in range(3):
         o, u, v = X[fv[:, k]], X[fv[:, (k + 1) % 3]], X[fv[:, (k + 2) % 3]]
-        a, b = u - o, v - o
-        c = dot(a, b) / np.maximum(norm(a) * norm(b), 1e-300)
-        out[:, k] = np.arccos(np.clip(c, -1.0, 1.0))
+        a, b = _unit(u - o), _unit(v - o)     # unit vectors first: the same angles at any scale
+        out[:, k] = np.arctan2(norm(np.cross(a, b)), dot(a, b))
     return out
+
+
+def _unit(u):
+    """(n, 3) ``u / |u|`` scaled before squaring (0 for a zero vector)."""
+    peak = np.abs(u).max(axis=1, keepdims=True)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        u = np.where(peak > 0, u / np.where(peak > 0, peak, 1.0), 0.0)
+        length = norm(u)[:, None]
+        return np.where(length > 0, u / np.where(length > 0, length, 1.0), 0.0)
 
 
 def hausdorff_distance(a, b) -> tuple[float, float]:
