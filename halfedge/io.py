@@ -1012,6 +1012,8 @@ def _ply_binary_lists(name: str, data: bytes, offset: int, endian: str, element,
                     raise ValueError
                 position += np.dtype(p.count_type).itemsize + int(length) * np.dtype(p.type).itemsize
                 lengths.append(int(length))
+        if position > len(data):  # the first row's declared lengths run past the file: check before allocating
+            lengths = None
     except ValueError:
         lengths = None
     if n and lengths is not None:
