@@ -7,6 +7,7 @@ Run from the repository root::
     python -m benchmarks --sizes large            # adds timed heat rows at 750k vertices
     python -m benchmarks --quick                  # smoke test, well under two minutes
     python -m benchmarks --stage accuracy         # the accuracy battery alone (a few minutes)
+    python -m benchmarks --stage fuzz --count 100000   # a long run of the IO mutation fuzzer
 
 Meshes are generated here: icospheres (``shapes.icosphere(level)``, 20 * 4^level
 faces: 1.3k .. 1.3M) for the core and operator stages, and spot subdivided
@@ -165,6 +166,9 @@ NOTES: list = []   # notes raised while running the stages (shown in the report)
 
 #: the accuracy battery (benchmarks/bench_accuracy.py): a stage of its own, no timing rows
 ACCURACY = "accuracy"
+
+#: the IO mutation fuzzer (benchmarks/bench_fuzz.py): a stage of its own, run only when asked for
+FUZZ = "fuzz"
 
 CORE = ("obj_read", "build", "loop", "bulk", "lm_voronoi", "lm_barycentric", "lm_circulation", "gradient",
         "intrinsic")
@@ -921,9 +925,13 @@ def parse_args(argv=None):
                     help="output folder: DIR/benchmarks.md and DIR/benchmarks/ (plots, results.json)")
     ap.add_argument("--repeat", type=int, help="timed rounds per stage after the warm-up")
     ap.add_argument("--budget", type=float, help="seconds per implementation and stage for slow runs")
-    ap.add_argument("--stages", help="comma list of stages to run (default all): " + ", ".join([*STAGES, ACCURACY]))
+    ap.add_argument("--stages", help="comma list of stages to run (default all but fuzz): "
+                    + ", ".join([*STAGES, ACCURACY, FUZZ]))
     ap.add_argument("--stage", action="append", default=[], metavar="STAGE",
                     help="a stage to run (repeatable; with --stages, the union): e.g. --stage accuracy")
+    ap.add_argument("--count", type=int, default=100_000, metavar="N",
+                    help="mutants read by the fuzz stage (default 100000)")
+    ap.add_argument("--seed", type=int, default=0, help="random seed of the fuzz stage (default 0)")
     ap.add_argument("--skip-peers", default="", help="comma list of peers to leave out (or 'all'): "
                     + ", ".join(PEERS))
     ap.add_argument("--no-accuracy", action="store_true", help="skip the accuracy tables")
@@ -944,9 +952,9 @@ def make_config(args) -> Config:
         cfg.budget = args.budget
     chosen = [s for s in (args.stages or "").split(",") if s] + list(args.stage)
     if chosen:
-        unknown = set(chosen) - set(STAGES) - {ACCURACY}
+        unknown = set(chosen) - set(STAGES) - {ACCURACY, FUZZ}
         if unknown:
-            raise SystemExit(f"unknown stage(s) {sorted(unknown)}; choose from {', '.join([*STAGES, ACCURACY])}")
+            raise SystemExit(f"unknown stage(s) {sorted(unknown)}; choose from {', '.join([*STAGES, ACCURACY, FUZZ])}")
         cfg.stages = tuple(dict.fromkeys(chosen))
     if args.no_accuracy:
         cfg.accuracy = "none"
@@ -989,6 +997,17 @@ def main(argv=None):
         else:
             print(line, flush=True)
 
+    if FUZZ in cfg.stages:
+        from . import bench_fuzz
+
+        if args.count < 1:
+            raise SystemExit(f"--count must be at least 1, got {args.count}")
+        result = bench_fuzz.run_fuzz(args.count, args.seed, log)
+        path = bench_fuzz.write_fuzz_report(Path(args.out), result)
+        log(f"fuzz report written to {path}")
+        cfg.stages = tuple(s for s in cfg.stages if s != FUZZ)
+        if not cfg.stages:
+            return path
     peers, missing = load_peers(tuple(s for s in args.skip_peers.split(",") if s))
     meta = machine_info()
     meta["preset"] = cfg.sizes

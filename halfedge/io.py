@@ -1408,7 +1408,12 @@ def _ply_ascii_fast(body: bytes, elements, vertex, xyz, face, index):
         elif element is face:
             # extra scalar properties: uniform faces only, read as one table
             first_line = body[starts[which[0]]:ends[which[0]]].split()
-            k = int(first_line[index])
+            try:
+                k = int(first_line[index])
+            except (ValueError, IndexError):
+                raise _Fallback from None
+            if not 0 <= k < len(first_line):  # a declared length beyond the row: the reference names the line
+                raise _Fallback
             types = [p.type for p in face_props[:index]] + [face_props[index].count_type] \
                 + [face_props[index].type] * k + [p.type for p in face_props[index + 1:]]
             table = _ply_table(buf, starts, ends, which, types)

@@ -39,6 +39,7 @@ def test_two_thousand_mutants():
     assert result["hangs"] == 0 and result["slowest_s"] < 1.0, result["examples"]["hangs"]
     largest = max(result["seeds"].values())
     assert result["peak_bytes_max"] <= MEMORY_FACTOR * largest + MEMORY_CONSTANT, result["peak_bytes_max"]
+    assert result["over_memory_bound"] == 0
     # the mutants exercise both sides: some still read, most are rejected
     assert result["outcomes"]["read"] > 100 and result["outcomes"]["error"] > 1000
     assert time.perf_counter() - t0 < 60
@@ -60,6 +61,27 @@ def test_huge_declared_counts_are_checked_before_allocating(name, old, new):
     assert result.outcome == "error", result.message
     assert result.peak_bytes <= MEMORY_FACTOR * len(mutant) + MEMORY_CONSTANT
     assert result.seconds < 1.0
+
+
+def test_a_huge_list_length_in_ascii_ply_is_a_line_error():
+    # found by the long run (seed 0, mutant 985): the fast path built a type list of 2^31 entries
+    data = fuzz.seed_files()["ascii.ply"]
+    header, body = data.split(b"end_header\n")
+    lines = body.split(b"\n")
+    first_face = next(i for i, line in enumerate(lines) if line.startswith(b"4 "))
+    lines[first_face] = b"2147483648" + lines[first_face][1:]
+    result = fuzz.check_bytes(header + b"end_header\n" + b"\n".join(lines), "ascii.ply", measure_memory=True)
+    assert result.outcome == "error" and "outside 0..255" in result.message, result.message
+    assert result.peak_bytes <= MEMORY_FACTOR * len(data) + MEMORY_CONSTANT
+
+
+def test_the_large_seeds_read_quickly():
+    seeds = fuzz.seed_files(large=True)
+    for name in ("large.obj", "large.ply"):
+        assert len(seeds[name]) > 1 << 16
+        result = fuzz.check_bytes(seeds[name], name, measure_memory=True)
+        assert result.outcome == "read" and result.seconds < 1.0
+        assert result.peak_bytes <= MEMORY_FACTOR * len(seeds[name]) + MEMORY_CONSTANT
 
 
 def test_a_mutant_is_reproducible():

@@ -51,13 +51,16 @@ _PLY_FORMATS = [b"ascii", b"binary_little_endian", b"binary_big_endian", b"binar
 _BYTES = b"\n\r\t \x00\xff-+.e0123456789/#fvpl"
 
 
-def seed_files() -> dict:
+def seed_files(large: bool = False) -> dict:
     """The valid files the mutants are made from: ``{name: bytes}``.
 
-    A small open mesh of triangles and quads (a 3 x 2 grid with one quad
-    split) as OBJ (with ``vt`` / ``vn`` lines and ``v/vt/vn`` faces), OFF,
-    PLY ascii, and PLY binary little- and big-endian with extra vertex and
-    face properties (normals, uchar colours, a float list, a face id).
+    A small open mesh of triangles and quads (a 3 x 2 grid, its second row
+    of cells split into triangles) as OBJ (with ``vt`` / ``vn`` lines and
+    ``v/vt/vn`` faces), OFF, PLY ascii, and PLY binary little- and
+    big-endian with extra vertex and face properties (normals, uchar
+    colours, a face id). With ``large``, also ``large.obj`` and
+    ``large.ply`` (binary): an icosphere of 5,120 faces (about 150 and 120 KB),
+    so that reads of larger files are timed too.
     """
     from halfedge import SurfaceMesh, write_obj, write_off, write_ply
     from halfedge.shapes import grid
@@ -87,6 +90,15 @@ def seed_files() -> dict:
              for line in lines]
     seeds["mesh.obj"] = b"\n".join(extra + faces)
     seeds["big.ply"] = _big_endian(seeds["little.ply"])
+    if large:
+        from halfedge.shapes import icosphere
+
+        sphere = icosphere(4)
+        with tempfile.TemporaryDirectory(prefix="halfedge-fuzz-") as tmp:
+            for name, write in (("large.obj", write_obj), ("large.ply", write_ply)):
+                path = Path(tmp) / name
+                write(path, sphere)
+                seeds[name] = path.read_bytes()
     return seeds
 
 
@@ -292,7 +304,7 @@ class Outcome:
     ``outcome``: ``"read"`` (a mesh that ``validate()`` accepts), ``"error"``
     (a MeshError saying where), ``"unlocated"`` (a MeshError whose message
     does not say where), ``"unexpected"`` (any other exception, or a mesh
-    that fails ``validate()``); ``seconds``; ``peak_bytes`` (Python and
+    that fails ``validate()``), ``"hang"`` (stopped by the watchdog); ``seconds``; ``peak_bytes`` (Python and
     numpy allocations, when measured); ``message``.
     """
 
@@ -303,9 +315,39 @@ class Outcome:
     size: int = 0
 
 
+class _Hang(Exception):
+    """Raised by the watchdog's alarm inside a read that takes too long."""
+
+
+#: a read still running after this many seconds is stopped and counted as a hang (main thread, Unix)
+WATCHDOG_SECONDS = 10.0
+
+
+def _watchdog(seconds: float):
+    """Arm a SIGALRM timer raising :class:`_Hang` (a no-op off the main thread or without SIGALRM)."""
+    import signal
+    import threading
+
+    if not hasattr(signal, "setitimer") or threading.current_thread() is not threading.main_thread():
+        return lambda: None
+
+    def alarm(signum, frame):
+        raise _Hang()
+    previous = signal.signal(signal.SIGALRM, alarm)
+    signal.setitimer(signal.ITIMER_REAL, seconds)
+
+    def disarm():
+        signal.setitimer(signal.ITIMER_REAL, 0)
+        signal.signal(signal.SIGALRM, previous)
+    return disarm
+
+
 def check_bytes(data: bytes, name: str, directory=None, measure_memory: bool = False,
                 repair: bool = False) -> Outcome:
-    """Write ``data`` to a file called ``name`` and read it with :func:`halfedge.read_mesh`."""
+    """Write ``data`` to a file called ``name`` and read it with :func:`halfedge.read_mesh`.
+
+    A read is stopped after :data:`WATCHDOG_SECONDS` (outcome ``"hang"``).
+    """
     import halfedge as he
 
     own = directory is None
@@ -316,6 +358,7 @@ def check_bytes(data: bytes, name: str, directory=None, measure_memory: bool = F
     if measure_memory:
         tracemalloc.start()
     t0 = time.perf_counter()
+    disarm = _watchdog(WATCHDOG_SECONDS)
     try:
         import warnings
 
@@ -327,10 +370,14 @@ def check_bytes(data: bytes, name: str, directory=None, measure_memory: bool = F
     except he.MeshError as error:
         message = f"{type(error).__name__}: {error}"
         outcome = "error" if LOCATED.search(str(error)) else "unlocated"
+    except _Hang:
+        outcome, message = "hang", f"no answer within the watchdog's {WATCHDOG_SECONDS} s"
     except Exception as error:  # noqa: BLE001 - this is what the fuzzer looks for
         import traceback
 
         outcome, message = "unexpected", f"{type(error).__name__}: {error}\n{traceback.format_exc()}"
+    finally:
+        disarm()
     seconds = time.perf_counter() - t0
     peak = 0
     if measure_memory:
@@ -343,22 +390,27 @@ def check_bytes(data: bytes, name: str, directory=None, measure_memory: bool = F
 
 
 def run(count: int, seed: int = 0, measure_memory_every: int = 10, time_limit: float = 1.0, log=None,
-        repair_every: int = 5) -> dict:
+        repair_every: int = 5, large: bool = False, memory_factor: float = 64, memory_constant: int = 1 << 20) -> dict:
     """Read ``count`` mutants; returns the tallies and the worst cases.
 
     Every ``measure_memory_every``-th mutant is read under ``tracemalloc``
     (the peak of Python and numpy allocations); every ``repair_every``-th
     with ``repair=True``. A read slower than ``time_limit`` seconds is a
-    *hang*. Returns a dict: ``count``, ``outcomes`` (tally), ``unexpected``
-    and ``unlocated`` (up to 20 examples each, with the mutations), ``hangs``
-    (examples), ``slowest_s``, ``peak_bytes_max``, ``peak_ratio_max`` (peak /
-    file size), ``seconds``.
+    *hang* (and one still running after :data:`WATCHDOG_SECONDS` is stopped).
+    Returns a dict: ``count``, ``outcomes`` (tally), ``hangs`` (reads over
+    ``time_limit``), ``examples`` (up to 20 each of ``unexpected``,
+    ``unlocated`` and ``hangs``, with the mutations), ``slowest_s``,
+    ``peak_bytes_max``, ``over_memory_bound`` (measured reads whose peak
+    exceeds ``memory_factor`` x the file size + ``memory_constant``),
+    ``peak_ratio_max`` (peak / file size, over files of at least 64 KB when
+    ``large``, else over all), ``process_max_rss_mb``, ``seconds``.
     """
     rng = np.random.default_rng(seed)
-    seeds = seed_files()
-    tally = {"read": 0, "error": 0, "unlocated": 0, "unexpected": 0}
+    seeds = seed_files(large)
+    tally = {"read": 0, "error": 0, "unlocated": 0, "unexpected": 0, "hang": 0}
     examples = {"unexpected": [], "unlocated": [], "hangs": []}
     slowest = peak_max = ratio_max = 0.0
+    n_slow = n_measured = n_over = 0
     t0 = time.perf_counter()
     with tempfile.TemporaryDirectory(prefix="halfedge-fuzz-") as tmp:
         for i, (name, data, what) in enumerate(mutants(seeds, rng, count)):
@@ -368,14 +420,32 @@ def run(count: int, seed: int = 0, measure_memory_every: int = 10, time_limit: f
             if result.outcome in ("unexpected", "unlocated") and len(examples[result.outcome]) < 20:
                 examples[result.outcome].append({"seed": name, "mutations": what, "message": result.message[:2000]})
             slowest = max(slowest, result.seconds)
-            if result.seconds > time_limit and len(examples["hangs"]) < 20:
-                examples["hangs"].append({"seed": name, "mutations": what, "seconds": result.seconds})
+            if result.seconds > time_limit:
+                n_slow += 1
+                if len(examples["hangs"]) < 20:
+                    examples["hangs"].append({"seed": name, "mutations": what, "seconds": result.seconds})
             if result.peak_bytes:
+                n_measured += 1
                 peak_max = max(peak_max, result.peak_bytes)
-                ratio_max = max(ratio_max, result.peak_bytes / max(result.size, 1))
+                n_over += result.peak_bytes > memory_factor * result.size + memory_constant
+                if not large or result.size >= 1 << 16:
+                    ratio_max = max(ratio_max, result.peak_bytes / max(result.size, 1))
             if log and (i + 1) % 10000 == 0:
                 log(f"  fuzz: {i + 1} mutants, {tally}, slowest {slowest:.3f} s")
-    return {"count": count, "seed": seed, "outcomes": tally, "hangs": len(examples["hangs"]),
+    return {"count": count, "seed": seed, "outcomes": tally, "hangs": n_slow, "memory_measured": n_measured,
+            "over_memory_bound": n_over, "memory_bound": f"{memory_factor:g} x file + {memory_constant} bytes",
             "examples": examples, "slowest_s": slowest, "peak_bytes_max": int(peak_max),
             "peak_ratio_max": ratio_max, "seeds": {k: len(v) for k, v in seeds.items()},
-            "seconds": time.perf_counter() - t0}
+            "process_max_rss_mb": _max_rss_mb(), "seconds": time.perf_counter() - t0}
+
+
+def _max_rss_mb():
+    """The process's peak resident memory in MB (None where ``resource`` is missing)."""
+    try:
+        import resource
+    except ImportError:  # pragma: no cover - Windows
+        return None
+    import sys
+
+    rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    return rss / (1 << 20) if sys.platform == "darwin" else rss / 1024
