@@ -25,7 +25,7 @@ ADDRESS_SPACE_LIMIT = 3 << 30
 
 
 def run_fuzz(count: int, seed: int, log, memory_every: int = 10) -> dict:
-    log(f"fuzz: {count} mutants of {', '.join(sorted(fuzz.seed_files()))} (seed {seed}), address space "
+    log(f"fuzz: {count} mutants of {', '.join(sorted(fuzz.seed_files(large=True)))} (seed {seed}), address space "
         f"limited to {ADDRESS_SPACE_LIMIT >> 30} GiB")
     try:
         import resource

@@ -68,9 +68,10 @@ class RepairReport:
         The input face of each output face.
     counts : dict
         Number of changes of each kind (``"merged_vertices"``,
-        ``"removed_faces"``, ``"duplicate_faces"``, ``"degenerate_faces"``,
-        ``"non_manifold_edges"``, ``"split_vertices"``, ``"flipped_faces"``,
-        ``"removed_vertices"``).
+        ``"removed_faces"`` = ``"duplicate_faces"`` + ``"degenerate_faces"``,
+        ``"non_manifold_edges"``, ``"cut_edges"`` (of non-orientable
+        components), ``"detached_faces"``, ``"split_vertices"``,
+        ``"flipped_faces"``, ``"removed_vertices"``).
     flipped : (F',) bool numpy.ndarray
         True for output faces whose vertex order was reversed.
     """
@@ -82,8 +83,31 @@ class RepairReport:
     flipped: np.ndarray = None
 
     def summary(self) -> str:
-        """One line: the number of changes of each kind, or that nothing changed."""
-        parts = [f"{n} {kind.replace('_', ' ')}" for kind, n in self.counts.items() if n]
+        """One line: the number of changes of each kind, or that nothing changed.
+
+        >>> RepairReport(counts={"merged_vertices": 2, "removed_faces": 3, "duplicate_faces": 1,
+        ...                      "degenerate_faces": 2, "flipped_faces": 1}).summary()
+        'repair: 2 merged vertices, 3 faces removed (1 duplicate, 2 degenerate), 1 face flipped'
+        """
+        c = {kind: int(n) for kind, n in self.counts.items()}
+
+        def count(n, one, many):
+            return f"{n} {one if n == 1 else many}"
+        parts = []
+        if c.get("merged_vertices"):
+            parts.append(count(c["merged_vertices"], "merged vertex", "merged vertices"))
+        if c.get("removed_faces"):
+            why = [f"{c[k]} {k.split('_')[0]}" for k in ("duplicate_faces", "degenerate_faces") if c.get(k)]
+            parts.append(count(c["removed_faces"], "face removed", "faces removed") + (f" ({', '.join(why)})"
+                                                                                       if why else ""))
+        for kind, one, many in (("non_manifold_edges", "non-manifold edge split", "non-manifold edges split"),
+                                ("cut_edges", "edge cut to orient", "edges cut to orient"),
+                                ("detached_faces", "face detached", "faces detached"),
+                                ("split_vertices", "vertex split", "vertices split"),
+                                ("flipped_faces", "face flipped", "faces flipped"),
+                                ("removed_vertices", "unused vertex removed", "unused vertices removed")):
+            if c.get(kind):
+                parts.append(count(c[kind], one, many))
         if not parts:
             return "repair: nothing to change"
         return "repair: " + ", ".join(parts)
@@ -150,7 +174,7 @@ def repair(vertices, faces, merge_tolerance: float = 0.0, *, remove_unused: bool
     >>> mesh.n_vertices, mesh.n_faces, mesh.n_boundary_loops
     (4, 2, 1)
     >>> print(report)
-    repair: 2 merged vertices, 1 flipped faces
+    repair: 2 merged vertices, 1 face flipped
       vertex 3 merged into vertex 1 (distance 0)
       vertex 4 merged into vertex 2 (distance 0)
       face 1 flipped (component 0: 1 of 2 faces flipped)
@@ -177,7 +201,7 @@ def repair(vertices, faces, merge_tolerance: float = 0.0, *, remove_unused: bool
     report = RepairReport()
     counts = report.counts
     for kind in ("merged_vertices", "removed_faces", "degenerate_faces", "duplicate_faces", "non_manifold_edges",
-                 "split_vertices", "flipped_faces", "removed_vertices"):
+                 "cut_edges", "detached_faces", "split_vertices", "flipped_faces", "removed_vertices"):
         counts[kind] = 0
     changes = report.changes
 
@@ -268,6 +292,8 @@ def repair(vertices, faces, merge_tolerance: float = 0.0, *, remove_unused: bool
                        f"through a fan)")
     for (a, b) in sorted(cut_edges):
         changes.append(f"edge ({a}, {b}) cut: the faces on it cannot be oriented consistently")
+    counts["cut_edges"] = len(cut_edges)
+    counts["detached_faces"] = int(detached_faces.sum())
 
     # flipping: reverse each flipped face's corners after its first
     flipped = parity.astype(bool)

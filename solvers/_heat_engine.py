@@ -537,8 +537,9 @@ def parse_sources(mesh, sources):
     IndexOutOfRangeError
         A vertex, edge or face id out of range (the message names it).
     ValueError
-        An empty set, bad barycentric coordinates, ``t`` outside [0, 1], or an
-        item of another type.
+        An empty set, a vertex id given twice (its heat would count twice and
+        bias the distance of a multi-source set), bad barycentric coordinates,
+        ``t`` outside [0, 1], or an item of another type.
     """
     nv = mesh.n_vertices
     if _is_int(sources):                       # the common case, without the generic machinery
@@ -560,6 +561,7 @@ def parse_sources(mesh, sources):
                          f"(face, barycentric) points, got {type(sources).__name__}")
     if len(items) == 0:
         raise ValueError("empty source set: give at least one source vertex or point")
+    _check_repeated_vertices(items)
     verts, weights, expected = [], [], []
     for item in items:
         if _is_int(item):
@@ -579,6 +581,19 @@ def parse_sources(mesh, sources):
         expected.extend(dist.tolist())
     vertex = verts[0] if len(items) == 1 and _is_int(items[0]) else None
     return Sources(np.array(verts, np.int64), np.array(weights), np.array(expected), repr(sources), vertex)
+
+
+def _check_repeated_vertices(items) -> None:
+    """Raise ValueError naming a source vertex id given twice (its heat would count twice)."""
+    seen = {}
+    for position, item in enumerate(items):
+        if _is_int(item):
+            v = int(item)
+            if v in seen:
+                raise ValueError(f"source vertex {v} is given twice (items {seen[v]} and {position}): it would get "
+                                 "twice the heat and pull the distance towards it; give each source once "
+                                 "(e.g. np.unique(sources))")
+            seen[v] = position
 
 
 def source_points(mesh, sources):

@@ -134,4 +134,16 @@ def _source_ids(sources, n):
     bad = (ids < 0) | (ids >= n)
     if bad.any():
         raise IndexOutOfRangeError(f"source vertex {int(ids[bad][0])} is out of range (mesh has {n} vertices)")
+    _check_repeats(ids.tolist())
     return ids.astype(np.int64)
+
+
+def _check_repeats(ids) -> None:
+    """Raise ValueError naming a source vertex given twice (it would get twice the heat)."""
+    seen = {}
+    for position, v in enumerate(ids):
+        if v in seen:
+            raise ValueError(f"source vertex {v} is given twice (items {seen[v]} and {position}): it would get "
+                             "twice the heat and pull the distance towards it; give each source once "
+                             "(e.g. np.unique(sources))")
+        seen[v] = position

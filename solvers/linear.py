@@ -1021,9 +1021,23 @@ def factorize(A, backend="auto", *, check_symmetric=True, rtol=1e-12, maxiter=No
     elif name == "amg":
         fac = _AmgFactorization(M, rtol=rtol, maxiter=maxiter)
     else:
-        fac = _CLASSES[name](M)
+        try:
+            fac = _CLASSES[name](M)
+        except (np.linalg.LinAlgError, RuntimeError, ValueError, ArithmeticError) as exc:
+            raise _factorization_failed(name, exc) from exc
     fac.factor_seconds = time.perf_counter() - t0
     return fac
+
+
+def _factorization_failed(name: str, exc: Exception) -> np.linalg.LinAlgError:
+    """A LinAlgError naming the backend that failed, why, and what to try."""
+    others = [b for b in available_backends() if b not in (name, "amg")]
+    text = str(exc) or type(exc).__name__
+    return np.linalg.LinAlgError(
+        f"the {name} backend could not factor the matrix "
+        f"({'' if isinstance(exc, np.linalg.LinAlgError) else type(exc).__name__ + ': '}{text}); check that it is symmetric positive definite (a Laplacian needs Dirichlet data or "
+        f"regularisation such as L + eps M, and degenerate faces can make it indefinite: see "
+        f"halfedge.operators.degenerate_faces)" + (f", or try backend={others[0]!r}" if others else ""))
 
 
 class _EmptyFactorization(Factorization):
@@ -1084,9 +1098,35 @@ class DirichletSolver:
         rows = M[self.free]
         self._A_ff = rows[:, self.free]
         self._A_fc = rows[:, self.fixed].tocsr()
+        self._check_every_block_is_fixed(M)
         self.factorization = factorize(self._A_ff, backend, check_symmetric=False, **kwargs)
         self.factor_seconds = time.perf_counter() - t0
         self.backend = self.factorization.backend
+
+    def _check_every_block_is_fixed(self, M) -> None:
+        """Raise naming the unknowns (original ids) of a connected block of A with no fixed unknown.
+
+        A Laplacian restricted to such a block has constants in its kernel; the
+        factorization would also refuse it, but naming rows of the reduced matrix.
+        """
+        if self.fixed.size == 0 or M.shape[0] == 0:
+            return
+        ncomp, labels = connected_components(M, directed=False)
+        if ncomp == 1:
+            return
+        has_fixed = np.zeros(ncomp, bool)
+        has_fixed[labels[self.fixed]] = True
+        free_blocks = np.flatnonzero(~has_fixed)
+        rowsum = np.abs(np.asarray(M.sum(axis=1)).ravel())
+        diag = np.abs(M.diagonal())
+        for c in free_blocks.tolist():
+            members = np.flatnonzero(labels == c)
+            if np.all(rowsum[members] <= 1e-10 * np.maximum(diag[members], 1e-300)):
+                raise np.linalg.LinAlgError(
+                    f"connected block {c} of the matrix (unknowns {members[:5].tolist()}"
+                    f"{'...' if members.size > 5 else ''}, {members.size} in all) has no fixed unknown, and its rows "
+                    "sum to zero: the solution is only defined up to a constant there; fix at least one unknown "
+                    "(vertex) per connected component")
 
     def solve(self, b=None, values=0.0):
         """Solve with Dirichlet values.

@@ -226,7 +226,7 @@ def test_read_mesh_repair_warns_with_the_summary(tmp_path):
         mesh = he.read_mesh(path, repair=True)
     mesh.validate()
     assert len(caught) == 1 and "book.obj" in str(caught[0].message)
-    assert "1 non manifold edges" in str(caught[0].message)
+    assert "1 non-manifold edge split, 2 vertices split" in str(caught[0].message)
     good = tmp_path / "good.obj"
     he.write_mesh(good, shapes.tetrahedron())
     with warnings.catch_warnings():

@@ -1,7 +1,9 @@
 """Helpers for testing code that uses pyhalfedge.
 
 :mod:`halfedge.testing.strategies` holds hypothesis strategies for random
-manifold meshes (see docs/testing.md). Its names are re-exported here, so
+manifold meshes and for bad ones (face soups with defects, meshes with bad
+geometry; see docs/testing.md); :mod:`halfedge.testing.fuzz` is the mutation
+fuzzer of the mesh readers. Its names are re-exported here, so
 ``from halfedge.testing import meshes`` works; hypothesis (in the ``test``
 extra) is imported only when one of them is first used.
 """
@@ -16,6 +18,11 @@ _STRATEGY_NAMES = (
     "meshes",
     "MESH_KINDS",
     "ANGLE_FLOOR",
+    "face_soups",
+    "bad_meshes",
+    "FaceSoup",
+    "DEFECTS",
+    "MESH_DEFECTS",
 )
 
 __all__ = list(_STRATEGY_NAMES)

@@ -342,11 +342,22 @@ def _watchdog(seconds: float):
     return disarm
 
 
+def _read(he, path, repair: bool) -> None:
+    """Read ``path`` and validate the mesh (warnings of ``repair=True`` silenced)."""
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        he.read_mesh(path, repair=repair).validate()
+
+
 def check_bytes(data: bytes, name: str, directory=None, measure_memory: bool = False,
                 repair: bool = False) -> Outcome:
     """Write ``data`` to a file called ``name`` and read it with :func:`halfedge.read_mesh`.
 
     A read is stopped after :data:`WATCHDOG_SECONDS` (outcome ``"hang"``).
+    With ``measure_memory`` the file is read once more under ``tracemalloc``
+    for ``peak_bytes`` (that read is not the timed one).
     """
     import halfedge as he
 
@@ -355,17 +366,22 @@ def check_bytes(data: bytes, name: str, directory=None, measure_memory: bool = F
     path = os.path.join(folder, name)
     with open(path, "wb") as fh:
         fh.write(data)
+    peak = 0
     if measure_memory:
+        # a separate traced read: tracemalloc slows allocation-heavy reads about tenfold, so the
+        # timed read below is never traced
         tracemalloc.start()
+        try:
+            _read(he, path, repair)
+        except Exception:  # noqa: BLE001 - classified by the timed read below
+            pass
+        finally:
+            peak = tracemalloc.get_traced_memory()[1]
+            tracemalloc.stop()
     t0 = time.perf_counter()
     disarm = _watchdog(WATCHDOG_SECONDS)
     try:
-        import warnings
-
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")
-            mesh = he.read_mesh(path, repair=repair)
-            mesh.validate()
+        _read(he, path, repair)
         outcome, message = "read", ""
     except he.MeshError as error:
         message = f"{type(error).__name__}: {error}"
@@ -379,10 +395,6 @@ def check_bytes(data: bytes, name: str, directory=None, measure_memory: bool = F
     finally:
         disarm()
     seconds = time.perf_counter() - t0
-    peak = 0
-    if measure_memory:
-        peak = tracemalloc.get_traced_memory()[1]
-        tracemalloc.stop()
     if own:
         os.remove(path)
         os.rmdir(folder)

@@ -52,6 +52,7 @@ Examples
 
 from __future__ import annotations
 
+from collections import namedtuple
 from typing import Iterable
 
 import numpy as np
@@ -636,3 +637,182 @@ def meshes(kind: str | Iterable[str] = "any", *, min_points: int = 3, max_points
         parts.append(_STRATEGIES[name](min_points=low, max_points=max(max_points, low),
                                        min_angle=min_angle, relabel=relabel, polygons=polygons))
     return st.one_of(parts)
+
+
+# ======================================================== bad meshes
+#: the defect classes of :func:`face_soups` (and, for the ones a SurfaceMesh accepts, :func:`bad_meshes`)
+DEFECTS = ("non_manifold_edge", "bowtie", "flipped_faces", "duplicate_faces", "duplicate_vertices",
+           "isolated_vertices", "components", "degenerate_faces", "slivers")
+
+#: the defects that keep a valid SurfaceMesh (connectivity is manifold and oriented; geometry is bad)
+MESH_DEFECTS = ("isolated_vertices", "components", "degenerate_faces", "slivers")
+
+#: a face soup of :func:`face_soups`: (V, 3) float vertices, a list of faces, the defects put in
+FaceSoup = namedtuple("FaceSoup", "vertices faces defects")
+
+
+def _offset_point(rng, vertices, around, scale):
+    """A new point near ``vertices[around]`` (off the surface, at about ``scale``)."""
+    return vertices[around].mean(axis=0) + rng.normal(0.0, 1.0, 3) * scale
+
+
+def _add_defect(rng, defect: str, vertices: np.ndarray, faces: list, scale: float):
+    """Put one defect into (vertices, faces); returns the new (vertices, faces)."""
+    V = [vertices]
+    n = vertices.shape[0]
+    new = []
+
+    def point(p):
+        V.append(np.asarray(p, float)[None])
+        new.append(n + len(new))
+        return new[-1]
+    if defect == "non_manifold_edge":            # a fin: a third face on an existing edge
+        f = faces[int(rng.integers(len(faces)))]
+        i = int(rng.integers(len(f)))
+        a, b = f[i], f[(i + 1) % len(f)]
+        faces = faces + [[a, b, point(_offset_point(rng, vertices, [a, b], scale))]]
+    elif defect == "bowtie":                     # a triangle touching the surface at one vertex only
+        v = int(faces[int(rng.integers(len(faces)))][0])
+        p, q = (point(vertices[v] + rng.normal(0.0, 1.0, 3) * scale) for _ in range(2))
+        faces = faces + [[v, p, q]]
+    elif defect == "flipped_faces":
+        which = rng.choice(len(faces), size=min(len(faces), int(rng.integers(1, 4))), replace=False)
+        faces = [f[::-1] if i in set(which.tolist()) else f for i, f in enumerate(faces)]
+    elif defect == "duplicate_faces":
+        f = faces[int(rng.integers(len(faces)))]
+        faces = faces + [list(f[::-1]) if rng.random() < 0.5 else list(f)]
+    elif defect == "duplicate_vertices":         # some faces use a copy of a vertex at the same position
+        v = int(faces[int(rng.integers(len(faces)))][0])
+        copy = point(vertices[v])
+        users = [i for i, f in enumerate(faces) if v in f]
+        keep = set(rng.choice(users, size=max(1, len(users) // 2), replace=False).tolist())
+        faces = [[copy if (x == v and i in keep) else x for x in f] for i, f in enumerate(faces)]
+    elif defect == "isolated_vertices":
+        for _ in range(int(rng.integers(1, 4))):
+            point(vertices.mean(axis=0) + rng.normal(0.0, 1.0, 3) * 3 * scale)
+    elif defect == "components":                 # a separate triangle, or a square (a polygon face), far away
+        base = vertices.max(axis=0) + 4 * scale
+        a, b, c = point(base), point(base + [scale, 0, 0]), point(base + [0, scale, 0])
+        if rng.random() < 0.5:
+            faces = faces + [[a, b, c]]
+        else:
+            faces = faces + [[a, b, point(base + [scale, scale, 0]), c]]
+    elif defect == "degenerate_faces":           # zero area: three collinear points, or a repeated index
+        base = vertices.min(axis=0) - 4 * scale
+        if rng.random() < 0.5:
+            a, b, c = (point(base + [t * scale, 0, 0]) for t in (0.0, 1.0, 2.0))
+            faces = faces + [[a, c, b]]
+        else:
+            a, b = point(base), point(base + [scale, 0, 0])
+            faces = faces + [[a, b, b]]
+    elif defect == "slivers":                    # a triangle with a corner angle below 1 degree
+        base = vertices.min(axis=0) - [0, 8 * scale, 0]
+        angle = np.radians(rng.uniform(0.01, 0.9))
+        a, b = point(base), point(base + [scale, 0, 0])
+        c = point(base + [scale * np.cos(angle) * 0.7, scale * np.sin(angle) * 0.7, 0])
+        faces = faces + [[a, b, c]]
+    else:
+        raise ValueError(f"unknown defect {defect!r}; choose from {DEFECTS}")
+    return np.vstack(V), faces
+
+
+def _check_defects(defects, allowed, name):
+    defects = (defects,) if isinstance(defects, str) else tuple(defects)
+    unknown = [d for d in defects if d not in allowed]
+    if unknown or not defects:
+        raise ValueError(f"{name}: defects must be a non-empty subset of {allowed}, got {defects!r}")
+    return defects
+
+
+@st.composite
+def face_soups(draw, defects=DEFECTS, *, max_defects: int = 4, min_points: int = 4,
+               max_points: int = 40) -> FaceSoup:
+    """Face soups with defects: what scanners and exporters write.
+
+    A random manifold triangle mesh of :func:`meshes` (min_points ..
+    max_points points) as arrays, with 1 to ``max_defects`` defects drawn
+    from ``defects`` (repeats allowed) put in:
+
+    ``non_manifold_edge``
+        a third face on an edge (a fin);
+    ``bowtie``
+        a triangle touching the surface at one vertex only;
+    ``flipped_faces``
+        1-3 faces with their vertex order reversed;
+    ``duplicate_faces``
+        a copy of a face (same or reversed order);
+    ``duplicate_vertices``
+        a copy of a vertex at the same position, used by some of its faces;
+    ``isolated_vertices``
+        1-3 vertices no face uses;
+    ``components``
+        a separate triangle, or a square (a polygon face), far away;
+    ``degenerate_faces``
+        a zero-area triangle (collinear, or with a repeated index);
+    ``slivers``
+        a separate triangle with a corner angle below 1 degree.
+
+    Returns
+    -------
+    FaceSoup
+        ``(vertices, faces, defects)``: (V, 3) float64, a list of lists of
+        vertex ids, and the defects put in (in order). Most are rejected by
+        :class:`~halfedge.SurfaceMesh` with a specific error;
+        :func:`halfedge.repair` makes a valid mesh of every one.
+
+    Examples
+    --------
+    >>> from hypothesis import given, settings
+    >>> import halfedge as he
+    >>> @settings(max_examples=10, deadline=None)
+    ... @given(face_soups(["bowtie", "flipped_faces"]))
+    ... def test_repair(soup):
+    ...     mesh, report = he.repair(soup.vertices, soup.faces)
+    ...     mesh.validate()
+    >>> test_repair()
+    """
+    defects = _check_defects(defects, DEFECTS, "face_soups")
+    mesh = draw(meshes(kind="any", min_points=min_points, max_points=max_points), label="base")
+    rng = np.random.default_rng(draw(_SEEDS, label="seed"))
+    chosen = draw(st.lists(st.sampled_from(defects), min_size=1, max_size=max(1, int(max_defects))), label="defects")
+    vertices = np.array(mesh.positions)
+    faces = mesh.fv_indices().tolist()
+    ev = mesh.ev_indices()
+    scale = float(np.linalg.norm(vertices[ev[:, 1]] - vertices[ev[:, 0]], axis=1).mean())
+    for defect in chosen:
+        vertices, faces = _add_defect(rng, defect, vertices, faces, scale)
+    return FaceSoup(vertices, faces, tuple(chosen))
+
+
+@st.composite
+def bad_meshes(draw, defects=MESH_DEFECTS, *, max_defects: int = 3, min_points: int = 4,
+               max_points: int = 40) -> SurfaceMesh:
+    """Valid meshes with bad geometry or unusual topology (every one builds; many operators must refuse).
+
+    A :func:`face_soups` soup restricted to the defects a
+    :class:`~halfedge.SurfaceMesh` accepts (``MESH_DEFECTS``: isolated
+    vertices, several components, zero-area triangles, triangles with a
+    corner below 1 degree); a repeated-index face is dropped, so the mesh
+    builds. Operators on it must either answer correctly (their identities
+    hold) or raise a specific :class:`~halfedge.MeshError` such as
+    :class:`~halfedge.DegenerateGeometryError`.
+
+    Returns
+    -------
+    SurfaceMesh
+        A mesh that ``validate()`` accepts (a polygon mesh when a square
+        component went in).
+
+    Examples
+    --------
+    >>> from hypothesis import given, settings
+    >>> @settings(max_examples=10, deadline=None)
+    ... @given(bad_meshes())
+    ... def test_valid(mesh):
+    ...     mesh.validate()
+    >>> test_valid()
+    """
+    defects = _check_defects(defects, MESH_DEFECTS, "bad_meshes")
+    soup = draw(face_soups(defects, max_defects=max_defects, min_points=min_points, max_points=max_points))
+    faces = [f for f in soup.faces if len(set(f)) == len(f)]
+    return SurfaceMesh(soup.vertices, faces)
