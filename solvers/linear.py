@@ -1098,8 +1098,11 @@ class DirichletSolver:
         rows = M[self.free]
         self._A_ff = rows[:, self.free]
         self._A_fc = rows[:, self.fixed].tocsr()
-        self._check_every_block_is_fixed(M)
-        self.factorization = factorize(self._A_ff, backend, check_symmetric=False, **kwargs)
+        try:
+            self.factorization = factorize(self._A_ff, backend, check_symmetric=False, **kwargs)
+        except np.linalg.LinAlgError:
+            self._check_every_block_is_fixed(M)   # a clearer message in the caller's ids, if that is the cause
+            raise
         self.factor_seconds = time.perf_counter() - t0
         self.backend = self.factorization.backend
 
@@ -1107,7 +1110,8 @@ class DirichletSolver:
         """Raise naming the unknowns (original ids) of a connected block of A with no fixed unknown.
 
         A Laplacian restricted to such a block has constants in its kernel; the
-        factorization would also refuse it, but naming rows of the reduced matrix.
+        factorization refuses it, naming rows of the reduced matrix. Called
+        only once a factorization has failed, so it costs nothing otherwise.
         """
         if self.fixed.size == 0 or M.shape[0] == 0:
             return
