@@ -120,6 +120,26 @@ def test_operators_answer_correctly_or_raise_a_specific_error(mesh):
     source = int(mesh.fv_indices()[0, 0])
     check_operator("HeatGeodesics", lambda: solvers.HeatGeodesics(mesh).distance(source), geodesics)
 
+    def gauss_bonnet(defect):
+        total = defect.sum() + ops.boundary_geodesic_curvature(mesh).sum()
+        np.testing.assert_allclose(total, 2 * np.pi * mesh.euler_characteristic(), rtol=0, atol=1e-9)
+    check_operator("angle_defect", lambda: ops.angle_defect(mesh), gauss_bonnet)
+
+    boundary = np.flatnonzero(mesh.boundary_vertex_mask())
+    if boundary.size:
+        x = mesh.positions[:, 0]
+
+        def dirichlet(u):
+            np.testing.assert_array_equal(u[boundary], x[boundary])
+            L = ops.cotan_laplacian(mesh)
+            free = np.setdiff1d(np.arange(n), boundary)
+            residual = (L @ u)[free]
+            np.testing.assert_allclose(residual, 0.0, rtol=0, atol=1e-8 * max(abs(L).max(), 1.0))
+        try:
+            check_operator("solve_laplace", lambda: solvers.solve_laplace(mesh, values=lambda p: p[:, 0]), dirichlet)
+        except ValueError as error:   # a component without boundary (or an isolated vertex): named
+            assert not isinstance(error, he.MeshError) and "component" in str(error), error
+
 
 def test_the_defect_lists():
     assert set(MESH_DEFECTS) <= set(DEFECTS)
