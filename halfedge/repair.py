@@ -17,8 +17,9 @@ over the elements that are actually changed, to write the report):
    merge) or zero (vector) area, then faces with the same vertex set as an
    earlier face (whatever the orientation): the first is kept;
 3. *glue* every edge with exactly two faces; of an edge with more (a
-   non-manifold edge), glue two of them (the first face and the first later
-   one running the edge the other way, else the second) and detach the rest;
+   non-manifold edge), glue the two faces best attached elsewhere (most
+   edges with exactly two faces, so that a fin is the face detached; ties:
+   a mate running the edge the other way, then face order) and detach the rest;
 4. *orient*: in each component of faces glued across edges, flip the fewest
    faces so that glued faces agree (for a non-orientable component, such as
    a Moebius strip, the edges that still disagree after a breadth-first
@@ -480,16 +481,29 @@ def _glue(corners, nxt, face_of, n_vertices, detached_faces, cut_edges):
     pairs = starts[counts == 2]
     glue = np.stack([order[pairs], order[pairs + 1]], axis=1) if pairs.size else np.zeros((0, 2), dtype=INDEX)
     edge_report = []
-    for s, n in zip(starts[counts > 2].tolist(), counts[counts > 2].tolist()):
+    crowded = np.flatnonzero(counts > 2)
+    if crowded.size:
+        # how well each face is attached elsewhere: its edges with exactly two faces (a fin has none)
+        per_corner = np.empty(k.size, dtype=INDEX)
+        per_corner[order] = np.repeat(counts, counts)
+        attached = np.bincount(face_of, weights=per_corner == 2, minlength=int(face_of.max()) + 1)
+    chosen = []
+    for s, n in zip(starts[crowded].tolist(), counts[crowded].tolist()):
         members = order[s:s + n]                      # corners, in face order (stable sort)
+        # glue the two best-attached faces (so fins and stray faces are the ones detached), preferring,
+        # among equally attached ones, a mate that runs the edge the other way (no flip needed)
+        members = members[np.argsort(-attached[face_of[members]], kind="stable")]
         first = members[0]
-        forward = corners[members] == corners[first]
-        opposite = np.flatnonzero(~forward)
-        mate = members[opposite[0]] if opposite.size else members[1]
-        glue = np.concatenate([glue, [[first, mate]]])
+        rest = members[1:]
+        best = rest[attached[face_of[rest]] == attached[face_of[rest]].max()]
+        opposite = best[corners[best] != corners[first]]
+        mate = opposite[0] if opposite.size else best[0]
+        chosen.append((first, mate))
         a, b = int(lo[first]), int(hi[first])
-        faces_here = face_of[members].tolist()
-        edge_report.append((a, b, faces_here, [int(face_of[m]) for m in members if m not in (first, mate)]))
+        faces_here = sorted(face_of[members].tolist())
+        edge_report.append((a, b, faces_here, sorted(int(face_of[m]) for m in members if m not in (first, mate))))
+    if chosen:
+        glue = np.concatenate([glue, np.array(chosen, dtype=INDEX)])
     if glue.size and (detached_faces.any() or cut_edges):
         ok = ~(detached_faces[face_of[glue[:, 0]]] | detached_faces[face_of[glue[:, 1]]])
         if cut_edges:
