@@ -42,9 +42,10 @@ def test_surface_mesh_rejects_a_soup_with_a_specific_error_and_repair_fixes_it(s
     for f_out, f_in in enumerate(report.face_map.tolist()):
         out_positions = {tuple(p) for p in mesh.positions[list(mesh.face_vertices(f_out))]}
         assert out_positions == {tuple(p) for p in V[soup.faces[f_in]]}
-    if built:                  # a soup that builds loses only its zero-area faces (and nothing is split)
+    if built:                  # a soup that builds loses only its zero-area faces
         assert mesh.n_faces == len(soup.faces) - report.counts["removed_faces"]
-        assert report.counts["split_vertices"] == report.counts["non_manifold_edges"] == 0
+        if "duplicate_vertices" not in soup.defects:   # (merging a copy can make a bowtie, then split it)
+            assert report.counts["split_vertices"] == report.counts["non_manifold_edges"] == 0
     c = report.counts
     assert c["removed_faces"] == c["duplicate_faces"] + c["degenerate_faces"] == len(soup.faces) - mesh.n_faces
     assert len(report.changes) == sum(c[k] for k in ("merged_vertices", "removed_faces", "non_manifold_edges",

@@ -14,7 +14,7 @@ import halfedge as he
 from halfedge.testing import fuzz
 
 #: the memory bound of a read: a small multiple of the file size, plus the fixed cost of a small mesh
-MEMORY_FACTOR, MEMORY_CONSTANT = 64, 1 << 20
+MEMORY_FACTOR, MEMORY_CONSTANT = fuzz.MEMORY_FACTOR, fuzz.MEMORY_CONSTANT
 
 
 def test_the_seeds_are_valid_and_cover_every_format(tmp_path):
