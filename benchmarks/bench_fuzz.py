@@ -76,6 +76,6 @@ def write_fuzz_report(out: Path, result: dict) -> Path:
         for example in result["examples"][kind]:
             lines += ["", f"- {kind}: `{example['seed']}` after {'; '.join(example['mutations'])}: "
                       f"{example.get('message', example.get('seconds'))!s:.300}"]
-    path = out / "fuzz.md"
+    path = out / "benchmarks" / "fuzz.md"          # beside its json; the main report includes it
     path.write_text("\n".join(lines) + "\n")
     return path

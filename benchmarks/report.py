@@ -923,6 +923,17 @@ def goals_section(goals, profiles, meta, rows, accuracy):
     return out
 
 
+def fuzz_section(assets: Path) -> list[str]:
+    """The last IO fuzzing run (``--stage fuzz`` writes ``benchmarks/fuzz.md``), if there is one, as a section."""
+    path = assets / "fuzz.md"
+    if not path.exists():
+        return []
+    body = path.read_text().splitlines()
+    body = body[1:] if body and body[0].startswith("# ") else body
+    return ["## IO fuzzing", "", "From the last `python -m benchmarks --stage fuzz` run "
+            "([benchmarks/fuzz.md](benchmarks/fuzz.md); its own run, not this one's):", *body, ""]
+
+
 def write_report(out_dir: Path, meta, cfg, rows, accuracy, check, goals, profiles, log):
     """Write ``out_dir/benchmarks.md`` and ``out_dir/benchmarks/`` (results.json, plots) from one run.
 
@@ -994,6 +1005,7 @@ def write_report(out_dir: Path, meta, cfg, rows, accuracy, check, goals, profile
         if acc_plot:
             lines += [f"![accuracy against t_coef](benchmarks/{acc_plot})", ""]
     md = out_dir / "benchmarks.md"
+    lines += fuzz_section(assets)
     md.write_text("\n".join(lines).rstrip() + "\n")
     total = sum(p.stat().st_size for p in assets.iterdir()) + md.stat().st_size
     log(f"output: {md} and {assets}/ ({total / 1e6:.2f} MB)")

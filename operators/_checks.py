@@ -55,12 +55,25 @@ def few(indices) -> str:
     return shown + (f", ... ({indices.size} in all)" if indices.size > _LISTED else "")
 
 
-def raise_degenerate_faces(caller: str, faces) -> None:
+#: Coordinates whose largest magnitude is outside this range make squared lengths and areas
+#: underflow or overflow (an area is a coordinate to the 4th power in the cotangent formulas).
+COORDINATE_RANGE = (1e-100, 1e100)
+
+
+def raise_degenerate_faces(caller: str, faces, positions=None) -> None:
+    """Raise DegenerateGeometryError naming ``faces``; say so when the coordinates are out of range."""
     faces = np.asarray(faces)
     noun = "face" if faces.size == 1 else "faces"
+    why = ""
+    if positions is not None and np.size(positions):
+        scale = float(np.max(np.abs(positions)))
+        if np.isfinite(scale) and not COORDINATE_RANGE[0] <= scale <= COORDINATE_RANGE[1]:
+            why = (f"; the coordinates are out of range (largest magnitude {scale:.3g}, outside "
+                   f"[{COORDINATE_RANGE[0]:g}, {COORDINATE_RANGE[1]:g}]): areas underflow or overflow, "
+                   f"rescale the mesh (mesh.with_positions(x / scale))")
     raise DegenerateGeometryError(
         f"{caller}: {faces.size} degenerate {noun} (zero or near-zero area, or non-finite geometry, "
-        f"so cotangents or 1/area are infinite): {noun} {few(faces)}; pass degenerate='clamp' to "
+        f"so cotangents or 1/area are infinite): {noun} {few(faces)}{why}; pass degenerate='clamp' to "
         f"clamp their areas (see halfedge.operators.DEGENERACY_TOLERANCE and docs/conventions.md)")
 
 

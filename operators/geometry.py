@@ -249,7 +249,7 @@ def face_geometry(mesh, degenerate: str = "raise", caller: str = "face_geometry"
     clamp = check_degenerate(degenerate, caller)
     raw = raw_face_geometry(mesh, caller)
     if not clamp and raw.degenerate.any():
-        raise_degenerate_faces(caller, np.flatnonzero(raw.degenerate))
+        raise_degenerate_faces(caller, np.flatnonzero(raw.degenerate), mesh.positions)
     return mesh.cached((CACHE_PREFIX, "face_geometry", clamp), lambda: _finish(raw, clamp))
 
 
@@ -433,7 +433,7 @@ def own_triangulation(mesh, degenerate: str = "raise", caller: str = "own_triang
         return triangulation, flat
     triangulation, flat = mesh.cached((CACHE_PREFIX, "own_triangulation"), compute)
     if not clamp and flat.any():
-        raise_degenerate_faces(caller, np.flatnonzero(flat))
+        raise_degenerate_faces(caller, np.flatnonzero(flat), mesh.positions)
     return triangulation
 
 

@@ -10,6 +10,7 @@ import pytest
 
 import halfedge as he
 from halfedge import operators as ops
+from halfedge.errors import DegenerateGeometryError
 from halfedge import shapes
 from halfedge.apps.info import summary
 from halfedge.modeling import mesh_quality
@@ -106,3 +107,19 @@ def test_flat_faces_of_a_huge_mesh_are_still_degenerate():
     F = [[0, 1, 3], [1, 2, 3], [0, 2, 1]]
     for scale in (1.0, 1e-150, 1e150):
         assert ops.degenerate_faces(he.SurfaceMesh(V * scale, F)).tolist() == [2]
+
+
+def test_cotangents_of_huge_coordinates_are_the_unscaled_ones():
+    mesh = shapes.icosphere(2)
+    huge = mesh.with_positions(np.asarray(mesh.positions) * 1e200)
+    np.testing.assert_allclose(ops.halfedge_cotans(huge), ops.halfedge_cotans(mesh), rtol=1e-12, atol=1e-12)
+
+
+@pytest.mark.parametrize("scale", [1e-200, 1e-300])
+def test_cotangents_of_tiny_coordinates_say_they_are_out_of_range(scale):
+    mesh = shapes.icosphere(2)
+    tiny = mesh.with_positions(np.asarray(mesh.positions) * scale)
+    with pytest.raises(DegenerateGeometryError, match="coordinates are out of range"):
+        ops.cotan_laplacian(tiny)
+    with pytest.raises(DegenerateGeometryError, match="coordinates are out of range"):
+        ops.halfedge_cotans(tiny)

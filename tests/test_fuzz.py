@@ -98,3 +98,22 @@ def test_every_mutation_changes_the_file():
         changed = sum(fuzz.mutate(seeds[name], rng, 1, kinds=[kind])[0] != seeds[name]
                       for name in seeds for _ in range(10))
         assert changed >= 25, kind
+
+
+def test_the_fuzz_stage_writes_its_report_where_the_benchmark_report_includes_it(tmp_path):
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    from benchmarks.report import fuzz_section
+
+    assert fuzz_section(tmp_path / "benchmarks") == []
+    root = Path(__file__).resolve().parents[1]
+    done = subprocess.run([sys.executable, "-m", "benchmarks", "--stage", "fuzz", "--count", "30", "--out",
+                           str(tmp_path)], cwd=root, capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr[-2000:]
+    assert (tmp_path / "benchmarks" / "fuzz.md").exists() and (tmp_path / "benchmarks" / "fuzz.json").exists()
+    section = fuzz_section(tmp_path / "benchmarks")
+    assert section[0] == "## IO fuzzing"
+    assert "| unexpected exception | 0 |" in section
+    assert any(line.startswith("30 mutants") for line in section)
