@@ -30,7 +30,8 @@ def _meshes(quick: bool):
         yield "Catmull-Clark pentagon disk (3 levels)", catmull_clark(shapes.polygon_disk(5, height=0.4), 3)
 
 
-def _exact(mesh, source):
+def exact_distances(mesh, source):
+    """(V,) exact polyhedral distances from vertex ``source`` on the triangulated mesh (pygeodesic, MMP)."""
     import pygeodesic.geodesic as geodesic
     tri = mesh.triangulated()
     algorithm = geodesic.PyGeodesicAlgorithmExact(np.asarray(tri.positions, dtype=float),
@@ -58,7 +59,7 @@ def run(quick: bool = False, repeats: int = 3, variants=None):
         sources = rng.choice(mesh.n_vertices, size=3, replace=False).tolist()
         errors = {key: [] for key in list(variants) + ["potpourri3d"]}
         for s in sources:
-            exact = _exact(mesh, s)
+            exact = exact_distances(mesh, s)
             for key, kwargs in variants.items():
                 errors[key].append(np.abs(_ours(mesh, s, **kwargs) - exact).mean() / exact.mean())
             d = _potpourri(mesh, s, V, F)

@@ -10,7 +10,7 @@ import scipy.sparse.linalg as spla
 
 from halfedge import shapes, operators as ops
 from halfedge.modeling import catmull_clark
-from benchmarks.bench_polygon_heat import _exact
+from benchmarks.bench_polygon_heat import exact_distances
 
 
 def heat_dist(m, s, lh, lp):
@@ -27,7 +27,7 @@ def heat_dist(m, s, lh, lp):
 for name, m in (("torus48", shapes.torus(48, 24, quads=True)), ("sphere16", shapes.quad_sphere(16)),
                 ("cc cube", catmull_clark(shapes.cube(), 4)), ("cc pent", catmull_clark(shapes.polygon_disk(5, height=0.4), 3))):
     rng = np.random.default_rng(0); srcs = rng.choice(m.n_vertices, 3, replace=False)
-    ex = {s: _exact(m, s) for s in srcs}
+    ex = {s: exact_distances(m, s) for s in srcs}
     out = []
     for lh, lp in ((1, 1), (1, 0.1), (0.1, 1), (0.1, 0.1), (1, 0.3), (0.3, 0.3)):
         e = np.mean([np.abs(heat_dist(m, s, lh, lp) - ex[s]).mean() / ex[s].mean() for s in srcs])
