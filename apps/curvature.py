@@ -55,17 +55,50 @@ def compute(mesh, kind: str, area: str = "voronoi", normals: str = "max") -> dic
     return r
 
 
-def report(r: dict, log) -> list:
-    rows = [("Gauss-Bonnet: sum of angle defects + boundary turning",
-             f"{r['gauss_bonnet']:.12g} = 2 pi chi with chi = {r['chi']} (residual {r['residual']:.1e})")]
+def stats(r: dict) -> dict:
+    """The numbers :func:`report` prints, as scalars (what ``halfedge batch curvature`` stores).
+
+    Parameters
+    ----------
+    r : dict
+        A result of :func:`compute`.
+
+    Returns
+    -------
+    dict
+        ``chi``, ``gauss_bonnet``, ``residual`` and, for each curvature
+        ``NAME`` of ``r["values"]`` with finite values, ``NAME_min``,
+        ``NAME_p2``, ``NAME_median``, ``NAME_p98``, ``NAME_max``,
+        ``NAME_positive`` and ``NAME_negative`` (vertex counts).
+
+    Examples
+    --------
+    >>> from halfedge import shapes
+    >>> s = stats(compute(shapes.icosphere(2), "gaussian"))
+    >>> s["chi"], s["residual"] < 1e-9, s["K_negative"]
+    (2, True, 0)
+    """
+    s = {"chi": int(r["chi"]), "gauss_bonnet": float(r["gauss_bonnet"]), "residual": float(r["residual"])}
     for name, v in r["values"].items():
         finite = v[np.isfinite(v)]
         if finite.size:
             lo, med, hi = np.percentile(finite, [2, 50, 98])
+            s.update({f"{name}_min": float(finite.min()), f"{name}_p2": float(lo), f"{name}_median": float(med),
+                      f"{name}_p98": float(hi), f"{name}_max": float(finite.max()),
+                      f"{name}_positive": int((finite > 0).sum()), f"{name}_negative": int((finite < 0).sum())})
+    return s
+
+
+def report(r: dict, log) -> list:
+    s = stats(r)
+    rows = [("Gauss-Bonnet: sum of angle defects + boundary turning",
+             f"{s['gauss_bonnet']:.12g} = 2 pi chi with chi = {s['chi']} (residual {s['residual']:.1e})")]
+    for name in r["values"]:
+        if f"{name}_min" in s:
             rows.append((f"{name} min / 2% / median / 98% / max",
-                         f"{finite.min():.4g} / {lo:.4g} / {med:.4g} / {hi:.4g} / {finite.max():.4g}"))
-            rows.append((f"{name} > 0 / < 0 at", f"{fmt_count((finite > 0).sum())} / {fmt_count((finite < 0).sum())} "
-                                                  "vertices"))
+                         " / ".join(f"{s[f'{name}_{k}']:.4g}" for k in ("min", "p2", "median", "p98", "max"))))
+            rows.append((f"{name} > 0 / < 0 at", f"{fmt_count(s[f'{name}_positive'])} / "
+                                                  f"{fmt_count(s[f'{name}_negative'])} vertices"))
     for label, value in rows:
         log.info(f"  {label}: {value}")
     return rows

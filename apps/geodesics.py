@@ -55,8 +55,37 @@ def other_vertex(mesh, d) -> int:
     return int(np.argmax(finite))
 
 
-def run(args, log) -> int:
-    mesh, name, up = load_mesh(args.mesh, DEFAULT_CLOSED, log)
+def compute(mesh, args, log) -> dict:
+    """Distances of ``halfedge geodesics`` (what it prints, with the same messages on ``log``).
+
+    Parameters
+    ----------
+    mesh : halfedge.SurfaceMesh
+        The mesh.
+    args : argparse.Namespace
+        The command's options (``--source``, ``--each``, the heat options of
+        :func:`~halfedge.apps.common.add_heat_arguments`).
+    log : halfedge.apps.common.Log
+        Where the messages and the stage timings go (``log.timings``).
+
+    Returns
+    -------
+    dict
+        ``distance`` (the field), ``solver``, ``sources``, ``extra`` (the
+        arrays ``--save`` writes besides the distance) and ``summary``, the
+        printed numbers as scalars (what ``halfedge batch geodesics`` stores).
+
+    Examples
+    --------
+    >>> import argparse
+    >>> from halfedge import shapes
+    >>> from halfedge.apps.common import Log
+    >>> from halfedge.apps.cli import build_parser
+    >>> args = build_parser().parse_args(["geodesics", "--no-screenshot"])
+    >>> r = compute(shapes.icosphere(2), args, Log(0))
+    >>> r["summary"]["distance_max"] > 3.0
+    True
+    """
     sources = check_sources(mesh, args.source)
     solver = make_solver(mesh, args, log)
     extra = {}
@@ -69,6 +98,7 @@ def run(args, log) -> int:
             fields.append(solver.distances(chunk))
         D = np.vstack(fields)
         elapsed = time.perf_counter() - start
+        log.timings["distance"] = elapsed
         log.info(f"{len(sources)} distance fields (one per source) ... {fmt_seconds(elapsed)} "
                  f"({fmt_seconds(elapsed / len(sources))} per source, factorizations reused)")
         d = D.min(axis=0)
@@ -80,7 +110,8 @@ def run(args, log) -> int:
                        key="distance"):
             d = solver.distance(sources)
     finite = np.isfinite(d)
-    log.info(f"  distance: max {d[finite].max():.4g} at vertex {int(np.argmax(np.where(finite, d, -1)))}"
+    far = int(np.argmax(np.where(finite, d, -1)))
+    log.info(f"  distance: max {d[finite].max():.4g} at vertex {far}"
              f"{'' if finite.all() else f', {fmt_count((~finite).sum())} unreachable vertices (inf)'}")
     v2 = other_vertex(mesh, d)
     with log.stage(f"Q12: new source (vertex {v2}): only the right-hand side changes", key="second"):
@@ -89,6 +120,19 @@ def run(args, log) -> int:
     if second > 0:
         log.info(f"  the factorization ({fmt_seconds(fac)}) is reused: a new source costs "
                  f"{fmt_seconds(second)} ({fac / second:.0f}x less than factorizing again)")
+    summary = {"sources": " ".join(map(str, sources)), "distance_max": float(d[finite].max()),
+               "distance_max_vertex": far, "distance_mean": float(d[finite].mean()),
+               "distance_median": float(np.median(d[finite])), "unreachable_vertices": int((~finite).sum()),
+               "second_source": v2}
+    summary.update({f"seconds_{key}": float(log.timings[key])
+                    for key in ("assemble", "factorize", "distance", "second") if key in log.timings})
+    return {"distance": d, "solver": solver, "sources": sources, "extra": extra, "summary": summary}
+
+
+def run(args, log) -> int:
+    mesh, name, up = load_mesh(args.mesh, DEFAULT_CLOSED, log)
+    r = compute(mesh, args, log)
+    d, solver, sources, extra = r["distance"], r["solver"], r["sources"], r["extra"]
     if args.save:
         save_fields(args.save, mesh, log, vertex={"distance": d}, extra=extra)
     if not args.no_screenshot or args.show:

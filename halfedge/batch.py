@@ -1,0 +1,550 @@
+"""The per-mesh commands over many meshes: one table row per mesh.
+
+:func:`run` runs a job (``info``, ``geodesics``, ``curvature``,
+``spectrum``, ``repair``) over OBJ/OFF/PLY files, in a plain process pool
+or on a Dask cluster (``dask.distributed``), and returns a pandas DataFrame
+with one row per mesh; ``halfedge batch`` is the command-line front end.
+
+Each job is the single-mesh command's own code (``halfedge info``'s
+:func:`halfedge.apps.info.summary`, ``halfedge geodesics``'s
+:func:`halfedge.apps.geodesics.compute`, ...) run with the command's
+default options, so a row holds the numbers the command prints.
+
+A file that cannot be read or processed never stops the run: its row has
+``status`` ``"error"`` (or ``"timeout"`` past the per-mesh time limit),
+``error_class`` and ``error``, the one-line message the command prints
+after ``halfedge COMMAND: error:``. Rows are keyed by ``path`` (absolute)
+and ``hash`` (SHA-256 of the file's bytes); with ``out``, each row is
+appended to a journal (``OUT.partial.jsonl``) as it arrives, and the table
+(Parquet for ``.parquet``, else CSV) is written at the end, so an
+interrupted run loses at most the meshes in flight and ``resume=True``
+computes only the meshes not yet in the table or the journal.
+
+Needs pandas (and pyarrow for Parquet, dask[distributed] for a cluster):
+``pip install -e '.[batch]'``.
+"""
+
+from __future__ import annotations
+
+import concurrent.futures as cf
+import hashlib
+import json
+import os
+import signal
+import threading
+import time
+from dataclasses import dataclass
+from functools import lru_cache
+from pathlib import Path
+from typing import Callable, Iterable
+
+import numpy as np
+
+__all__ = ["run", "JOBS", "Job", "expand_inputs", "content_hash", "read_table", "MESH_SUFFIXES",
+           "DEFAULT_TIME_LIMIT", "MeshTimeoutError"]
+
+#: File suffixes that :func:`expand_inputs` collects from folders.
+MESH_SUFFIXES = (".obj", ".off", ".ply")
+
+#: Per-mesh time limit of :func:`run` and ``halfedge batch`` in seconds.
+DEFAULT_TIME_LIMIT = 600.0
+
+#: Columns every row has, before the job's own.
+KEY_COLUMNS = ("path", "hash", "job", "status", "error_class", "error", "seconds")
+
+
+class MeshTimeoutError(RuntimeError):
+    """A mesh took longer than the per-mesh time limit of :func:`run`."""
+
+
+# --------------------------------------------------------------- jobs
+@dataclass(frozen=True)
+class Job:
+    """A per-mesh job of :func:`run`: ``function(path, args) -> dict`` of scalars.
+
+    ``args`` is the namespace ``halfedge COMMAND PATH`` would get (the
+    command's defaults, overridden by :func:`run`'s ``options``).
+    """
+
+    name: str
+    function: Callable
+    description: str
+
+
+def _scalar(value):
+    if isinstance(value, np.generic):
+        return value.item()
+    return value
+
+
+def _flat(summary: dict) -> dict:
+    """A command's summary as table cells: numbers and strings only.
+
+    3-vectors become ``KEY_x``, ``KEY_y``, ``KEY_z``; index arrays (isolated
+    vertices, degenerate faces) their count; other lists and dicts JSON text.
+    """
+    row = {}
+    for key, value in summary.items():
+        if isinstance(value, np.ndarray) and value.dtype.kind == "f" and value.shape == (3,):
+            for axis, x in zip("xyz", value):
+                row[f"{key}_{axis}"] = float(x)
+        elif isinstance(value, np.ndarray) or (isinstance(value, list) and key.endswith(("vertices", "faces"))):
+            row[key] = int(len(value))
+        elif isinstance(value, dict):
+            row[key] = json.dumps({str(k): _scalar(v) for k, v in value.items()})
+        elif isinstance(value, (list, tuple)):
+            row[key] = json.dumps([_scalar(v) for v in value])
+        else:
+            row[key] = _scalar(value)
+    return row
+
+
+def _load(path):
+    from halfedge.apps.common import Log, load_mesh
+    mesh, _, _ = load_mesh(path, None, Log(0))
+    return mesh
+
+
+def _info_job(path, args) -> dict:
+    from halfedge.apps import info
+    row = _flat(info.summary(_load(path)))
+    row["manifold"] = True
+    return row
+
+
+def _geodesics_job(path, args) -> dict:
+    from halfedge.apps import geodesics
+    from halfedge.apps.common import Log
+    mesh = _load(path)
+    row = {"vertices": mesh.n_vertices, "faces": mesh.n_faces}
+    row.update(geodesics.compute(mesh, args, Log(0))["summary"])
+    return row
+
+
+def _curvature_job(path, args) -> dict:
+    from halfedge.apps import curvature
+    mesh = _load(path)
+    row = {"vertices": mesh.n_vertices, "kind": args.kind}
+    row.update(curvature.stats(curvature.compute(mesh, args.kind, args.area, args.normals)))
+    return row
+
+
+def _spectrum_job(path, args) -> dict:
+    from halfedge import solvers
+    from halfedge.apps import spectrum
+    mesh = _load(path)
+    values, _ = solvers.laplacian_eigenpairs(mesh, args.k, args.mass, backend=args.solver)
+    row = {"vertices": mesh.n_vertices, "k": int(args.k),
+           "multiplicities": json.dumps([[round(v, 12), n] for v, n in spectrum.clusters(values)])}
+    row.update({f"eigenvalue_{i}": float(v) for i, v in enumerate(values)})
+    return row
+
+
+def _repair_job(path, args) -> dict:
+    from halfedge.io import read_repaired
+    mesh, report = read_repaired(path, merge_tolerance=args.tolerance, remove_unused=args.remove_unused)
+    row = {"summary": report.summary(), "changes": len(report.changes)}
+    row.update({kind: int(n) for kind, n in report.counts.items()})
+    row.update({"vertices": mesh.n_vertices, "faces": mesh.n_faces, "components": mesh.n_components,
+                "boundary_loops": mesh.n_boundary_loops})
+    return row
+
+
+#: The jobs of :func:`run` by name: the single-mesh commands' own summaries.
+JOBS = {
+    "info": Job("info", _info_job, "halfedge info: counts, topology, edge lengths, angles, degenerate and "
+                                   "obtuse faces; manifold (a non-manifold file is an error row with "
+                                   "manifold False)"),
+    "geodesics": Job("geodesics", _geodesics_job, "halfedge geodesics: distance statistics from --source "
+                                                  "(default vertex 0), stage timings"),
+    "curvature": Job("curvature", _curvature_job, "halfedge curvature: Gauss-Bonnet and the curvature's "
+                                                  "percentiles"),
+    "spectrum": Job("spectrum", _spectrum_job, "halfedge spectrum: the K smallest eigenvalues"),
+    "repair": Job("repair", _repair_job, "halfedge repair: what was changed (the repaired mesh is not written)"),
+}
+
+
+@lru_cache(maxsize=None)
+def _parser():
+    from halfedge.apps.cli import build_parser
+    return build_parser()
+
+
+def _command_args(job: str, path: str, options: dict | None):
+    """The namespace of ``halfedge JOB PATH`` with ``options`` set (ValueError for an unknown option)."""
+    argv = [job, path] + (["--no-screenshot"] if job in ("geodesics", "curvature", "spectrum") else [])
+    args = _parser().parse_args(argv)
+    for key, value in (options or {}).items():
+        key = key.replace("-", "_")
+        if not hasattr(args, key):
+            raise ValueError(f"halfedge {job} has no option {key!r}")
+        setattr(args, key, value)
+    return args
+
+
+# --------------------------------------------------------------- one mesh
+_NON_MANIFOLD = ("NonManifoldEdgeError", "NonManifoldVertexError", "InconsistentOrientationError")
+
+
+def _with_time_limit(function, seconds):
+    """``function()``, or MeshTimeoutError after ``seconds``.
+
+    In a process's main thread (the process pool) by SIGALRM: the mesh's
+    computation is interrupted. Elsewhere (Dask's worker threads) the call
+    runs in a thread that is abandoned when the limit passes: the row is
+    written but the thread keeps its core until it ends.
+    """
+    if not seconds or seconds <= 0:
+        return function()
+    message = f"the mesh took longer than the time limit of {seconds:g} s"
+    if threading.current_thread() is threading.main_thread() and hasattr(signal, "SIGALRM"):
+        def alarm(signum, frame):
+            raise MeshTimeoutError(message)
+        previous = signal.signal(signal.SIGALRM, alarm)
+        signal.setitimer(signal.ITIMER_REAL, seconds)
+        try:
+            return function()
+        finally:
+            signal.setitimer(signal.ITIMER_REAL, 0)
+            signal.signal(signal.SIGALRM, previous)
+    box = {}
+
+    def target():
+        try:
+            box["value"] = function()
+        except BaseException as exc:   # handed to the caller's thread
+            box["error"] = exc
+    worker = threading.Thread(target=target, daemon=True, name="halfedge-batch-mesh")
+    worker.start()
+    worker.join(seconds)
+    if worker.is_alive():
+        raise MeshTimeoutError(message)
+    if "error" in box:
+        raise box["error"]
+    return box["value"]
+
+
+def _run_one(job: str, path: str, digest: str, options: dict | None, time_limit: float | None) -> dict:
+    """The row of one mesh (never raises for the mesh's own errors)."""
+    from halfedge.apps.cli import _one_line
+    row = {"path": path, "hash": digest, "job": job, "status": "ok", "error_class": None, "error": None}
+    start = time.perf_counter()
+    try:
+        args = _command_args(job, path, options)
+        row.update(_with_time_limit(lambda: JOBS[job].function(path, args), time_limit))
+    except Exception as exc:
+        row["status"] = "timeout" if isinstance(exc, MeshTimeoutError) else "error"
+        row["error_class"] = type(exc).__name__
+        row["error"] = _one_line(exc)
+        if job == "info":
+            row["manifold"] = False if type(exc).__name__ in _NON_MANIFOLD else None
+    row["seconds"] = time.perf_counter() - start
+    return row
+
+
+# --------------------------------------------------------------- inputs and keys
+def expand_inputs(inputs: Iterable) -> list:
+    """Mesh files named by ``inputs``: files, folders (their OBJ/OFF/PLY files, recursively) and globs.
+
+    Parameters
+    ----------
+    inputs : iterable of str or path-like
+        File names, folder names or glob patterns (``"scans/*.ply"``,
+        ``"data/**/*.obj"``).
+
+    Returns
+    -------
+    list of str
+        Absolute paths, sorted within each input, each once, in the order
+        of ``inputs``.
+
+    Raises
+    ------
+    FileNotFoundError
+        An input that is no file, no folder and matches no file.
+
+    Examples
+    --------
+    >>> import tempfile, pathlib
+    >>> folder = pathlib.Path(tempfile.mkdtemp())
+    >>> for name in ("b.off", "a.obj", "notes.txt"):
+    ...     _ = (folder / name).write_text("")
+    >>> [pathlib.Path(p).name for p in expand_inputs([folder])]
+    ['a.obj', 'b.off']
+    """
+    import glob
+    out, seen = [], set()
+    for item in inputs:
+        item = os.fspath(item)
+        p = Path(item)
+        if p.is_dir():
+            found = sorted(q for q in p.rglob("*") if q.is_file() and q.suffix.lower() in MESH_SUFFIXES)
+        elif p.is_file():
+            found = [p]
+        else:
+            found = sorted(Path(q) for q in glob.glob(item, recursive=True) if Path(q).is_file())
+            if not found:
+                raise FileNotFoundError(f"{item}: no such file or folder, and no file matches it")
+        for q in found:
+            name = str(q.resolve())
+            if name not in seen:
+                seen.add(name)
+                out.append(name)
+    return out
+
+
+def content_hash(path) -> str:
+    """SHA-256 of the file's bytes (hex), the second half of a row's key.
+
+    Examples
+    --------
+    >>> import tempfile, pathlib
+    >>> p = pathlib.Path(tempfile.mkdtemp()) / "empty.obj"
+    >>> _ = p.write_bytes(b"")
+    >>> content_hash(p)[:16]
+    'e3b0c44298fc1c14'
+    """
+    h = hashlib.sha256()
+    try:
+        with open(path, "rb") as fh:
+            for block in iter(lambda: fh.read(1 << 20), b""):
+                h.update(block)
+    except OSError:
+        return ""          # the job reports the error
+    return h.hexdigest()
+
+
+# --------------------------------------------------------------- the table
+def _journal(out: Path) -> Path:
+    return out.with_name(out.name + ".partial.jsonl")
+
+
+def _read_rows(out: Path) -> list:
+    import pandas as pd
+    rows = []
+    if out.exists():
+        frame = pd.read_parquet(out) if out.suffix.lower() == ".parquet" else pd.read_csv(out)
+        frame = frame.astype(object).where(frame.notna(), None)
+        rows += frame.to_dict("records")
+    journal = _journal(out)
+    if journal.exists():
+        with open(journal, encoding="utf-8") as fh:
+            for line in fh:
+                try:
+                    rows.append(json.loads(line))
+                except json.JSONDecodeError:      # the last line of a killed run may be cut
+                    pass
+    return rows
+
+
+def read_table(out):
+    """The rows of a :func:`run` table, with those of its journal if the run was interrupted.
+
+    Parameters
+    ----------
+    out : str or path-like
+        The ``out`` of :func:`run` (``.parquet`` or ``.csv``).
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per mesh (a mesh's last row when it was computed twice).
+
+    Examples
+    --------
+    >>> import tempfile, pathlib
+    >>> from halfedge import shapes, write_mesh
+    >>> folder = pathlib.Path(tempfile.mkdtemp())
+    >>> write_mesh(folder / "cube.off", shapes.cube())
+    >>> _ = run("info", [folder], workers=1, out=folder / "t.csv")
+    >>> read_table(folder / "t.csv")[["status", "genus"]].values.tolist()
+    [['ok', 0]]
+    """
+    import pandas as pd
+    return _frame(pd, _read_rows(Path(out)))
+
+
+def _frame(pd, rows: list):
+    latest = {}
+    for row in rows:
+        latest[(row.get("path"), row.get("hash"))] = row
+    frame = pd.DataFrame(list(latest.values()))
+    if frame.empty:
+        return pd.DataFrame(columns=list(KEY_COLUMNS))
+    first = [c for c in KEY_COLUMNS if c in frame.columns]
+    return frame[first + [c for c in frame.columns if c not in first]].reset_index(drop=True)
+
+
+def _write_table(frame, out: Path) -> None:
+    tmp = out.with_name(out.name + ".tmp")
+    if out.suffix.lower() == ".parquet":
+        frame.to_parquet(tmp, index=False)
+    else:
+        frame.to_csv(tmp, index=False)
+    os.replace(tmp, out)
+
+
+# --------------------------------------------------------------- execution
+def _in_process(tasks, submit_args):
+    for task in tasks:
+        yield _run_one(*submit_args(task))
+
+
+def _process_pool(tasks, submit_args, workers):
+    pool = cf.ProcessPoolExecutor(max_workers=workers)
+    try:
+        futures = [pool.submit(_run_one, *submit_args(task)) for task in tasks]
+        for future in cf.as_completed(futures):
+            yield future.result()
+    finally:
+        pool.shutdown(wait=True, cancel_futures=True)
+
+
+def _dask(tasks, submit_args, client):
+    from distributed import as_completed
+    futures = [client.submit(_run_one, *submit_args(task), pure=False) for task in tasks]
+    try:
+        for future in as_completed(futures):
+            yield future.result()
+    finally:
+        client.cancel([f for f in futures if not f.done()])
+
+
+def _dask_client(client, workers):
+    """``(client, owned)`` for ``client`` (a Client, ``"local"`` or a scheduler address)."""
+    from distributed import Client, LocalCluster
+    if not isinstance(client, str):
+        return client, False
+    if client == "local":
+        cluster = LocalCluster(n_workers=workers or os.cpu_count() or 1, threads_per_worker=1,
+                               dashboard_address=None)
+        return Client(cluster), True
+    return Client(client), True
+
+
+def run(job: str, paths, client=None, *, workers: int | None = None, out=None, resume: bool = False,
+        time_limit: float | None = DEFAULT_TIME_LIMIT, options: dict | None = None, progress=None):
+    """Run the per-mesh ``job`` over ``paths``: one row per mesh.
+
+    Parameters
+    ----------
+    job : str
+        A name of :data:`JOBS`: ``"info"``, ``"geodesics"``, ``"curvature"``,
+        ``"spectrum"`` or ``"repair"``.
+    paths : iterable of str or path-like
+        Mesh files, folders and globs (:func:`expand_inputs`).
+    client : None, distributed.Client or str, optional
+        None: a plain process pool of ``workers`` processes (``workers=1``:
+        in this process, one mesh after the other). A ``distributed.Client``:
+        its cluster. ``"local"``: a new ``distributed.LocalCluster`` of
+        ``workers`` single-threaded workers (default one per core), closed
+        at the end. Any other string: the address of a Dask scheduler.
+    workers : int, optional
+        Number of processes (default ``os.cpu_count()``).
+    out : str or path-like, optional
+        Table to write: Parquet for ``.parquet``, CSV otherwise. Rows are
+        journalled to ``OUT.partial.jsonl`` as they arrive; the table is
+        written and the journal removed at the end.
+    resume : bool
+        Keep the rows of ``out`` (and of its journal) and compute only the
+        meshes whose (path, content hash) has no row yet. Without it an
+        existing table is replaced.
+    time_limit : float or None
+        Seconds per mesh (default :data:`DEFAULT_TIME_LIMIT`); a mesh past
+        it gets a ``"timeout"`` row. None: no limit.
+    options : dict, optional
+        Options of the command overriding its defaults, by their
+        ``argparse`` names (``{"source": [3]}`` for geodesics,
+        ``{"kind": "mean"}`` for curvature, ``{"k": 6}`` for spectrum).
+    progress : callable, optional
+        Called with each new row as it arrives (the CLI's progress bar).
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per mesh in the order of ``paths``: ``path``, ``hash``,
+        ``job``, ``status`` (``"ok"``, ``"error"`` or ``"timeout"``),
+        ``error_class``, ``error`` (the command's one-line message),
+        ``seconds``, then the job's columns (missing values on error rows).
+
+    Raises
+    ------
+    KeyError
+        ``job`` is not a name of :data:`JOBS`.
+    ValueError
+        An unknown option.
+    FileNotFoundError
+        An input matches no file.
+
+    Examples
+    --------
+    >>> import tempfile, pathlib
+    >>> from halfedge import shapes, write_mesh
+    >>> folder = pathlib.Path(tempfile.mkdtemp())
+    >>> write_mesh(folder / "torus.obj", shapes.torus(12, 8, 1.0, 0.4))
+    >>> _ = (folder / "broken.off").write_text("OFF\\n3 1 0\\n0 0 0\\n")
+    >>> table = run("info", [folder], workers=1)
+    >>> table[["status", "genus"]].values.tolist()
+    [['error', nan], ['ok', 1.0]]
+    >>> table.error[0].split(":")[0]
+    'MeshFileError'
+
+    """
+    import pandas as pd
+    if job not in JOBS:
+        raise KeyError(f"unknown job {job!r} (choose from {', '.join(JOBS)})")
+    _command_args(job, "mesh.obj", options)          # unknown options fail here, not once per mesh
+    names = expand_inputs(paths)
+    keys = [(name, content_hash(name)) for name in names]
+    out = Path(out) if out is not None else None
+    previous = []
+    if out is not None:
+        if resume:
+            previous = [r for r in _read_rows(out) if r.get("job") in (None, job)]
+        else:
+            for stale in (out, _journal(out)):
+                if stale.exists():
+                    stale.unlink()
+    done = {(r.get("path"), r.get("hash")) for r in previous}
+    todo = [key for key in keys if key not in done]
+
+    def submit_args(key):
+        return (job, key[0], key[1], options, time_limit)
+
+    owned = None
+    if client is None:
+        n = workers or os.cpu_count() or 1
+        results = _in_process(todo, submit_args) if n == 1 or len(todo) <= 1 else \
+            _process_pool(todo, submit_args, min(n, len(todo)))
+    else:
+        client, own = _dask_client(client, workers)
+        owned = client if own else None
+        results = _dask(todo, submit_args, client)
+    rows = list(previous)
+    journal = None
+    try:
+        if out is not None:
+            journal = open(_journal(out), "a", encoding="utf-8")
+        for row in results:
+            rows.append(row)
+            if journal is not None:
+                journal.write(json.dumps(row, default=_scalar) + "\n")
+                journal.flush()
+            if progress is not None:
+                progress(row)
+    finally:
+        if journal is not None:
+            journal.close()
+        if owned is not None:
+            cluster = getattr(owned, "cluster", None)
+            owned.close()
+            if cluster is not None:
+                cluster.close()
+    frame = _frame(pd, rows)
+    order = {key: i for i, key in enumerate(keys)}
+    rank = [order.get((p, h), len(order)) for p, h in zip(frame["path"], frame["hash"])]
+    frame = frame.iloc[np.argsort(rank, kind="stable")].reset_index(drop=True)
+    if out is not None:
+        _write_table(frame, out)
+        _journal(out).unlink(missing_ok=True)
+    return frame
