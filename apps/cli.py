@@ -18,16 +18,18 @@ import numpy as np
 
 import halfedge as he
 
-from . import (circulate, curvature, decimate, exercise, fill_holes, geodesics, gradient, heat, identities, info,
-               laplace, laplacian, parameterize, practical, remesh, repair, smooth, spectrum, subdivide, warmup)
+from . import (batch, circulate, curvature, decimate, exercise, fill_holes, geodesics, gradient, heat, identities,
+               info, laplace, laplacian, parameterize, practical, remesh, repair, smooth, spectrum, subdivide, warmup)
 from .common import Log
 from .viewer import GL_BACKENDS, RenderError
 
 __all__ = ["main", "build_parser", "COMMANDS"]
 
-#: Subcommand modules in the order of the practical, the neighbouring practicals, exercise mode, modeling.
+#: Subcommand modules in the order of the practical, the neighbouring practicals, exercise mode, modeling,
+#: then batch (the per-mesh commands over many files).
 COMMANDS = (info, warmup, gradient, identities, laplacian, laplace, heat, geodesics, circulate, practical,
-            curvature, smooth, parameterize, spectrum, exercise, subdivide, decimate, remesh, fill_holes, repair)
+            curvature, smooth, parameterize, spectrum, exercise, subdivide, decimate, remesh, fill_holes, repair,
+            batch)
 
 
 def _size(text: str):

@@ -457,7 +457,9 @@ def run(job: str, paths, client=None, *, workers: int | None = None, out=None, r
         ``argparse`` names (``{"source": [3]}`` for geodesics,
         ``{"kind": "mean"}`` for curvature, ``{"k": 6}`` for spectrum).
     progress : callable, optional
-        Called with each new row as it arrives (the CLI's progress bar).
+        Called first with the number of meshes to compute (an int: those
+        not kept from the table), then with each new row (a dict) as it
+        arrives (the CLI's progress bar).
 
     Returns
     -------
@@ -511,8 +513,12 @@ def run(job: str, paths, client=None, *, workers: int | None = None, out=None, r
     def submit_args(key):
         return (job, key[0], key[1], options, time_limit)
 
+    if progress is not None:
+        progress(len(todo))
     owned = None
-    if client is None:
+    if not todo:
+        results = iter(())
+    elif client is None:
         n = workers or os.cpu_count() or 1
         results = _in_process(todo, submit_args) if n == 1 or len(todo) <= 1 else \
             _process_pool(todo, submit_args, min(n, len(todo)))

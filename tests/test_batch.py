@@ -1,0 +1,169 @@
+"""halfedge.batch and ``halfedge batch``: one row per mesh, error rows, resume, Dask equals the process pool."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from conftest import require_package
+
+import halfedge as he
+from halfedge import shapes
+
+
+@pytest.fixture(scope="module")
+def batch():
+    require_package("pandas", "batch", "halfedge.batch returns pandas DataFrames")
+    from halfedge import batch
+    return batch
+
+
+GOOD = {
+    "torus.obj": lambda: shapes.torus(14, 8, 1.0, 0.4),
+    "sphere.ply": lambda: shapes.icosphere(2),
+    "disk.off": lambda: shapes.disk(3),
+    "cube.obj": lambda: shapes.cube(),
+}
+
+
+@pytest.fixture(scope="module")
+def folder(tmp_path_factory):
+    """Four good meshes, two broken files and a non-manifold one (and a file batch must not collect)."""
+    d = tmp_path_factory.mktemp("meshes")
+    for name, build in GOOD.items():
+        he.write_mesh(d / name, build())
+    (d / "sub").mkdir()
+    he.write_mesh(d / "sub" / "small-torus.obj", shapes.torus(8, 6, 1.0, 0.3))
+    (d / "truncated.off").write_text("OFF\n3 1 0\n0 0 0\n")
+    (d / "garbage.ply").write_bytes(b"\x00\x01 not a ply file\n")
+    (d / "fin.obj").write_text("v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nv 1 1 1\nf 1 2 3\nf 2 1 4\nf 1 2 5\n")
+    (d / "notes.txt").write_text("not a mesh")
+    return d
+
+
+BAD = {"truncated.off", "garbage.ply", "fin.obj"}
+
+
+def _cli_error(capsys, command, path) -> str:
+    from halfedge.apps.cli import main
+    assert main([command, str(path), "-q"]) == 1
+    err = capsys.readouterr().err.strip()
+    prefix = f"halfedge {command}: error: "
+    assert err.startswith(prefix)
+    return err[len(prefix):]
+
+
+def test_one_row_per_mesh_with_errors(batch, folder, capsys):
+    from halfedge.apps import info
+    table = batch.run("info", [folder], workers=1)
+    names = [p.rsplit("/", 1)[-1] for p in table["path"]]
+    assert sorted(names) == sorted(list(GOOD) + ["small-torus.obj"] + list(BAD))
+    assert table["path"].is_unique and table["hash"].str.len().eq(64).all()
+    for row in table.itertuples():
+        name = row.path.rsplit("/", 1)[-1]
+        if name in BAD:
+            assert row.status == "error"
+            assert row.error == _cli_error(capsys, "info", row.path)     # the CLI's own one-line message
+            assert row.error.startswith(row.error_class + ": ")
+        else:
+            assert row.status == "ok" and row.manifold is True
+            s = info.summary(he.read_mesh(row.path))
+            for key in ("vertices", "faces", "genus", "boundary_loops", "obtuse_faces"):
+                assert getattr(row, key) == s[key], (name, key)
+            assert row.edge_length_mean == s["edge_length_mean"]
+            assert row.degenerate_faces == len(s["degenerate_faces"])
+            assert json.loads(row.boundary_loop_sizes) == s["boundary_loop_sizes"]
+    fin = table[table["path"].str.endswith("fin.obj")].iloc[0]
+    assert fin.error_class == "NonManifoldEdgeError" and fin.manifold is False
+
+
+def test_other_jobs_and_options(batch, folder):
+    good = [str(folder / name) for name in GOOD]
+    g = batch.run("geodesics", good + [str(folder / "fin.obj")], workers=1, options={"source": [1]})
+    assert list(g["status"]) == ["ok"] * 4 + ["error"]
+    assert (g["sources"][:4] == "1").all() and (g["distance_max"][:4] > 0).all()
+    c = batch.run("curvature", good[:2], workers=1, options={"kind": "mean"})
+    assert (c["residual"] < 1e-8).all() and "H_median" in c
+    s = batch.run("spectrum", good[1:2], workers=1, options={"k": 4})
+    assert abs(s["eigenvalue_0"][0]) < 1e-8 and s["eigenvalue_3"][0] > 0
+    r = batch.run("repair", [folder / "fin.obj"], workers=1)
+    assert r["status"][0] == "ok" and r["non_manifold_edges"][0] == 1
+    with pytest.raises(ValueError, match="no option"):
+        batch.run("info", good, options={"nonsense": 1})
+    with pytest.raises(KeyError, match="unknown job"):
+        batch.run("nojob", good)
+
+
+def test_time_limit_row(batch, tmp_path):
+    he.write_mesh(tmp_path / "big.obj", shapes.icosphere(5))
+    table = batch.run("info", [tmp_path], workers=1, time_limit=1e-4)
+    assert table["status"][0] == "timeout" and table["error_class"][0] == "MeshTimeoutError"
+
+
+def test_resume_after_interrupt(batch, folder, tmp_path):
+    out = tmp_path / "t.csv"
+    seen = []
+
+    def stop_after_three(row):
+        if isinstance(row, dict):
+            seen.append(row)
+            if len(seen) == 3:
+                raise KeyboardInterrupt
+    with pytest.raises(KeyboardInterrupt):
+        batch.run("info", [folder], workers=1, out=out, progress=stop_after_three)
+    assert not out.exists()                                      # interrupted: only the journal
+    partial = batch.read_table(out)
+    assert len(partial) == 3
+
+    calls = []
+    table = batch.run("info", [folder], workers=1, out=out, resume=True, progress=calls.append)
+    n = len(GOOD) + 1 + len(BAD)
+    assert calls[0] == n - 3 and len(calls) == 1 + n - 3          # only the missing meshes are computed
+    assert len(table) == n and out.exists()
+    assert not out.with_name(out.name + ".partial.jsonl").exists()
+    kept = table.set_index("path").loc[partial["path"], "seconds"]
+    assert np.allclose(kept.to_numpy(float), partial["seconds"].to_numpy(float))   # not recomputed
+    calls.clear()
+    again = batch.run("info", [folder], workers=1, out=out, resume=True, progress=calls.append)
+    assert calls == [0] and len(again) == n
+
+
+def _comparable(frame):
+    frame = frame.drop(columns=[c for c in frame.columns if c.startswith("seconds")])
+    frame = frame.sort_values("path").reset_index(drop=True)
+    return frame.astype(object).where(frame.notna(), None)
+
+
+def test_dask_equals_process_pool(batch, folder, tmp_path):
+    distributed = require_package("distributed", "batch", "the Dask path of halfedge.batch")
+    require_package("pyarrow", "batch", "Parquet tables")
+    pool = batch.run("info", [folder], workers=2, out=tmp_path / "pool.parquet")
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=False,
+                                  dashboard_address=None) as cluster, distributed.Client(cluster) as client:
+        dask = batch.run("info", [folder], client, out=tmp_path / "dask.parquet")
+        dask_geo = batch.run("geodesics", [folder], client)
+    serial_geo = batch.run("geodesics", [folder], workers=1)
+    for a, b in ((pool, dask), (serial_geo, dask_geo)):
+        a, b = _comparable(a), _comparable(b)
+        assert list(a.columns) == list(b.columns)
+        assert a.to_dict("records") == b.to_dict("records")
+    assert _comparable(batch.read_table(tmp_path / "dask.parquet")).to_dict("records") == \
+        _comparable(dask).to_dict("records")
+    assert (dask["status"] == "error").sum() == len(BAD)
+
+
+def test_cli(batch, folder, tmp_path, capsys):
+    from halfedge.apps.cli import main
+    out = tmp_path / "t.csv"
+    assert main(["batch", "info", str(folder), str(folder / "*.obj"), "--out", str(out), "--pool",
+                 "--workers", "2"]) == 0
+    text = capsys.readouterr().out
+    n = len(GOOD) + 1 + len(BAD)
+    assert f"{n} rows ({n} computed" in text and f"{len(BAD)} error row(s)" in text
+    assert len(batch.read_table(out)) == n
+    assert main(["batch", "info", str(folder), "--out", str(out), "--pool", "--workers", "1", "--resume"]) == 0
+    assert f"{n} rows (0 computed" in capsys.readouterr().out
+    assert main(["batch", "info", str(tmp_path / "nothing-*.obj"), "--out", str(out), "-q"]) == 1
+    assert "no file matches" in capsys.readouterr().err
