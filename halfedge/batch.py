@@ -63,7 +63,17 @@ class Job:
     """A per-mesh job of :func:`run`: ``function(path, args) -> dict`` of scalars.
 
     ``args`` is the namespace ``halfedge COMMAND PATH`` would get (the
-    command's defaults, overridden by :func:`run`'s ``options``).
+    command's defaults, overridden by :func:`run`'s ``options``); for a job
+    added to :data:`JOBS` that is no command, the namespace of ``options``.
+    A job added at run time reaches process-pool workers (forked) but not
+    the workers of a Dask cluster, which import :mod:`halfedge.batch` afresh.
+
+    Examples
+    --------
+    >>> JOBS["vertex-count"] = Job("vertex-count", lambda path, args: {"n": 3}, "a constant, for the example")
+    >>> run("vertex-count", [], workers=1).empty
+    True
+    >>> del JOBS["vertex-count"]
     """
 
     name: str
@@ -171,7 +181,12 @@ def _parser():
 
 
 def _command_args(job: str, path: str, options: dict | None):
-    """The namespace of ``halfedge JOB PATH`` with ``options`` set (ValueError for an unknown option)."""
+    """The namespace of ``halfedge JOB PATH`` with ``options`` set (ValueError for an unknown option);
+    for a job that is no command, the namespace of ``options``."""
+    import argparse
+    from halfedge.apps.cli import COMMANDS
+    if job not in {module.NAME for module in COMMANDS}:
+        return argparse.Namespace(**{key.replace("-", "_"): value for key, value in (options or {}).items()})
     argv = [job, path] + (["--no-screenshot"] if job in ("geodesics", "curvature", "spectrum") else [])
     args = _parser().parse_args(argv)
     for key, value in (options or {}).items():
@@ -390,22 +405,59 @@ def _in_process(tasks, submit_args):
         yield _run_one(*submit_args(task))
 
 
+def _died_row(args, exc) -> dict:
+    """The row of a mesh whose worker process died (killed, out of memory, a crash in compiled code)."""
+    job, path, digest = args[:3]
+    message = " ".join(str(exc).split()) or type(exc).__name__
+    return {"path": path, "hash": digest, "job": job, "status": "error", "error_class": type(exc).__name__,
+            "error": f"{type(exc).__name__}: the worker process died on this mesh ({message})", "seconds": None}
+
+
 def _process_pool(tasks, submit_args, workers):
-    pool = cf.ProcessPoolExecutor(max_workers=workers)
-    try:
-        futures = [pool.submit(_run_one, *submit_args(task)) for task in tasks]
-        for future in cf.as_completed(futures):
-            yield future.result()
-    finally:
-        pool.shutdown(wait=True, cancel_futures=True)
+    """Rows from a process pool; a worker that dies breaks the pool, which is started again.
+
+    The meshes not finished when the pool broke are run again in a new
+    pool; a mesh whose pool broke twice is then run alone in a pool of its
+    own, and gets an error row if that one breaks too: only the mesh that
+    kills its worker is lost.
+    """
+    broken = {}
+    rounds = [(list(tasks), workers)]
+    while rounds:
+        batch, n = rounds.pop(0)
+        pool = cf.ProcessPoolExecutor(max_workers=max(1, min(n, len(batch))))
+        retry, alone = [], []
+        try:
+            futures = {pool.submit(_run_one, *submit_args(task)): task for task in batch}
+            for future in cf.as_completed(futures):
+                task = futures[future]
+                try:
+                    row = future.result()
+                except cf.process.BrokenProcessPool as exc:
+                    broken[task] = broken.get(task, 0) + 1
+                    if n == 1 and len(batch) == 1:
+                        yield _died_row(submit_args(task), exc)
+                    else:
+                        (alone if broken[task] >= 2 else retry).append(task)
+                    continue
+                yield row
+        finally:
+            pool.shutdown(wait=True, cancel_futures=True)
+        if retry:
+            rounds.append((retry, workers))
+        rounds.extend(([task], 1) for task in alone)
 
 
 def _dask(tasks, submit_args, client):
     from distributed import as_completed
-    futures = [client.submit(_run_one, *submit_args(task), pure=False) for task in tasks]
+    futures = {client.submit(_run_one, *submit_args(task), pure=False): task for task in tasks}
     try:
         for future in as_completed(futures):
-            yield future.result()
+            try:
+                row = future.result()
+            except Exception as exc:        # KilledWorker: the mesh killed its workers (Dask retried it)
+                row = _died_row(submit_args(futures[future]), exc)
+            yield row
     finally:
         client.cancel([f for f in futures if not f.done()])
 

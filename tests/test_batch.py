@@ -167,3 +167,20 @@ def test_cli(batch, folder, tmp_path, capsys):
     assert f"{n} rows (0 computed" in capsys.readouterr().out
     assert main(["batch", "info", str(tmp_path / "nothing-*.obj"), "--out", str(out), "-q"]) == 1
     assert "no file matches" in capsys.readouterr().err
+
+
+def _crash_on_fin(path, args):
+    import os
+    if path.endswith("fin.obj"):
+        os._exit(3)                     # as a segfault or the OOM killer would: no exception, no row
+    return {"size": os.path.getsize(path)}
+
+
+def test_a_mesh_that_kills_its_worker(batch, folder, monkeypatch):
+    """The process pool restarts; only the mesh that kills its worker gets an error row."""
+    monkeypatch.setitem(batch.JOBS, "crash", batch.Job("crash", _crash_on_fin, "test job"))
+    table = batch.run("crash", [folder], workers=2, time_limit=None)
+    assert len(table) == len(GOOD) + 1 + len(BAD)
+    bad = table[table["status"] != "ok"]
+    assert list(bad["path"].str.rsplit("/", n=1).str[-1]) == ["fin.obj"]
+    assert bad["error_class"].iloc[0] == "BrokenProcessPool" and "worker process died" in bad["error"].iloc[0]
