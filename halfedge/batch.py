@@ -386,6 +386,13 @@ def _frame(pd, rows: list):
     frame = pd.DataFrame(list(latest.values()))
     if frame.empty:
         return pd.DataFrame(columns=list(KEY_COLUMNS))
+    for column in frame.columns:       # counts stay integers and flags booleans beside missing values
+        values = [row[column] for row in latest.values() if row.get(column) is not None
+                  and not (isinstance(row[column], float) and np.isnan(row[column]))]
+        if values and all(isinstance(v, (bool, np.bool_)) for v in values):
+            frame[column] = frame[column].astype("boolean")
+        elif values and all(isinstance(v, (int, np.integer)) and not isinstance(v, bool) for v in values):
+            frame[column] = frame[column].astype("Int64")
     first = [c for c in KEY_COLUMNS if c in frame.columns]
     return frame[first + [c for c in frame.columns if c not in first]].reset_index(drop=True)
 
@@ -538,8 +545,8 @@ def run(job: str, paths, client=None, *, workers: int | None = None, out=None, r
     >>> write_mesh(folder / "torus.obj", shapes.torus(12, 8, 1.0, 0.4))
     >>> _ = (folder / "broken.off").write_text("OFF\\n3 1 0\\n0 0 0\\n")
     >>> table = run("info", [folder], workers=1)
-    >>> table[["status", "genus"]].values.tolist()
-    [['error', nan], ['ok', 1.0]]
+    >>> table["status"].tolist(), table["genus"].tolist()
+    (['error', 'ok'], [<NA>, 1])
     >>> table.error[0].split(":")[0]
     'MeshFileError'
 

@@ -68,7 +68,7 @@ def test_one_row_per_mesh_with_errors(batch, folder, capsys):
             assert row.error == _cli_error(capsys, "info", row.path)     # the CLI's own one-line message
             assert row.error.startswith(row.error_class + ": ")
         else:
-            assert row.status == "ok" and row.manifold is True
+            assert row.status == "ok" and row.manifold == True  # noqa: E712 (a pandas boolean)
             s = info.summary(he.read_mesh(row.path))
             for key in ("vertices", "faces", "genus", "boundary_loops", "obtuse_faces"):
                 assert getattr(row, key) == s[key], (name, key)
@@ -76,7 +76,7 @@ def test_one_row_per_mesh_with_errors(batch, folder, capsys):
             assert row.degenerate_faces == len(s["degenerate_faces"])
             assert json.loads(row.boundary_loop_sizes) == s["boundary_loop_sizes"]
     fin = table[table["path"].str.endswith("fin.obj")].iloc[0]
-    assert fin.error_class == "NonManifoldEdgeError" and fin.manifold is False
+    assert fin.error_class == "NonManifoldEdgeError" and fin.manifold == False  # noqa: E712
 
 
 def test_other_jobs_and_options(batch, folder):
