@@ -136,14 +136,32 @@ def _comparable(frame):
     return frame.astype(object).where(frame.notna(), None)
 
 
-def test_dask_equals_process_pool(batch, folder, tmp_path):
+@pytest.fixture(scope="module")
+def thirty(folder, tmp_path_factory):
+    """30 generated meshes (tori, spheres, disks, OBJ/OFF/PLY) and the broken files of ``folder``."""
+    d = tmp_path_factory.mktemp("thirty")
+    for i in range(30):
+        mesh = (shapes.torus(10 + i, 6 + i // 3, 1.0, 0.4), shapes.icosphere(1 + i % 3), shapes.disk(2 + i % 5))[i % 3]
+        he.write_mesh(d / f"m{i:02d}.{('obj', 'off', 'ply')[i % 3]}", mesh)
+    for name in BAD:
+        (d / name).write_bytes((folder / name).read_bytes())
+    return d
+
+
+def test_dask_equals_process_pool(batch, thirty, tmp_path):
     distributed = require_package("distributed", "batch", "the Dask path of halfedge.batch")
     require_package("pyarrow", "batch", "Parquet tables")
+    folder = thirty
     pool = batch.run("info", [folder], workers=2, out=tmp_path / "pool.parquet")
     with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=False,
                                   dashboard_address=None) as cluster, distributed.Client(cluster) as client:
         dask = batch.run("info", [folder], client, out=tmp_path / "dask.parquet")
         dask_geo = batch.run("geodesics", [folder], client)
+        big = tmp_path / "big"
+        big.mkdir()
+        he.write_mesh(big / "big.obj", shapes.icosphere(5))
+        late = batch.run("info", [big], client, time_limit=1e-3)        # the thread fallback of the time limit
+        assert late["status"][0] == "timeout" and late["error_class"][0] == "MeshTimeoutError"
     serial_geo = batch.run("geodesics", [folder], workers=1)
     for a, b in ((pool, dask), (serial_geo, dask_geo)):
         a, b = _comparable(a), _comparable(b)
@@ -151,7 +169,7 @@ def test_dask_equals_process_pool(batch, folder, tmp_path):
         assert a.to_dict("records") == b.to_dict("records")
     assert _comparable(batch.read_table(tmp_path / "dask.parquet")).to_dict("records") == \
         _comparable(dask).to_dict("records")
-    assert (dask["status"] == "error").sum() == len(BAD)
+    assert len(dask) == 33 and (dask["status"] == "error").sum() == len(BAD)
 
 
 def test_cli(batch, folder, tmp_path, capsys):
@@ -184,3 +202,36 @@ def test_a_mesh_that_kills_its_worker(batch, folder, monkeypatch):
     bad = table[table["status"] != "ok"]
     assert list(bad["path"].str.rsplit("/", n=1).str[-1]) == ["fin.obj"]
     assert bad["error_class"].iloc[0] == "BrokenProcessPool" and "worker process died" in bad["error"].iloc[0]
+
+
+def test_resume_after_the_run_is_killed(batch, tmp_path):
+    """SIGKILL the ``halfedge batch`` process halfway: --resume computes only the missing rows."""
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+    folder = tmp_path / "meshes"
+    folder.mkdir()
+    for i in range(12):
+        he.write_mesh(folder / f"t{i:02d}.obj", shapes.torus(110 + i, 55, 1.0, 0.4))
+    out = tmp_path / "t.csv"
+    journal = tmp_path / "t.csv.partial.jsonl"
+    cmd = [sys.executable, "-m", "halfedge.apps.cli", "batch", "geodesics", str(folder), "--out", str(out),
+           "--pool", "--workers", "1", "-q"]
+    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    deadline = time.monotonic() + 60
+    while time.monotonic() < deadline and proc.poll() is None:
+        if journal.exists() and journal.read_text().count("\n") >= 3:
+            break
+        time.sleep(0.02)
+    os.kill(proc.pid, signal.SIGKILL)
+    proc.wait()
+    assert not out.exists(), "the run ended before it could be killed"
+    done = batch.read_table(out)
+    assert 3 <= len(done) < 12
+    calls = []
+    table = batch.run("geodesics", [folder], workers=1, out=out, resume=True, progress=calls.append)
+    assert calls[0] == 12 - len(done) and len(table) == 12 and (table["status"] == "ok").all()
+    kept = table.set_index("path").loc[done["path"], "seconds"]
+    assert np.allclose(kept.to_numpy(float), done["seconds"].to_numpy(float))
