@@ -420,6 +420,15 @@ def _died_row(args, exc) -> dict:
             "error": f"{type(exc).__name__}: the worker process died on this mesh ({message})", "seconds": None}
 
 
+def _exit_with_parent(parent: int) -> None:
+    """Pool worker initializer: exit when the ``run`` process is gone (killed: its workers would stay)."""
+    def watch():
+        while os.getppid() == parent:
+            time.sleep(0.5)
+        os._exit(1)
+    threading.Thread(target=watch, daemon=True, name="halfedge-batch-parent-watch").start()
+
+
 def _process_pool(tasks, submit_args, workers):
     """Rows from a process pool; a worker that dies breaks the pool, which is started again.
 
@@ -432,7 +441,8 @@ def _process_pool(tasks, submit_args, workers):
     rounds = [(list(tasks), workers)]
     while rounds:
         batch, n = rounds.pop(0)
-        pool = cf.ProcessPoolExecutor(max_workers=max(1, min(n, len(batch))))
+        pool = cf.ProcessPoolExecutor(max_workers=max(1, min(n, len(batch))), initializer=_exit_with_parent,
+                                      initargs=(os.getpid(),))
         retry, alone = [], []
         try:
             futures = {pool.submit(_run_one, *submit_args(task)): task for task in batch}
@@ -457,13 +467,15 @@ def _process_pool(tasks, submit_args, workers):
 
 def _dask(tasks, submit_args, client):
     from distributed import as_completed
-    futures = {client.submit(_run_one, *submit_args(task), pure=False): task for task in tasks}
+    columns = list(zip(*(submit_args(task) for task in tasks)))
+    futures = client.map(_run_one, *columns, pure=False)     # one message to the scheduler, not one per mesh
+    task_of = dict(zip((f.key for f in futures), tasks))
     try:
-        for future in as_completed(futures):
-            try:
-                row = future.result()
-            except Exception as exc:        # KilledWorker: the mesh killed its workers (Dask retried it)
-                row = _died_row(submit_args(futures[future]), exc)
+        # with_results: results stream back in the background (a result() per future is a round trip)
+        for future, row in as_completed(futures, with_results=True, raise_errors=False):
+            if future.status != "finished":     # KilledWorker: the mesh killed its workers (Dask retried it)
+                exc = future.exception()
+                row = _died_row(submit_args(task_of[future.key]), exc)
             yield row
     finally:
         client.cancel([f for f in futures if not f.done()])

@@ -204,6 +204,18 @@ def test_a_mesh_that_kills_its_worker(batch, folder, monkeypatch):
     assert bad["error_class"].iloc[0] == "BrokenProcessPool" and "worker process died" in bad["error"].iloc[0]
 
 
+def _processes_naming(text: str) -> list:
+    from pathlib import Path
+    found = []
+    for proc in Path("/proc").glob("[0-9]*"):
+        try:
+            if text.encode() in (proc / "cmdline").read_bytes():
+                found.append(int(proc.name))
+        except OSError:
+            pass
+    return found
+
+
 def test_resume_after_the_run_is_killed(batch, tmp_path):
     """SIGKILL the ``halfedge batch`` process halfway: --resume computes only the missing rows."""
     import os
@@ -218,7 +230,7 @@ def test_resume_after_the_run_is_killed(batch, tmp_path):
     out = tmp_path / "t.csv"
     journal = tmp_path / "t.csv.partial.jsonl"
     cmd = [sys.executable, "-m", "halfedge.apps.cli", "batch", "geodesics", str(folder), "--out", str(out),
-           "--pool", "--workers", "1", "-q"]
+           "--pool", "--workers", "2", "-q"]
     proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     deadline = time.monotonic() + 60
     while time.monotonic() < deadline and proc.poll() is None:
@@ -227,6 +239,10 @@ def test_resume_after_the_run_is_killed(batch, tmp_path):
         time.sleep(0.02)
     os.kill(proc.pid, signal.SIGKILL)
     proc.wait()
+    deadline = time.monotonic() + 10                     # its pool workers follow it
+    while time.monotonic() < deadline and _processes_naming(str(out)):
+        time.sleep(0.1)
+    assert not _processes_naming(str(out)), "pool workers outlived the killed run"
     assert not out.exists(), "the run ended before it could be killed"
     done = batch.read_table(out)
     assert 3 <= len(done) < 12
