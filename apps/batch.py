@@ -12,7 +12,7 @@ NAME = "batch"
 HELP = "run info, geodesics, curvature, spectrum or repair over many meshes: one table row per mesh"
 DESCRIPTION = """\
 Runs COMMAND (info, geodesics, curvature, spectrum or repair, with the
-command's default options) over INPUTS: mesh files, folders (their OBJ,
+command's default options or --job-args) over INPUTS: mesh files, folders (their OBJ,
 OFF and PLY files, recursively) and globs, and writes one row per mesh to
 TABLE (Parquet for .parquet, else CSV): the numbers the command prints,
 or, for a file it cannot process, the error class and the one-line
@@ -44,6 +44,9 @@ def add_arguments(p) -> None:
                        help="a plain process pool even when Dask is installed")
     p.add_argument("--workers", type=int, default=None, metavar="N",
                    help="worker processes of the local cluster or pool (default: one per core)")
+    p.add_argument("--job-args", metavar="ARGS", default=None,
+                   help="options of COMMAND as on its own command line, in one quoted word "
+                        "(--job-args='--farthest 4', --job-args='--kind mean', --job-args='-k 6')")
     p.add_argument("--resume", action="store_true", help="skip the meshes already in TABLE")
     p.add_argument("--time-limit", type=float, default=DEFAULT_TIME_LIMIT, metavar="S",
                    help=f"seconds per mesh before its row says timeout (default {DEFAULT_TIME_LIMIT:g}; 0: none)")
@@ -67,6 +70,8 @@ def run(args, log) -> int:
     from halfedge import batch
     if args.workers is not None and args.workers < 1:
         raise ValueError(f"--workers {args.workers}: need at least 1")
+    import shlex
+    options = shlex.split(args.job_args) if args.job_args else None
     client, where = _where(args, log)
     names = batch.expand_inputs(args.inputs)
     log.info(f"batch {args.job}: {fmt_count(len(names))} mesh file(s) on {where} -> {args.out}")
@@ -95,7 +100,8 @@ def run(args, log) -> int:
     start = time.perf_counter()
     try:
         table = batch.run(args.job, names, client, workers=args.workers, out=args.out, resume=args.resume,
-                          time_limit=args.time_limit or None, progress=progress)
+                          time_limit=args.time_limit or None, options=options,
+                          progress=progress)
     finally:
         if bar is not None:
             bar.close()

@@ -34,6 +34,7 @@ __all__ = [
     "make_solver",
     "warm_up_backend",
     "check_vertex",
+    "farthest_sources",
     "check_face",
     "fmt_count",
     "fmt_seconds",
@@ -300,6 +301,41 @@ def make_solver(mesh, args, log: Log):
     if solver.default_reason:
         log.detail(f"  default t_coef {solver.t_coef:g}, boundary {solver.boundary} ({solver.default_reason})")
     return solver
+
+
+def farthest_sources(solver, first: int, k: int) -> list:
+    """k well-spread sources: each next one is the vertex farthest from the previous ones
+    (by the heat-method distance itself, re-using the factorization: Q12 at work).
+
+    Parameters
+    ----------
+    solver : halfedge.solvers.HeatGeodesics
+        The solver (its factorizations are reused for every source).
+    first : int
+        The first source vertex.
+    k : int
+        Number of sources wanted (fewer when the mesh has fewer reachable vertices).
+
+    Returns
+    -------
+    list of int
+
+    Examples
+    --------
+    >>> from halfedge import shapes, solvers
+    >>> s = farthest_sources(solvers.HeatGeodesics(shapes.icosphere(2)), 0, 3)
+    >>> len(s), s[0]
+    (3, 0)
+    """
+    sources = [first]
+    nearest = solver.distance(first)
+    while len(sources) < k:
+        v = int(np.argmax(np.where(np.isfinite(nearest), nearest, -1.0)))
+        if v in sources:
+            break
+        sources.append(v)
+        nearest = np.minimum(nearest, solver.distance(v))
+    return sources
 
 
 def check_sources(mesh, sources) -> list:

@@ -6,8 +6,8 @@ import time
 
 import numpy as np
 
-from .common import (DEFAULT_CLOSED, add_heat_arguments, camera_vertices, check_sources, fmt_count, fmt_seconds,
-                     load_mesh, make_solver, save_fields, source_positions)
+from .common import (DEFAULT_CLOSED, add_heat_arguments, camera_vertices, check_sources, farthest_sources, fmt_count,
+                     fmt_seconds, load_mesh, make_solver, save_fields, source_positions)
 from .viewer import Viewer
 
 NAME = "geodesics"
@@ -38,6 +38,9 @@ def add_arguments(p) -> None:
     add_heat_arguments(p)
     p.add_argument("--each", action="store_true",
                    help="one distance field per source (many right-hand sides at once) instead of one set")
+    p.add_argument("--farthest", type=int, default=None, metavar="K",
+                   help="use K well-spread sources instead: the first --source (a vertex), then each next vertex "
+                        "farthest from those chosen (by the heat distance, the factorizations reused)")
 
 
 def distance_quantity(surface, d, name: str = "distance", enabled: bool = True) -> None:
@@ -88,6 +91,14 @@ def compute(mesh, args, log) -> dict:
     """
     sources = check_sources(mesh, args.source)
     solver = make_solver(mesh, args, log)
+    if getattr(args, "farthest", None):
+        if args.farthest < 1:
+            raise ValueError(f"--farthest {args.farthest}: need at least 1 source")
+        if not isinstance(sources[0], (int, np.integer)):
+            raise ValueError("--farthest starts from a vertex: the first --source must be a vertex id")
+        with log.stage(f"{args.farthest} farthest-point sources from vertex {sources[0]}", key="farthest"):
+            sources = farthest_sources(solver, int(sources[0]), args.farthest)
+        log.info(f"  sources: {' '.join(map(str, sources))}")
     extra = {}
     if args.each and len(sources) > 1:
         start = time.perf_counter()
@@ -125,7 +136,7 @@ def compute(mesh, args, log) -> dict:
                "distance_median": float(np.median(d[finite])), "unreachable_vertices": int((~finite).sum()),
                "second_source": v2}
     summary.update({f"seconds_{key}": float(log.timings[key])
-                    for key in ("assemble", "factorize", "distance", "second") if key in log.timings})
+                    for key in ("assemble", "factorize", "farthest", "distance", "second") if key in log.timings})
     return {"distance": d, "solver": solver, "sources": sources, "extra": extra, "summary": summary}
 
 

@@ -18,8 +18,8 @@ import halfedge as he
 from halfedge import solvers
 
 from . import geodesics, gradient, heat, identities, info, laplace, laplacian, warmup
-from .common import (DEFAULT_CLOSED, DEFAULT_OPEN, FUNCTIONS, Log, example_function, fmt_count, fmt_seconds,
-                     load_mesh, warm_up_backend)
+from .common import (DEFAULT_CLOSED, DEFAULT_OPEN, FUNCTIONS, Log, example_function, farthest_sources, fmt_count,
+                     fmt_seconds, load_mesh, warm_up_backend)
 from .viewer import Viewer
 
 NAME = "practical"
@@ -116,20 +116,6 @@ class Practical:
         path = viewer.screenshot(self.out / name)
         self.log.detail(f"  wrote {path}")
         return path
-
-
-def _farthest_sources(solver, first: int, k: int) -> list:
-    """k well-spread sources: each next one is the vertex farthest from the previous ones
-    (by the heat-method distance itself, re-using the factorization: Q12 at work)."""
-    sources = [first]
-    nearest = solver.distance(first)
-    while len(sources) < k:
-        v = int(np.argmax(np.where(np.isfinite(nearest), nearest, -1.0)))
-        if v in sources:
-            break
-        sources.append(v)
-        nearest = np.minimum(nearest, solver.distance(v))
-    return sources
 
 
 def _exact_distance(mesh, source: int):
@@ -335,7 +321,7 @@ def _step_Q10(run: Practical) -> None:
     t0 = time.perf_counter()
     d = solver.distance(0)
     single = time.perf_counter() - t0
-    sources = _farthest_sources(solver, 0, max(2, run.args.n_sources))
+    sources = farthest_sources(solver, 0, max(2, run.args.n_sources))
     d_many = solver.distance(sources)
     run.sources = sources
     run.report.add("## Q10. Geodesics in heat", "",

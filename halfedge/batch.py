@@ -188,6 +188,12 @@ def _command_args(job: str, path: str, options: dict | None):
     if job not in {module.NAME for module in COMMANDS}:
         return argparse.Namespace(**{key.replace("-", "_"): value for key, value in (options or {}).items()})
     argv = [job, path] + (["--no-screenshot"] if job in ("geodesics", "curvature", "spectrum") else [])
+    if isinstance(options, (list, tuple)):          # the command's own command-line options
+        try:
+            return _parser().parse_args(argv + [str(a) for a in options])
+        except SystemExit:
+            raise ValueError(f"invalid options for halfedge {job}: {' '.join(map(str, options))} "
+                             f"(see halfedge {job} --help)") from None
     args = _parser().parse_args(argv)
     for key, value in (options or {}).items():
         key = key.replace("-", "_")
@@ -523,10 +529,11 @@ def run(job: str, paths, client=None, *, workers: int | None = None, out=None, r
     time_limit : float or None
         Seconds per mesh (default :data:`DEFAULT_TIME_LIMIT`); a mesh past
         it gets a ``"timeout"`` row. None: no limit.
-    options : dict, optional
-        Options of the command overriding its defaults, by their
-        ``argparse`` names (``{"source": [3]}`` for geodesics,
-        ``{"kind": "mean"}`` for curvature, ``{"k": 6}`` for spectrum).
+    options : dict or list of str, optional
+        Options of the command overriding its defaults: a dict by their
+        ``argparse`` names (``{"source": [3]}`` or ``{"farthest": 4}`` for
+        geodesics, ``{"kind": "mean"}`` for curvature, ``{"k": 6}`` for
+        spectrum), or the command-line words (``["--farthest", "4"]``).
     progress : callable, optional
         Called first with the number of meshes to compute (an int: those
         not kept from the table), then with each new row (a dict) as it

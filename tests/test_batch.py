@@ -90,6 +90,10 @@ def test_other_jobs_and_options(batch, folder):
     assert abs(s["eigenvalue_0"][0]) < 1e-8 and s["eigenvalue_3"][0] > 0
     r = batch.run("repair", [folder / "fin.obj"], workers=1)
     assert r["status"][0] == "ok" and r["non_manifold_edges"][0] == 1
+    f = batch.run("geodesics", good[:1], workers=1, options=["--farthest", "3"])
+    assert len(f["sources"][0].split()) == 3 and f["sources"][0].startswith("0 ")
+    with pytest.raises(ValueError, match="invalid options"):
+        batch.run("geodesics", good, options=["--bogus"])
     with pytest.raises(ValueError, match="no option"):
         batch.run("info", good, options={"nonsense": 1})
     with pytest.raises(KeyError, match="unknown job"):
@@ -183,6 +187,10 @@ def test_cli(batch, folder, tmp_path, capsys):
     assert len(batch.read_table(out)) == n
     assert main(["batch", "info", str(folder), "--out", str(out), "--pool", "--workers", "1", "--resume"]) == 0
     assert f"{n} rows (0 computed" in capsys.readouterr().out
+    geo = tmp_path / "g.csv"
+    assert main(["batch", "geodesics", str(folder / "torus.obj"), "--out", str(geo), "--pool", "--workers", "1",
+                 "--job-args=--farthest 2 --cotan", "-q"]) == 0
+    assert len(batch.read_table(geo)["sources"][0].split()) == 2
     assert main(["batch", "info", str(tmp_path / "nothing-*.obj"), "--out", str(out), "-q"]) == 1
     assert "no file matches" in capsys.readouterr().err
 
