@@ -524,8 +524,9 @@ def run(job: str, paths, client=None, *, workers: int | None = None, out=None, r
         written and the journal removed at the end.
     resume : bool
         Keep the rows of ``out`` (and of its journal) and compute only the
-        meshes whose (path, content hash) has no row yet. Without it an
-        existing table is replaced.
+        meshes whose (path, content hash) has no row yet; the row of a file
+        that changed since is replaced, rows of files not in ``paths`` are
+        kept. Without it an existing table is replaced.
     time_limit : float or None
         Seconds per mesh (default :data:`DEFAULT_TIME_LIMIT`); a mesh past
         it gets a ``"timeout"`` row. None: no limit.
@@ -552,7 +553,7 @@ def run(job: str, paths, client=None, *, workers: int | None = None, out=None, r
     KeyError
         ``job`` is not a name of :data:`JOBS`.
     ValueError
-        An unknown option.
+        An unknown option, or ``resume`` on a table of another job.
     FileNotFoundError
         An input matches no file.
 
@@ -580,7 +581,14 @@ def run(job: str, paths, client=None, *, workers: int | None = None, out=None, r
     previous = []
     if out is not None:
         if resume:
-            previous = [r for r in _read_rows(out) if r.get("job") in (None, job)]
+            previous = _read_rows(out)
+            others = sorted({str(r.get("job")) for r in previous} - {job})
+            if others:
+                raise ValueError(f"{out} holds rows of the {', '.join(others)} job, not {job}: resume it with "
+                                 f"the same job, or write {job} to another table")
+            current = dict(keys)
+            # a file changed since its row was written (new hash) is computed again, its old row dropped
+            previous = [r for r in previous if current.get(r.get("path"), r.get("hash")) == r.get("hash")]
         else:
             for stale in (out, _journal(out)):
                 if stale.exists():

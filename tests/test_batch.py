@@ -132,6 +132,22 @@ def test_resume_after_interrupt(batch, folder, tmp_path):
     calls.clear()
     again = batch.run("info", [folder], workers=1, out=out, resume=True, progress=calls.append)
     assert calls == [0] and len(again) == n
+    with pytest.raises(ValueError, match="rows of the info job"):
+        batch.run("curvature", [folder], workers=1, out=out, resume=True)
+
+
+def test_resume_recomputes_a_changed_file(batch, tmp_path):
+    he.write_mesh(tmp_path / "a.obj", shapes.torus(10, 6, 1.0, 0.4))
+    he.write_mesh(tmp_path / "b.obj", shapes.icosphere(1))
+    out = tmp_path / "t.parquet"
+    require_package("pyarrow", "batch", "Parquet tables")
+    first = batch.run("info", [tmp_path], workers=1, out=out)
+    he.write_mesh(tmp_path / "b.obj", shapes.icosphere(2))
+    calls = []
+    table = batch.run("info", [tmp_path], workers=1, out=out, resume=True, progress=calls.append)
+    assert calls[0] == 1 and len(table) == 2 and table["path"].is_unique
+    assert table["hash"][0] == first["hash"][0] and table["hash"][1] != first["hash"][1]
+    assert table["vertices"][1] == shapes.icosphere(2).n_vertices
 
 
 def _comparable(frame):
@@ -161,6 +177,8 @@ def test_dask_equals_process_pool(batch, thirty, tmp_path):
                                   dashboard_address=None) as cluster, distributed.Client(cluster) as client:
         dask = batch.run("info", [folder], client, out=tmp_path / "dask.parquet")
         dask_geo = batch.run("geodesics", [folder], client)
+        by_address = batch.run("info", [folder], cluster.scheduler_address)     # --scheduler ADDRESS
+        assert _comparable(by_address).to_dict("records") == _comparable(dask).to_dict("records")
         big = tmp_path / "big"
         big.mkdir()
         he.write_mesh(big / "big.obj", shapes.icosphere(5))
