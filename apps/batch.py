@@ -68,6 +68,8 @@ def _where(args, log):
 
 def run(args, log) -> int:
     from halfedge import batch
+    if args.save:
+        raise ValueError("batch writes its rows to --out: --save is not used here")
     if args.workers is not None and args.workers < 1:
         raise ValueError(f"--workers {args.workers}: need at least 1")
     import shlex

@@ -277,3 +277,13 @@ def test_resume_after_the_run_is_killed(batch, tmp_path):
     assert calls[0] == 12 - len(done) and len(table) == 12 and (table["status"] == "ok").all()
     kept = table.set_index("path").loc[done["path"], "seconds"]
     assert np.allclose(kept.to_numpy(float), done["seconds"].to_numpy(float))
+
+
+def test_docstring_examples(batch):
+    """The examples of halfedge.batch and of the command functions it reuses run as written."""
+    import doctest
+    from halfedge.apps import common, curvature, geodesics
+    for module in (batch, common, curvature, geodesics):
+        result = doctest.testmod(module, optionflags=doctest.NORMALIZE_WHITESPACE)
+        assert result.failed == 0, module.__name__
+    assert doctest.testmod(batch).attempted >= 10
