@@ -7,7 +7,9 @@ temporary folder, then times: a plain loop calling the job's own function
 in this process (the reference), ``run(..., workers=1)`` (in this process:
 the overhead of hashing, rows and the journal), the process pool at 1 and 2
 workers, and a ``dask.distributed.LocalCluster`` at 1 and 2 workers (when
-installed). Overhead at ``n`` workers is ``time_n * n / time_loop - 1``:
+installed; :func:`halfedge.batch.local_cluster`, the cluster of ``run(...,
+"local")``). One-time start-up (imports, starting the cluster) is kept out
+of the timings, as it is for the loop. Overhead at ``n`` workers is ``time_n * n / time_loop - 1``:
 the part of ``n`` cores' time not spent in the jobs; the goal of the
 datasets step is at most 10% at 2 workers for meshes of 10k faces.
 """
@@ -56,6 +58,7 @@ def main(argv=None) -> dict:
             for name in names:
                 job.function(name, batch._command_args(args.job, name, None))
         loop()                                               # imports and caches out of the timings
+        batch.run(args.job, names[:2], workers=1)            # and run's own (pandas): a one-time start-up cost
         runs = {"plain loop": timed(loop), "run, in process": timed(lambda: batch.run(args.job, names, workers=1))}
         for n in args.workers:
             if n > 1:
@@ -66,8 +69,7 @@ def main(argv=None) -> dict:
             distributed = None
         if distributed is not None:
             for n in args.workers:
-                with distributed.LocalCluster(n_workers=n, threads_per_worker=1, dashboard_address=None) as cluster, \
-                        distributed.Client(cluster) as client:
+                with batch.local_cluster(n) as cluster, distributed.Client(cluster) as client:
                     batch.run(args.job, names[:2 * n], client)     # workers import halfedge out of the timing
                     runs[f"dask LocalCluster, {n} workers"] = timed(lambda: batch.run(args.job, names, client))
     loop_time = runs["plain loop"]

@@ -40,7 +40,7 @@ from typing import Callable, Iterable
 
 import numpy as np
 
-__all__ = ["run", "JOBS", "Job", "expand_inputs", "content_hash", "read_table", "MESH_SUFFIXES",
+__all__ = ["run", "local_cluster", "JOBS", "Job", "expand_inputs", "content_hash", "read_table", "MESH_SUFFIXES",
            "DEFAULT_TIME_LIMIT", "MeshTimeoutError"]
 
 #: File suffixes that :func:`expand_inputs` collects from folders.
@@ -487,15 +487,66 @@ def _dask(tasks, submit_args, client):
         client.cancel([f for f in futures if not f.done()])
 
 
+#: What Dask's nannies put in the environment of a worker before starting it, which slows numpy-heavy jobs.
+_DASK_MALLOC_KEY = "distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_"
+
+
+def local_cluster(workers: int | None = None):
+    """A ``distributed.LocalCluster`` of single-threaded worker processes, with glibc's default malloc.
+
+    Dask starts its workers with ``MALLOC_TRIM_THRESHOLD_=65536`` (to give
+    memory back to the system sooner). Setting that variable also fixes
+    glibc's ``mmap`` threshold at 128 KiB, so every array of more than 16k
+    float64 values is fresh memory from the kernel, paid in page faults on
+    first touch: the ``info`` job of a 10k-face mesh ran 1.5x slower in such
+    a worker than in a plain process (docs/datasets.md). This cluster's
+    workers start without the variable (unless it is set in this process's
+    environment by the user), like a plain Python process.
+
+    Parameters
+    ----------
+    workers : int, optional
+        Number of worker processes (default ``os.cpu_count()``).
+
+    Returns
+    -------
+    distributed.LocalCluster
+        Close it when done (it is a context manager); ``run(job, paths,
+        distributed.Client(cluster))`` uses it.
+
+    Examples
+    --------
+    >>> import distributed
+    >>> from halfedge import batch
+    >>> with batch.local_cluster(1) as cluster:           # doctest: +SKIP
+    ...     with distributed.Client(cluster) as client:
+    ...         table = batch.run("info", ["meshes/"], client)
+    """
+    import dask
+    from distributed import LocalCluster
+    inherited = os.environ.get("MALLOC_TRIM_THRESHOLD_")
+    # a nanny copies its variables into this process's environment: one left by an earlier cluster
+    # (Dask's value) would be inherited by the new workers, so it is taken out while they start
+    dask_value = str(dask.config.get(_DASK_MALLOC_KEY, None))
+    left_by_dask = inherited is not None and inherited == dask_value
+    if left_by_dask:
+        del os.environ["MALLOC_TRIM_THRESHOLD_"]
+    try:
+        with dask.config.set({_DASK_MALLOC_KEY: None}):
+            return LocalCluster(n_workers=workers or os.cpu_count() or 1, threads_per_worker=1,
+                                dashboard_address=None)
+    finally:
+        if left_by_dask:
+            os.environ["MALLOC_TRIM_THRESHOLD_"] = inherited
+
+
 def _dask_client(client, workers):
     """``(client, owned)`` for ``client`` (a Client, ``"local"`` or a scheduler address)."""
-    from distributed import Client, LocalCluster
+    from distributed import Client
     if not isinstance(client, str):
         return client, False
     if client == "local":
-        cluster = LocalCluster(n_workers=workers or os.cpu_count() or 1, threads_per_worker=1,
-                               dashboard_address=None)
-        return Client(cluster), True
+        return Client(local_cluster(workers)), True
     return Client(client), True
 
 

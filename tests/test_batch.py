@@ -287,3 +287,20 @@ def test_docstring_examples(batch):
         result = doctest.testmod(module, optionflags=doctest.NORMALIZE_WHITESPACE)
         assert result.failed == 0, module.__name__
     assert doctest.testmod(batch).attempted >= 10
+
+
+def _malloc_variable():
+    import os
+    return os.environ.get("MALLOC_TRIM_THRESHOLD_")
+
+
+def test_local_cluster_workers_keep_the_default_malloc(batch, monkeypatch):
+    """Dask's MALLOC_TRIM_THRESHOLD_ (left in this process by an earlier cluster) is not given to the workers."""
+    distributed = require_package("distributed", "batch", "the Dask path of halfedge.batch")
+    import dask
+    dask_value = str(dask.config.get("distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_"))
+    monkeypatch.setenv("MALLOC_TRIM_THRESHOLD_", dask_value)      # what a default LocalCluster leaves behind
+    with batch.local_cluster(1) as cluster, distributed.Client(cluster) as client:
+        assert client.submit(_malloc_variable).result() is None
+        assert len(client.scheduler_info()["workers"]) == 1
+    assert _malloc_variable() == dask_value                         # this process's environment is restored
