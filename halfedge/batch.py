@@ -248,8 +248,10 @@ def _with_time_limit(function, seconds):
 def _run_one(job: str, path: str, digest: str, options: dict | None, time_limit: float | None) -> dict:
     """The row of one mesh (never raises for the mesh's own errors)."""
     from halfedge.apps.cli import _one_line
-    row = {"path": path, "hash": digest, "job": job, "status": "ok", "error_class": None, "error": None}
     start = time.perf_counter()
+    if digest is None:          # hashed here, in parallel, unless resume needed the keys first
+        digest = content_hash(path)
+    row = {"path": path, "hash": digest, "job": job, "status": "ok", "error_class": None, "error": None}
     try:
         args = _command_args(job, path, options)
         row.update(_with_time_limit(lambda: JOBS[job].function(path, args), time_limit))
@@ -413,6 +415,24 @@ def _write_table(frame, out: Path) -> None:
 
 
 # --------------------------------------------------------------- execution
+#: A task of the process pool or of Dask runs up to this many meshes one after the other: one
+#: task per mesh costs the scheduler (and the pool) a round trip per mesh, which for meshes of
+#: 10k faces (15-20 ms each) was a large part of the time (docs/datasets.md). Small enough that a
+#: run killed mid-way loses few meshes, and that every worker gets several tasks.
+MAX_MESHES_PER_TASK = 8
+
+
+def _chunks(tasks: list, workers: int) -> list:
+    """``tasks`` in consecutive groups of at most :data:`MAX_MESHES_PER_TASK`, at least 4 per worker."""
+    size = max(1, min(MAX_MESHES_PER_TASK, len(tasks) // (4 * max(1, workers))))
+    return [tasks[i:i + size] for i in range(0, len(tasks), size)]
+
+
+def _run_many(args: list) -> list:
+    """The rows of several meshes, one after the other (a task of the pool or of Dask)."""
+    return [_run_one(*a) for a in args]
+
+
 def _in_process(tasks, submit_args):
     for task in tasks:
         yield _run_one(*submit_args(task))
@@ -421,6 +441,7 @@ def _in_process(tasks, submit_args):
 def _died_row(args, exc) -> dict:
     """The row of a mesh whose worker process died (killed, out of memory, a crash in compiled code)."""
     job, path, digest = args[:3]
+    digest = content_hash(path) if digest is None else digest
     message = " ".join(str(exc).split()) or type(exc).__name__
     return {"path": path, "hash": digest, "job": job, "status": "error", "error_class": type(exc).__name__,
             "error": f"{type(exc).__name__}: the worker process died on this mesh ({message})", "seconds": None}
@@ -438,51 +459,80 @@ def _exit_with_parent(parent: int) -> None:
 def _process_pool(tasks, submit_args, workers):
     """Rows from a process pool; a worker that dies breaks the pool, which is started again.
 
-    The meshes not finished when the pool broke are run again in a new
+    The first round runs the meshes in groups (:func:`_chunks`). The meshes
+    not finished when the pool broke are run again one per task in a new
     pool; a mesh whose pool broke twice is then run alone in a pool of its
     own, and gets an error row if that one breaks too: only the mesh that
     kills its worker is lost.
     """
     broken = {}
-    rounds = [(list(tasks), workers)]
+    rounds = [(_chunks(list(tasks), workers), workers)]
     while rounds:
-        batch, n = rounds.pop(0)
-        pool = cf.ProcessPoolExecutor(max_workers=max(1, min(n, len(batch))), initializer=_exit_with_parent,
+        groups, n = rounds.pop(0)
+        pool = cf.ProcessPoolExecutor(max_workers=max(1, min(n, len(groups))), initializer=_exit_with_parent,
                                       initargs=(os.getpid(),))
         retry, alone = [], []
         try:
-            futures = {pool.submit(_run_one, *submit_args(task)): task for task in batch}
+            futures = {pool.submit(_run_many, [submit_args(task) for task in group]): group for group in groups}
             for future in cf.as_completed(futures):
-                task = futures[future]
+                group = futures[future]
                 try:
-                    row = future.result()
+                    rows = future.result()
                 except cf.process.BrokenProcessPool as exc:
-                    broken[task] = broken.get(task, 0) + 1
-                    if n == 1 and len(batch) == 1:
-                        yield _died_row(submit_args(task), exc)
-                    else:
-                        (alone if broken[task] >= 2 else retry).append(task)
+                    for task in group:
+                        broken[task] = broken.get(task, 0) + 1
+                        if n == 1 and len(groups) == 1 and len(group) == 1:
+                            yield _died_row(submit_args(task), exc)
+                        else:
+                            (alone if broken[task] >= 2 else retry).append(task)
                     continue
-                yield row
+                yield from rows
         finally:
             pool.shutdown(wait=True, cancel_futures=True)
         if retry:
-            rounds.append((retry, workers))
-        rounds.extend(([task], 1) for task in alone)
+            rounds.append(([[task] for task in retry], workers))
+        rounds.extend(([[task]], 1) for task in alone)
 
 
 def _dask(tasks, submit_args, client):
+    """Rows from a Dask cluster: groups of meshes (:func:`_chunks`), then one per task where a group died.
+
+    A task whose workers died (``KilledWorker``, after Dask's own retries)
+    has its meshes run again one per task, and a mesh whose task died again
+    is run alone on the cluster (a worker's death also fails the tasks
+    queued on it): only the mesh that kills its workers gets an error row.
+    """
     from distributed import as_completed
-    columns = list(zip(*(submit_args(task) for task in tasks)))
-    futures = client.map(_run_one, *columns, pure=False)     # one message to the scheduler, not one per mesh
-    task_of = dict(zip((f.key for f in futures), tasks))
+    from distributed import wait as distributed_wait
+    workers = max(1, len(client.scheduler_info().get("workers", {})))
+    groups = _chunks(list(tasks), workers)
+    # one message to the scheduler, not one per group
+    futures = client.map(_run_many, [[submit_args(task) for task in group] for group in groups], pure=False)
+    group_of = dict(zip((f.key for f in futures), groups))
+    singles = []
     try:
         # with_results: results stream back in the background (a result() per future is a round trip)
-        for future, row in as_completed(futures, with_results=True, raise_errors=False):
-            if future.status != "finished":     # KilledWorker: the mesh killed its workers (Dask retried it)
-                exc = future.exception()
-                row = _died_row(submit_args(task_of[future.key]), exc)
-            yield row
+        for future, rows in as_completed(futures, with_results=True, raise_errors=False):
+            if future.status == "finished":
+                yield from rows
+            else:             # KilledWorker: a mesh of the group killed its workers; find which, one by one
+                singles.extend(group_of[future.key])
+        alone = []
+        if singles:
+            futures = client.map(_run_one, *zip(*(submit_args(task) for task in singles)), pure=False)
+            task_of = dict(zip((f.key for f in futures), singles))
+            for future, row in as_completed(futures, with_results=True, raise_errors=False):
+                if future.status == "finished":
+                    yield row
+                else:         # the culprit, or a mesh queued on the worker it killed: run it alone
+                    alone.append(task_of[future.key])
+        for task in alone:
+            futures = [client.submit(_run_one, *submit_args(task), pure=False)]
+            distributed_wait(futures)
+            if futures[0].status == "finished":
+                yield futures[0].result()
+            else:
+                yield _died_row(submit_args(task), futures[0].exception())
     finally:
         client.cancel([f for f in futures if not f.done()])
 
@@ -627,8 +677,9 @@ def run(job: str, paths, client=None, *, workers: int | None = None, out=None, r
         raise KeyError(f"unknown job {job!r} (choose from {', '.join(JOBS)})")
     _command_args(job, "mesh.obj", options)          # unknown options fail here, not once per mesh
     names = expand_inputs(paths)
-    keys = [(name, content_hash(name)) for name in names]
     out = Path(out) if out is not None else None
+    # the content hashes are needed first only to resume; otherwise each worker hashes its own file
+    keys = [(name, content_hash(name) if resume and out is not None else None) for name in names]
     previous = []
     if out is not None:
         if resume:
@@ -684,8 +735,8 @@ def run(job: str, paths, client=None, *, workers: int | None = None, out=None, r
             if cluster is not None:
                 cluster.close()
     frame = _frame(pd, rows)
-    order = {key: i for i, key in enumerate(keys)}
-    rank = [order.get((p, h), len(order)) for p, h in zip(frame["path"], frame["hash"])]
+    order = {name: i for i, name in enumerate(names)}       # one row per path (resume drops stale ones)
+    rank = [order.get(p, len(order)) for p in frame["path"]]
     frame = frame.iloc[np.argsort(rank, kind="stable")].reset_index(drop=True)
     if out is not None:
         _write_table(frame, out)

@@ -230,6 +230,53 @@ def test_a_mesh_that_kills_its_worker(batch, folder, monkeypatch):
     assert bad["error_class"].iloc[0] == "BrokenProcessPool" and "worker process died" in bad["error"].iloc[0]
 
 
+def _crash_on_m06(path, args):
+    import os
+    if path.endswith("m06.obj"):
+        os._exit(3)
+    return {"size": os.path.getsize(path)}
+
+
+def test_a_mesh_that_kills_its_worker_in_a_group(batch, thirty):
+    """33 files on 2 workers run 4 to a task: the group's other meshes are run again, one mesh is lost."""
+    assert len(batch._chunks(list(range(33)), 2)[0]) == 4
+    batch.JOBS["crash06"] = batch.Job("crash06", _crash_on_m06, "test job")
+    try:
+        table = batch.run("crash06", [thirty], workers=2, time_limit=None)
+    finally:
+        del batch.JOBS["crash06"]
+    assert len(table) == 33 and table["path"].is_unique
+    bad = table[table["status"] != "ok"]
+    assert list(bad["path"].str.rsplit("/", n=1).str[-1]) == ["m06.obj"]
+    assert bad["error_class"].iloc[0] == "BrokenProcessPool"
+
+
+def test_dask_a_mesh_that_kills_its_workers(batch, thirty, monkeypatch):
+    """Dask: the group whose mesh kills its workers is run again one mesh per task; one error row."""
+    distributed = require_package("distributed", "batch", "the Dask path of halfedge.batch")
+    import dask
+    from distributed.diagnostics.plugin import WorkerPlugin
+
+    class CrashOnM06(WorkerPlugin):
+        """Set up again on every restarted worker: adds the crash06 job."""
+
+        def setup(self, worker):
+            from halfedge import batch
+            batch.JOBS["crash06"] = batch.Job("crash06", _crash_on_m06, "test job")
+
+    monkeypatch.setitem(batch.JOBS, "crash06", batch.Job("crash06", _crash_on_m06, "test job"))
+    with dask.config.set({"distributed.scheduler.allowed-failures": 0}):
+        with batch.local_cluster(2) as cluster, distributed.Client(cluster) as client:
+            client.register_plugin(CrashOnM06(), name="crash06")
+            table = batch.run("crash06", [thirty], client, time_limit=None)
+    assert len(table) == 33 and table["path"].is_unique
+    bad = table[table["status"] != "ok"]
+    assert list(bad["path"].str.rsplit("/", n=1).str[-1]) == ["m06.obj"]
+    assert bad["error_class"].iloc[0] == "KilledWorker" and "worker process died" in bad["error"].iloc[0]
+    good = table[table["status"] == "ok"]
+    assert (good["size"] > 0).all()
+
+
 def _processes_naming(text: str) -> list:
     from pathlib import Path
     found = []
