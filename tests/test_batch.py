@@ -351,3 +351,40 @@ def test_local_cluster_workers_keep_the_default_malloc(batch, monkeypatch):
         assert client.submit(_malloc_variable).result() is None
         assert len(client.scheduler_info()["workers"]) == 1
     assert _malloc_variable() == dask_value                         # this process's environment is restored
+
+
+def test_time_limit_interrupts_a_worker_thread(batch):
+    """Off the main thread the limit stops the computation itself, and nothing fires after a mesh ends in time."""
+    import threading
+    import time as clock
+
+    ticks = [0]
+
+    def spin():                          # pure Python: interruptible at every instruction
+        end = clock.monotonic() + 10.0
+        while clock.monotonic() < end:
+            ticks[0] += 1
+        return "finished"
+
+    out = {}
+
+    def worker():
+        start = clock.monotonic()
+        try:
+            batch._with_time_limit(spin, 0.2)
+        except batch.MeshTimeoutError as exc:
+            out["error"] = str(exc)
+        out["elapsed"] = clock.monotonic() - start
+        seen = ticks[0]
+        out["in_time"] = [batch._with_time_limit(lambda: i, 0.05) for i in range(20)]
+        clock.sleep(0.3)                 # past the short limits: no late exception may arrive here
+        out["after"] = "quiet"
+        out["spin_stopped"] = ticks[0] == seen       # interrupted, not left running in another thread
+
+    thread = threading.Thread(target=worker)
+    thread.start()
+    thread.join(20.0)
+    assert not thread.is_alive()
+    assert "time limit of 0.2 s" in out["error"]
+    assert 0.15 < out["elapsed"] < 2.0
+    assert out["in_time"] == list(range(20)) and out["after"] == "quiet" and out["spin_stopped"]
