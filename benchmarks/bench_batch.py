@@ -1,6 +1,6 @@
 """Throughput of ``halfedge.batch.run`` (meshes per second) and its overhead against a plain loop.
 
-``python -m benchmarks.bench_batch [--meshes 200] [--faces 10000] [--job info] [--out FILE.json]``
+``python -m benchmarks.bench_batch [--meshes 200] [--faces 10000] [--job info] [--rounds 3] [--out FILE.json]``
 
 Writes ``--meshes`` generated tori of about ``--faces`` faces (OBJ) to a
 temporary folder, then times: a plain loop calling the job's own function
@@ -17,12 +17,15 @@ datasets step is at most 10% at 2 workers for meshes of 10k faces.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import math
 import os
 import tempfile
 import time
 from pathlib import Path
+
+import numpy as np
 
 import halfedge as he
 from halfedge import batch, shapes
@@ -47,10 +50,13 @@ def main(argv=None) -> dict:
     p.add_argument("--faces", type=int, default=10000)
     p.add_argument("--job", default="info", choices=tuple(batch.JOBS))
     p.add_argument("--workers", type=int, nargs="+", default=[1, 2])
+    p.add_argument("--rounds", type=int, default=3,
+                   help="rounds of all contestants in turn (the machine's speed drifts); medians are reported")
     p.add_argument("--out", default=None, help="also write the results here (JSON)")
     args = p.parse_args(argv)
-    results = {"meshes": args.meshes, "faces": args.faces, "job": args.job, "cores": os.cpu_count(), "runs": {}}
-    with tempfile.TemporaryDirectory() as scratch:
+    results = {"meshes": args.meshes, "faces": args.faces, "job": args.job, "cores": os.cpu_count(),
+               "rounds": args.rounds, "runs": {}}
+    with tempfile.TemporaryDirectory() as scratch, contextlib.ExitStack() as stack:
         names = make_folder(Path(scratch), args.meshes, args.faces)
         job = batch.JOBS[args.job]
 
@@ -59,19 +65,27 @@ def main(argv=None) -> dict:
                 job.function(name, batch._command_args(args.job, name, None))
         loop()                                               # imports and caches out of the timings
         batch.run(args.job, names[:2], workers=1)            # and run's own (pandas): a one-time start-up cost
-        runs = {"plain loop": timed(loop), "run, in process": timed(lambda: batch.run(args.job, names, workers=1))}
+        contestants = {"plain loop": loop, "run, in process": lambda: batch.run(args.job, names, workers=1)}
         for n in args.workers:
             if n > 1:
-                runs[f"process pool, {n} workers"] = timed(lambda: batch.run(args.job, names, workers=n))
+                contestants[f"process pool, {n} workers"] = lambda n=n: batch.run(args.job, names, workers=n)
         try:
             import distributed
         except ImportError:
             distributed = None
         if distributed is not None:
             for n in args.workers:
-                with batch.local_cluster(n) as cluster, distributed.Client(cluster) as client:
-                    batch.run(args.job, names[:2 * n], client)     # workers import halfedge out of the timing
-                    runs[f"dask LocalCluster, {n} workers"] = timed(lambda: batch.run(args.job, names, client))
+                cluster = stack.enter_context(batch.local_cluster(n))
+                client = stack.enter_context(distributed.Client(cluster, set_as_default=False))
+                batch.run(args.job, names[:2 * n], client)     # workers import halfedge out of the timing
+                contestants[f"dask LocalCluster, {n} workers"] = lambda c=client: batch.run(args.job, names, c)
+        times = {label: [] for label in contestants}
+        for r in range(args.rounds):
+            order = list(contestants) if r % 2 == 0 else list(reversed(contestants))
+            for label in order:
+                times[label].append(timed(contestants[label]))
+        runs = {label: float(np.median(t)) for label, t in times.items()}
+        results["all_seconds"] = times
     loop_time = runs["plain loop"]
     for label, seconds in runs.items():
         n = 1 if "in process" in label or label == "plain loop" else int(label.split(", ")[1].split()[0])

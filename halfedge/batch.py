@@ -469,9 +469,17 @@ MAX_MESHES_PER_TASK = 8
 
 
 def _chunks(tasks: list, workers: int) -> list:
-    """``tasks`` in consecutive groups of at most :data:`MAX_MESHES_PER_TASK`, at least 4 per worker."""
-    size = max(1, min(MAX_MESHES_PER_TASK, len(tasks) // (4 * max(1, workers))))
-    return [tasks[i:i + size] for i in range(0, len(tasks), size)]
+    """``tasks`` in consecutive groups of at most :data:`MAX_MESHES_PER_TASK`, at least 4 per worker.
+
+    The last ``workers * size`` meshes go in groups of a quarter of the size,
+    so that the workers finish at nearly the same time.
+    """
+    workers = max(1, workers)
+    size = max(1, min(MAX_MESHES_PER_TASK, len(tasks) // (4 * workers)))
+    tail = max(0, len(tasks) - workers * size) // size * size if size > 1 else len(tasks)
+    small = max(1, size // 4)
+    return [tasks[i:i + size] for i in range(0, tail, size)] + \
+        [tasks[i:i + small] for i in range(tail, len(tasks), small)]
 
 
 def _run_many(args: list) -> list:
@@ -549,7 +557,6 @@ def _dask(tasks, submit_args, client):
     queued on it): only the mesh that kills its workers gets an error row.
     """
     from distributed import as_completed
-    from distributed import wait as distributed_wait
     workers = max(1, len(client.scheduler_info().get("workers", {})))
     groups = _chunks(list(tasks), workers)
     # one message to the scheduler, not one per group
@@ -558,7 +565,7 @@ def _dask(tasks, submit_args, client):
     singles = []
     try:
         # with_results: results stream back in the background (a result() per future is a round trip)
-        for future, rows in as_completed(futures, with_results=True, raise_errors=False):
+        for future, rows in as_completed(futures, loop=client.loop, with_results=True, raise_errors=False):
             if future.status == "finished":
                 yield from rows
             else:             # KilledWorker: a mesh of the group killed its workers; find which, one by one
@@ -567,18 +574,18 @@ def _dask(tasks, submit_args, client):
         if singles:
             futures = client.map(_run_one, *zip(*(submit_args(task) for task in singles)), pure=False)
             task_of = dict(zip((f.key for f in futures), singles))
-            for future, row in as_completed(futures, with_results=True, raise_errors=False):
+            for future, row in as_completed(futures, loop=client.loop, with_results=True, raise_errors=False):
                 if future.status == "finished":
                     yield row
                 else:         # the culprit, or a mesh queued on the worker it killed: run it alone
                     alone.append(task_of[future.key])
         for task in alone:
             futures = [client.submit(_run_one, *submit_args(task), pure=False)]
-            distributed_wait(futures)
-            if futures[0].status == "finished":
-                yield futures[0].result()
-            else:
-                yield _died_row(submit_args(task), futures[0].exception())
+            try:
+                row = futures[0].result()       # _run_one never raises: only the worker's death does
+            except Exception as exc:
+                row = _died_row(submit_args(task), exc)
+            yield row
     finally:
         client.cancel([f for f in futures if not f.done()])
 
@@ -780,10 +787,11 @@ def run(job: str, paths, client=None, *, workers: int | None = None, out=None, r
             owned.close()
             if cluster is not None:
                 cluster.close()
+    # rows in the order of paths (one row per path: resume drops stale ones), before the frame is
+    # made: its columns come in order of first appearance, the same however the rows arrived
+    order = {name: i for i, name in enumerate(names)}
+    rows.sort(key=lambda row: order.get(row.get("path"), len(order)))
     frame = _frame(pd, rows)
-    order = {name: i for i, name in enumerate(names)}       # one row per path (resume drops stale ones)
-    rank = [order.get(p, len(order)) for p in frame["path"]]
-    frame = frame.iloc[np.argsort(rank, kind="stable")].reset_index(drop=True)
     if out is not None:
         _write_table(frame, out)
         _journal(out).unlink(missing_ok=True)

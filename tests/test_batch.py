@@ -266,7 +266,8 @@ def test_dask_a_mesh_that_kills_its_workers(batch, thirty, monkeypatch):
 
     monkeypatch.setitem(batch.JOBS, "crash06", batch.Job("crash06", _crash_on_m06, "test job"))
     with dask.config.set({"distributed.scheduler.allowed-failures": 0}):
-        with batch.local_cluster(2) as cluster, distributed.Client(cluster) as client:
+        # not the default client: run() must use the one it is given
+        with batch.local_cluster(2) as cluster, distributed.Client(cluster, set_as_default=False) as client:
             client.register_plugin(CrashOnM06(), name="crash06")
             table = batch.run("crash06", [thirty], client, time_limit=None)
     assert len(table) == 33 and table["path"].is_unique
