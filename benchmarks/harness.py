@@ -8,6 +8,7 @@ Run from the repository root::
     python -m benchmarks --quick                  # smoke test, well under two minutes
     python -m benchmarks --stage accuracy         # the accuracy battery alone (a few minutes)
     python -m benchmarks --stage fuzz --count 100000   # a long run of the IO mutation fuzzer
+    python -m benchmarks --stage batch                 # halfedge.batch throughput against a plain loop
 
 Meshes are generated here: icospheres (``shapes.icosphere(level)``, 20 * 4^level
 faces: 1.3k .. 1.3M) for the core and operator stages, and spot subdivided
@@ -169,6 +170,9 @@ ACCURACY = "accuracy"
 
 #: the IO mutation fuzzer (benchmarks/bench_fuzz.py): a stage of its own, run only when asked for
 FUZZ = "fuzz"
+
+#: throughput of halfedge.batch (benchmarks/bench_batch.py): a stage of its own, run only when asked for
+BATCH = "batch"
 
 CORE = ("obj_read", "build", "loop", "bulk", "lm_voronoi", "lm_barycentric", "lm_circulation", "gradient",
         "intrinsic")
@@ -925,8 +929,8 @@ def parse_args(argv=None):
                     help="output folder: DIR/benchmarks.md and DIR/benchmarks/ (plots, results.json)")
     ap.add_argument("--repeat", type=int, help="timed rounds per stage after the warm-up")
     ap.add_argument("--budget", type=float, help="seconds per implementation and stage for slow runs")
-    ap.add_argument("--stages", help="comma list of stages to run (default all but fuzz): "
-                    + ", ".join([*STAGES, ACCURACY, FUZZ]))
+    ap.add_argument("--stages", help="comma list of stages to run (default all but fuzz and batch): "
+                    + ", ".join([*STAGES, ACCURACY, FUZZ, BATCH]))
     ap.add_argument("--stage", action="append", default=[], metavar="STAGE",
                     help="a stage to run (repeatable; with --stages, the union): e.g. --stage accuracy")
     ap.add_argument("--count", type=int, default=100_000, metavar="N",
@@ -952,9 +956,10 @@ def make_config(args) -> Config:
         cfg.budget = args.budget
     chosen = [s for s in (args.stages or "").split(",") if s] + list(args.stage)
     if chosen:
-        unknown = set(chosen) - set(STAGES) - {ACCURACY, FUZZ}
+        unknown = set(chosen) - set(STAGES) - {ACCURACY, FUZZ, BATCH}
         if unknown:
-            raise SystemExit(f"unknown stage(s) {sorted(unknown)}; choose from {', '.join([*STAGES, ACCURACY, FUZZ])}")
+            raise SystemExit(f"unknown stage(s) {sorted(unknown)}; "
+                             f"choose from {', '.join([*STAGES, ACCURACY, FUZZ, BATCH])}")
         cfg.stages = tuple(dict.fromkeys(chosen))
     if args.no_accuracy:
         cfg.accuracy = "none"
@@ -1006,6 +1011,15 @@ def main(argv=None):
         path = bench_fuzz.write_fuzz_report(Path(args.out), result)
         log(f"fuzz report written to {path}")
         cfg.stages = tuple(s for s in cfg.stages if s != FUZZ)
+        if not cfg.stages:
+            return path
+    if BATCH in cfg.stages:
+        from . import bench_batch
+
+        result = bench_batch.main(["--rounds", str(max(3, cfg.repeat))])
+        path = bench_batch.write_batch_report(Path(args.out), result)
+        log(f"batch throughput report written to {path}")
+        cfg.stages = tuple(s for s in cfg.stages if s != BATCH)
         if not cfg.stages:
             return path
     peers, missing = load_peers(tuple(s for s in args.skip_peers.split(",") if s))

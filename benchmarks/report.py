@@ -934,6 +934,17 @@ def fuzz_section(assets: Path) -> list[str]:
             "([benchmarks/fuzz.md](benchmarks/fuzz.md); its own run, not this one's):", *body, ""]
 
 
+def batch_section(assets: Path) -> list[str]:
+    """The last batch throughput run (``--stage batch`` writes ``benchmarks/batch.md``), if any, as a section."""
+    path = assets / "batch.md"
+    if not path.exists():
+        return []
+    body = path.read_text().splitlines()
+    body = body[1:] if body and body[0].startswith("# ") else body
+    return ["## Datasets: batch throughput", "", "From the last `python -m benchmarks --stage batch` run "
+            "([benchmarks/batch.md](benchmarks/batch.md); its own run, not this one's):", *body, ""]
+
+
 def write_report(out_dir: Path, meta, cfg, rows, accuracy, check, goals, profiles, log):
     """Write ``out_dir/benchmarks.md`` and ``out_dir/benchmarks/`` (results.json, plots) from one run.
 
@@ -1005,6 +1016,7 @@ def write_report(out_dir: Path, meta, cfg, rows, accuracy, check, goals, profile
         if acc_plot:
             lines += [f"![accuracy against t_coef](benchmarks/{acc_plot})", ""]
     md = out_dir / "benchmarks.md"
+    lines += batch_section(assets)
     lines += fuzz_section(assets)
     md.write_text("\n".join(lines).rstrip() + "\n")
     total = sum(p.stat().st_size for p in assets.iterdir()) + md.stat().st_size
