@@ -310,6 +310,52 @@ def test_remesh_spot_quality(igl, spot):
     assert_unchanged(spot, before)
 
 
+def boundary_segments(mesh):
+    """(k, 2) vertex pairs of the boundary edges of ``mesh``."""
+    ev, face = np.asarray(mesh.ev_indices()), np.asarray(mesh.halfedge_face)
+    return ev[(face[0::2] < 0) | (face[1::2] < 0)]
+
+
+@pytest.mark.parametrize("name", ["spot", "bunnyhead"])
+def test_remesh_real_meshes_meet_the_goals(request, name):
+    """Must show: the default remesh to the mean edge length L of spot and bunnyhead has >= 90% of edges in
+    [0.8, 1.33] L, no angle below 20 degrees, Hausdorff distance to the input below 0.2 L, and keeps the boundary
+    on the input's boundary polyline."""
+    from halfedge.modeling.closest import ClosestPointOnSegments
+    mesh = request.getfixturevalue(name)
+    L = modeling.mesh_quality(mesh)["edge_length_mean"]
+    before = arrays(mesh)
+    out = modeling.remesh(mesh, target_edge_length=L)
+    q = modeling.mesh_quality(out, reference=mesh, target_edge_length=L)
+    assert q["valid"] and q["genus"] == mesh.genus() and q["boundary_loops"] == mesh.n_boundary_loops
+    assert q["edges_within_target"] >= 0.90
+    assert q["min_angle_deg"] >= 20.0
+    assert q["hausdorff"] < 0.2 * L
+    if mesh.n_boundary_loops:
+        on = ClosestPointOnSegments(mesh.positions, boundary_segments(mesh))
+        Y = np.asarray(out.positions)[np.unique(boundary_segments(out))]
+        np.testing.assert_allclose(on.query(Y)[0], Y, rtol=0, atol=1e-9 * L)
+    assert_unchanged(mesh, before)
+
+
+def test_remesh_follows_a_pointed_tip():
+    """Must show: the finely sampled tips of an elongated ellipsoid (radius of curvature 1/16 of its length) stay
+    within 0.2 L of the default remesh; uniform edges (max_deviation=None) cut them at over 0.3 L."""
+    sphere = shapes.icosphere(3)
+    mesh = SurfaceMesh(np.asarray(sphere.positions) * [1.0, 1.0, 4.0], sphere.fv_indices())
+    L = modeling.mesh_quality(mesh)["edge_length_mean"]
+    uniform = modeling.mesh_quality(modeling.remesh(mesh, target_edge_length=L, max_deviation=None), reference=mesh)
+    assert uniform["hausdorff"] > 0.3 * L                     # the shape is hard enough to need the refinement
+    out = modeling.remesh(mesh, target_edge_length=L)
+    q = modeling.mesh_quality(out, reference=mesh, target_edge_length=L)
+    assert q["hausdorff"] < 0.2 * L
+    assert q["valid"] and q["genus"] == 0
+    assert q["edges_within_target"] >= 0.90 and q["min_angle_deg"] >= 20.0
+    tight = modeling.mesh_quality(modeling.remesh(mesh, target_edge_length=L, max_deviation=0.1 * L),
+                                  reference=mesh)
+    assert tight["hausdorff"] < q["hausdorff"]               # a smaller bound refines further
+
+
 @SETTINGS
 @given(meshes(kind="any", min_points=10, max_points=40), st.floats(0.7, 1.5))
 def test_remesh_properties(mesh, scale):
@@ -335,6 +381,9 @@ def test_remesh_bad_input():
             modeling.remesh(sphere, target_edge_length=bad)
     with pytest.raises(MeshError):
         modeling.remesh(sphere, target_edge_length=0.3, iterations=-1)
+    for bad in (0, -0.1, float("nan"), "tight"):
+        with pytest.raises(MeshError, match="max_deviation must be a positive"):
+            modeling.remesh(sphere, target_edge_length=0.3, max_deviation=bad)
 
 
 # ============================================================== hole filling

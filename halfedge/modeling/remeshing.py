@@ -21,7 +21,18 @@ Boundaries and feature edges (dihedral angle above ``feature_angle``) are
 kept: their edges are split and collapsed only along them, never flipped;
 their vertices slide along them and are projected onto the input's
 boundary and feature polylines; corners (a vertex with other than two
-boundary or feature edges) never move.
+boundary or feature edges, or a boundary vertex where the boundary turns by
+more than ``feature_angle``) never move.
+
+Adaptive sizing (``max_deviation``, default ``0.2 L``): each vertex carries
+a local target length (``L`` at first; steps 1 and 2 use the mean of an
+edge's two ends, as pmp-library's adaptive remeshing). From the second
+iteration on, every input vertex farther than ``max_deviation / 2`` from
+the working surface lowers the lengths of the face nearest it to its
+longest edge times ``sqrt(max_deviation / 2 / distance)`` (a chord's
+distance to a curved surface grows with the square of its length), so the
+finely sampled tips of an input are not cut by ``L``-long chords
+(Botsch and Kobbelt's approximation-error criterion).
 
 A last pass (``min_angle``) removes what the five steps leave behind on
 curved or anisotropic inputs: flips that raise the smallest angle of a pair
@@ -60,6 +71,8 @@ COLLAPSE_BELOW = 4.0 / 5.0
 _SPLIT_ROUNDS = 12
 _COLLAPSE_ROUNDS = 8
 _FLIP_ROUNDS = 4
+# the refinement aims at this share of max_deviation (relaxation and the clean-up move the surface after it)
+_DEVIATION_SHARE = 0.5
 
 
 def feature_edges(mesh, feature_angle: float | None) -> np.ndarray:
@@ -90,7 +103,8 @@ def feature_edges(mesh, feature_angle: float | None) -> np.ndarray:
 class Remesher:
     """The working mesh and what each vertex and edge carries through the steps."""
 
-    def __init__(self, mesh, length, feature_angle, preserve_boundary, locked_vertices=None, project=True):
+    def __init__(self, mesh, length, feature_angle, preserve_boundary, locked_vertices=None, project=True,
+                 max_deviation=None):
         self.W = W = WorkingMesh(mesh)
         self.L = float(length)
         n_v, n_e = W.n_vertices, W.n_edges
@@ -103,6 +117,12 @@ class Remesher:
         self.constrained[W.tail[2 * e + 1]] = True
         count = np.bincount(np.concatenate([W.tail[2 * e], W.tail[2 * e + 1]]), minlength=n_v)
         self.corner = self.constrained & (count != 2)
+        eb = np.flatnonzero(boundary & self.constrained_edge)
+        if feature_angle is not None and eb.size:          # where the boundary turns sharply
+            ends = (W.tail[2 * eb], W.tail[2 * eb + 1])
+            on_boundary = np.bincount(np.concatenate(ends), minlength=n_v)
+            sharp = _turning(W.positions, *ends, np.where(count == 2, on_boundary, 0)) > float(feature_angle)
+            self.corner |= sharp
         if locked_vertices is not None:                   # hole filling: the mesh around the patch stays
             self.corner |= locked_vertices
             self.constrained |= locked_vertices
@@ -128,6 +148,12 @@ class Remesher:
         self.corner_origin = np.full(n_v, -1, dtype=np.int64)
         self.corner_origin[self.corner] = np.flatnonzero(self.corner)
         self._input_vf = None
+        # adaptive sizing: the local target length of each working vertex
+        self.deviation = None if (max_deviation is None or not project) else float(max_deviation)
+        self.size = None
+        if self.deviation is not None:
+            self.size = np.full(n_v, self.L)
+            self.input_used = np.unique(fv)
 
     # ------------------------------------------------------------------ helpers
     def lengths(self) -> np.ndarray:
@@ -135,20 +161,29 @@ class Remesher:
         d = W.positions[W.tail[1::2]] - W.positions[W.tail[0::2]]
         return np.sqrt(dot(d, d))
 
+    def edge_targets(self) -> np.ndarray | float:
+        """The target length of each edge: ``L``, or the mean of its two vertices' local lengths."""
+        if self.size is None:
+            return self.L
+        W = self.W
+        return 0.5 * (self.size[W.tail[0::2]] + self.size[W.tail[1::2]])
+
     def _remap_after_compact(self, maps) -> None:
         kv, ke = maps.vertices >= 0, maps.edges >= 0
         for name in ("constrained", "corner", "hint", "corner_origin"):
             setattr(self, name, getattr(self, name)[kv])
+        if self.size is not None:
+            self.size = self.size[kv]
         self.constrained_edge = self.constrained_edge[ke]
         self.locked_edge = self.locked_edge[ke]
 
     # ------------------------------------------------------------------ 1. split
     def split_long_edges(self) -> int:
-        W, L = self.W, self.L
+        W = self.W
         total = 0
         for _ in range(_SPLIT_ROUNDS):
             length = self.lengths()
-            long = (length > SPLIT_ABOVE * L) & ~self.locked_edge
+            long = (length > SPLIT_ABOVE * self.edge_targets()) & ~self.locked_edge
             if not long.any():
                 break
             edge_faces = np.stack([W.face[0::2], W.face[1::2]], axis=1)
@@ -165,19 +200,21 @@ class Remesher:
             self.constrained = np.concatenate([self.constrained, self.constrained_edge[chosen]])
             self.corner = np.concatenate([self.corner, np.zeros(k, dtype=bool)])
             self.hint = np.concatenate([self.hint, self.hint[a]])
+            if self.size is not None:
+                self.size = np.concatenate([self.size, 0.5 * (self.size[a] + self.size[b])])
             self.corner_origin = np.concatenate([self.corner_origin, np.full(k, -1, dtype=np.int64)])
             total += new.size
         return total
 
     # ------------------------------------------------------------------ 2. collapse
-    def collapse_short_edges(self, below=None, edges=None, rounds=_COLLAPSE_ROUNDS) -> int:
+    def collapse_short_edges(self, below=None, edges=None, rounds=_COLLAPSE_ROUNDS, uniform=False) -> int:
         W, L = self.W, self.L
-        below = COLLAPSE_BELOW * L if below is None else below
         total = 0
         for _ in range(rounds):
             length = self.lengths()
+            bound = COLLAPSE_BELOW * self.edge_targets() if below is None else below
             a, b = W.tail[0::2], W.tail[1::2]
-            short = (length < below) & ~self.locked_edge
+            short = (length < bound) & ~self.locked_edge
             if edges is not None:
                 short &= edges(self)
             if not short.any():
@@ -199,7 +236,12 @@ class Remesher:
             out = np.concatenate(rings, axis=1)
             far = np.where(out >= 0, W.tail[out ^ 1], -1)
             d = W.positions[np.maximum(far, 0)] - point[:, None, :]
-            too_long = ((np.einsum("kdi,kdi->kd", d, d) > (SPLIT_ABOVE * L) ** 2) & (far >= 0)).any(axis=1)
+            if self.size is None or uniform:
+                long_bound = SPLIT_ABOVE * L
+            else:                                            # the merged vertex takes the smaller size
+                merged = np.minimum(self.size[a[cand]], self.size[b[cand]])
+                long_bound = SPLIT_ABOVE * 0.5 * (merged[:, None] + self.size[np.maximum(far, 0)])
+            too_long = ((np.einsum("kdi,kdi->kd", d, d) > long_bound ** 2) & (far >= 0)).any(axis=1)
             good &= ~too_long
             check = np.flatnonzero(good)
             if check.size:
@@ -222,6 +264,8 @@ class Remesher:
         self.constrained[v1] |= self.constrained[v0]
         self.corner_origin[v1] = np.where(self.corner[v1], self.corner_origin[v1], self.corner_origin[v0])
         self.corner[v1] |= self.corner[v0]
+        if self.size is not None:
+            self.size[v1] = np.minimum(self.size[v1], self.size[v0])
         inner = W.face[h] >= 0
         hn, hp = W.next[h], W.prev[h]
         self.constrained_edge[hn[inner] >> 1] |= self.constrained_edge[hp[inner] >> 1]
@@ -380,6 +424,36 @@ class Remesher:
             q, _s, _t = self.lines.query(X[line])
             X[line] = q
 
+    # ------------------------------------------------------------------ 6. deviation
+    def input_distances(self):
+        """(distance of each used input vertex to the working surface, the working face nearest it)."""
+        W = self.W
+        X = self.input_positions[self.input_used]
+        q, face, _w = ClosestPoint(W.positions, W.face_vertices()).query(X)
+        return np.sqrt(dot(q - X, q - X)), face
+
+    def shrink_sizes(self, target) -> int:
+        """Lower the local lengths of the faces that an input vertex is farther than ``target`` from.
+
+        The distance of a chord to a curved surface grows with the square
+        of its length, so each such face's vertices get the face's longest
+        edge times ``sqrt(target / distance)`` (at most, and at least
+        ``L / 10``); the next split step then refines the face.
+        """
+        W = self.W
+        d, face = self.input_distances()
+        far = d > target
+        if not far.any():
+            return 0
+        fv = W.face_vertices()[face[far]]
+        X = W.positions
+        edge = np.stack([X[fv[:, 1]] - X[fv[:, 0]], X[fv[:, 2]] - X[fv[:, 1]], X[fv[:, 0]] - X[fv[:, 2]]], axis=1)
+        longest = np.sqrt(np.einsum("kji,kji->kj", edge, edge).max(axis=1))
+        size = np.maximum(longest * np.sqrt(target / d[far]), 0.1 * self.L)
+        for c in range(3):
+            np.minimum.at(self.size, fv[:, c], size)
+        return int(far.sum())
+
     # ------------------------------------------------------------------ the result
     def result(self, mesh) -> SurfaceMesh:
         W = self.W
@@ -415,6 +489,24 @@ def _min_angle(p, q, r) -> np.ndarray:
         a, b = u - o, v - o
         return np.arctan2(np.sqrt(dot(cross(a, b), cross(a, b))), dot(a, b))
     return np.minimum(np.minimum(angle(p, q, r), angle(q, r, p)), angle(r, p, q))
+
+
+def _turning(X, a, b, count) -> np.ndarray:
+    """(V,) degrees by which the polyline of the segments ``(a, b)`` turns at each vertex with two of them (else 0)."""
+    n_v = X.shape[0]
+    ends = np.concatenate([a, b])
+    others = np.concatenate([b, a])
+    order = np.argsort(ends, kind="stable")
+    se, so = ends[order], others[order]
+    two = np.flatnonzero(count == 2)
+    start = np.searchsorted(se, two)
+    u = X[two] - X[so[start]]
+    v = X[so[start + 1]] - X[two]
+    nu, nv = np.sqrt(dot(u, u)), np.sqrt(dot(v, v))
+    cos = dot(u, v) / np.maximum(nu * nv, 1e-300)
+    out = np.zeros(n_v)
+    out[two] = np.degrees(np.arccos(np.clip(cos, -1.0, 1.0)))
+    return out
 
 
 def _vertex_normals(W) -> np.ndarray:
@@ -457,8 +549,26 @@ def _check(mesh, target_edge_length, iterations, feature_angle):
     return length, int(iterations)
 
 
+def _check_deviation(max_deviation, length):
+    if max_deviation is None:
+        return None
+    if isinstance(max_deviation, str):
+        if max_deviation == "auto":
+            return 0.2 * length
+        raise MeshError(f"remesh: max_deviation must be a positive length, 'auto' or None, got {max_deviation!r}")
+    try:
+        value = float(max_deviation)
+    except (TypeError, ValueError):
+        raise MeshError(f"remesh: max_deviation must be a positive length, 'auto' or None, "
+                        f"got {max_deviation!r}") from None
+    if not (value > 0 and math.isfinite(value)):
+        raise MeshError(f"remesh: max_deviation must be a positive, finite length, got {max_deviation!r}")
+    return value
+
+
 def remesh(mesh, target_edge_length: float, iterations: int = 5, *, feature_angle: float | None = 45.0,
-           preserve_boundary: bool = True, min_angle: float | None = 20.0, progress: bool = False) -> SurfaceMesh:
+           preserve_boundary: bool = True, min_angle: float | None = 20.0,
+           max_deviation: float | str | None = "auto", progress: bool = False) -> SurfaceMesh:
     """Isotropic remeshing of a triangle mesh (Botsch and Kobbelt 2004).
 
     Parameters
@@ -472,7 +582,9 @@ def remesh(mesh, target_edge_length: float, iterations: int = 5, *, feature_angl
         Rounds of split, collapse, flip, relaxation, projection (default 5).
     feature_angle : float or None
         Edges with a dihedral angle above this (degrees) are features, kept
-        like the boundary. None: no features.
+        like the boundary; a boundary vertex where the boundary turns by more
+        than this is a corner (never moves). None: no features, no such
+        corners.
     preserve_boundary : bool
         Keep boundary vertices on the input boundary (default; False lets
         them move like interior vertices, still projected on the surface).
@@ -480,6 +592,15 @@ def remesh(mesh, target_edge_length: float, iterations: int = 5, *, feature_angl
         Target of the final clean-up (degrees): angle-raising flips and
         collapses of the shortest edge of triangles with a smaller angle.
         None: the plain algorithm.
+    max_deviation : float, "auto" or None
+        Adaptive refinement (a length in the mesh's units): after each
+        iteration, the faces that a vertex of the input is farther than
+        half of this from get shorter local target lengths (by the square
+        root of the ratio, as a chord's distance to a curved surface grows
+        with the square of its length; at least ``L / 10``), so that the
+        highly curved parts (tips, ears, horns) are not cut by ``L``-long
+        chords. ``"auto"`` (default): ``0.2 * target_edge_length``. None:
+        uniform ``L`` everywhere (Botsch and Kobbelt's plain algorithm).
     progress : bool
         Show a progress bar (tqdm) on a terminal.
 
@@ -496,8 +617,8 @@ def remesh(mesh, target_edge_length: float, iterations: int = 5, *, feature_angl
     ------
     MeshError
         A non-positive or non-finite ``target_edge_length`` (or one so small
-        that the mesh would explode), bad ``iterations``, no faces, polygon
-        faces (``NotATriangleMeshError``).
+        that the mesh would explode), bad ``iterations``, a non-positive
+        ``max_deviation``, no faces, polygon faces (``NotATriangleMeshError``).
 
     Examples
     --------
@@ -507,7 +628,8 @@ def remesh(mesh, target_edge_length: float, iterations: int = 5, *, feature_angl
     (2, True)
     """
     length, iterations = _check(mesh, target_edge_length, iterations, feature_angle)
-    state = Remesher(mesh, length, feature_angle, bool(preserve_boundary))
+    max_deviation = _check_deviation(max_deviation, length)
+    state = Remesher(mesh, length, feature_angle, bool(preserve_boundary), max_deviation=max_deviation)
     bar = None
     if progress:
         try:
@@ -515,7 +637,9 @@ def remesh(mesh, target_edge_length: float, iterations: int = 5, *, feature_angl
             bar = tqdm(total=iterations, desc="remesh", unit="iteration", leave=False, disable=None)
         except ImportError:                                   # pragma: no cover
             bar = None
-    for _ in range(iterations):
+    for i in range(iterations):
+        if i and state.deviation is not None:            # where the last iteration cut the input too far
+            state.shrink_sizes(_DEVIATION_SHARE * state.deviation)
         state.split_long_edges()
         state.collapse_short_edges()
         state.equalize_valences()
@@ -547,7 +671,7 @@ def _clean_up(state, angle) -> None:
         shortest = h[np.arange(h.shape[0]), np.argmin(np.einsum("fki,fki->fk", d, d), axis=1)] >> 1
         mark = np.zeros(W.n_edges, dtype=bool)
         mark[shortest[bad]] = True
-        state.collapse_short_edges(below=np.inf, edges=lambda s: mark, rounds=1)
+        state.collapse_short_edges(below=np.inf, edges=lambda s: mark, rounds=1, uniform=True)
         state.improve_angles()
         state.relax(0.5)
         state.project_to_input()
