@@ -55,6 +55,7 @@ __all__ = [
     "subdivide",
     "quad_sphere",
     "polygon_disk",
+    "grid_with_holes",
 ]
 
 
@@ -773,3 +774,71 @@ def polygon_disk(k: int = 5, height: float = 0.0) -> SurfaceMesh:
     faces += np.stack([i, k + i, k + j, j], axis=1).tolist()
     faces += np.stack([k + i, 2 * k + i, k + j], axis=1).tolist()
     return SurfaceMesh(vertices, faces)
+
+
+def grid_with_holes(nx: int = 12, ny: int = 12, holes=((2, 2, 5, 5), (7, 6, 10, 9)), width: float = 1.0,
+                    height: float | None = None, quads: bool = True) -> SurfaceMesh:
+    """A flat grid with rectangular holes: several boundary loops (quads by default).
+
+    The grid of :func:`grid` (``nx`` x ``ny`` cells of ``[0, width] x [0,
+    height]``) without the cells of each hole; vertices left with no face
+    are removed (the others keep their order).
+
+    Parameters
+    ----------
+    nx, ny : int, optional
+        Number of cells along x and y (>= 1).
+    holes : sequence of (i0, j0, i1, j1), optional
+        Cell rectangles ``i0 <= i < i1``, ``j0 <= j < j1`` to cut out. Each
+        must be non-empty and lie at least one cell inside the grid, and two
+        holes at least one cell apart (otherwise a vertex would join two
+        boundary loops: a non-manifold vertex).
+    width, height : float, optional
+        As for :func:`grid`.
+    quads : bool, optional
+        Quad cells (default) or each cell split into two triangles.
+
+    Returns
+    -------
+    SurfaceMesh
+        One outer boundary loop and one per hole; chi = 1 - len(holes);
+        normals +z.
+
+    Raises
+    ------
+    ValueError
+        A hole that is empty, touches the outer boundary, or touches or
+        overlaps another hole (named by its index).
+
+    Examples
+    --------
+    >>> mesh = grid_with_holes()
+    >>> mesh.n_boundary_loops, mesh.euler_characteristic(), mesh.is_triangle_mesh()
+    (3, -1, False)
+    """
+    nx = _check_at_least("nx", nx, 1)
+    ny = _check_at_least("ny", ny, 1)
+    holes = [tuple(int(c) for c in hole) for hole in holes]
+    for k, (i0, j0, i1, j1) in enumerate(holes):
+        if not (i0 < i1 and j0 < j1):
+            raise ValueError(f"grid_with_holes: hole {k} {holes[k]} is empty (need i0 < i1 and j0 < j1)")
+        if not (1 <= i0 and i1 <= nx - 1 and 1 <= j0 and j1 <= ny - 1):
+            raise ValueError(f"grid_with_holes: hole {k} {holes[k]} must lie at least one cell inside the "
+                             f"{nx} x {ny} grid")
+        for m, (a0, b0, a1, b1) in enumerate(holes[:k]):
+            if i0 <= a1 and a0 <= i1 and j0 <= b1 and b0 <= j1:
+                raise ValueError(f"grid_with_holes: holes {m} {holes[m]} and {k} {holes[k]} touch or overlap "
+                                 "(keep at least one cell between them)")
+    base = grid(nx, ny, width, height, quads=True)
+    keep = np.ones((ny, nx), dtype=bool)                      # cell (i, j) is quad j * nx + i
+    for i0, j0, i1, j1 in holes:
+        keep[j0:j1, i0:i1] = False
+    cells = np.asarray(base.fv_indices()).reshape(ny * nx, 4)[keep.ravel()]
+    used = np.unique(cells)
+    new_id = np.full(base.n_vertices, -1, dtype=np.int64)
+    new_id[used] = np.arange(used.size)
+    faces = new_id[cells]
+    if not quads:                                            # the diagonal of grid(): (i, j) to (i+1, j+1)
+        faces = np.concatenate([faces[:, [0, 1, 2]], faces[:, [0, 2, 3]]]).reshape(2, -1, 3)
+        faces = faces.transpose(1, 0, 2).reshape(-1, 3)
+    return SurfaceMesh(np.asarray(base.positions)[used], faces)

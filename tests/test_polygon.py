@@ -69,6 +69,7 @@ POLYGON_MESHES = {
     "polygon_disk": lambda: shapes.polygon_disk(5),
     "nonplanar_polygon_disk": lambda: shapes.polygon_disk(6, height=0.4),
     "quad_grid": lambda: shapes.grid(3, 2, quads=True),
+    "quad_grid_with_holes": lambda: shapes.grid_with_holes(7, 6, holes=((1, 1, 3, 3), (4, 2, 6, 5))),
 }
 
 
@@ -439,6 +440,43 @@ def test_heat_geodesics_equal_potpourri3d_polygon_solver():
     theirs = pp3d.PolygonMeshHeatSolver(np.asarray(mesh.positions), faces).compute_distance(np.array([3]))
     ours = HeatGeodesics(mesh).distance(3)
     assert np.allclose(ours, theirs - theirs[3], rtol=0, atol=1e-10 * theirs.max())
+
+
+def test_grid_with_holes_counts_and_errors():
+    mesh = shapes.grid_with_holes()
+    assert (mesh.n_vertices, mesh.n_faces, mesh.n_boundary_loops, mesh.euler_characteristic()) == (161, 126, 3, -1)
+    assert set(mesh.face_sizes().tolist()) == {4} and mesh.validate() is None
+    assert np.allclose(ops.polygon_vector_areas(mesh)[:, 2].sum(), 1.0 - 18 / 144, rtol=0, atol=1e-12)
+    triangles = shapes.grid_with_holes(quads=False)
+    assert triangles.is_triangle_mesh() and triangles.n_faces == 2 * mesh.n_faces
+    assert np.array_equal(triangles.positions, mesh.positions)
+    for holes, words in ((((0, 2, 3, 3),), "inside"), (((2, 2, 2, 5),), "empty"),
+                         (((2, 2, 5, 5), (5, 5, 8, 8)), "touch")):        # corner to corner: a bowtie vertex
+        with pytest.raises(ValueError, match=words):
+            shapes.grid_with_holes(holes=holes)
+
+
+def test_linear_precision_and_geodesics_on_a_quad_grid_with_holes():
+    """Several boundary loops: L x = 0 inside with perturbed interior vertices; heat = potpourri3d's."""
+    mesh = shapes.grid_with_holes()
+    inside = interior(mesh)
+    rng = np.random.default_rng(4)
+    x = np.array(mesh.positions)
+    x[inside, :2] += rng.uniform(-0.02, 0.02, size=(inside.sum(), 2))
+    mesh = mesh.with_positions(x)
+    L = ops.polygon_laplacian(mesh)
+    scale = np.abs(L).max() * np.abs(x).max()
+    for a in (x[:, 0], x[:, 1], x @ [0.3, -1.2, 0.0] + 5.0):
+        assert np.abs((L @ a)[inside]).max() <= 1e-12 * scale
+    assert np.abs((L @ x[:, 0])[~inside]).max() > 1e-3 * scale      # the boundary rows are not zero
+    pp3d = require_package("potpourri3d", "test", "the polygon heat method is compared with potpourri3d's")
+    from halfedge.solvers import HeatGeodesics
+    faces = [list(mesh.face_vertices(f)) for f in range(mesh.n_faces)]
+    theirs = pp3d.PolygonMeshHeatSolver(x, faces).compute_distance(np.array([0]))
+    ours = HeatGeodesics(mesh).distance(0)
+    assert np.allclose(ours, theirs - theirs[0], rtol=0, atol=1e-10 * theirs.max())
+    far = int(np.argmax(ours))
+    assert np.linalg.norm(x[far] - x[0]) > 1.0                     # the far corner of the unit square
 
 
 def test_laplace_poisson_heat_on_polygon_meshes():
