@@ -58,7 +58,7 @@ def _timed_loop(names: list, job_name: str) -> float:
     job = batch.JOBS[job_name]
     start = time.perf_counter()
     for name in names:
-        job.function(name, batch._command_args(job_name, name, None))
+        job.function(name, batch.command_args(job_name, name, None))
     return time.perf_counter() - start
 
 

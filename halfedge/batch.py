@@ -40,7 +40,7 @@ from typing import Callable, Iterable
 
 import numpy as np
 
-__all__ = ["run", "local_cluster", "JOBS", "Job", "expand_inputs", "content_hash", "read_table", "MESH_SUFFIXES",
+__all__ = ["run", "local_cluster", "command_args", "JOBS", "Job", "expand_inputs", "content_hash", "read_table", "MESH_SUFFIXES",
            "DEFAULT_TIME_LIMIT", "MeshTimeoutError"]
 
 #: File suffixes that :func:`expand_inputs` collects from folders.
@@ -180,9 +180,36 @@ def _parser():
     return build_parser()
 
 
-def _command_args(job: str, path: str, options: dict | None):
-    """The namespace of ``halfedge JOB PATH`` with ``options`` set (ValueError for an unknown option);
-    for a job that is no command, the namespace of ``options``."""
+def command_args(job: str, path: str, options: dict | None = None):
+    """The arguments a job's function gets for one mesh: what ``halfedge JOB PATH`` would parse.
+
+    Parameters
+    ----------
+    job : str
+        A name of :data:`JOBS`.
+    path : str
+        The mesh file.
+    options : dict or list of str, optional
+        As for :func:`run`.
+
+    Returns
+    -------
+    argparse.Namespace
+        The command's defaults with ``options`` set; for a job that is no
+        command, the namespace of ``options``. ``JOBS[job].function(path,
+        command_args(job, path))`` is one mesh's row, as :func:`run` makes
+        it (without the key columns, the time limit and the error rows).
+
+    Raises
+    ------
+    ValueError
+        An option the command does not have.
+
+    Examples
+    --------
+    >>> command_args("geodesics", "mesh.obj", {"farthest": 4}).farthest
+    4
+    """
     import argparse
     from halfedge.apps.cli import COMMANDS
     if job not in {module.NAME for module in COMMANDS}:
@@ -299,7 +326,7 @@ def _run_one(job: str, path: str, digest: str, options: dict | None, time_limit:
         digest = content_hash(path)
     row = {"path": path, "hash": digest, "job": job, "status": "ok", "error_class": None, "error": None}
     try:
-        args = _command_args(job, path, options)
+        args = command_args(job, path, options)
         row.update(_with_time_limit(lambda: JOBS[job].function(path, args), time_limit))
     except Exception as exc:
         row["status"] = "timeout" if isinstance(exc, MeshTimeoutError) else "error"
@@ -728,7 +755,7 @@ def run(job: str, paths, client=None, *, workers: int | None = None, out=None, r
     import pandas as pd
     if job not in JOBS:
         raise KeyError(f"unknown job {job!r} (choose from {', '.join(JOBS)})")
-    _command_args(job, "mesh.obj", options)          # unknown options fail here, not once per mesh
+    command_args(job, "mesh.obj", options)          # unknown options fail here, not once per mesh
     names = expand_inputs(paths)
     out = Path(out) if out is not None else None
     # the content hashes are needed first only to resume; otherwise each worker hashes its own file
