@@ -102,8 +102,10 @@ def test_every_triangle_meets_the_bound_except_at_sharp_vertices(mesh, bound):
     weights = tri.edge_cotan_weights()
     assert weights[~at_sharp].min() >= -1e-9
     # the same surface: the same area, the same angle sums at the input's vertices
+    # (each insertion and flip recomputes areas from lengths: hypothesis found 3.3e-12 relative on a
+    # closed 112-face mesh; a lost or doubled triangle changes the area by far more)
     area = np.asarray(ops.face_areas(mesh)).sum()
-    np.testing.assert_allclose(tri.areas.sum(), area, rtol=1e-12, atol=0)
+    np.testing.assert_allclose(tri.areas.sum(), area, rtol=1e-10, atol=0)
     np.testing.assert_allclose(tri.angle_sums()[:mesh.n_vertices], angle_sums(mesh), rtol=1e-9, atol=1e-12)
     assert tri.n_vertices == mesh.n_vertices + tri.n_insertions
     assert not tri.refinement["capped"]
