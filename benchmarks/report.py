@@ -923,26 +923,25 @@ def goals_section(goals, profiles, meta, rows, accuracy):
     return out
 
 
-def fuzz_section(assets: Path) -> list[str]:
-    """The last IO fuzzing run (``--stage fuzz`` writes ``benchmarks/fuzz.md``), if there is one, as a section."""
-    path = assets / "fuzz.md"
+def own_run_section(assets: Path, stage: str, title: str) -> list[str]:
+    """The last ``--stage STAGE`` run (which writes ``benchmarks/STAGE.md``), if there is one, as a section."""
+    path = assets / f"{stage}.md"
     if not path.exists():
         return []
     body = path.read_text().splitlines()
     body = body[1:] if body and body[0].startswith("# ") else body
-    return ["## IO fuzzing", "", "From the last `python -m benchmarks --stage fuzz` run "
-            "([benchmarks/fuzz.md](benchmarks/fuzz.md); its own run, not this one's):", *body, ""]
+    return [f"## {title}", "", f"From the last `python -m benchmarks --stage {stage}` run "
+            f"([benchmarks/{stage}.md](benchmarks/{stage}.md); its own run, not this one's):", *body, ""]
+
+
+def fuzz_section(assets: Path) -> list[str]:
+    """The last IO fuzzing run (``--stage fuzz`` writes ``benchmarks/fuzz.md``), if there is one, as a section."""
+    return own_run_section(assets, "fuzz", "IO fuzzing")
 
 
 def batch_section(assets: Path) -> list[str]:
     """The last batch throughput run (``--stage batch`` writes ``benchmarks/batch.md``), if any, as a section."""
-    path = assets / "batch.md"
-    if not path.exists():
-        return []
-    body = path.read_text().splitlines()
-    body = body[1:] if body and body[0].startswith("# ") else body
-    return ["## Datasets: batch throughput", "", "From the last `python -m benchmarks --stage batch` run "
-            "([benchmarks/batch.md](benchmarks/batch.md); its own run, not this one's):", *body, ""]
+    return own_run_section(assets, "batch", "Datasets: batch throughput")
 
 
 def write_report(out_dir: Path, meta, cfg, rows, accuracy, check, goals, profiles, log):
