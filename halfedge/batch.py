@@ -40,8 +40,8 @@ from typing import Callable, Iterable
 
 import numpy as np
 
-__all__ = ["run", "local_cluster", "command_args", "JOBS", "Job", "expand_inputs", "content_hash", "read_table", "MESH_SUFFIXES",
-           "DEFAULT_TIME_LIMIT", "MeshTimeoutError"]
+__all__ = ["run", "local_cluster", "command_args", "JOBS", "Job", "expand_inputs", "content_hash", "read_table",
+           "MESH_SUFFIXES", "DEFAULT_TIME_LIMIT", "MAX_MESHES_PER_TASK", "MeshTimeoutError"]
 
 #: File suffixes that :func:`expand_inputs` collects from folders.
 MESH_SUFFIXES = (".obj", ".off", ".ply")
