@@ -249,6 +249,10 @@ class _Watchdog:
     """
 
     def __init__(self):
+        self.reset()
+
+    def reset(self) -> None:
+        """No deadlines, no thread (also in a forked child: threads do not survive a fork, locks may be held)."""
         self._cv = threading.Condition()
         self._deadlines = {}              # thread ident -> monotonic deadline
         self._thread = None
@@ -286,6 +290,8 @@ class _Watchdog:
 
 
 _WATCHDOG = _Watchdog()
+if hasattr(os, "register_at_fork"):          # a forked pool worker starts with no watchdog (threads do not fork)
+    os.register_at_fork(after_in_child=_WATCHDOG.reset)
 
 
 def _with_time_limit(function, seconds):
@@ -584,7 +590,7 @@ def _dask(tasks, submit_args, client):
     queued on it): only the mesh that kills its workers gets an error row.
     """
     from distributed import as_completed
-    workers = max(1, len(client.scheduler_info().get("workers", {})))
+    workers = max(1, sum(client.nthreads().values()))         # task slots: every worker's threads
     groups = _chunks(list(tasks), workers)
     # one message to the scheduler, not one per group
     futures = client.map(_run_many, [[submit_args(task) for task in group] for group in groups], pure=False)
