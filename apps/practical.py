@@ -119,11 +119,15 @@ class Practical:
 
 
 def _exact_distance(mesh, source: int):
-    """Exact polyhedral geodesic distance (pygeodesic, if installed) for the Q11 errors."""
+    """Exact polyhedral geodesic distance (pygeodesic, if installed) for the Q11 errors.
+
+    On a polygon mesh: on its triangulation (same vertices), the surface the polygons' distances approximate.
+    """
     try:
         import pygeodesic.geodesic as geodesic
     except ImportError:
         return None
+    mesh = mesh if mesh.is_triangle_mesh() else mesh.triangulated()
     algo = geodesic.PyGeodesicAlgorithmExact(np.ascontiguousarray(mesh.positions),
                                              np.ascontiguousarray(mesh.fv_indices().astype(np.int32)))
     d, _ = algo.geodesicDistances(np.array([source], dtype=np.int32), None)
@@ -136,9 +140,6 @@ def run(args, log) -> int:
     start_all = time.perf_counter()
     closed, cname, cup = load_mesh(args.mesh, DEFAULT_CLOSED, log)
     opened, oname, oup = load_mesh(args.boundary_mesh, DEFAULT_OPEN, log)
-    if not closed.is_triangle_mesh() or not opened.is_triangle_mesh():
-        raise he.NotATriangleMeshError("the practical's operators need triangle meshes "
-                                       "(triangulate polygon meshes first, e.g. mesh.triangulated())")
     R = _Report()
     mesh_label = args.mesh or f"generated {DEFAULT_CLOSED[0]}"
     bmesh_label = args.boundary_mesh or f"generated {DEFAULT_OPEN[0]}"
@@ -151,6 +152,15 @@ def run(args, log) -> int:
           "Sign conventions: `L` is the weak cotan Laplacian (symmetric positive semi-definite), "
           "`M` the barycentric mass matrix, `Delta_cotan = M^-1 L` (the practical's "
           "`Delta f := -div(grad f)`).", "")
+    polygons = [label for label, mesh in (("the closed mesh", closed), ("the mesh with boundary", opened))
+                if not mesh.is_triangle_mesh()]
+    if polygons:
+        R.add(f"**Polygon meshes.** {' and '.join(polygons).capitalize()} {'has' if len(polygons) == 1 else 'have'} "
+              "faces that are not triangles: every step there uses the polygon operators of de Goes, Butts "
+              "and Desbrun (2020; docs/conventions.md, section 10), which are the triangle formulas below on "
+              "a triangle: the gradient per polygon, `L = polygon_laplacian(mesh, stabilization=1.0)`, `M = "
+              "polygon_mass_matrix(mesh)` (lumped). The angle and obtuse counts are those of the fan "
+              "triangulation, and Q11's exact distances are on it (the same vertices).", "")
 
     warm_up_backend(args.solver, log, closed.n_vertices)  # load the solver library before timing anything
     context = Practical(args, log, out, R, closed, cup, opened, oup)

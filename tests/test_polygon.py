@@ -522,6 +522,20 @@ def test_geodesics_command_on_a_quad_mesh(tmp_path):
     assert main(["geodesics", str(path), "--no-screenshot", "-q", "--refine"]) != 0      # needs triangles
 
 
+def test_the_practical_command_on_polygon_meshes(tmp_path):
+    """``halfedge practical`` on a quad torus and a quad grid with holes: every step, the report says which operators."""
+    from halfedge.apps.cli import main
+    closed, opened = tmp_path / "torus.obj", tmp_path / "holes.obj"
+    he.write_mesh(closed, shapes.torus(16, 8, quads=True))
+    he.write_mesh(opened, shapes.grid_with_holes(7, 6, holes=((1, 1, 3, 3), (4, 2, 6, 5))))
+    out = tmp_path / "practical"
+    assert main(["practical", "--mesh", str(closed), "--boundary-mesh", str(opened), "--out", str(out), "-q",
+                 "--t-coefs", "1", "10"]) == 0
+    report = (out / "report.md").read_text()
+    assert "**Polygon meshes.** The closed mesh and the mesh with boundary have faces" in report
+    assert "## Q12" in report and "FAIL" not in report
+
+
 @pytest.mark.parametrize("command", ["heat", "gradient", "laplacian", "laplace", "identities"])
 def test_practical_commands_on_polygon_meshes(command, tmp_path):
     from halfedge.apps.cli import main
