@@ -338,6 +338,17 @@ def test_remesh_real_meshes_meet_the_goals(request, name):
     assert_unchanged(mesh, before)
 
 
+@pytest.mark.parametrize("factor", [0.8, 0.9, 1.1, 1.25])
+def test_remesh_bunnyhead_angles_at_other_target_lengths(bunnyhead, factor):
+    """No sliver at other target lengths either: at 0.9 L a triangle of 4 degrees stayed next to a fixed
+    boundary corner until the clean-up could leave an edge of up to 2 L."""
+    L = factor * modeling.mesh_quality(bunnyhead)["edge_length_mean"]
+    q = modeling.mesh_quality(modeling.remesh(bunnyhead, target_edge_length=L), reference=bunnyhead,
+                              target_edge_length=L)
+    assert q["valid"] and q["min_angle_deg"] >= 20.0
+    assert q["edges_within_target"] >= 0.85
+
+
 def test_remesh_follows_a_pointed_tip():
     """Must show: the finely sampled tips of an elongated ellipsoid (radius of curvature 1/16 of its length) stay
     within 0.2 L of the default remesh; uniform edges (max_deviation=None) cut them at over 0.3 L."""

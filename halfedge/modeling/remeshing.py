@@ -65,6 +65,10 @@ __all__ = ["remesh", "feature_edges"]
 
 #: Bounds of Botsch and Kobbelt: split above 4/3 L, collapse below 4/5 L.
 SPLIT_ABOVE = 4.0 / 3.0
+
+#: The longest edge (in units of L) that collapsing the shortest edge of a bad triangle may leave, after
+#: a first pass at SPLIT_ABOVE (the smallest-angle clean-up).
+SLIVER_COLLAPSE_LONGEST = 2.0
 COLLAPSE_BELOW = 4.0 / 5.0
 
 # rounds of each step per iteration (each round takes what is independent of the others)
@@ -207,7 +211,8 @@ class Remesher:
         return total
 
     # ------------------------------------------------------------------ 2. collapse
-    def collapse_short_edges(self, below=None, edges=None, rounds=_COLLAPSE_ROUNDS, uniform=False) -> int:
+    def collapse_short_edges(self, below=None, edges=None, rounds=_COLLAPSE_ROUNDS, uniform=False,
+                             longest=SPLIT_ABOVE) -> int:
         W, L = self.W, self.L
         total = 0
         for _ in range(rounds):
@@ -237,10 +242,10 @@ class Remesher:
             far = np.where(out >= 0, W.tail[out ^ 1], -1)
             d = W.positions[np.maximum(far, 0)] - point[:, None, :]
             if self.size is None or uniform:
-                long_bound = SPLIT_ABOVE * L
+                long_bound = longest * L
             else:                                            # the merged vertex takes the smaller size
                 merged = np.minimum(self.size[a[cand]], self.size[b[cand]])
-                long_bound = SPLIT_ABOVE * 0.5 * (merged[:, None] + self.size[np.maximum(far, 0)])
+                long_bound = longest * 0.5 * (merged[:, None] + self.size[np.maximum(far, 0)])
             too_long = ((np.einsum("kdi,kdi->kd", d, d) > long_bound ** 2) & (far >= 0)).any(axis=1)
             good &= ~too_long
             check = np.flatnonzero(good)
@@ -657,7 +662,7 @@ def remesh(mesh, target_edge_length: float, iterations: int = 5, *, feature_angl
 def _clean_up(state, angle) -> None:
     """Raise the smallest angles: flips, then collapses of the shortest edge of bad triangles; relax and project."""
     W = state.W
-    for _ in range(3):
+    for attempt in range(3):
         state.improve_angles()
         X = W.positions
         fv = W.face_vertices()
@@ -671,7 +676,10 @@ def _clean_up(state, angle) -> None:
         shortest = h[np.arange(h.shape[0]), np.argmin(np.einsum("fki,fki->fk", d, d), axis=1)] >> 1
         mark = np.zeros(W.n_edges, dtype=bool)
         mark[shortest[bad]] = True
-        state.collapse_short_edges(below=np.inf, edges=lambda s: mark, rounds=1, uniform=True)
+        # after a first pass, a collapse may leave edges up to 2 L: one long edge is better than a sliver
+        # (whose collapse the 4/3 L bound refused, e.g. next to a fixed boundary corner)
+        state.collapse_short_edges(below=np.inf, edges=lambda s: mark, rounds=1, uniform=True,
+                                   longest=SPLIT_ABOVE if attempt == 0 else SLIVER_COLLAPSE_LONGEST)
         state.improve_angles()
         state.relax(0.5)
         state.project_to_input()
