@@ -5,7 +5,11 @@ on the fan triangulation of each polygon mesh (``mesh.triangulated()``: the
 same vertices). Error: mean |d - d_exact| over the vertices, relative to the
 mean exact distance, averaged over a few source vertices. Time: one solver
 built and one distance solved, median of the repeats (ours and
-potpourri3d's alternating), factorizations included.
+potpourri3d's alternating), factorizations included. potpourri3d starts from
+(V, F), so ours does too (``SurfaceMesh(V, F)`` timed, F the (F, d) array
+when every face has d corners, the list of lists otherwise); "on a built
+mesh" times the same on a fresh mesh built before the timer starts. Each
+implementation is imported and has run once before the timed rounds.
 
     nice -n 15 python -m benchmarks.bench_polygon_heat [--quick]
 """
@@ -64,13 +68,17 @@ def run(quick: bool = False, repeats: int = 3, variants=None):
                 errors[key].append(np.abs(_ours(mesh, s, **kwargs) - exact).mean() / exact.mean())
             d = _potpourri(mesh, s, V, F)
             errors["potpourri3d"].append(np.abs(d - d[s] - exact).mean() / exact.mean())
-        times = {"ours": [], "potpourri3d": []}
+        from halfedge import SurfaceMesh
+        faces = np.asarray(F) if len(set(map(len, F))) == 1 else F
+        times = {"ours": [], "ours on a built mesh": [], "potpourri3d": []}
         for r in range(repeats):
-            order = ("ours", "potpourri3d") if r % 2 == 0 else ("potpourri3d", "ours")
-            for key in order:
+            keys = tuple(times)
+            for key in (keys if r % 2 == 0 else keys[::-1]):
                 fresh = mesh.with_positions(mesh.positions)       # nothing cached
                 start = time.perf_counter()
                 if key == "ours":
+                    _ours(SurfaceMesh(V, faces), sources[0])
+                elif key == "ours on a built mesh":
                     _ours(fresh, sources[0])
                 else:
                     _potpourri(fresh, sources[0], V, F)
@@ -89,11 +97,14 @@ def main(argv=None):
     parser.add_argument("--repeats", type=int, default=3)
     args = parser.parse_args(argv)
     rows = run(args.quick, args.repeats)
-    print("| mesh | V | mean error ours | mean error potpourri3d | time ours (s) | time potpourri3d (s) | ratio |")
-    print("| --- | ---: | ---: | ---: | ---: | ---: | ---: |")
+    print("| mesh | V | mean error ours | mean error potpourri3d | time ours from (V, F) | on a built mesh | "
+          "time potpourri3d | ratio | ratio on a built mesh |")
+    print("| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |")
     for r in rows:
-        print(f"| {r['mesh']} | {r['V']} | {100 * r['err ours']:.2f}% | {100 * r['err potpourri3d']:.2f}% | "
-              f"{r['time ours']:.3f} | {r['time potpourri3d']:.3f} | {r['time ours'] / r['time potpourri3d']:.2f} |")
+        ours, built, peer = r["time ours"], r["time ours on a built mesh"], r["time potpourri3d"]
+        print(f"| {r['mesh']} | {r['V']:,} | {100 * r['err ours']:.2f}% | {100 * r['err potpourri3d']:.2f}% | "
+              f"{1e3 * ours:.1f} ms | {1e3 * built:.1f} ms | {1e3 * peer:.1f} ms | {ours / peer:.2f} | "
+              f"{built / peer:.2f} |")
 
 
 if __name__ == "__main__":

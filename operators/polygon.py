@@ -353,28 +353,63 @@ def _raise_degenerate(caller: str, faces, why: str) -> None:
 
 # ============================================================ per-face element arrays
 def _hat_gradients(mesh, faces, corners):
-    """(n, d, 3) ``grad phi_i = n_f x (x_{i-1} - x_{i+1}) / (2 A_f)`` and (n,) areas, (n, 3) normals, (n, d, 3) edges."""
-    X = np.asarray(mesh.positions)[corners]
-    E = np.roll(X, -1, axis=1) - X                           # e_i = x_{i+1} - x_i
-    area = polygon_areas(mesh)[faces]
-    normal = polygon_vector_areas(mesh)[faces] / area[:, None]
-    chord = np.roll(X, 1, axis=1) - np.roll(X, -1, axis=1)   # x_prev - x_next: the practical's e_jk
-    grad = np.cross(normal[:, None, :], chord) / (2.0 * area)[:, None, None]
-    return grad, area, normal, E, chord
+    """(n, d, 3) ``grad phi_i = n_f x (x_{i-1} - x_{i+1}) / (2 A_f)`` and (n,) areas, (n, 3) normals, (n, d, 3) edges.
+
+    Also the (n, d, 3) chords ``x_{i-1} - x_{i+1}``. Cached on the mesh per
+    degree group (the Laplacian, gradient and divergence of one mesh all
+    start from them), read-only.
+    """
+    def compute():
+        X = np.asarray(mesh.positions)[corners]
+        E = np.roll(X, -1, axis=1) - X                           # e_i = x_{i+1} - x_i
+        area = polygon_areas(mesh)[faces]
+        normal = polygon_vector_areas(mesh)[faces] / area[:, None]
+        chord = -E - np.roll(E, 1, axis=1)                       # x_prev - x_next: the practical's e_jk
+        grad = _cross(normal[:, None, :], chord)
+        grad /= (2.0 * area)[:, None, None]
+        out = (grad, area, normal, E, chord)
+        for array in out:
+            array.flags.writeable = False
+        return out
+    return mesh.cached(("halfedge.operators", "polygon", "hat_gradients", corners.shape[1]), compute)
+
+
+def _cross(a, b):
+    """``np.cross(a, b)`` along the last axis of broadcastable (..., 3) arrays, by components (faster)."""
+    a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
+    b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
+    return np.stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], axis=-1)
 
 
 def _element_laplacians(mesh, faces, corners, stabilization: float):
-    """(n, d, d) ``A_f G_f^T G_f + lambda R_f^T R_f`` with the edge residuals ``R_f = D_f - E_f G_f``."""
+    """(n, d, d) ``A_f G_f^T G_f + lambda R_f^T R_f`` with the edge residuals ``R_f = D_f - E_f G_f``.
+
+    Sums of products over whole arrays of faces (numpy's matmul and
+    broadcasting are slow on many tiny matrices); each entry ``[i, j]`` adds
+    the same products in the same order as ``[j, i]``, so every element
+    matrix is exactly symmetric.
+    """
     grad, area, _, E, _ = _hat_gradients(mesh, faces, corners)
     d = corners.shape[1]
-    gradT = np.swapaxes(grad, 1, 2)                            # (n, 3, d)
-    K = area[:, None, None] * (grad @ gradT)
-    if stabilization == 0:
-        return K
-    difference = np.roll(np.eye(d), 1, axis=1) - np.eye(d)   # D[k, k + 1] = 1, D[k, k] = -1
-    R = difference[None] - E @ gradT                         # R[f, k, j]: residual of edge k for phi_j
-    K += stabilization * (np.swapaxes(R, 1, 2) @ R)
-    return K
+    g = np.ascontiguousarray(grad.transpose(2, 1, 0))          # (3, d, n): the faces on the fast axis
+    K = g[0][:, None, :] * g[0][None, :, :]                   # K[i, j, f]
+    for c in (1, 2):
+        K += g[c][:, None, :] * g[c][None, :, :]
+    K *= area
+    if stabilization != 0:
+        e = np.ascontiguousarray(E.transpose(2, 1, 0))
+        R = -(e[0][:, None, :] * g[0][None, :, :])            # R[k, j, f]: residual of edge k for phi_j
+        for c in (1, 2):
+            R -= e[c][:, None, :] * g[c][None, :, :]
+        k = np.arange(d)
+        R[k, (k + 1) % d] += 1.0                              # D[k, k + 1] = 1, D[k, k] = -1
+        R[k, k] -= 1.0
+        S = R[0][:, None, :] * R[0][None, :, :]
+        for row in range(1, d):
+            S += R[row][:, None, :] * R[row][None, :, :]
+        S *= stabilization
+        K += S
+    return np.ascontiguousarray(K.transpose(2, 0, 1))
 
 
 def _check_stabilization(stabilization, caller: str) -> float:

@@ -3,6 +3,7 @@
 ================================  ==========================================================
 :func:`factorize`                 factor a sparse SPD matrix once (backends scipy, cholespy,
                                   pardiso, amg), ``.solve(b)`` for (n,) or (n, k)
+:func:`factorize_shared`          several SPD matrices at once, one PARDISO analysis shared
 :class:`DirichletSolver`          ``A x = b`` with ``x[fixed] = values``, fixed rows eliminated
 :func:`solve_dirichlet`           one-shot version
 :func:`solve_laplace`             harmonic interpolation ``L u = 0``, ``u = g`` on fixed vertices
@@ -28,7 +29,8 @@ operator is discretised by ``-M^{-1} L``, the practical's ``Delta_cotan = M^{-1}
 being its negative (docs/conventions.md).
 """
 
-from .linear import DirichletSolver, Factorization, auto_backend, available_backends, factorize, solve_dirichlet
+from .linear import (DirichletSolver, Factorization, auto_backend, available_backends, factorize, factorize_shared,
+                     solve_dirichlet)
 from .laplace import heat_diffusion, solve_laplace, solve_poisson
 from .heat import (BOUNDARY_CONDITIONS, HeatGeodesics, HeatUnderflowError, HeatUnderflowWarning, geodesic_distance,
                    parse_sources, source_points)
@@ -62,6 +64,7 @@ __all__ = [
     "parse_sources",
     "source_points",
     "factorize",
+    "factorize_shared",
     "Factorization",
     "available_backends",
     "auto_backend",

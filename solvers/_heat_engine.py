@@ -105,16 +105,25 @@ def decouple(A, fixed):
     Returns
     -------
     scipy.sparse.csr_matrix, shape (n, n)
-        A new matrix (``A`` itself, as CSR, when nothing is fixed).
+        A new matrix (``A`` itself, as CSR, when nothing is fixed).  Where
+        every fixed row has its diagonal entry, the pattern of ``A`` is kept
+        (the decoupled entries are explicit zeros), so that systems built
+        from one matrix share a pattern (:func:`~halfedge.solvers.factorize_shared`).
     """
     A = sp.csr_matrix(A)
     if not fixed.any():
         return A
     n = A.shape[0]
     rows = np.repeat(np.arange(n), np.diff(A.indptr))
-    keep = ~(fixed[rows] | fixed[A.indices])
     d = A.diagonal()
     scale = float(d[~fixed].mean()) if (~fixed).any() else 1.0
+    on_diagonal = rows == A.indices
+    if np.count_nonzero(on_diagonal & fixed[rows]) == np.count_nonzero(fixed):
+        data = A.data.copy()
+        data[fixed[rows] | fixed[A.indices]] = 0.0
+        data[on_diagonal & fixed[rows]] = scale
+        return sp.csr_matrix((data, A.indices.copy(), A.indptr.copy()), shape=A.shape)
+    keep = ~(fixed[rows] | fixed[A.indices])
     counts = np.bincount(rows[keep], minlength=n)
     # a fixed row keeps no entry: insert its diagonal where the row starts
     fixed_rows = np.flatnonzero(fixed)
@@ -127,6 +136,25 @@ def decouple(A, fixed):
     return sp.csr_matrix((data, indices, indptr), shape=A.shape)
 
 
+def heat_system(L, M, t):
+    """``M + t L`` as CSR on the pattern of ``L`` (explicit zeros kept) when ``L`` has every diagonal entry.
+
+    scipy's sum drops the entries that come out exactly 0 (a cotan weight
+    of a right angle), which would give the heat system another pattern
+    than the Poisson system ``L`` and cost PARDISO a second analysis.
+    ``M`` is diagonal.
+    """
+    L = sp.csr_matrix(L)
+    n = L.shape[0]
+    rows = np.repeat(np.arange(n), np.diff(L.indptr))
+    on_diagonal = np.flatnonzero(rows == L.indices)
+    if on_diagonal.size != n or not L.has_canonical_format:
+        return (M + t * L).tocsr()
+    data = t * L.data
+    data[on_diagonal] += sp.csr_matrix(M).diagonal()
+    return sp.csr_matrix((data, L.indices, L.indptr), shape=L.shape)
+
+
 def face_frames(P, fv, normals):
     """(2, F, 3): orthonormal in-plane axes e1 = unit(p1 - p0), e2 = n x e1 of every face."""
     e1 = P[fv[:, 1]] - P[fv[:, 0]]
@@ -137,17 +165,30 @@ def face_frames(P, fv, normals):
 
 
 def in_plane_gradient(G3, frame):
-    """(2F, V) in-plane gradient from the (3F, V) one (rows 3 f + c): row a F + f = e_a(f) . grad."""
+    """(2F, V) in-plane gradient from the (3F, V) one (rows 3 f + c): row a F + f = e_a(f) . grad.
+
+    When the three rows of every face share their columns (the face's
+    corners, as ``gradient_matrix`` and ``polygon_gradient_matrix`` build
+    them), the products are formed entry by entry; otherwise by a sparse
+    product.
+    """
     nf = frame.shape[1]
-    if G3.nnz == 9 * nf and np.array_equal(G3.indptr, np.arange(0, 9 * nf + 1, 3)):
-        data = G3.data.reshape(nf, 3, 3)             # (face, component c, corner)
-        idx = G3.indices.reshape(nf, 3, 3)
-        if (idx[:, 1] == idx[:, 0]).all() and (idx[:, 2] == idx[:, 0]).all():
-            data2 = (frame[:, :, 0, None] * data[None, :, 0, :] + frame[:, :, 1, None] * data[None, :, 1, :]
-                     + frame[:, :, 2, None] * data[None, :, 2, :])
-            indices = np.broadcast_to(idx[:, 0], (2, nf, 3))
-            return sp.csr_matrix((data2.ravel(), indices.ravel(), np.arange(0, 6 * nf + 1, 3)),
-                                 shape=(2 * nf, G3.shape[1]))
+    counts = np.diff(G3.indptr)
+    if G3.shape[0] == 3 * nf and G3.has_canonical_format:
+        d = counts[0::3]
+        if np.array_equal(d, counts[1::3]) and np.array_equal(d, counts[2::3]):
+            start = G3.indptr[0:-1:3]                              # first entry of each face's row 3 f
+            face = np.repeat(np.arange(nf), d)
+            first = np.arange(d.sum()) + np.repeat(start - (np.cumsum(d) - d), d)   # entries of the rows 3 f
+            idx, step = G3.indices, d[face]
+            if np.array_equal(idx[first], idx[first + step]) and np.array_equal(idx[first], idx[first + 2 * step]):
+                data = G3.data
+                x, y, z = data[first], data[first + step], data[first + 2 * step]
+                data2 = np.concatenate([frame[a, face, 0] * x + frame[a, face, 1] * y + frame[a, face, 2] * z
+                                        for a in (0, 1)])
+                indptr = np.zeros(2 * nf + 1, dtype=np.int64)
+                np.cumsum(np.tile(d, 2), out=indptr[1:])
+                return sp.csr_matrix((data2, np.tile(idx[first], 2), indptr), shape=(2 * nf, G3.shape[1]))
     rows = np.repeat(np.arange(2 * nf), 3)
     cols = (3 * np.arange(nf)[None, :, None] + np.arange(3)[None, None, :]).repeat(2, axis=0).ravel()
     B = sp.csr_matrix((frame.ravel(), (rows, cols)), shape=(2 * nf, 3 * nf))

@@ -20,7 +20,8 @@ import sys
 import numpy as np
 import scipy.sparse as sp
 
-__all__ = ["SparseProduct", "mkl_library", "load_mkl_runtime", "openmp_runtime", "quiet_openmp"]
+__all__ = ["SparseProduct", "mkl_library", "load_mkl_runtime", "point_pypardiso_at_mkl", "openmp_runtime",
+           "quiet_openmp"]
 
 _SPARSE_INDEX_BASE_ZERO = 0
 _SPARSE_OPERATION_NON_TRANSPOSE = 10
@@ -41,22 +42,44 @@ _NAMES = ("libmkl_rt.so.2", "libmkl_rt.so.3", "libmkl_rt.so", "mkl_rt.2.dll", "m
           "libmkl_rt.2.dylib", "libmkl_rt.dylib")
 
 
-def _candidate_paths():
-    env = os.environ.get("PYPARDISO_MKL_RT")
-    if env:
-        yield env
-    # the mkl wheel (a dependency of pypardiso) puts mkl_rt in <prefix>/lib (Library/bin on Windows),
-    # which the loader does not search: look there before the system paths
+def _wheel_paths():
+    """Existing mkl_rt files where the mkl wheel (a dependency of pypardiso) puts them.
+
+    That is ``<prefix>/lib`` (``Library/bin`` on Windows), which the loader
+    does not search: looked at before the system paths.
+    """
     for prefix in dict.fromkeys((sys.prefix, sys.base_prefix)):
         for folder in ("lib", os.path.join("Library", "bin")):
             for name in _NAMES:
                 path = os.path.join(prefix, folder, name)
                 if os.path.exists(path):
                     yield path
+
+
+def _candidate_paths():
+    env = os.environ.get("PYPARDISO_MKL_RT")
+    if env:
+        yield env
+    yield from _wheel_paths()
     yield from _NAMES
     found = ctypes.util.find_library("mkl_rt")
     if found:
         yield found
+
+
+def point_pypardiso_at_mkl():
+    """Set ``PYPARDISO_MKL_RT`` to the mkl wheel's ``mkl_rt`` if it is unset and that file exists.
+
+    pypardiso looks for ``mkl_rt`` with ``ctypes.util.find_library`` and,
+    failing that (the usual case with the mkl wheel, whose ``<prefix>/lib``
+    the loader does not search), walks the whole of ``sys.prefix``: about
+    2 s in a fresh process here.  Looking in ``<prefix>/lib`` first costs a
+    few ``stat`` calls.  An existing ``PYPARDISO_MKL_RT`` is left as it is.
+    """
+    if "PYPARDISO_MKL_RT" not in os.environ:
+        path = next(_wheel_paths(), None)
+        if path is not None:
+            os.environ["PYPARDISO_MKL_RT"] = path
 
 
 def load_mkl_runtime():

@@ -49,6 +49,7 @@ from ._heat_engine import (
     decouple,
     face_points,
     heat_rhs,
+    heat_system,
     intrinsic_operators,
     lost_heat,
     mesh_operators,
@@ -236,6 +237,16 @@ class HeatGeodesics:
         accurate only to ``rtol * max(u)``, so its gradient far from the
         source would be noise, while a direct (Cholesky) solve keeps the tiny
         entries accurate (all direct backends agree to 1e-8).
+
+        Which backend ``"auto"`` takes depends on when the systems are
+        factored. On first use (a query without :meth:`precompute`) it is
+        PARDISO when installed: the heat and Poisson systems share one
+        analysis (:func:`~halfedge.solvers.factorize_shared`), the cheapest
+        way to a first answer at every size measured. :meth:`precompute`
+        prepares for many queries: it takes :func:`~halfedge.solvers.auto_backend`,
+        i.e. cholespy below 20,000 vertices, whose solves cost 1.2 to 3 times
+        less per column there, and PARDISO (still one shared analysis) above
+        (``docs/design/solvers.md``). Give a backend by name to choose yourself.
     mass : {"barycentric", "voronoi"}
         Lumped mass matrix (barycentric: the practical's, and
         geometry-central's / potpourri3d's).
@@ -475,6 +486,7 @@ class HeatGeodesics:
             raise ValueError("HeatGeodesics: the mean edge length is 0 (all vertices coincide)")
         self.t = t_coef * self.mean_edge_length ** 2
         self.factorizations = {}
+        self._for_many_queries = False      # set by precompute(): see the class's ``backend``
         self._ops = None                                   # the matrices, built on first use
         self._labels = np.asarray(mesh.connected_components())
         self._n_components = int(self._labels.max()) + 1
@@ -497,15 +509,25 @@ class HeatGeodesics:
 
     # ------------------------------------------------------------------ factor M + tL and L, once
     def precompute(self):
-        """Build the operators and factor ``M + t L`` and ``L`` now (else done on first use).
+        """Build the operators and factor ``M + t L`` and ``L`` now, ready for many queries.
+
+        Without it the systems are factored on first use. With
+        ``backend="auto"`` the two differ in the backend they take (see
+        ``backend``): the one with the cheapest solves here, the one with the
+        cheapest factorization on first use. Does nothing if the systems are
+        already factored.
 
         Returns
         -------
         self
         """
-        for name in self._heat_factor_names():
-            self._factor(name)
-        self._factor("poisson")
+        self._for_many_queries = True
+        try:
+            for name in self._heat_factor_names():
+                self._factor(name)
+            self._factor("poisson")
+        finally:
+            self._for_many_queries = False
         return self
 
     def _operators(self):
@@ -530,13 +552,35 @@ class HeatGeodesics:
         key = name if scale == 1 else f"{name}@{scale}t"
         fac = self.factorizations.get(key)
         if fac is None:
-            L, M = self._operators().L, self._operators().M
-            if name == "poisson":
-                A, fixed, backend = L, self._pins, self.backend
+            heat_backend, poisson_backend = self._resolved(self.heat_backend), self._resolved(self.backend)
+            if scale == 1 and heat_backend == poisson_backend == "pardiso":
+                # one PARDISO analysis for every system of the three steps: all are needed for a distance
+                names = self._heat_factor_names() + ("poisson",)
+                facs = linear.factorize_shared([self._system(n, 1) for n in names], "pardiso",
+                                               check_symmetric=False)
+                self.factorizations.update(zip(names, facs))
+                fac = self.factorizations[key]
             else:
-                A, fixed, backend = M + (scale * self.t) * L, self._heat_fixed(name), self.heat_backend
-            fac = self.factorizations[key] = linear.factorize(decouple(A, fixed), backend, check_symmetric=False)
+                backend = poisson_backend if name == "poisson" else heat_backend
+                fac = self.factorizations[key] = linear.factorize(self._system(name, scale), backend,
+                                                                  check_symmetric=False)
         return fac
+
+    def _resolved(self, backend):
+        """The backend name ``backend`` stands for now ("auto" resolved: see the class's ``backend``)."""
+        name = str(backend).lower()
+        if name != "auto":
+            return name
+        if not self._for_many_queries and "pardiso" in linear.available_backends():
+            return "pardiso"
+        return linear.auto_backend(self._n)
+
+    def _system(self, name, scale):
+        """The matrix of system ``name`` (see :meth:`_factor`), its fixed rows decoupled."""
+        L, M = self._operators().L, self._operators().M
+        if name == "poisson":
+            return decouple(L, self._pins)
+        return decouple(heat_system(L, M, scale * self.t), self._heat_fixed(name))
 
     def _heat_factor_names(self):
         if not self._has_boundary or self.boundary == "neumann":

@@ -66,16 +66,18 @@ import scipy.sparse.linalg as sla
 from scipy.sparse.csgraph import breadth_first_order, connected_components
 
 from ._common import vertex_index_array
-from ._mkl import quiet_openmp
+from ._mkl import point_pypardiso_at_mkl, quiet_openmp
 
 __all__ = [
     "BACKENDS",
     "AUTO_ORDER",
     "AUTO_SMALL_N",
+    "PARDISO_MINIMUM_DEGREE_MAX_N",
     "SCIPY_MMD_MAX_N",
     "auto_backend",
     "available_backends",
     "factorize",
+    "factorize_shared",
     "Factorization",
     "DirichletSolver",
     "solve_dirichlet",
@@ -114,6 +116,7 @@ def _import_backend(name):
             mod = importlib.import_module("cholespy")
             mod.CholeskySolverD  # noqa: B018  (AttributeError -> unavailable)
         elif name == "pardiso":
+            point_pypardiso_at_mkl()       # pypardiso makes a solver on import, which walks sys.prefix
             mod = importlib.import_module("pypardiso")
             mod.PyPardisoSolver  # noqa: B018
         elif name == "amg":
@@ -729,112 +732,79 @@ def _pardiso_threads():
 
 
 _PARDISO_SERIAL_MAX_N = 20_000
+
+#: Below this many unknowns PARDISO orders by minimum degree, above by METIS nested dissection: on the
+#: heat method's pairs of mesh matrices the minimum-degree analysis is 2-3 times faster and its factor
+#: solves as fast up to 25k unknowns; at 40k its solves are 20% slower (docs/design/solvers.md).
+PARDISO_MINIMUM_DEGREE_MAX_N = 30_000
 _MKL_DOMAIN_PARDISO = ctypes.c_int(4)           # MKL_DOMAIN_PARDISO of mkl_service.h
 _C_DOUBLE_P = ctypes.POINTER(ctypes.c_double)
 
 
-class _PardisoFactorization(Factorization):
-    """MKL PARDISO (real SPD mode) through pypardiso's handle, called directly where possible.
+class _PardisoPattern:
+    """One PARDISO handle and one analysed sparsity pattern, shared by up to ``maxfct`` numerical factors.
 
-    The factorization runs in three passes: the thread counts
-    (:meth:`_choose_threads`), the upper triangle PARDISO reads, and the
-    analysis + numerical factorization (:meth:`_factor_direct`, or
-    pypardiso's public API if its internals ever change).
+    PARDISO keeps several numerical factorizations of matrices with the same
+    pattern in one handle (its ``maxfct`` / ``mnum`` arguments) after a
+    single analysis (ordering and symbolic factorization, phase 11).  A lone
+    matrix is the case ``maxfct = 1`` (analysis and factorization in one
+    call, phase 12).  The handle's memory is released when the last
+    factorization using it is gone.
     """
 
-    backend = "pardiso"
-
-    def __init__(self, A):
-        super().__init__(A)
+    def __init__(self, indptr, indices, maxfct):
         pypardiso = _MODULES["pardiso"]
-        solver = pypardiso.PyPardisoSolver(mtype=2)   # real symmetric positive definite
+        point_pypardiso_at_mkl()
+        self.solver = pypardiso.PyPardisoSolver(mtype=2)   # real symmetric positive definite
         if "PYPARDISO_MKL_RT" not in os.environ:
             # pypardiso searches the whole of sys.prefix for mkl_rt on every new solver when ctypes
             # cannot find it, which is slow: tell it where the first search found it
-            path = getattr(solver.libmkl, "_name", None)
+            path = getattr(self.solver.libmkl, "_name", None)
             if path and os.path.isabs(path):
                 os.environ["PYPARDISO_MKL_RT"] = path
-        self._choose_threads()
-        # PARDISO's SPD mode reads the upper triangle, CSR, sorted, with the full diagonal
-        # (factorize() checked that the diagonal is positive, so every row has its diagonal entry)
-        U = sp.triu(A, format="csr")
-        U.sort_indices()
-        self._solver = solver
-        self._fixed_args = None
         # Call MKL's pardiso() directly with pypardiso's handle: its public solve() compares the
         # whole matrix with a stored copy and rebuilds the 1-based index arrays on every call.
-        self._direct = all(hasattr(solver, a) for a in ("_mkl_pardiso", "pt", "iparm", "_pt_type"))
-        err = self._factor_direct(U) if self._direct else self._factor_public(U, pypardiso)
-        if err != 0:
-            self._release()
-            raise np.linalg.LinAlgError(
-                f"PARDISO could not factor the matrix (error {err}; -4 means a zero or negative "
-                "pivot: the matrix is not positive definite)")
-
-    def _choose_threads(self):
-        """Threads of the PARDISO domain, set per call (``None``: MKL's own setting).
-
-        ``MKL_NUM_THREADS``, ``MKL_DOMAIN_NUM_THREADS`` or ``OMP_NUM_THREADS``
-        in the environment take precedence.  Otherwise the factorization runs
-        on one thread below ``_PARDISO_SERIAL_MAX_N`` unknowns (threads cost
-        more than they save there) and on every usable CPU above; solves run
-        on one thread: the triangular solves synchronise the threads at every
-        level of the elimination tree, which is slow when other processes
-        keep the cores busy (docs/design/solvers.md).
-        """
-        nt = _pardiso_threads()
-        self._threads = None if nt is None else (1 if self.n < _PARDISO_SERIAL_MAX_N else nt)
-        self._solve_threads = None if nt is None else 1
-
-    def _factor_direct(self, U):
-        """Analysis and numerical factorization by MKL's ``pardiso()``: the error code (0 on success)."""
-        self._a = np.ascontiguousarray(U.data, dtype=np.float64)
-        self._ia = (U.indptr + 1).astype(np.int32)   # PARDISO's default: 1-based indices
-        self._ja = (U.indices + 1).astype(np.int32)
-        self._perm = np.zeros(1, np.int32)
+        self.direct = all(hasattr(self.solver, a) for a in ("_mkl_pardiso", "pt", "iparm", "_pt_type"))
+        self.n = len(indptr) - 1
+        self.maxfct = maxfct
+        self.threads, self.solve_threads = _pardiso_thread_counts(self.n)
+        self.ia = (indptr + 1).astype(np.int32)   # PARDISO's default: 1-based indices
+        self.ja = (indices + 1).astype(np.int32)
+        self.perm = np.zeros(1, np.int32)
         # explicit parameters (iparm[0] = 1): MKL's defaults (iparm[0] = 0) give much slower solves
-        ip = self._solver.iparm
+        ip = self.solver.iparm
         ip[:] = 0
         ip[0] = 1     # use the values below; 0 for everything else
-        ip[1] = 2     # fill-reducing ordering: METIS nested dissection
+        ip[1] = 0 if self.n < PARDISO_MINIMUM_DEGREE_MAX_N else 2   # ordering: minimum degree, or METIS
         ip[9] = 8     # pivot perturbation 1e-8 (not used for SPD)
         ip[17] = -1   # report nnz(L) in iparm[17]
-        dummy = np.zeros(self.n)
-        return self._call(12, dummy, dummy.copy(), 1)  # analysis + numerical factorization
+        self._fixed = None
 
-    def _factor_public(self, U, pypardiso):  # pragma: no cover - other pypardiso versions
-        """The same through pypardiso's public ``factorize``: the error code (0 on success)."""
-        self._U = U
-        try:
-            self._solver.factorize(U)
-        except pypardiso.pardiso_wrapper.PyPardisoError as exc:
-            return exc.value
-        return 0
+    def call(self, phase, mnum, a, b, x, nrhs):
+        """One call of MKL's ``pardiso()`` for matrix number ``mnum`` (values ``a``): the error code.
 
-    def _call(self, phase, b, x, nrhs, solver=None):
-        """One call of MKL's ``pardiso()`` on this matrix: the error code (0 on success).
-
-        The ctypes arguments that do not change between calls (handle,
-        matrix arrays, ``iparm``, ...) are built once, on the first call,
-        not at every solve.
+        The ctypes arguments that never change (handle, pattern, ``iparm``,
+        ...) are built once, on the first call.
         """
-        s = self._solver if solver is None else solver
-        args = getattr(self, "_fixed_args", None)
-        if args is None or s is not self._solver:
-            args = self._pardiso_args(s)
-            if s is self._solver:
-                self._fixed_args = args
-        nt = self._solve_threads if phase == 33 else self._threads
+        s = self.solver
+        if self._fixed is None:
+            i32, p32 = ctypes.c_int32, ctypes.POINTER(ctypes.c_int32)
+            self._fixed = (s.pt.ctypes.data_as(s.libmkl.pardiso.argtypes[0]),   # pt, as pypardiso declared it
+                           ctypes.byref(i32(self.maxfct)), ctypes.byref(i32(2)),  # maxfct, mtype: real SPD
+                           ctypes.byref(i32(self.n)), self.ia.ctypes.data_as(p32), self.ja.ctypes.data_as(p32),
+                           self.perm.ctypes.data_as(p32), s.iparm.ctypes.data_as(p32),
+                           ctypes.byref(i32(0)))                                 # msglvl
+        pt, maxfct, mtype, n, ia, ja, perm, iparm, msglvl = self._fixed
+        nt = self.solve_threads if phase == 33 else self.threads
         if nt is not None:
             try:
                 s.libmkl.MKL_Domain_Set_Num_Threads(ctypes.c_int(nt), _MKL_DOMAIN_PARDISO)
             except AttributeError:  # pragma: no cover - MKL without the domain API
-                self._threads = self._solve_threads = None
-        pt, maxfct, mnum, mtype, n, a, ia, ja, perm, iparm, msglvl = args
+                self.threads = self.solve_threads = None
         err = ctypes.c_int32(0)
-        call_args = (pt, maxfct, mnum, mtype, ctypes.byref(ctypes.c_int32(phase)), n, a, ia, ja, perm,
-                     ctypes.byref(ctypes.c_int32(nrhs)), iparm, msglvl,
-                     b.ctypes.data_as(_C_DOUBLE_P), x.ctypes.data_as(_C_DOUBLE_P), ctypes.byref(err))
+        call_args = (pt, maxfct, ctypes.byref(ctypes.c_int32(mnum)), mtype, ctypes.byref(ctypes.c_int32(phase)),
+                     n, a.ctypes.data_as(_C_DOUBLE_P), ia, ja, perm, ctypes.byref(ctypes.c_int32(nrhs)), iparm,
+                     msglvl, b.ctypes.data_as(_C_DOUBLE_P), x.ctypes.data_as(_C_DOUBLE_P), ctypes.byref(err))
         # the library's pardiso, as pypardiso prototyped it (ctypes returns the same function object)
         pardiso = s.libmkl.pardiso
         if phase == 33:                       # one thread: no OpenMP workers
@@ -846,48 +816,102 @@ class _PardisoFactorization(Factorization):
                 pardiso(*call_args)
         return err.value
 
-    def _pardiso_args(self, s):
-        """The call-invariant arguments of ``pardiso()`` for handle ``s`` (kept alive by the tuple)."""
-        i32, p32 = ctypes.c_int32, ctypes.POINTER(ctypes.c_int32)
-        return (s.pt.ctypes.data_as(s.libmkl.pardiso.argtypes[0]),    # pt, as pypardiso declared it
-                ctypes.byref(i32(1)), ctypes.byref(i32(1)),           # maxfct, mnum
-                ctypes.byref(i32(2)),                                  # mtype: real SPD
-                ctypes.byref(i32(self.n)),
-                self._a.ctypes.data_as(_C_DOUBLE_P), self._ia.ctypes.data_as(p32),
-                self._ja.ctypes.data_as(p32), self._perm.ctypes.data_as(p32),
-                s.iparm.ctypes.data_as(p32), ctypes.byref(i32(0)))     # iparm, msglvl
-
-    def _solve_real(self, b):
-        if not self._direct:  # pragma: no cover
-            return self._solver.solve(self._U, np.asfortranarray(b))
-        b = np.asfortranarray(b, dtype=np.float64)
-        return self._solve_into(b, np.empty_like(b, order="F"))
-
-    def _solve_into(self, b, x):
-        if not self._direct:  # pragma: no cover
-            x[...] = self._solve_real(b)
-            return x
-        err = self._call(33, b, x, 1 if b.ndim == 1 else b.shape[1])
-        if err != 0:
-            raise np.linalg.LinAlgError(f"PARDISO solve failed with error {err}")
-        return x
-
-    def _release(self):
-        s = getattr(self, "_solver", None)
+    def release(self):
+        s = getattr(self, "solver", None)
         if s is None:
             return
-        self._solver = None
         try:
-            if getattr(self, "_direct", False):
+            if self.direct:
                 dummy = np.zeros(1)
-                self._call(-1, dummy, dummy, 1, solver=s)   # release all memory of this handle
+                self.call(-1, 1, dummy, dummy, dummy, 1)   # release the memory of every matrix of the handle
             else:  # pragma: no cover
                 s.free_memory(everything=True)
         except Exception:
             pass
+        finally:
+            self.solver = None
 
     def __del__(self):
-        self._release()
+        self.release()
+
+
+def _pardiso_thread_counts(n):
+    """(factorization threads, solve threads) of the PARDISO domain, set per call (``None``: MKL's own).
+
+    ``MKL_NUM_THREADS``, ``MKL_DOMAIN_NUM_THREADS`` or ``OMP_NUM_THREADS``
+    in the environment take precedence.  Otherwise the factorization runs
+    on one thread below ``_PARDISO_SERIAL_MAX_N`` unknowns (threads cost
+    more than they save there) and on every usable CPU above; solves run
+    on one thread: the triangular solves synchronise the threads at every
+    level of the elimination tree, which is slow when other processes
+    keep the cores busy (docs/design/solvers.md).
+    """
+    nt = _pardiso_threads()
+    if nt is None:
+        return None, None
+    return (1 if n < _PARDISO_SERIAL_MAX_N else nt), 1
+
+
+def _pardiso_error(err):
+    return np.linalg.LinAlgError(
+        f"PARDISO could not factor the matrix (error {err}; -4 means a zero or negative "
+        "pivot: the matrix is not positive definite)")
+
+
+class _PardisoFactorization(Factorization):
+    """MKL PARDISO (real SPD mode) through pypardiso's handle, called directly where possible.
+
+    Alone (``pattern`` None) it analyses and factors ``A`` in one call; made
+    by :func:`factorize_shared` it is factor number ``mnum`` of a
+    :class:`_PardisoPattern` whose analysis is already done.  PARDISO's SPD
+    mode reads the upper triangle, CSR, sorted, with the full diagonal
+    (``factorize`` checked that the diagonal is positive, so every row has
+    its diagonal entry).
+    """
+
+    backend = "pardiso"
+
+    def __init__(self, A, pattern=None, mnum=1, values=None):
+        super().__init__(A)
+        if pattern is None:
+            U = sp.triu(A, format="csr")
+            U.sort_indices()
+            pattern, values = _PardisoPattern(U.indptr, U.indices, 1), U.data
+        self._pattern, self._mnum = pattern, mnum
+        self._a = np.ascontiguousarray(values, dtype=np.float64)
+        if not pattern.direct:  # pragma: no cover - other pypardiso versions
+            self._U = sp.csr_matrix((self._a, pattern.ja - 1, pattern.ia - 1), shape=A.shape)
+            err = self._factor_public(_MODULES["pardiso"])
+        else:
+            dummy = np.zeros(self.n)
+            err = pattern.call(12 if pattern.maxfct == 1 else 22, mnum, self._a, dummy, dummy.copy(), 1)
+        if err != 0:
+            if pattern.maxfct == 1:
+                pattern.release()
+            raise _pardiso_error(err)
+
+    def _factor_public(self, pypardiso):  # pragma: no cover - other pypardiso versions
+        """The factorization through pypardiso's public ``factorize``: the error code (0 on success)."""
+        try:
+            self._pattern.solver.factorize(self._U)
+        except pypardiso.pardiso_wrapper.PyPardisoError as exc:
+            return exc.value
+        return 0
+
+    def _solve_real(self, b):
+        if not self._pattern.direct:  # pragma: no cover
+            return self._pattern.solver.solve(self._U, np.asfortranarray(b))
+        b = np.asfortranarray(b, dtype=np.float64)
+        return self._solve_into(b, np.empty_like(b, order="F"))
+
+    def _solve_into(self, b, x):
+        if not self._pattern.direct:  # pragma: no cover
+            x[...] = self._solve_real(b)
+            return x
+        err = self._pattern.call(33, self._mnum, self._a, b, x, 1 if b.ndim == 1 else b.shape[1])
+        if err != 0:
+            raise np.linalg.LinAlgError(f"PARDISO solve failed with error {err}")
+        return x
 
 
 def _cg_rtol_name():
@@ -1027,6 +1051,120 @@ def factorize(A, backend="auto", *, check_symmetric=True, rtol=1e-12, maxiter=No
             raise _factorization_failed(name, exc) from exc
     fac.factor_seconds = time.perf_counter() - t0
     return fac
+
+
+def factorize_shared(matrices, backend="auto", *, check_symmetric=True):
+    """Factor several symmetric positive definite matrices of one size, sharing the ordering where possible.
+
+    With PARDISO the matrices are put on the union of their sparsity
+    patterns (explicit zeros where one lacks an entry) and analysed once
+    (fill-reducing ordering and symbolic factorization); each then costs
+    one numerical factorization.  The heat method's ``M + t L`` and ``L``
+    are such a pair: the analysis is about two thirds of a factorization
+    there (``docs/design/solvers.md``).  The other backends factor each
+    matrix on its own, exactly as :func:`factorize` does.
+
+    Parameters
+    ----------
+    matrices : sequence of sparse matrices, each shape (n, n)
+        Symmetric positive definite, finite, real, all of the same ``n``
+        (same pattern not required).  Never modified.
+    backend : str
+        As for :func:`factorize` (``"auto"`` resolved once, for ``n``); not ``"amg"``.
+    check_symmetric : bool
+        As for :func:`factorize`.
+
+    Returns
+    -------
+    list of Factorization
+        One per matrix, in order; each solves on its own.  ``factor_seconds``
+        of each includes an equal share of the common analysis.
+
+    Raises
+    ------
+    ValueError
+        As :func:`factorize`; also matrices of different sizes, an empty
+        sequence, or ``backend="amg"``.
+    numpy.linalg.LinAlgError
+        One of the matrices is not (numerically) positive definite (the
+        message says which, by its position).
+
+    Examples
+    --------
+    >>> import numpy as np, scipy.sparse as sp
+    >>> from halfedge.solvers import factorize_shared
+    >>> A = sp.diags([[-1.0] * 3, [4.0] * 4, [-1.0] * 3], [-1, 0, 1]).tocsr()
+    >>> first, second = factorize_shared([A, A + sp.eye(4)], backend="scipy")
+    >>> bool(np.abs((A + sp.eye(4)) @ second.solve(np.ones(4)) - 1.0).max() < 1e-14)
+    True
+    """
+    mats = [_as_square_csr(A, check_symmetric=check_symmetric, what=f"matrices[{i}]")
+            for i, A in enumerate(matrices)]
+    if not mats:
+        raise ValueError("factorize_shared: no matrices given")
+    n = mats[0].shape[0]
+    if any(M.shape[0] != n for M in mats):
+        raise ValueError(f"factorize_shared: the matrices differ in size: {[M.shape for M in mats]}")
+    name = _resolve_backend(backend, n)
+    if name == "amg":
+        raise ValueError("factorize_shared: backend 'amg' is iterative, there is nothing to share; use factorize")
+    if name != "pardiso" or n == 0 or len(mats) == 1:
+        return [factorize(M, name, check_symmetric=False) for M in mats]
+    for i, M in enumerate(mats):
+        diag = M.diagonal()
+        if not np.all(diag > 0):
+            j = int(np.flatnonzero(~(diag > 0))[0])
+            raise np.linalg.LinAlgError(
+                f"matrices[{i}] is not positive definite: diagonal entry [{j}, {j}] = {diag[j]:.3g} <= 0")
+        _check_constant_kernel(M, diag)
+    t0 = time.perf_counter()
+    indptr, indices, values = _upper_on_one_pattern(mats)
+    pattern = _PardisoPattern(indptr, indices, len(mats))
+    if not pattern.direct:  # pragma: no cover - other pypardiso versions: no shared handle
+        return [factorize(M, name, check_symmetric=False) for M in mats]
+    dummy = np.zeros(n)
+    err = pattern.call(11, 1, values[0], dummy, dummy.copy(), 1)
+    if err != 0:
+        pattern.release()
+        raise _factorization_failed(name, _pardiso_error(err))
+    analysis = time.perf_counter() - t0
+    out = []
+    for i, (M, V) in enumerate(zip(mats, values)):
+        t1 = time.perf_counter()
+        try:
+            fac = _PardisoFactorization(M, pattern, i + 1, V)
+        except np.linalg.LinAlgError as exc:
+            raise _factorization_failed(name, np.linalg.LinAlgError(f"matrices[{i}]: {exc}")) from exc
+        fac.factor_seconds = time.perf_counter() - t1 + analysis / len(mats)
+        out.append(fac)
+    return out
+
+
+def _upper_on_one_pattern(mats):
+    """The upper triangles of canonical CSR matrices on one pattern: (indptr, indices, [data per matrix]).
+
+    Matrices of one pattern (the heat method's, whose decoupled rows keep
+    explicit zeros) share it as it is; otherwise the union of the patterns
+    is built, with explicit zeros where a matrix lacks an entry.
+    """
+    first, n = mats[0], mats[0].shape[0]
+    if all(np.array_equal(M.indptr, first.indptr) and np.array_equal(M.indices, first.indices) for M in mats[1:]):
+        rows = np.repeat(np.arange(n), np.diff(first.indptr))
+        upper = first.indices >= rows
+        indptr = np.zeros(n + 1, dtype=np.int64)
+        np.cumsum(np.bincount(rows[upper], minlength=n), out=indptr[1:])
+        return indptr, first.indices[upper], [M.data[upper] for M in mats]
+    uppers = [sp.triu(M, format="coo") for M in mats]
+    rows = np.concatenate([U.row for U in uppers])
+    cols = np.concatenate([U.col for U in uppers])
+    sizes = np.cumsum([0] + [U.nnz for U in uppers])
+    values = []
+    for i, U in enumerate(uppers):
+        data = np.zeros(sizes[-1])
+        data[sizes[i]:sizes[i + 1]] = U.data
+        # the same (row, col) list for every matrix: the same sorted, summed pattern (zeros kept)
+        values.append(sp.csr_matrix((data, (rows, cols)), shape=(n, n)))
+    return values[0].indptr, values[0].indices, [V.data for V in values]
 
 
 def _factorization_failed(name: str, exc: Exception) -> np.linalg.LinAlgError:

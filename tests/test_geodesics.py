@@ -155,13 +155,13 @@ def test_at_least_euclidean_distance_up_to_the_method_error(mesh):
 
 def test_second_distance_call_does_no_new_factorization(spot, monkeypatch):
     calls = []
-    real = linear.factorize
+    real = linear.Factorization.__init__
 
-    def counting(*args, **kwargs):
-        calls.append(args[0].shape)
-        return real(*args, **kwargs)
+    def counting(self, A):                  # every backend's factorization starts here
+        calls.append(A.shape)
+        real(self, A)
 
-    monkeypatch.setattr(linear, "factorize", counting)
+    monkeypatch.setattr(linear.Factorization, "__init__", counting)
     solver = HeatGeodesics(spot)
     assert calls == [] and solver.factorizations == {}      # lazy: nothing before the first query
     d0 = solver.distance(0)

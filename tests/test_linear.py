@@ -540,3 +540,73 @@ def test_rhs_order_and_best_columns_per_backend(spd):
     for name in available_backends():
         fac = factorize(spd, name)
         assert (fac.rhs_order, fac.best_columns) == expected[name], name
+
+
+# ---------------------------------------------------------------------------------------------
+# factorize_shared: one PARDISO analysis for several matrices
+# ---------------------------------------------------------------------------------------------
+
+@pytest.mark.parametrize("backend", ["scipy", "cholespy", "pardiso"])
+def test_factorize_shared_equals_separate_factorizations(backend, lap):
+    _need(backend)
+    _, _, L, M = lap
+    pinned = (L + sp.diags(np.r_[1.0, np.zeros(L.shape[0] - 1)])).tocsr()   # L with vertex 0 tied down
+    # the same pattern (M + tL, L + M) and a different one (pinned L has its zero-sum rows, not M's)
+    mats = [(M + 1e-3 * L).tocsr(), (L + M).tocsr(), pinned, random_spd(L.shape[0], seed=4)]
+    shared = linear.factorize_shared(mats, backend)
+    assert [f.backend for f in shared] == [backend] * 4
+    rng = np.random.default_rng(1)
+    b = rng.standard_normal((L.shape[0], 3))
+    for A, fac in zip(mats, shared):
+        x = fac.solve(b)
+        np.testing.assert_allclose(x, factorize(A, backend).solve(b), rtol=1e-9, atol=1e-12)
+        assert relres(A, x, b) < 1e-10
+        assert fac.factor_seconds > 0
+    same = linear.factorize_shared(mats[:2], backend)        # one pattern: shared as it is
+    for A, fac in zip(mats[:2], same):
+        assert relres(A, fac.solve(b), b) < 1e-10
+
+
+def test_factorize_shared_outlives_its_siblings(lap):
+    _need("pardiso")
+    _, _, L, M = lap
+    A, B = (M + 1e-3 * L).tocsr(), (L + M).tocsr()
+    first, second = linear.factorize_shared([A, B], "pardiso")
+    b = np.ones(L.shape[0])
+    del first                                          # the handle is released only with the last one
+    assert relres(B, second.solve(b), b) < 1e-12
+
+
+def test_factorize_shared_bad_input(lap, spd):
+    _need("pardiso")
+    _, _, L, M = lap
+    with pytest.raises(ValueError, match="no matrices"):
+        linear.factorize_shared([])
+    with pytest.raises(ValueError, match="differ in size"):
+        linear.factorize_shared([spd, (L + M).tocsr()])
+    with pytest.raises(ValueError, match="amg"):
+        linear.factorize_shared([spd], "amg")
+    with pytest.raises(ValueError, match=r"matrices\[1\] is not symmetric"):
+        linear.factorize_shared([spd, sp.triu(spd).tocsr() + sp.eye(spd.shape[0])])
+    indefinite = (M - 10.0 * sp.eye(M.shape[0])).tocsr()
+    with pytest.raises(np.linalg.LinAlgError, match=r"matrices\[1\]"):
+        linear.factorize_shared([(L + M).tocsr(), indefinite], "pardiso")
+    with pytest.raises(np.linalg.LinAlgError, match=r"matrices\[0\].*kernel|singular"):
+        linear.factorize_shared([L, (L + M).tocsr()], "pardiso")
+    negative = (L + M).tocsr()
+    negative = negative - 2 * sp.diags(negative.diagonal() * (np.arange(M.shape[0]) == 5))
+    with pytest.raises(np.linalg.LinAlgError, match=r"matrices\[1\].*\[5, 5\]"):
+        linear.factorize_shared([(L + M).tocsr(), negative.tocsr()], "pardiso")
+
+
+def test_pypardiso_is_pointed_at_the_wheels_mkl(monkeypatch):
+    from halfedge.solvers._mkl import point_pypardiso_at_mkl
+    monkeypatch.setenv("PYPARDISO_MKL_RT", "/kept/as/it/is")
+    point_pypardiso_at_mkl()
+    assert linear.os.environ["PYPARDISO_MKL_RT"] == "/kept/as/it/is"
+    monkeypatch.delenv("PYPARDISO_MKL_RT")
+    point_pypardiso_at_mkl()
+    path = linear.os.environ.get("PYPARDISO_MKL_RT")
+    if "pardiso" in available_backends():
+        # the mkl wheel's library, found in <prefix>/lib without pypardiso's walk of sys.prefix
+        assert path is not None and path.startswith((sys.prefix, sys.base_prefix)) and "mkl_rt" in path
