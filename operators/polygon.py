@@ -934,7 +934,8 @@ def polygon_mass_matrix(mesh, method: str = "vectorized") -> sp.csr_matrix:
         m = np.zeros(mesh.n_vertices)
         for d, faces, corners, _ in polygon_degree_groups(mesh):
             m += np.bincount(corners.ravel(), np.repeat(area[faces] / d, d), minlength=mesh.n_vertices)
-        return sp.diags(m, format="csr")
+        n = mesh.n_vertices
+        return sp.csr_matrix((m, np.arange(n), np.arange(n + 1)), shape=(n, n))
     compute = vectorized if method == "vectorized" else lambda: circulation.polygon_mass_matrix(mesh)
     return cached_matrix(mesh, ("polygon_mass_matrix", method), compute)
 

@@ -301,11 +301,21 @@ class HeatOperators:
 
     def __init__(self, L, M, G, Dh, faces, frame):
         self.L, self.M, self.G, self.Dh, self.faces, self.frame = L, M, G, Dh, faces, frame
-        # column by column, for many columns or a large X: the product then reads X (2F, k) in order
-        # and scatters into the much smaller (V, k) result
-        self.Dh_csc = Dh.tocsc()
+        self._Dh_csc = None
         self.n_faces = G.shape[0] // 2
         self._products = {}
+
+    @property
+    def Dh_csc(self):
+        """``Dh`` as CSC, made on first use (not every query needs it).
+
+        Column by column, for many columns or a large X: the product then
+        reads X (2F, k) in order and scatters into the much smaller (V, k)
+        result.
+        """
+        if self._Dh_csc is None:
+            self._Dh_csc = self.Dh.tocsc()
+        return self._Dh_csc
 
     def product(self, name):
         """:class:`~halfedge.solvers._mkl.SparseProduct` of ``"G"`` or ``"Dh"`` for batches, made once."""

@@ -72,8 +72,9 @@ __all__ = ["HeatGeodesics", "geodesic_distance", "HeatUnderflowError", "HeatUnde
 #: Boundary conditions for the heat step on meshes with boundary.
 BOUNDARY_CONDITIONS = ("neumann", "dirichlet", "average")
 
-#: ``refine=True`` refines a mesh coarser than this many vertices' worth of spacing (see ``max_circumradius``).
-REFINE_RESOLUTION = 4000
+#: ``refine=True`` refines a mesh coarser than this many vertices' worth of spacing (see ``max_circumradius``;
+#: the sweep behind the value is in docs/heat-method.md, "Intrinsic Delaunay refinement").
+REFINE_RESOLUTION = 32000
 
 #: The default rule (docs/heat-method.md, "The default rule", has the accuracy battery behind it):
 #: t_coef on closed meshes whose Gaussian curvature varies ...
@@ -290,9 +291,9 @@ class HeatGeodesics:
         of them (their locations: ``intrinsic.vertex_positions()``). Points on
         edges and in faces are located in the refined triangles (an
         ``(edge, t)`` point as the same point in a face of the edge).
-        ``t_coef`` and ``boundary`` follow the same default rule (decided on
-        the input mesh), with ``h`` the refined triangulation's mean edge
-        length. Default False.
+        ``t_coef`` follows the same default rule (decided on the input
+        mesh), with ``h`` the refined triangulation's mean edge length; the
+        default ``boundary`` is Neumann. Default False.
     min_angle : float
         The angle bound of the refinement in degrees, in (0, 30] (default 25).
     max_insertions : int or None
@@ -439,6 +440,11 @@ class HeatGeodesics:
         if auto_t or auto_bc:
             rule_t, rule_bc, self.default_reason = default_settings(mesh, self.intrinsic_delaunay)
             t_coef = rule_t if auto_t else t_coef
+            if auto_bc and refine and rule_bc != "neumann":
+                # on the refined triangulation the averaged condition's Dirichlet half biases long
+                # thin regions (docs/heat-method.md, "Intrinsic Delaunay refinement")
+                rule_bc = "neumann"
+                self.default_reason += "; refine=True: Neumann boundary"
             boundary = rule_bc if auto_bc else boundary
         try:
             t_coef = float(t_coef)

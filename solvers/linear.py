@@ -741,6 +741,35 @@ _MKL_DOMAIN_PARDISO = ctypes.c_int(4)           # MKL_DOMAIN_PARDISO of mkl_serv
 _C_DOUBLE_P = ctypes.POINTER(ctypes.c_double)
 
 
+_PARDISO_TEMPLATE = []       # the first PyPardisoSolver made: its loaded, prototyped library
+
+
+def _pardiso_template():
+    """pypardiso's solver object made once: its ``libmkl`` (``pardiso`` prototyped) serves every handle."""
+    if not _PARDISO_TEMPLATE:
+        point_pypardiso_at_mkl()
+        solver = _MODULES["pardiso"].PyPardisoSolver(mtype=2)   # real symmetric positive definite
+        if "PYPARDISO_MKL_RT" not in os.environ:
+            # pypardiso searches the whole of sys.prefix for mkl_rt on every new solver when ctypes
+            # cannot find it, which is slow: tell it where the first search found it
+            path = getattr(solver.libmkl, "_name", None)
+            if path and os.path.isabs(path):
+                os.environ["PYPARDISO_MKL_RT"] = path
+        _PARDISO_TEMPLATE.append(solver)
+    return _PARDISO_TEMPLATE[0]
+
+
+class _PardisoHandle:
+    """A fresh PARDISO handle (``pt``) and ``iparm`` on the template's library: what the direct calls need."""
+
+    __slots__ = ("libmkl", "pt", "iparm")
+
+    def __init__(self, template):
+        self.libmkl = template.libmkl
+        self.pt = np.zeros(64, dtype=template._pt_type[1])      # PARDISO's opaque handle, zero before phase 11
+        self.iparm = np.zeros(64, dtype=np.int32)
+
+
 class _PardisoPattern:
     """One PARDISO handle and one analysed sparsity pattern, shared by up to ``maxfct`` numerical factors.
 
@@ -753,18 +782,15 @@ class _PardisoPattern:
     """
 
     def __init__(self, indptr, indices, maxfct):
-        pypardiso = _MODULES["pardiso"]
-        point_pypardiso_at_mkl()
-        self.solver = pypardiso.PyPardisoSolver(mtype=2)   # real symmetric positive definite
-        if "PYPARDISO_MKL_RT" not in os.environ:
-            # pypardiso searches the whole of sys.prefix for mkl_rt on every new solver when ctypes
-            # cannot find it, which is slow: tell it where the first search found it
-            path = getattr(self.solver.libmkl, "_name", None)
-            if path and os.path.isabs(path):
-                os.environ["PYPARDISO_MKL_RT"] = path
-        # Call MKL's pardiso() directly with pypardiso's handle: its public solve() compares the
-        # whole matrix with a stored copy and rebuilds the 1-based index arrays on every call.
-        self.direct = all(hasattr(self.solver, a) for a in ("_mkl_pardiso", "pt", "iparm", "_pt_type"))
+        # Call MKL's pardiso() directly, with the library pypardiso loaded and prototyped: its public
+        # solve() compares the whole matrix with a stored copy and rebuilds the 1-based index arrays
+        # on every call, and a new PyPardisoSolver per matrix costs a library load.
+        template = _pardiso_template()
+        self.direct = all(hasattr(template, a) for a in ("_mkl_pardiso", "pt", "iparm", "_pt_type", "libmkl"))
+        if self.direct:
+            self.solver = _PardisoHandle(template)
+        else:  # pragma: no cover - other pypardiso versions
+            self.solver = _MODULES["pardiso"].PyPardisoSolver(mtype=2)
         self.n = len(indptr) - 1
         self.maxfct = maxfct
         self.threads, self.solve_threads = _pardiso_thread_counts(self.n)

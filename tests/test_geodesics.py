@@ -632,3 +632,41 @@ def test_cli_takes_edge_and_face_sources(tmp_path):
     d = np.load(out)["vertex/distance"]
     assert np.abs(d - HeatGeodesics(mesh).distance([(10, 0.5), (3, (0.2, 0.3, 0.5)), 7])).max() < 1e-12
     assert cli.main(["geodesics", "--source", "e999999:0.5", "--no-screenshot", "-q"]) == 1
+
+
+# ---------------------------------------------------------------------------------------------
+# which backend "auto" takes, and the shared analysis of the heat and Poisson systems
+# ---------------------------------------------------------------------------------------------
+
+def test_auto_is_pardiso_on_first_use_and_auto_backend_in_precompute(spot):
+    if "pardiso" not in available_backends():
+        pytest.skip("PARDISO not installed: 'auto' is auto_backend(n) either way")
+    lazy = HeatGeodesics(spot)
+    d = lazy.distance(0)
+    assert {f.backend for f in lazy.factorizations.values()} == {"pardiso"}
+    ready = HeatGeodesics(spot).precompute()
+    assert {f.backend for f in ready.factorizations.values()} == {linear.auto_backend(spot.n_vertices)}
+    np.testing.assert_allclose(ready.distance(0), d, rtol=0, atol=1e-9 * d.max())
+    # precompute() after a first query keeps the factorizations it has
+    made = dict(lazy.factorizations)
+    lazy.precompute()
+    assert all(lazy.factorizations[k] is v for k, v in made.items())
+
+
+def test_heat_and_poisson_systems_share_one_pattern():
+    from halfedge.solvers._heat_engine import decouple, heat_system
+    for mesh in (he.shapes.grid(6, 5), he.shapes.quad_sphere(4), he.shapes.torus(8, 6, quads=True)):
+        solver = HeatGeodesics(mesh, boundary="average" if mesh.n_boundary_loops else None)
+        names = solver._heat_factor_names() + ("poisson",)
+        systems = [solver._system(n, 1) for n in names]
+        for A in systems[1:]:
+            assert np.array_equal(A.indptr, systems[0].indptr) and np.array_equal(A.indices, systems[0].indices)
+        L, M = solver._operators().L, solver._operators().M
+        H = heat_system(L, M, 0.3)
+        np.testing.assert_allclose(H.toarray(), (M + 0.3 * L).toarray(), rtol=0, atol=1e-15)
+        fixed = np.zeros(L.shape[0], bool)
+        fixed[[0, 3]] = True
+        D = decouple(H, fixed).toarray()
+        assert np.all(D[fixed][:, ~fixed] == 0) and np.all(D[~fixed][:, fixed] == 0)
+        np.testing.assert_array_equal(D[~fixed][:, ~fixed], H.toarray()[~fixed][:, ~fixed])
+        assert np.all(np.diag(D)[fixed] == np.diag(H.toarray())[~fixed].mean())

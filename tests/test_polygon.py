@@ -549,3 +549,21 @@ def test_practical_commands_on_polygon_meshes(command, tmp_path):
         mesh = he.read_mesh(path)
         saved = np.load(tmp_path / "g.npz")
         assert np.allclose(saved["face/grad_f"], ops.polygon_gradient(mesh, saved["vertex/f"]), rtol=1e-12, atol=1e-12)
+
+
+def test_in_plane_gradient_entry_by_entry_equals_the_sparse_product():
+    # the heat method's (2F, V) gradient: the fast path (rows of a face sharing columns) against B @ G3
+    from halfedge.solvers._heat_engine import in_plane_gradient
+    from halfedge.modeling import catmull_clark
+    rng = np.random.default_rng(5)
+    for mesh in (shapes.polygon_disk(7, height=0.3), catmull_clark(shapes.polygon_disk(5, height=0.4), 1),
+                 shapes.icosphere(1), shapes.grid_with_holes(6, 6, [(1, 1, 3, 3)])):
+        G3 = sp.csr_matrix(ops.polygon_gradient_matrix(mesh))
+        nf = mesh.n_faces
+        frame = rng.standard_normal((2, nf, 3))
+        rows = np.repeat(np.arange(2 * nf), 3)
+        cols = (3 * np.arange(nf)[None, :, None] + np.arange(3)[None, None, :]).repeat(2, axis=0).ravel()
+        B = sp.csr_matrix((frame.ravel(), (rows, cols)), shape=(2 * nf, 3 * nf))
+        fast = in_plane_gradient(G3, frame)
+        assert fast.has_canonical_format and fast.shape == (2 * nf, mesh.n_vertices)
+        np.testing.assert_allclose(fast.toarray(), (B @ G3).toarray(), rtol=1e-15, atol=1e-15)

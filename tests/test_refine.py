@@ -331,15 +331,17 @@ def test_edge_sources_on_the_refined_triangulation():
 
 
 def test_refine_follows_the_default_rule():
-    """refine=True takes t_coef and the boundary condition from default_settings, h from the refined edges."""
+    """refine=True takes t_coef from default_settings (h from the refined edges) and a Neumann boundary."""
     from halfedge.solvers.heat import default_settings
     for mesh in (sliver_grid(), hull_sphere(100, 5), he.shapes.torus(60, 5)):
         solver = HeatGeodesics(mesh, refine=True)
-        t_coef, boundary, _ = default_settings(mesh)
-        assert (solver.t_coef, solver.boundary) == (t_coef, boundary)
+        t_coef, boundary, reason = default_settings(mesh)
+        assert (solver.t_coef, solver.boundary) == (t_coef, "neumann")
+        assert solver.default_reason == (reason if boundary == "neumann" else reason + "; refine=True: Neumann boundary")
         assert solver.t == pytest.approx(t_coef * solver.intrinsic.mean_edge_length() ** 2, rel=1e-12, abs=0.0)
-    solver = HeatGeodesics(sliver_grid(), refine=True, t_coef=0.5, boundary="neumann")
-    assert (solver.t_coef, solver.boundary, solver.default_reason) == (0.5, "neumann", None)
+    assert default_settings(sliver_grid())[1] == "average"         # the rule differs there: the clause is tested
+    solver = HeatGeodesics(sliver_grid(), refine=True, t_coef=0.5, boundary="average")
+    assert (solver.t_coef, solver.boundary, solver.default_reason) == (0.5, "average", None)
 
 
 def test_refine_without_insertions_equals_the_intrinsic_delaunay_method():

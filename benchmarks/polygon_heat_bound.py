@@ -1,0 +1,95 @@
+"""Why heat geodesics on small polygon meshes cannot reach 1.0x potpourri3d: the unavoidable parts, timed alone.
+
+``python -m benchmarks.polygon_heat_bound [--rounds 15]``
+
+potpourri3d's ``PolygonMeshHeatSolver(V, F).compute_distance([s])`` is one
+compiled pass: operators, two sparse Cholesky factorizations (Eigen), two
+solves. From (V, F) ours must at least build the ``SurfaceMesh`` (the
+equal-work rule of docs/benchmarks.md), factor the heat system ``M + t L``
+and the Poisson system ``L`` (pinned) and solve each once. This script times
+those parts alone on the meshes of ``bench_polygon_heat``, with the matrices
+already assembled, for every installed direct backend (PARDISO with its one
+shared analysis, :func:`halfedge.solvers.factorize_shared`), alternating with
+potpourri3d round by round. Build + the fastest backend's two factorizations
+and two solves is a lower bound of any implementation on these backends,
+before a single operator is assembled.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+import numpy as np
+
+
+def main(argv=None) -> list:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--rounds", type=int, default=15)
+    p.add_argument("--quick", action="store_true", help="the two smallest meshes only")
+    args = p.parse_args(argv)
+    import potpourri3d as pp3d
+
+    from benchmarks.bench_polygon_heat import _meshes
+    from halfedge import SurfaceMesh
+    from halfedge.solvers import HeatGeodesics, available_backends, factorize, factorize_shared
+
+    backends = [b for b in ("cholespy", "scipy", "pardiso") if b in available_backends()]
+    rows = []
+    for name, mesh in sorted(_meshes(False), key=lambda item: item[1].n_vertices)[:2 if args.quick else None]:
+        V = np.asarray(mesh.positions, dtype=float)
+        F = [list(mesh.face_vertices(f)) for f in range(mesh.n_faces)]
+        faces = np.asarray(F) if len(set(map(len, F))) == 1 else F
+        solver = HeatGeodesics(mesh)
+        solver.distance(0)
+        systems = [solver._system("heat_neumann", 1), solver._system("poisson", 1)]
+        b = np.zeros(mesh.n_vertices)
+        b[0] = 1.0
+        parts = {
+            "potpourri3d PolygonMeshHeatSolver + compute_distance":
+                lambda: pp3d.PolygonMeshHeatSolver(V, F).compute_distance(np.array([0])),
+            "ours: HeatGeodesics(SurfaceMesh(V, F)).distance": lambda: HeatGeodesics(SurfaceMesh(V, faces)).distance(0),
+            "SurfaceMesh(V, F) alone": lambda: SurfaceMesh(V, faces),
+        }
+        for backend in backends:
+            if backend == "pardiso":
+                parts["factor both, pardiso (one analysis)"] = \
+                    lambda: factorize_shared(systems, "pardiso", check_symmetric=False)
+            else:
+                parts[f"factor both, {backend}"] = \
+                    lambda backend=backend: [factorize(A, backend, check_symmetric=False) for A in systems]
+        times = {key: [] for key in parts}
+        for _ in range(args.rounds):
+            for key, function in parts.items():
+                start = time.perf_counter()
+                function()
+                times[key].append(time.perf_counter() - start)
+        medians = {key: float(np.median(t)) for key, t in times.items()}
+        solve = {}
+        for backend in backends:
+            facs = factorize_shared(systems, backend, check_symmetric=False)
+            ts = []
+            for _ in range(args.rounds):
+                start = time.perf_counter()
+                for fac in facs:
+                    fac.solve(b)
+                ts.append(time.perf_counter() - start)
+            solve[backend] = float(np.median(ts))
+        factor_keys = [k for k in medians if k.startswith("factor both")]
+        best = min(factor_keys, key=medians.get)
+        best_backend = "pardiso" if "pardiso" in best else best.rsplit(", ", 1)[1]
+        peer = medians["potpourri3d PolygonMeshHeatSolver + compute_distance"]
+        bound = medians["SurfaceMesh(V, F) alone"] + medians[best] + solve[best_backend]
+        print(f"\n{name}: {mesh.n_vertices:,} vertices, {mesh.n_faces:,} faces; medians of {args.rounds} rounds")
+        for key, seconds in medians.items():
+            print(f"  {key:55s} {seconds * 1e3:7.2f} ms  {seconds / peer:5.2f}x potpourri3d")
+        print(f"  {'two solves, ' + best_backend:55s} {solve[best_backend] * 1e3:7.2f} ms")
+        print(f"  lower bound (build + {best.split(', ', 1)[1]} + two solves): {bound * 1e3:.2f} ms = "
+              f"{bound / peer:.2f}x potpourri3d")
+        rows.append({"mesh": name, "V": mesh.n_vertices, "medians": medians, "solves": solve,
+                     "bound": bound / peer})
+    return rows
+
+
+if __name__ == "__main__":
+    main()
