@@ -22,7 +22,8 @@ import time
 import numpy as np
 
 
-def _meshes(quick: bool):
+def meshes(quick: bool):
+    """(name, mesh) pairs of the comparison: quad tori and spheres, Catmull-Clark meshes (the first 2 with ``quick``)."""
     from halfedge import shapes
     from halfedge.modeling import catmull_clark
     yield "quad torus 48x24", shapes.torus(48, 24, quads=True)
@@ -56,7 +57,7 @@ def _potpourri(mesh, source, V, F):
 def run(quick: bool = False, repeats: int = 3, variants=None):
     variants = variants or {"ours": {}}
     rows = []
-    for name, mesh in _meshes(quick):
+    for name, mesh in meshes(quick):
         V = np.asarray(mesh.positions, dtype=float)
         F = [list(mesh.face_vertices(f)) for f in range(mesh.n_faces)]
         rng = np.random.default_rng(0)

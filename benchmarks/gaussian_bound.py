@@ -25,6 +25,17 @@ import halfedge as he
 import halfedge.operators as ops
 
 
+def alternated_medians(parts: dict, rounds: int) -> dict:
+    """{name: median seconds} of each callable of ``parts``, all called once per round, in turn."""
+    times = {name: [] for name in parts}
+    for _ in range(rounds):
+        for name, function in parts.items():
+            start = time.perf_counter()
+            function()
+            times[name].append(time.perf_counter() - start)
+    return {name: float(np.median(t)) for name, t in times.items()}
+
+
 def main(argv=None) -> dict:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--level", type=int, default=7)
@@ -46,13 +57,7 @@ def main(argv=None) -> dict:
         "bincount of 3F angles into V": lambda: np.bincount(corners, weights=weights, minlength=V.shape[0]),
         "gather V[F] (for scale)": lambda: V[F],
     }
-    times = {name: [] for name in parts}
-    for _ in range(args.rounds):
-        for name, function in parts.items():
-            start = time.perf_counter()
-            function()
-            times[name].append(time.perf_counter() - start)
-    medians = {name: float(np.median(t)) for name, t in times.items()}
+    medians = alternated_medians(parts, args.rounds)
     base = medians["libigl gaussian_curvature(V, F)"]
     print(f"icosphere({args.level}): {V.shape[0]:,} vertices, {F.shape[0]:,} faces; medians of {args.rounds} rounds")
     for name, seconds in medians.items():

@@ -29,20 +29,27 @@ def main(argv=None) -> list:
     p.add_argument("--quick", action="store_true", help="the two smallest meshes only")
     args = p.parse_args(argv)
     import potpourri3d as pp3d
+    import scipy.sparse as sp
 
-    from benchmarks.bench_polygon_heat import _meshes
+    import halfedge.operators as ops
+
+    from benchmarks.bench_polygon_heat import meshes
+    from benchmarks.gaussian_bound import alternated_medians
     from halfedge import SurfaceMesh
     from halfedge.solvers import HeatGeodesics, available_backends, factorize, factorize_shared
 
     backends = [b for b in ("cholespy", "scipy", "pardiso") if b in available_backends()]
     rows = []
-    for name, mesh in sorted(_meshes(False), key=lambda item: item[1].n_vertices)[:2 if args.quick else None]:
+    for name, mesh in sorted(meshes(False), key=lambda item: item[1].n_vertices)[:2 if args.quick else None]:
         V = np.asarray(mesh.positions, dtype=float)
         F = [list(mesh.face_vertices(f)) for f in range(mesh.n_faces)]
         faces = np.asarray(F) if len(set(map(len, F))) == 1 else F
-        solver = HeatGeodesics(mesh)
-        solver.distance(0)
-        systems = [solver._system("heat_neumann", 1), solver._system("poisson", 1)]
+        # the two systems as HeatGeodesics makes them: M + t L and L with vertex 0 tied down (one pattern)
+        L = sp.csr_matrix(ops.polygon_laplacian(mesh))
+        M = sp.csr_matrix(ops.polygon_mass_matrix(mesh))
+        pin = np.zeros(mesh.n_vertices)
+        pin[0] = L[0, 0]
+        systems = [(M + HeatGeodesics(mesh).t * L).tocsr(), (L + sp.diags(pin)).tocsr()]
         b = np.zeros(mesh.n_vertices)
         b[0] = 1.0
         parts = {
@@ -58,13 +65,7 @@ def main(argv=None) -> list:
             else:
                 parts[f"factor both, {backend}"] = \
                     lambda backend=backend: [factorize(A, backend, check_symmetric=False) for A in systems]
-        times = {key: [] for key in parts}
-        for _ in range(args.rounds):
-            for key, function in parts.items():
-                start = time.perf_counter()
-                function()
-                times[key].append(time.perf_counter() - start)
-        medians = {key: float(np.median(t)) for key, t in times.items()}
+        medians = alternated_medians(parts, args.rounds)
         solve = {}
         for backend in backends:
             facs = factorize_shared(systems, backend, check_symmetric=False)
