@@ -654,19 +654,25 @@ def test_auto_is_pardiso_on_first_use_and_auto_backend_in_precompute(spot):
 
 
 def test_heat_and_poisson_systems_share_one_pattern():
+    """heat_system keeps the zeros of L (right angles of a grid) and decouple keeps the pattern."""
     from halfedge.solvers._heat_engine import decouple, heat_system
     for mesh in (he.shapes.grid(6, 5), he.shapes.quad_sphere(4), he.shapes.torus(8, 6, quads=True)):
-        solver = HeatGeodesics(mesh, boundary="average" if mesh.n_boundary_loops else None)
-        names = solver._heat_factor_names() + ("poisson",)
-        systems = [solver._system(n, 1) for n in names]
-        for A in systems[1:]:
-            assert np.array_equal(A.indptr, systems[0].indptr) and np.array_equal(A.indices, systems[0].indices)
-        L, M = solver._operators().L, solver._operators().M
+        if mesh.is_triangle_mesh():
+            L, M = ops.cotan_laplacian(mesh).tocsr(), ops.mass_matrix(mesh).tocsr()
+        else:
+            L, M = ops.polygon_laplacian(mesh).tocsr(), ops.polygon_mass_matrix(mesh).tocsr()
         H = heat_system(L, M, 0.3)
         np.testing.assert_allclose(H.toarray(), (M + 0.3 * L).toarray(), rtol=0, atol=1e-15)
-        fixed = np.zeros(L.shape[0], bool)
-        fixed[[0, 3]] = True
-        D = decouple(H, fixed).toarray()
+        pins, boundary = np.zeros(L.shape[0], bool), np.zeros(L.shape[0], bool)
+        pins[0] = True
+        boundary[np.asarray(mesh.boundary_vertex_mask())] = True
+        systems = [decouple(H, pins), decouple(H, boundary | pins), decouple(L, pins)]
+        for A in systems[1:]:
+            assert np.array_equal(A.indptr, systems[0].indptr) and np.array_equal(A.indices, systems[0].indices)
+        assert np.array_equal(systems[0].indices, L.indices)       # the pattern of L itself
+        D = systems[1].toarray()
+        fixed = boundary | pins
         assert np.all(D[fixed][:, ~fixed] == 0) and np.all(D[~fixed][:, fixed] == 0)
         np.testing.assert_array_equal(D[~fixed][:, ~fixed], H.toarray()[~fixed][:, ~fixed])
         assert np.all(np.diag(D)[fixed] == np.diag(H.toarray())[~fixed].mean())
+    assert (ops.cotan_laplacian(he.shapes.grid(6, 5)).tocsr().data == 0).any()   # the zeros are there to keep
