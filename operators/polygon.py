@@ -14,6 +14,7 @@ area, normal           ``A_f = |a_f|``, ``n_f = a_f / A_f`` (the best-fit plane'
 centroid               ``c_f = (1/d) sum_i x_i`` (the best-fit plane passes it)    :func:`polygon_centroids`
 edge vectors           ``e_i = x_{i+1} - x_i`` (halfedge ``fh[f, i]``)             :func:`polygon_edge_vectors`
 hat gradient           ``grad phi_i = n_f x (x_{i-1} - x_{i+1}) / (2 A_f)``         :func:`polygon_gradient_matrix`
+in-plane frame         ``e1`` along an edge, in the plane; ``e2 = n_f x e1``       :func:`polygon_face_frames`
 =====================  ==========================================================  ==========
 
 The hat gradient is the practical's ``n x e_jk / (2 a)`` with the edge
@@ -30,6 +31,8 @@ Operators (``method="vectorized"`` here, ``"circulation"`` in
 
 * :func:`polygon_gradient` / :func:`polygon_gradient_matrix` (3F, V): one
   3-vector per face, tangent to its best-fit plane;
+  :func:`polygon_in_plane_gradient_matrix` (2F, V) its two components in
+  the frames of :func:`polygon_face_frames`;
 * :func:`polygon_divergence` / :func:`polygon_divergence_matrix` (V, 3F),
   the practical's unnormalised divergence
   ``div(U)_i = -sum_{f ∋ i} u_f . (n_f x (x_prev - x_next))``, so that
@@ -51,7 +54,8 @@ On a triangle every residual vanishes and each operator equals the
 practical's (cotan Laplacian, barycentric mass, gradient, divergence,
 curl) to rounding; the triangle operators of :mod:`halfedge.operators`
 keep their own code. The vectorized paths group the faces by degree and
-work on (F_d, d, 3) arrays, with no Python loop over faces.
+work on (3, d, F_d) arrays (components first, faces on the fast axis), with
+no Python loop over faces.
 
 >>> from halfedge import shapes
 >>> from halfedge import operators as ops
@@ -77,6 +81,7 @@ from ._checks import (
     csr_from_coo,
     face_vector_field,
     few,
+    readonly,
     vertex_function,
 )
 
@@ -95,6 +100,8 @@ __all__ = [
     "degenerate_polygons",
     "polygon_gradient",
     "polygon_gradient_matrix",
+    "polygon_face_frames",
+    "polygon_in_plane_gradient_matrix",
     "polygon_divergence",
     "polygon_divergence_matrix",
     "polygon_curl",
@@ -133,6 +140,10 @@ def polygon_degree_groups(mesh) -> list:
     def compute():
         sizes = np.asarray(mesh.face_sizes())
         fv, fh = np.asarray(mesh.fv_indices()), np.asarray(mesh.fh_indices())
+        if sizes.size and sizes.min() == sizes.max() == fv.shape[1]:       # one degree: the arrays as they are
+            faces = np.arange(sizes.size)
+            faces.flags.writeable = False
+            return [(int(fv.shape[1]), faces, readonly(fv), readonly(fh))]
         groups = []
         for d in np.unique(sizes).tolist():
             faces = np.flatnonzero(sizes == d)
@@ -145,20 +156,35 @@ def polygon_degree_groups(mesh) -> list:
 
 
 def _group_geometry(mesh, corners):
-    """(X, a, E) of one degree group: positions (n, d, 3), vector areas (n, 3), edge vectors (n, d, 3)."""
-    X = np.asarray(mesh.positions)[corners]
-    E = np.roll(X, -1, axis=1) - X                           # e_i = x_{i+1} - x_i
-    R = X[:, 1:] - X[:, :1]                                  # x_i - x_0, i = 1 .. d-1
-    a = 0.5 * np.cross(R[:, :-1], R[:, 1:]).sum(axis=1)      # fan around x_0
-    return X, a, E
+    """(X, E, a) of one degree group, components first: positions and edge vectors (3, d, n), vector areas (3, n).
+
+    ``E[:, i] = x_{i+1} - x_i``; ``a = 1/2 sum_i (x_i - x_0) x (x_{i+1} - x_0)``
+    (the fan around ``x_0``). Components first so that every cross and dot
+    product is a few operations on whole (d, n) slabs (numpy is slow on many
+    short last axes). Cached on the mesh per degree, read-only.
+    """
+    def compute():
+        d = corners.shape[1]
+        X = np.asarray(mesh.positions, dtype=np.float64).T[:, corners.T]     # (3, d, n)
+        E = X[:, np.r_[1:d, 0]] - X
+        R = X[:, 1:] - X[:, :1]                                               # x_i - x_0, i = 1 .. d-1
+        a = 0.5 * _cross3(R[:, :-1], R[:, 1:]).sum(axis=1)
+        for array in (X, E, a):
+            array.flags.writeable = False
+        return X, E, a
+    return mesh.cached(("halfedge.operators", "polygon", "geometry", corners.shape[1]), compute)
 
 
 def _face_sums(mesh) -> np.ndarray:
     """(F, 4) cached: the vector area (columns 0-2) and the sum of the squared edge lengths (column 3), one pass."""
-    def compute(d, corners):
-        X, a, E = _group_geometry(mesh, corners)
-        return np.concatenate([a, np.einsum("nic,nic->n", E, E)[:, None]], axis=1)
-    return _per_face(mesh, compute, 4, "face_sums")
+    def compute():
+        out = np.empty((mesh.n_faces, 4))
+        for d, faces, corners, _ in polygon_degree_groups(mesh):
+            _, E, a = _group_geometry(mesh, corners)
+            out[faces, :3] = a.T
+            out[faces, 3] = (E * E).sum(axis=(0, 1))
+        return out
+    return cached_array(mesh, ("polygon", "face_sums"), compute)
 
 
 def _per_face(mesh, compute_group, width: int, key: str) -> np.ndarray:
@@ -293,7 +319,7 @@ def polygon_edge_vectors(mesh) -> np.ndarray:
         width = int(np.asarray(mesh.face_sizes()).max()) if mesh.n_faces else 0
         out = np.zeros((mesh.n_faces, width, 3))
         for d, faces, corners, _ in polygon_degree_groups(mesh):
-            out[faces, :d] = _group_geometry(mesh, corners)[2]
+            out[faces, :d] = _group_geometry(mesh, corners)[1].T
         return out
     return cached_array(mesh, ("polygon", "edge_vectors"), compute)
 
@@ -353,20 +379,21 @@ def _raise_degenerate(caller: str, faces, why: str) -> None:
 
 # ============================================================ per-face element arrays
 def _hat_gradients(mesh, faces, corners):
-    """(n, d, 3) ``grad phi_i = n_f x (x_{i-1} - x_{i+1}) / (2 A_f)`` and (n,) areas, (n, 3) normals, (n, d, 3) edges.
+    """Components first: (3, d, n) ``grad phi_i = n_f x (x_{i-1} - x_{i+1}) / (2 A_f)``, (n,) areas, (3, n) normals.
 
-    Also the (n, d, 3) chords ``x_{i-1} - x_{i+1}``. Cached on the mesh per
-    degree group (the Laplacian, gradient and divergence of one mesh all
-    start from them), read-only.
+    Also the (3, d, n) edges ``x_{i+1} - x_i`` and chords ``x_{i-1} - x_{i+1}``.
+    Cached on the mesh per degree group (the Laplacian, gradient and
+    divergence of one mesh all start from them), read-only; only called
+    after :func:`_check_polygons` (the areas are positive).
     """
     def compute():
-        X = np.asarray(mesh.positions)[corners]
-        E = np.roll(X, -1, axis=1) - X                           # e_i = x_{i+1} - x_i
+        _, E, a = _group_geometry(mesh, corners)
         area = polygon_areas(mesh)[faces]
-        normal = polygon_vector_areas(mesh)[faces] / area[:, None]
-        chord = -E - np.roll(E, 1, axis=1)                       # x_prev - x_next: the practical's e_jk
-        grad = _cross(normal[:, None, :], chord)
-        grad /= (2.0 * area)[:, None, None]
+        normal = a / area
+        d = corners.shape[1]
+        chord = -E - E[:, np.r_[d - 1, 0:d - 1]]                 # x_prev - x_next: the practical's e_jk
+        grad = _cross3(normal[:, None, :], chord)
+        grad /= 2.0 * area
         out = (grad, area, normal, E, chord)
         for array in out:
             array.flags.writeable = False
@@ -374,30 +401,26 @@ def _hat_gradients(mesh, faces, corners):
     return mesh.cached(("halfedge.operators", "polygon", "hat_gradients", corners.shape[1]), compute)
 
 
-def _cross(a, b):
-    """``np.cross(a, b)`` along the last axis of broadcastable (..., 3) arrays, by components (faster)."""
-    a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
-    b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
-    return np.stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], axis=-1)
+def _cross3(a, b):
+    """The cross product along the first axis of broadcastable (3, ...) arrays (components first)."""
+    return np.stack([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]])
 
 
 def _element_laplacians(mesh, faces, corners, stabilization: float):
-    """(n, d, d) ``A_f G_f^T G_f + lambda R_f^T R_f`` with the edge residuals ``R_f = D_f - E_f G_f``.
+    """(d, d, n) ``A_f G_f^T G_f + lambda R_f^T R_f`` with the edge residuals ``R_f = D_f - E_f G_f``.
 
-    Sums of products over whole arrays of faces (numpy's matmul and
-    broadcasting are slow on many tiny matrices); each entry ``[i, j]`` adds
-    the same products in the same order as ``[j, i]``, so every element
-    matrix is exactly symmetric.
+    Entry ``[i, j, f]``: corners ``i`` and ``j`` of face ``f`` (the faces on
+    the fast axis: numpy's matmul and broadcasting are slow on many tiny
+    matrices); each entry ``[i, j]`` adds the same products in the same
+    order as ``[j, i]``, so every element matrix is exactly symmetric.
     """
-    grad, area, _, E, _ = _hat_gradients(mesh, faces, corners)
+    g, area, _, e, _ = _hat_gradients(mesh, faces, corners)      # (3, d, n)
     d = corners.shape[1]
-    g = np.ascontiguousarray(grad.transpose(2, 1, 0))          # (3, d, n): the faces on the fast axis
     K = g[0][:, None, :] * g[0][None, :, :]                   # K[i, j, f]
     for c in (1, 2):
         K += g[c][:, None, :] * g[c][None, :, :]
     K *= area
     if stabilization != 0:
-        e = np.ascontiguousarray(E.transpose(2, 1, 0))
         R = -(e[0][:, None, :] * g[0][None, :, :])            # R[k, j, f]: residual of edge k for phi_j
         for c in (1, 2):
             R -= e[c][:, None, :] * g[c][None, :, :]
@@ -409,7 +432,7 @@ def _element_laplacians(mesh, faces, corners, stabilization: float):
             S += R[row][:, None, :] * R[row][None, :, :]
         S *= stabilization
         K += S
-    return np.ascontiguousarray(K.transpose(2, 0, 1))
+    return K
 
 
 def _check_stabilization(stabilization, caller: str) -> float:
@@ -568,13 +591,133 @@ def polygon_gradient_matrix(mesh, method: str = "vectorized") -> sp.csr_matrix:
     def vectorized():
         rows, cols, vals = [], [], []
         for d, faces, corners, _ in polygon_degree_groups(mesh):
-            grad = _hat_gradients(mesh, faces, corners)[0]                   # (n, d, 3)
-            rows.append(np.broadcast_to((3 * faces)[:, None, None] + np.arange(3), grad.shape).ravel())
-            cols.append(np.broadcast_to(corners[:, :, None], grad.shape).ravel())
+            grad = _hat_gradients(mesh, faces, corners)[0]                   # (3, d, n)
+            rows.append(np.broadcast_to(3 * faces + np.arange(3)[:, None, None], grad.shape).ravel())
+            cols.append(np.broadcast_to(corners.T, grad.shape).ravel())
             vals.append(grad.ravel())
         return _assemble(rows, cols, vals, (3 * mesh.n_faces, mesh.n_vertices))
     compute = vectorized if method == "vectorized" else lambda: circulation.polygon_gradient_matrix(mesh)
     return cached_matrix(mesh, ("polygon_gradient_matrix", method), compute)
+
+
+def polygon_face_frames(mesh) -> np.ndarray:
+    """(2, F, 3) orthonormal axes of each polygon's best-fit plane: ``e1`` along an edge, ``e2 = n_f x e1``.
+
+    ``e1`` is the first edge ``x_1 - x_0`` projected onto the plane of
+    ``n_f`` (:func:`polygon_normals`) and normalised, or the longest
+    projected edge where the first one's projection is shorter than
+    ``1e-6`` times the polygon's edges (coincident corners, a first edge
+    along the normal); ``(e1, e2, n_f)`` is right-handed. On a triangle
+    ``e1 = unit(x_1 - x_0)``.
+
+    Parameters
+    ----------
+    mesh : SurfaceMesh
+        Any polygon mesh.
+
+    Returns
+    -------
+    (2, F, 3) float64 array, read-only
+
+    Raises
+    ------
+    DegenerateGeometryError
+        Zero-area polygons (named; a polygon of positive area always has an
+        edge of positive length in its plane).
+
+    Examples
+    --------
+    >>> from halfedge import shapes
+    >>> polygon_face_frames(shapes.grid(1, 1, quads=True))[:, 0].tolist()
+    [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0]]
+    """
+    _check_polygons(mesh, "polygon_face_frames")
+
+    def compute():
+        out = np.empty((2, mesh.n_faces, 3))
+        for d, faces, corners, _ in polygon_degree_groups(mesh):
+            _, _, normal, E, _ = _hat_gradients(mesh, faces, corners)
+            e1 = E[:, 0] - (E[:, 0] * normal).sum(axis=0) * normal            # into the best-fit plane
+            length = np.sqrt((e1 * e1).sum(axis=0))
+            short = ~(length > 1e-6 * np.sqrt((E * E).sum(axis=(0, 1))))
+            if short.any():
+                P = E[:, :, short] - (E[:, :, short] * normal[:, None, short]).sum(axis=0) * normal[:, None, short]
+                longest = np.argmax((P * P).sum(axis=0), axis=0)
+                e1[:, short] = P[:, longest, np.arange(longest.size)]
+                length[short] = np.sqrt((e1[:, short] ** 2).sum(axis=0))
+            e1 /= length
+            out[0, faces] = e1.T
+            out[1, faces] = _cross3(normal, e1).T
+        return out
+    return cached_array(mesh, ("polygon", "face_frames"), compute)
+
+
+def polygon_in_plane_gradient_matrix(mesh) -> sp.csr_matrix:
+    """(2F, V) gradient in the faces' own frames: row ``a F + f`` is ``e_a(f) . grad`` on face ``f``.
+
+    The polygon gradient (:func:`polygon_gradient_matrix`) is tangent to each
+    face's best-fit plane, so its two components along the axes of
+    :func:`polygon_face_frames` carry it exactly:
+    ``grad u_f = G2[f] u e1(f) + G2[F + f] u e2(f)``. Two thirds of the
+    entries of the (3F, V) gradient, built directly (the heat method's
+    gradient and divergence use it).
+
+    Parameters
+    ----------
+    mesh : SurfaceMesh
+        Any polygon mesh.
+
+    Returns
+    -------
+    (2F, V) scipy.sparse.csr_matrix
+        Rows sum to 0. Cached, read-only buffers.
+
+    Raises
+    ------
+    DegenerateGeometryError
+        Zero-area polygons (named).
+
+    Examples
+    --------
+    >>> from halfedge import shapes
+    >>> mesh = shapes.grid(2, 2, quads=True)
+    >>> G2 = polygon_in_plane_gradient_matrix(mesh)
+    >>> (G2 @ (3 * mesh.positions[:, 1]))[[0, mesh.n_faces]].round(12).tolist()     # e1 = x, e2 = y
+    [0.0, 3.0]
+    """
+    frames = polygon_face_frames(mesh)
+
+    def compute():
+        nf = mesh.n_faces
+        counts = np.tile(np.asarray(mesh.face_sizes(), dtype=np.int64), 2)
+        indptr = np.zeros(2 * nf + 1, dtype=np.int64)
+        np.cumsum(counts, out=indptr[1:])
+        data = np.empty(indptr[-1])
+        indices = np.empty(indptr[-1], dtype=np.int64)
+        for d, faces, corners, _ in polygon_degree_groups(mesh):
+            grad = _hat_gradients(mesh, faces, corners)[0]                        # (3, d, n)
+            for a in (0, 1):
+                at = indptr[a * nf + faces] + np.arange(d)[:, None]                # (d, n)
+                data[at] = (grad * frames[a, faces].T[:, None, :]).sum(axis=0)
+                indices[at] = corners.T
+        return sp.csr_matrix((data, indices, indptr), shape=(2 * nf, mesh.n_vertices))
+    return cached_matrix(mesh, ("polygon_in_plane_gradient_matrix",), compute)
+
+
+def _symmetrized(L) -> sp.csr_matrix:
+    """``(L + L^T) / 2`` of a canonical CSR matrix, exactly symmetric; the pattern kept (zeros too).
+
+    The sums of duplicates in an assembly are not ordered, so ``L[i, j]``
+    and ``L[j, i]`` can differ in the last bit. For a structurally
+    symmetric ``L`` its CSC arrays are those of ``L^T`` in CSR, on the
+    same pattern: one vector sum (``a + b == b + a`` exactly).
+    """
+    T = L.tocsc()
+    if np.array_equal(T.indptr, L.indptr) and np.array_equal(T.indices, L.indices):
+        out = sp.csr_matrix(((L.data + T.data) * 0.5, L.indices, L.indptr), shape=L.shape)
+        out.has_canonical_format = True
+        return out
+    return ((L + L.T) * 0.5).tocsr()
 
 
 def _assemble(rows, cols, vals, shape) -> sp.csr_matrix:
@@ -654,9 +797,9 @@ def polygon_divergence_matrix(mesh, method: str = "vectorized") -> sp.csr_matrix
         rows, cols, vals = [], [], []
         for d, faces, corners, _ in polygon_degree_groups(mesh):
             grad, area = _hat_gradients(mesh, faces, corners)[:2]             # D = -2 G^T A, entry by entry
-            rows.append(np.broadcast_to(corners[:, :, None], grad.shape).ravel())
-            cols.append(np.broadcast_to((3 * faces)[:, None, None] + np.arange(3), grad.shape).ravel())
-            vals.append((-2.0 * area[:, None, None] * grad).ravel())
+            rows.append(np.broadcast_to(corners.T, grad.shape).ravel())
+            cols.append(np.broadcast_to(3 * faces + np.arange(3)[:, None, None], grad.shape).ravel())
+            vals.append((-2.0 * area * grad).ravel())
         return _assemble(rows, cols, vals, (mesh.n_vertices, 3 * mesh.n_faces))
     compute = vectorized if method == "vectorized" else lambda: circulation.polygon_divergence_matrix(mesh)
     return cached_matrix(mesh, ("polygon_divergence_matrix", method), compute)
@@ -730,10 +873,10 @@ def polygon_curl_matrix(mesh, method: str = "vectorized") -> sp.csr_matrix:
     def vectorized():
         rows, cols, vals = [], [], []
         for d, faces, corners, _ in polygon_degree_groups(mesh):
-            _, _, normal, _, chord = _hat_gradients(mesh, faces, corners)
-            tangent = chord - np.einsum("nic,nc->ni", chord, normal)[:, :, None] * normal[:, None, :]
-            rows.append(np.broadcast_to(corners[:, :, None], tangent.shape).ravel())
-            cols.append(np.broadcast_to((3 * faces)[:, None, None] + np.arange(3), tangent.shape).ravel())
+            _, _, normal, _, chord = _hat_gradients(mesh, faces, corners)               # (3, n), (3, d, n)
+            tangent = chord - (chord * normal[:, None, :]).sum(axis=0) * normal[:, None, :]
+            rows.append(np.broadcast_to(corners.T, tangent.shape).ravel())
+            cols.append(np.broadcast_to(3 * faces + np.arange(3)[:, None, None], tangent.shape).ravel())
             vals.append(tangent.ravel())
         return _assemble(rows, cols, vals, (mesh.n_vertices, 3 * mesh.n_faces))
     compute = vectorized if method == "vectorized" else lambda: circulation.polygon_curl_matrix(mesh)
@@ -886,13 +1029,12 @@ def polygon_laplacian(mesh, stabilization: float = 1.0, method: str = "vectorize
     def vectorized():
         rows, cols, vals = [], [], []
         for d, faces, corners, _ in polygon_degree_groups(mesh):
-            K = (_element_laplacians(mesh, faces, corners, lam) if lam is not None   # (n, d, d)
-                 else _virtual_refinement_elements(mesh, faces, corners))
-            rows.append(np.broadcast_to(corners[:, :, None], K.shape).ravel())
-            cols.append(np.broadcast_to(corners[:, None, :], K.shape).ravel())
+            K = (_element_laplacians(mesh, faces, corners, lam) if lam is not None   # (d, d, n)
+                 else _virtual_refinement_elements(mesh, faces, corners).transpose(1, 2, 0))
+            rows.append(np.broadcast_to(corners.T[:, None, :], K.shape).ravel())
+            cols.append(np.broadcast_to(corners.T[None, :, :], K.shape).ravel())
             vals.append(K.ravel())
-        L = _assemble(rows, cols, vals, (mesh.n_vertices, mesh.n_vertices))
-        return ((L + L.T) * 0.5).tocsr()                                        # exactly symmetric
+        return _symmetrized(_assemble(rows, cols, vals, (mesh.n_vertices, mesh.n_vertices)))
     if method == "vectorized":
         compute = vectorized
     elif lam is None:

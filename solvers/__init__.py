@@ -29,8 +29,8 @@ operator is discretised by ``-M^{-1} L``, the practical's ``Delta_cotan = M^{-1}
 being its negative (docs/conventions.md).
 """
 
-from .linear import (DirichletSolver, Factorization, auto_backend, available_backends, factorize, factorize_shared,
-                     solve_dirichlet)
+from .linear import (DirichletSolver, Factorization, auto_backend, available_backends, backend_available, factorize,
+                     factorize_shared, solve_dirichlet)
 from .laplace import heat_diffusion, solve_laplace, solve_poisson
 from .heat import (BOUNDARY_CONDITIONS, HeatGeodesics, HeatUnderflowError, HeatUnderflowWarning, geodesic_distance,
                    parse_sources, source_points)
@@ -67,6 +67,7 @@ __all__ = [
     "factorize_shared",
     "Factorization",
     "available_backends",
+    "backend_available",
     "auto_backend",
     "DirichletSolver",
     "solve_dirichlet",

@@ -229,24 +229,21 @@ def polygon_operators(mesh, mass, stabilization):
     to it, so two components carry it exactly) and ``Dh = G^T diag(area)``,
     which is ``-div / 2`` for the polygon divergence ``D = -2 G^T A``. As in
     geometry-central's ``PolygonMeshHeatSolver`` the Poisson step solves with
-    the stabilized ``L`` against the divergence of the unit field. ``faces``
+    the stabilized ``L`` against the divergence of the unit field. ``L``,
+    ``M`` and ``G`` are the operators' cached matrices (read-only buffers). ``faces``
     holds each face's corners, padded with its first corner (not -1), so
     that a face's corners index vertex arrays directly.
     """
     import halfedge.operators as ops
     ops.polygon.check_polygon_mass(mass, "HeatGeodesics")
-    L = sp.csr_matrix(ops.polygon_laplacian(mesh, stabilization=stabilization))
-    M = sp.csr_matrix(ops.polygon_mass_matrix(mesh))
-    P, fv = np.asarray(mesh.positions), np.asarray(mesh.fv_indices())
-    normals = np.asarray(ops.polygon_normals(mesh))
-    e1 = P[fv[:, 1]] - P[fv[:, 0]]
-    e1 -= np.einsum("ij,ij->i", e1, normals)[:, None] * normals     # into the best-fit plane
-    e1 /= np.linalg.norm(e1, axis=1, keepdims=True)
-    frame = np.stack([e1, np.cross(normals, e1)])
-    G = in_plane_gradient(sp.csr_matrix(ops.polygon_gradient_matrix(mesh)), frame)
-    area = np.tile(np.asarray(ops.polygon_areas(mesh), dtype=float), 2)
+    L = ops.polygon_laplacian(mesh, stabilization=stabilization)
+    M = ops.polygon_mass_matrix(mesh)
+    G = ops.polygon_in_plane_gradient_matrix(mesh)           # (2F, V) in the frames below
+    frame = ops.polygon_face_frames(mesh)
+    area = np.tile(ops.polygon_areas(mesh), 2)
     Dh = G.T.tocsr()
     Dh.data *= area[Dh.indices]
+    fv = np.asarray(mesh.fv_indices())
     faces = np.where(fv >= 0, fv, fv[:, :1])
     return HeatOperators(L, M, G, Dh, faces, frame)
 

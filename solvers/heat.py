@@ -454,7 +454,7 @@ class HeatGeodesics:
             raise ValueError(f"t_coef must be positive and finite, got {t_coef}")
         if boundary not in BOUNDARY_CONDITIONS:
             raise ValueError(f"boundary must be one of {BOUNDARY_CONDITIONS} or 'auto', got {boundary!r}")
-        if backend != "auto" and backend not in linear.available_backends():
+        if backend != "auto" and not (backend in linear.BACKENDS and linear.backend_available(backend)):
             linear.factorize(sp.eye(1, format="csr"), backend)  # raises the solver module's clear error
         self.mesh = mesh
         self.t_coef = t_coef
@@ -562,8 +562,9 @@ class HeatGeodesics:
             if scale == 1 and heat_backend == poisson_backend == "pardiso":
                 # one PARDISO analysis for every system of the three steps: all are needed for a distance
                 names = self._heat_factor_names() + ("poisson",)
+                # regular by construction (a pinned vertex per component, decoupled rows): no kernel check
                 facs = linear.factorize_shared([self._system(n, 1) for n in names], "pardiso",
-                                               check_symmetric=False)
+                                               check_symmetric=False, check_kernel=False)
                 self.factorizations.update(zip(names, facs))
                 fac = self.factorizations[key]
             else:
@@ -577,7 +578,7 @@ class HeatGeodesics:
         name = str(backend).lower()
         if name != "auto":
             return name
-        if not self._for_many_queries and "pardiso" in linear.available_backends():
+        if not self._for_many_queries and linear.backend_available("pardiso"):
             return "pardiso"
         return linear.auto_backend(self._n)
 

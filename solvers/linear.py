@@ -76,6 +76,7 @@ __all__ = [
     "SCIPY_MMD_MAX_N",
     "auto_backend",
     "available_backends",
+    "backend_available",
     "factorize",
     "factorize_shared",
     "Factorization",
@@ -136,6 +137,28 @@ def available_backends():
         Subset of :data:`BACKENDS`, in that order; always contains ``"scipy"``.
     """
     return tuple(name for name in BACKENDS if _import_backend(name) is not None)
+
+
+def backend_available(name):
+    """Whether backend ``name`` can be used here (importing only that backend's module, once).
+
+    Parameters
+    ----------
+    name : str
+        One of :data:`BACKENDS`.
+
+    Returns
+    -------
+    bool
+
+    Examples
+    --------
+    >>> backend_available("scipy")
+    True
+    """
+    if name not in BACKENDS:
+        raise ValueError(f"unknown backend {name!r}; the backends are {BACKENDS}")
+    return _import_backend(name) is not None
 
 
 def auto_backend(n=None):
@@ -1058,13 +1081,18 @@ def factorize(A, backend="auto", *, check_symmetric=True, rtol=1e-12, maxiter=No
     True
     """
     M = _as_square_csr(A, check_symmetric=check_symmetric)
-    name = _resolve_backend(backend, M.shape[0])
+    return _factorize_checked(M, _resolve_backend(backend, M.shape[0]), True, rtol, maxiter)
+
+
+def _factorize_checked(M, name, check_kernel=False, rtol=1e-12, maxiter=None):
+    """:func:`factorize` of a validated canonical CSR ``M`` with backend ``name`` (resolved)."""
     diag = M.diagonal()
     if diag.size and not np.all(diag > 0):
         i = int(np.flatnonzero(~(diag > 0))[0])
         raise np.linalg.LinAlgError(
             f"matrix is not positive definite: diagonal entry A[{i}, {i}] = {diag[i]:.3g} <= 0")
-    _check_constant_kernel(M, diag)
+    if check_kernel:
+        _check_constant_kernel(M, diag)
     t0 = time.perf_counter()
     if M.shape[0] == 0:
         fac = _EmptyFactorization(M, name)
@@ -1079,7 +1107,7 @@ def factorize(A, backend="auto", *, check_symmetric=True, rtol=1e-12, maxiter=No
     return fac
 
 
-def factorize_shared(matrices, backend="auto", *, check_symmetric=True):
+def factorize_shared(matrices, backend="auto", *, check_symmetric=True, check_kernel=True):
     """Factor several symmetric positive definite matrices of one size, sharing the ordering where possible.
 
     With PARDISO the matrices are put on the union of their sparsity
@@ -1099,6 +1127,13 @@ def factorize_shared(matrices, backend="auto", *, check_symmetric=True):
         As for :func:`factorize` (``"auto"`` resolved once, for ``n``); not ``"amg"``.
     check_symmetric : bool
         As for :func:`factorize`.
+    check_kernel : bool
+        Raise ``LinAlgError`` for a connected block of rows that all sum to
+        0 (a Laplacian without Dirichlet data), as :func:`factorize` always
+        does. A caller whose systems are regular by construction (the heat
+        method's, with one pinned vertex per component) skips the
+        connected-components pass it costs; a singular matrix then fails in
+        the factorization or gives a meaningless solution.
 
     Returns
     -------
@@ -1135,6 +1170,8 @@ def factorize_shared(matrices, backend="auto", *, check_symmetric=True):
     if name == "amg":
         raise ValueError("factorize_shared: backend 'amg' is iterative, there is nothing to share; use factorize")
     if name != "pardiso" or n == 0 or len(mats) == 1:
+        if not check_kernel:
+            return [_factorize_checked(M, name) for M in mats]
         return [factorize(M, name, check_symmetric=False) for M in mats]
     for i, M in enumerate(mats):
         diag = M.diagonal()
@@ -1142,7 +1179,8 @@ def factorize_shared(matrices, backend="auto", *, check_symmetric=True):
             j = int(np.flatnonzero(~(diag > 0))[0])
             raise np.linalg.LinAlgError(
                 f"matrices[{i}] is not positive definite: diagonal entry [{j}, {j}] = {diag[j]:.3g} <= 0")
-        _check_constant_kernel(M, diag)
+        if check_kernel:
+            _check_constant_kernel(M, diag)
     t0 = time.perf_counter()
     indptr, indices, values = _upper_on_one_pattern(mats)
     pattern = _PardisoPattern(indptr, indices, len(mats))

@@ -599,6 +599,31 @@ def test_factorize_shared_bad_input(lap, spd):
         linear.factorize_shared([(L + M).tocsr(), negative.tocsr()], "pardiso")
 
 
+@pytest.mark.parametrize("backend", ["scipy", "cholespy", "pardiso"])
+def test_factorize_shared_without_the_kernel_check(backend, lap, monkeypatch):
+    _need(backend)
+    _, _, L, M = lap
+    pinned = (L + sp.diags(np.r_[1.0, np.zeros(L.shape[0] - 1)])).tocsr()
+    mats = [(M + 1e-3 * L).tocsr(), pinned]
+    b = np.random.default_rng(3).standard_normal(L.shape[0])
+    checked = linear.factorize_shared(mats, backend)
+    calls = []
+    monkeypatch.setattr(linear, "_check_constant_kernel", lambda *a: calls.append(a))
+    unchecked = linear.factorize_shared(mats, backend, check_kernel=False)
+    assert calls == []                                        # the connected-components pass is skipped
+    for A, one, other in zip(mats, checked, unchecked):
+        np.testing.assert_allclose(other.solve(b), one.solve(b), rtol=1e-12, atol=1e-14)
+    linear.factorize_shared(mats, backend)
+    assert len(calls) == 2                                    # ... and run by default
+
+
+def test_backend_available():
+    assert linear.backend_available("scipy")
+    assert linear.backend_available("pardiso") == ("pardiso" in available_backends())
+    with pytest.raises(ValueError, match="unknown backend 'mumps'"):
+        linear.backend_available("mumps")
+
+
 def test_pypardiso_is_pointed_at_the_wheels_mkl(monkeypatch):
     from halfedge.solvers._mkl import point_pypardiso_at_mkl
     monkeypatch.setenv("PYPARDISO_MKL_RT", "/kept/as/it/is")

@@ -567,3 +567,47 @@ def test_in_plane_gradient_entry_by_entry_equals_the_sparse_product():
         fast = in_plane_gradient(G3, frame)
         assert fast.has_canonical_format and fast.shape == (2 * nf, mesh.n_vertices)
         np.testing.assert_allclose(fast.toarray(), (B @ G3).toarray(), rtol=1e-15, atol=1e-15)
+
+
+def test_face_frames_are_orthonormal_in_the_best_fit_planes(polygon_mesh):
+    mesh = polygon_mesh
+    frames, normals = ops.polygon_face_frames(mesh), ops.polygon_normals(mesh)
+    e1, e2 = frames
+    eye = np.einsum("aic,bic->iab", np.stack([e1, e2, normals]), np.stack([e1, e2, normals]))
+    np.testing.assert_allclose(eye, np.broadcast_to(np.eye(3), eye.shape), rtol=0, atol=1e-14)
+    np.testing.assert_allclose(np.cross(normals, e1), e2, rtol=0, atol=1e-15)      # right-handed
+    # e1 along the first edge, projected (the longest projected edge only where that one vanishes)
+    first = ops.polygon_edge_vectors(mesh)[:, 0]
+    first = first - np.einsum("ic,ic->i", first, normals)[:, None] * normals
+    np.testing.assert_allclose(e1, first / np.linalg.norm(first, axis=1, keepdims=True), rtol=0, atol=1e-14)
+
+
+def test_face_frame_of_a_polygon_whose_first_edge_has_zero_length():
+    # corners 0 and 1 at one position: the face keeps its area, e1 comes from the longest edge
+    mesh = SurfaceMesh([[0.0, 0, 0], [0.0, 0, 0], [1, 0, 0], [0, 1, 0]], [[0, 1, 2, 3]])
+    e1, e2 = ops.polygon_face_frames(mesh)[:, 0]
+    assert np.all(np.isfinite(e1)) and abs(np.linalg.norm(e1) - 1) < 1e-15 and abs(e1[2]) < 1e-15
+    np.testing.assert_allclose(np.abs(e1), [np.sqrt(0.5), np.sqrt(0.5), 0.0], rtol=0, atol=1e-15)   # edge 2 -> 3
+    G2 = ops.polygon_in_plane_gradient_matrix(mesh)
+    f = 2.0 * mesh.positions[:, 0] - mesh.positions[:, 1]
+    grad = (G2 @ f)[0] * e1 + (G2 @ f)[1] * e2
+    np.testing.assert_allclose(grad, [2.0, -1.0, 0.0], rtol=0, atol=1e-14)
+
+
+@pytest.mark.parametrize("name", ["nonplanar_polygon_disk", "quad_grid_with_holes", "nonplanar_torus", "cube"])
+def test_in_plane_gradient_is_the_gradient_in_the_face_frames(name):
+    # against the (3F, V) gradient, assembled independently: G2[a F + f] = e_a(f) . G3[3 f : 3 f + 3]
+    mesh = POLYGON_MESHES[name]()
+    G2, G3 = ops.polygon_in_plane_gradient_matrix(mesh), ops.polygon_gradient_matrix(mesh)
+    frames, nf = ops.polygon_face_frames(mesh), mesh.n_faces
+    U = np.random.default_rng(2).standard_normal((mesh.n_vertices, 3))
+    full = (G3 @ U).reshape(nf, 3, 3)
+    expected = np.concatenate([np.einsum("fc,fck->fk", frames[a], full) for a in (0, 1)])
+    np.testing.assert_allclose(G2 @ U, expected, rtol=1e-12, atol=1e-13)
+    assert G2.shape == (2 * nf, mesh.n_vertices) and G2.has_canonical_format
+    assert np.abs(G2 @ np.ones(mesh.n_vertices)).max() < 1e-12 * np.abs(G2).max()
+    # the two components carry the whole gradient: it is tangent
+    back = sum(np.einsum("fk,fc->fck", (G2 @ U)[a * nf:(a + 1) * nf], frames[a]) for a in (0, 1))
+    np.testing.assert_allclose(back, full, rtol=1e-12, atol=1e-12)
+    with pytest.raises(ValueError, match="read-only"):
+        G2.data[0] = 1.0
