@@ -790,11 +790,14 @@ class SurfaceMesh(MeshEditing):
         self._require_collected("connected_components()")
 
         def compute():
-            from scipy.sparse import coo_matrix
+            from scipy.sparse import csr_matrix
             from scipy.sparse.csgraph import connected_components
-            tail = self._tail
-            graph = coo_matrix((np.ones(tail.size // 2), (tail[0::2], tail[1::2])),
-                               shape=(self.n_vertices, self.n_vertices))
+            tail, n = self._tail, self.n_vertices
+            # one entry per edge, rows sorted by a counting sort (cheaper than a COO conversion)
+            first, second = tail[0::2], tail[1::2]
+            indptr = np.zeros(n + 1, dtype=INDEX)
+            np.cumsum(np.bincount(first, minlength=n), out=indptr[1:])
+            graph = csr_matrix((np.ones(first.size), second[np.argsort(first, kind="stable")], indptr), shape=(n, n))
             _, labels = connected_components(graph, directed=False)
             return readonly(labels.astype(INDEX))
         return self._cached("components", compute)

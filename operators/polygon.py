@@ -179,10 +179,13 @@ def _face_sums(mesh) -> np.ndarray:
     """(F, 4) cached: the vector area (columns 0-2) and the sum of the squared edge lengths (column 3), one pass."""
     def compute():
         out = np.empty((mesh.n_faces, 4))
-        for d, faces, corners, _ in polygon_degree_groups(mesh):
+        groups = polygon_degree_groups(mesh)
+        for d, faces, corners, _ in groups:
             _, E, a = _group_geometry(mesh, corners)
-            out[faces, :3] = a.T
-            out[faces, 3] = (E * E).sum(axis=(0, 1))
+            at = slice(None) if len(groups) == 1 else faces
+            out[at, :3] = a.T
+            E2 = E * E
+            out[at, 3] = E2.reshape(-1, E2.shape[2]).sum(axis=0)
         return out
     return cached_array(mesh, ("polygon", "face_sums"), compute)
 
@@ -635,11 +638,13 @@ def polygon_face_frames(mesh) -> np.ndarray:
 
     def compute():
         out = np.empty((2, mesh.n_faces, 3))
+        squared_edges = _face_sums(mesh)[:, 3]
         for d, faces, corners, _ in polygon_degree_groups(mesh):
             _, _, normal, E, _ = _hat_gradients(mesh, faces, corners)
-            e1 = E[:, 0] - (E[:, 0] * normal).sum(axis=0) * normal            # into the best-fit plane
-            length = np.sqrt((e1 * e1).sum(axis=0))
-            short = ~(length > 1e-6 * np.sqrt((E * E).sum(axis=(0, 1))))
+            first = E[:, 0]
+            e1 = first - (first[0] * normal[0] + first[1] * normal[1] + first[2] * normal[2]) * normal  # in-plane
+            length = np.sqrt(e1[0] * e1[0] + e1[1] * e1[1] + e1[2] * e1[2])
+            short = ~(length > 1e-6 * np.sqrt(squared_edges[faces]))
             if short.any():
                 P = E[:, :, short] - (E[:, :, short] * normal[:, None, short]).sum(axis=0) * normal[:, None, short]
                 longest = np.argmax((P * P).sum(axis=0), axis=0)
@@ -694,12 +699,21 @@ def polygon_in_plane_gradient_matrix(mesh) -> sp.csr_matrix:
         np.cumsum(counts, out=indptr[1:])
         data = np.empty(indptr[-1])
         indices = np.empty(indptr[-1], dtype=np.int64)
-        for d, faces, corners, _ in polygon_degree_groups(mesh):
+        groups = polygon_degree_groups(mesh)
+        for d, faces, corners, _ in groups:
             grad = _hat_gradients(mesh, faces, corners)[0]                        # (3, d, n)
             for a in (0, 1):
-                at = indptr[a * nf + faces] + np.arange(d)[:, None]                # (d, n)
-                data[at] = (grad * frames[a, faces].T[:, None, :]).sum(axis=0)
-                indices[at] = corners.T
+                frame = frames[a].T if len(groups) == 1 else frames[a, faces].T    # (3, n)
+                values = grad[0] * frame[0]
+                values += grad[1] * frame[1]
+                values += grad[2] * frame[2]                                       # (d, n)
+                if len(groups) == 1:                                               # rows a F + f, d entries each
+                    data[a * nf * d:(a + 1) * nf * d] = values.T.ravel()
+                    indices[a * nf * d:(a + 1) * nf * d] = corners.ravel()
+                else:
+                    at = indptr[a * nf + faces] + np.arange(d)[:, None]            # (d, n)
+                    data[at] = values
+                    indices[at] = corners.T
         return sp.csr_matrix((data, indices, indptr), shape=(2 * nf, mesh.n_vertices))
     return cached_matrix(mesh, ("polygon_in_plane_gradient_matrix",), compute)
 
@@ -723,6 +737,8 @@ def _symmetrized(L) -> sp.csr_matrix:
 def _assemble(rows, cols, vals, shape) -> sp.csr_matrix:
     if not rows:
         return sp.csr_matrix(shape)
+    if len(rows) == 1:                                   # one degree: no concatenation (copies)
+        return csr_from_coo(vals[0], rows[0], cols[0], shape)
     return csr_from_coo(np.concatenate(vals), np.concatenate(rows), np.concatenate(cols), shape)
 
 
