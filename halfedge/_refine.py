@@ -352,7 +352,7 @@ class InputSurface(_Faces):
         self.face = np.asarray(mesh.halfedge_face, dtype=INDEX)
         tail = np.asarray(mesh.halfedge_tail, dtype=INDEX)
         self.positions = np.asarray(mesh.positions, dtype=float)
-        d = self.positions[tail[1::2]] - self.positions[tail[0::2]]
+        d = self.positions.take(tail[1::2], axis=0) - self.positions.take(tail[0::2], axis=0)
         self.edge_length = np.sqrt(np.einsum("ij,ij->i", d, d))         # (E,): once per edge
         l0, l1, l2 = (self.edge_length[self.fh[:, i] >> 1] for i in range(3))
         self.P = layouts(l0, l1, l2)

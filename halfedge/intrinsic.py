@@ -711,10 +711,10 @@ def mesh_edge_lengths(mesh) -> np.ndarray:
     >>> mesh_edge_lengths(shapes.grid(1, 1).with_positions(shapes.grid(1, 1).positions * 1e300)).max()
     np.float64(1.4142135623730952e+300)
     """
-    P = np.asarray(mesh.positions, dtype=float)
+    points = np.ascontiguousarray(np.asarray(mesh.positions, dtype=float).T)      # (3, V)
     tail = np.asarray(mesh.halfedge_tail)
-    d = P[tail[1::2]] - P[tail[0::2]]
-    return np.hypot(np.hypot(d[:, 0], d[:, 1]), d[:, 2])
+    d = points.take(tail[1::2], axis=1) - points.take(tail[0::2], axis=1)      # take: faster than [idx] on (V, 3)
+    return np.hypot(np.hypot(d[0], d[1]), d[2])
 
 
 def _check_min_angle(min_angle) -> float:

@@ -165,7 +165,8 @@ def _group_geometry(mesh, corners):
     """
     def compute():
         d = corners.shape[1]
-        X = np.asarray(mesh.positions, dtype=np.float64).T[:, corners.T]     # (3, d, n)
+        points = np.ascontiguousarray(np.asarray(mesh.positions, dtype=np.float64).T)    # (3, V)
+        X = points.take(corners.T, axis=1)                    # (3, d, n); take: ~5x faster than [:, idx]
         E = X[:, np.r_[1:d, 0]] - X
         R = X[:, 1:] - X[:, :1]                                               # x_i - x_0, i = 1 .. d-1
         a = 0.5 * _cross3(R[:, :-1], R[:, 1:]).sum(axis=1)

@@ -475,7 +475,7 @@ class WorkingMesh:
         vh = self.vertex_halfedge[kept_v]
         self.vertex_halfedge = np.where(vh >= 0, hmap[np.maximum(vh, 0)], -1)
         self.face_halfedge = hmap[self.face_halfedge[kept_f]]
-        self.positions = self.positions[kept_v]
+        self.positions = self.positions.take(kept_v, axis=0)
         self.vertex_deleted = np.zeros(kept_v.size, dtype=bool)
         self.edge_deleted = np.zeros(kept_e.size, dtype=bool)
         self.face_deleted = np.zeros(kept_f.size, dtype=bool)
@@ -632,8 +632,7 @@ def collapse_normals_ok(W: WorkingMesh, h, points, cos_limit: float, rings=None)
     alive = (p != other) & (q != other)                       # the faces at the edge disappear
     row, m, p, q = row[alive], m[alive], p[alive], q[alive]
     X = W.positions
-    xp, xq = X[p], X[q]
-    xm = X[m]
+    xp, xq, xm = X.take(p, axis=0), X.take(q, axis=0), X.take(m, axis=0)
     n_old = cross(xp - xm, xq - xm)
     e1, e2 = xp - points[row], xq - points[row]
     n_new = cross(e1, e2)
