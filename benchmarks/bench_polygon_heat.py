@@ -92,6 +92,44 @@ def run(quick: bool = False, repeats: int = 3, variants=None):
     return rows
 
 
+# ------------------------------------------------------------------ the harness's stage (python -m benchmarks)
+#: Stage of ``python -m benchmarks`` (benchmarks/harness.py): title, size axis, what is timed.
+POLYGON_STAGES = {
+    "polygon_heat": (
+        "Heat geodesics on polygon meshes: one solver and one distance", "vertices",
+        "ours: `HeatGeodesics(SurfaceMesh(V, F)).distance(s)` (the polygon operators of de Goes, Butts and "
+        "Desbrun 2020; PARDISO on first use) **from (V, F)** and on a built mesh; potpourri3d: "
+        "`PolygonMeshHeatSolver(V, F).compute_distance([s])`, F as a list of lists (its faster input: 1.2x "
+        "its time with the (F, 4) array here). Quad tori, quad spheres and Catmull-Clark meshes "
+        "(`meshes()` of benchmarks/bench_polygon_heat.py, whose script also reports the errors: equal to "
+        "potpourri3d's to 1e-13)."),
+}
+
+
+def stage_polygon_heat(ctx):
+    """Contestants of the ``polygon_heat`` stage: ours from (V, F) and on a built mesh, potpourri3d."""
+    from benchmarks import harness as H
+    from halfedge.solvers import HeatGeodesics
+    source = ctx.singles[0]
+    out = H.scoped(ctx, "ours", lambda mesh: HeatGeodesics(mesh).distance(source))
+    if "potpourri3d" in ctx.peers:
+        pp3d, V, faces = ctx.peers["potpourri3d"], ctx.V, ctx.F.tolist()
+        out.append(H.Contestant("potpourri3d", lambda _: pp3d.PolygonMeshHeatSolver(V, faces).compute_distance(
+            np.array([source], dtype=np.int64)), peer=True))
+    return out
+
+
+POLYGON_FUNCS = {"polygon_heat": stage_polygon_heat}
+
+#: The stage's goal (issue 18, Step 13): at most 1.0x potpourri3d from (V, F), on every mesh.
+POLYGON_GOALS = [
+    dict(id="polygon_heat", title="Heat geodesics on quad and Catmull-Clark meshes (one solver, one distance) "
+         "from (V, F) vs potpourri3d's PolygonMeshHeatSolver", target=1.0, stages=("polygon_heat",),
+         pairs=(("from (V, F)", "potpourri3d"),), info=(("on a built mesh", (("on a built mesh", "potpourri3d"),)),),
+         scope="every mesh measured"),
+]
+
+
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true")

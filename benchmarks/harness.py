@@ -14,7 +14,8 @@ Meshes are generated here: icospheres (``shapes.icosphere(level)``, 20 * 4^level
 faces: 1.3k .. 1.3M) for the core and operator stages, and spot subdivided
 1-to-4 (``shapes.subdivide``: 2.9k, 11.7k, 46.8k, 187k, 750k vertices) for the
 heat-method and Laplace stages, plus ../shared/data/spot.obj and bunnyhead.obj
-(next to the repository) when present.  For every mesh the stages run in this
+(next to the repository) when present, and quad tori, quad spheres and
+Catmull-Clark meshes (681-6,146 vertices) for the polygon heat stage.  For every mesh the stages run in this
 process with ours and every installed peer timed *alternately*, round after
 round, so that load from other jobs on the machine hits both sides alike.
 Each time is the median of the rounds after one warm-up run (runs slower than
@@ -206,12 +207,13 @@ class Config:
     stages: tuple = ()        # restrict to these stages (empty: all)
     geometry: tuple = ()      # icosphere levels with the geometry stages (benchmarks/bench_geometry.py)
     hemispheres: tuple = ()   # hemisphere levels (disks: the LSCM stage)
+    polygon: str = "all"      # the polygon meshes of the polygon_heat stage: "all", "quick" (two) or "none"
 
 
 PRESETS = {
     "quick": dict(ico_all=(2, 3), ico_cheap=(), spot_heat=(0,), bunnyhead=False, repeat=2, slow=1.0,
                   budget=1.5, n_sources=2, accuracy="quick", profile=False, sheared=(20,), geometry=(3,),
-                  hemispheres=(3,)),
+                  hemispheres=(3,), polygon="quick"),
     "small": dict(ico_all=(3, 4, 5, 6), ico_cheap=(), spot_heat=(0, 1, 2), bunnyhead=True, repeat=5,
                   slow=3.0, budget=8.0, n_sources=5, sheared=(50, 100, 224), geometry=(4, 5, 6),
                   hemispheres=(5, 6)),
@@ -283,6 +285,10 @@ def make_cases(cfg: Config) -> tuple[list[Case], list[str]]:
             notes.append(f"{bunny} not found: bunnyhead rows skipped.")
     for n in cfg.sheared:
         cases.append(Case(f"sheared grid {n}x{n}", "sheared grid", n, lambda n=n: sheared_grid(n), ("intrinsic",)))
+    if cfg.polygon != "none":
+        from .bench_polygon_heat import meshes
+        for i, (name, mesh) in enumerate(meshes(cfg.polygon == "quick")):
+            cases.append(Case(name, "polygon", i, lambda mesh=mesh: mesh, ("polygon_heat",)))
     if cfg.stages:
         for case in cases:
             case.stages = tuple(s for s in case.stages if s in cfg.stages)
@@ -841,6 +847,12 @@ from .bench_geometry import DISK, GEOMETRY, GEOMETRY_FUNCS, GEOMETRY_STAGES, hem
 
 STAGES.update(GEOMETRY_STAGES)
 STAGE_FUNCS.update(GEOMETRY_FUNCS)
+
+# heat geodesics on polygon meshes (benchmarks/bench_polygon_heat.py)
+from .bench_polygon_heat import POLYGON_FUNCS, POLYGON_STAGES  # noqa: E402
+
+STAGES.update(POLYGON_STAGES)
+STAGE_FUNCS.update(POLYGON_FUNCS)
 
 
 def row_groups(contestants, ctx):

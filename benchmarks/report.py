@@ -19,6 +19,7 @@ import numpy as np
 from . import harness as H
 from . import bench_accuracy as BA
 from .bench_geometry import GEOMETRY_GOALS
+from .bench_polygon_heat import POLYGON_GOALS
 from .accuracy import PP_DEFAULT, tc_key
 
 # ---------------------------------------------------------------------------------------------
@@ -105,6 +106,7 @@ TIMING_GOALS = [
 
 
 TIMING_GOALS += GEOMETRY_GOALS      # curvature, smoothing, LSCM, spectrum (benchmarks/bench_geometry.py)
+TIMING_GOALS += POLYGON_GOALS       # heat geodesics on polygon meshes (benchmarks/bench_polygon_heat.py)
 
 
 def _fmt_ratio(r, target):

@@ -242,3 +242,17 @@ def test_refine_sliver_goal_reads_the_coarse_sliver_meshes_of_the_battery():
     assert missed["status"] == "missed" and "b (0.55x)" in missed["measured"]
     assert goal({"a": case(200, 1.0, None, 0.003)})["status"] == "missed"          # refine=True failed
     assert goal({"fine": case(50_000, 1.0, 0.01, 0.003)})["status"] == "not measured"
+
+
+def test_polygon_heat_rows_time_ours_from_arrays_against_potpourri3d(quick):
+    require_package("potpourri3d", "test")
+    _, md, data = quick
+    rows = rows_of(data, "polygon_heat")
+    assert {r["case"] for r in rows} == {"quad torus 48x24", "quad sphere 6x16^2"}      # the quick preset's two
+    for row in rows:
+        assert list(row["scopes"]) == [H.VF, H.BUILT], row["scopes"]
+        assert row["n_faces"] in (1152, 1536)
+        for name in ("ours from (V, F)", "ours on a built mesh", "potpourri3d"):
+            record = row["contestants"][name]
+            assert record["error"] is None and record["median"] > 0, (name, record)
+    assert "Heat geodesics on quad and Catmull-Clark meshes" in md
