@@ -1084,13 +1084,19 @@ def factorize(A, backend="auto", *, check_symmetric=True, rtol=1e-12, maxiter=No
     return _factorize_checked(M, _resolve_backend(backend, M.shape[0]), True, rtol, maxiter)
 
 
-def _factorize_checked(M, name, check_kernel=False, rtol=1e-12, maxiter=None):
-    """:func:`factorize` of a validated canonical CSR ``M`` with backend ``name`` (resolved)."""
+def _positive_diagonal(M, what="matrix", entry="A"):
+    """The diagonal of ``M``; LinAlgError naming the first entry that is not positive."""
     diag = M.diagonal()
     if diag.size and not np.all(diag > 0):
         i = int(np.flatnonzero(~(diag > 0))[0])
         raise np.linalg.LinAlgError(
-            f"matrix is not positive definite: diagonal entry A[{i}, {i}] = {diag[i]:.3g} <= 0")
+            f"{what} is not positive definite: diagonal entry {entry}[{i}, {i}] = {diag[i]:.3g} <= 0")
+    return diag
+
+
+def _factorize_checked(M, name, check_kernel=False, rtol=1e-12, maxiter=None):
+    """:func:`factorize` of a validated canonical CSR ``M`` with backend ``name`` (resolved)."""
+    diag = _positive_diagonal(M)
     if check_kernel:
         _check_constant_kernel(M, diag)
     t0 = time.perf_counter()
@@ -1174,11 +1180,7 @@ def factorize_shared(matrices, backend="auto", *, check_symmetric=True, check_ke
             return [_factorize_checked(M, name) for M in mats]
         return [factorize(M, name, check_symmetric=False) for M in mats]
     for i, M in enumerate(mats):
-        diag = M.diagonal()
-        if not np.all(diag > 0):
-            j = int(np.flatnonzero(~(diag > 0))[0])
-            raise np.linalg.LinAlgError(
-                f"matrices[{i}] is not positive definite: diagonal entry [{j}, {j}] = {diag[j]:.3g} <= 0")
+        diag = _positive_diagonal(M, f"matrices[{i}]", "")
         if check_kernel:
             _check_constant_kernel(M, diag)
     t0 = time.perf_counter()
