@@ -74,7 +74,7 @@ BOUNDARY_CONDITIONS = ("neumann", "dirichlet", "average")
 
 #: ``refine=True`` refines a mesh coarser than this many vertices' worth of spacing (see ``max_circumradius``;
 #: the sweep behind the value is in docs/heat-method.md, "Intrinsic Delaunay refinement").
-REFINE_RESOLUTION = 32000
+REFINE_RESOLUTION = 40000
 
 #: The default rule (docs/heat-method.md, "The default rule", has the accuracy battery behind it):
 #: t_coef on closed meshes whose Gaussian curvature varies ...
