@@ -793,13 +793,22 @@ class SurfaceMesh(MeshEditing):
             from scipy.sparse import csr_matrix
             from scipy.sparse.csgraph import connected_components
             tail, n = self._tail, self.n_vertices
-            # one entry per edge, rows sorted by a counting sort (cheaper than a COO conversion)
-            first, second = tail[0::2], tail[1::2]
-            indptr = np.zeros(n + 1, dtype=INDEX)
-            np.cumsum(np.bincount(first, minlength=n), out=indptr[1:])
-            graph = csr_matrix((np.ones(first.size), second[np.argsort(first, kind="stable")], indptr), shape=(n, n))
-            _, labels = connected_components(graph, directed=False)
-            return readonly(labels.astype(INDEX))
+            # every halfedge, tail -> tip: a symmetric graph, whose strong components are the
+            # components, found without the transpose the undirected search builds; int32 and rows
+            # sorted by a counting sort, as csgraph takes them without a conversion
+            tip = tail.reshape(-1, 2)[:, ::-1].ravel()
+            indptr = np.zeros(n + 1, dtype=np.int32)
+            np.cumsum(np.bincount(tail, minlength=n), out=indptr[1:])
+            graph = csr_matrix((np.ones(tail.size), tip[np.argsort(tail, kind="stable")].astype(np.int32), indptr),
+                               shape=(n, n))
+            count, labels = connected_components(graph, directed=True, connection="strong")
+            if count == 1:
+                return readonly(np.zeros(n, dtype=INDEX))
+            # numbered in the order of each component's first vertex
+            _, first = np.unique(labels, return_index=True)
+            rank = np.empty(count, dtype=INDEX)
+            rank[labels[np.sort(first)]] = np.arange(count, dtype=INDEX)
+            return readonly(rank[labels])
         return self._cached("components", compute)
 
     @property

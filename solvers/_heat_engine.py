@@ -241,8 +241,9 @@ def polygon_operators(mesh, mass, stabilization):
     G = ops.polygon_in_plane_gradient_matrix(mesh)           # (2F, V) in the frames below
     frame = ops.polygon_face_frames(mesh)
     area = np.tile(ops.polygon_areas(mesh), 2)
-    Dh = G.T.tocsr()
-    Dh.data *= area[Dh.indices]
+    # G^T diag(area) as CSC on G's own arrays: no conversion (its products sum as the CSR one's)
+    Dh = sp.csc_matrix((G.data * np.repeat(area, np.diff(G.indptr)), G.indices, G.indptr),
+                       shape=(G.shape[1], G.shape[0]))
     fv = np.asarray(mesh.fv_indices())
     faces = np.where(fv >= 0, fv, fv[:, :1])
     return HeatOperators(L, M, G, Dh, faces, frame)
@@ -288,7 +289,7 @@ class HeatOperators:
         In-plane gradient: row ``a F + f`` is component ``a`` on face ``f``.
     Dh, Dh_csc : sparse matrix, shape (V, 2F)
         ``-div / 2 = G^T diag(area)`` as CSR and CSC (the same products,
-        summed in the same order).
+        summed in the same order); the one not given is made on first use.
     faces : ndarray, shape (F, 3), or (F, kmax) on a polygon mesh
         The vertices of each face of ``G``'s rows (a polygon padded with its first vertex).
     frame : ndarray, shape (2, F, 3), or None
@@ -297,10 +298,17 @@ class HeatOperators:
     """
 
     def __init__(self, L, M, G, Dh, faces, frame):
-        self.L, self.M, self.G, self.Dh, self.faces, self.frame = L, M, G, Dh, faces, frame
-        self._Dh_csc = None
+        self.L, self.M, self.G, self.faces, self.frame = L, M, G, faces, frame
+        self._Dh_csr, self._Dh_csc = (Dh, None) if Dh.format == "csr" else (None, Dh.tocsc())
         self.n_faces = G.shape[0] // 2
         self._products = {}
+
+    @property
+    def Dh(self):
+        """``Dh`` as CSR (made from the CSC one on first use when only that was given)."""
+        if self._Dh_csr is None:
+            self._Dh_csr = self._Dh_csc.tocsr()
+        return self._Dh_csr
 
     @property
     def Dh_csc(self):
@@ -358,7 +366,8 @@ class HeatOperators:
         if k > 1 and self.product("Dh").uses_mkl:
             b = self.product("Dh").matmul(X.reshape(-1, k), None if ws is None else ws.array("div", k))
         elif k == 1:
-            Dh = self.Dh if self.n_faces < CSR_DIVERGENCE_MAX_FACES else self.Dh_csc
+            small = self.n_faces < CSR_DIVERGENCE_MAX_FACES and self._Dh_csr is not None
+            Dh = self._Dh_csr if small else self.Dh_csc
             return (Dh @ X.reshape(-1))[:, None]       # (V, 1): in both orders
         else:
             b = self.Dh_csc @ X.reshape(-1, k)

@@ -65,7 +65,8 @@ from ._heat_engine import (
 )
 
 __all__ = ["HeatGeodesics", "geodesic_distance", "HeatUnderflowError", "HeatUnderflowWarning",
-           "BOUNDARY_CONDITIONS", "INTRINSIC_MOLLIFY_FACTOR", "REFINE_RESOLUTION", "default_settings",
+           "BOUNDARY_CONDITIONS", "INTRINSIC_MOLLIFY_FACTOR", "REFINE_RESOLUTION", "FIRST_USE_QDLDL_MAX_N",
+           "default_settings",
            "curvature_variation", "DEFAULT_T_COEF", "CONSTANT_CURVATURE_T_COEF", "BOUNDARY_T_COEF",
            "CONSTANT_CURVATURE_TOLERANCE", "parse_sources", "source_points"]
 
@@ -75,6 +76,11 @@ BOUNDARY_CONDITIONS = ("neumann", "dirichlet", "average")
 #: ``refine=True`` refines a mesh coarser than this many vertices' worth of spacing (see ``max_circumradius``;
 #: the sweep behind the value is in docs/heat-method.md, "Intrinsic Delaunay refinement").
 REFINE_RESOLUTION = 40000
+
+#: Up to this many unknowns ``backend="auto"`` factors on first use with QDLDL (one ordering shared
+#: by the heat and Poisson systems, the second factored in place): its fixed cost is below PARDISO's
+#: there (docs/design/solvers.md).
+FIRST_USE_QDLDL_MAX_N = 1200
 
 #: The default rule (docs/heat-method.md, "The default rule", has the accuracy battery behind it):
 #: t_coef on closed meshes whose Gaussian curvature varies ...
@@ -231,8 +237,8 @@ class HeatGeodesics:
         meshes.  The Poisson step always has natural boundary conditions.
     backend : str
         Linear solver backend of :func:`halfedge.solvers.linear.factorize`
-        (``"auto"``, ``"scipy"``, ``"cholespy"``, ``"pardiso"``, ``"amg"``).
-        With the iterative ``"amg"`` only the Poisson step is iterative and
+        (``"auto"``, ``"scipy"``, ``"cholespy"``, ``"pardiso"``, ``"qdldl"``,
+        ``"amg"``). With the iterative ``"amg"`` only the Poisson step is iterative and
         the heat step uses the ``"auto"`` direct backend: the heat decays
         exponentially away from the sources, and an iterative solution is
         accurate only to ``rtol * max(u)``, so its gradient far from the
@@ -241,9 +247,10 @@ class HeatGeodesics:
 
         Which backend ``"auto"`` takes depends on when the systems are
         factored. On first use (a query without :meth:`precompute`) it is
-        PARDISO when installed: the heat and Poisson systems share one
-        analysis (:func:`~halfedge.solvers.factorize_shared`), the cheapest
-        way to a first answer at every size measured. :meth:`precompute`
+        QDLDL up to :data:`FIRST_USE_QDLDL_MAX_N` unknowns and PARDISO above,
+        when installed: the heat and Poisson systems share one analysis
+        (:func:`~halfedge.solvers.factorize_shared`), the cheapest way to a
+        first answer at every size measured. :meth:`precompute`
         prepares for many queries: it takes :func:`~halfedge.solvers.auto_backend`,
         i.e. cholespy below 20,000 vertices, whose solves cost 1.2 to 3 times
         less per column there, and PARDISO (still one shared analysis) above
@@ -487,7 +494,8 @@ class HeatGeodesics:
             self.mean_edge_length = self.intrinsic.mean_edge_length()
         else:
             V, ev = np.asarray(mesh.positions), mesh.ev_indices()
-            self.mean_edge_length = float(np.linalg.norm(V[ev[:, 1]] - V[ev[:, 0]], axis=1).mean())
+            d = V.take(ev[:, 1], axis=0) - V.take(ev[:, 0], axis=0)     # take: ~4x faster than V[ev[:, 1]]
+            self.mean_edge_length = float(np.sqrt(np.einsum("ij,ij->i", d, d)).mean())
         if not self.mean_edge_length > 0:
             raise ValueError("HeatGeodesics: the mean edge length is 0 (all vertices coincide)")
         self.t = t_coef * self.mean_edge_length ** 2
@@ -559,12 +567,13 @@ class HeatGeodesics:
         fac = self.factorizations.get(key)
         if fac is None:
             heat_backend, poisson_backend = self._resolved(self.heat_backend), self._resolved(self.backend)
-            if scale == 1 and heat_backend == poisson_backend == "pardiso":
-                # one PARDISO analysis for every system of the three steps: all are needed for a distance
+            if scale == 1 and heat_backend == poisson_backend and heat_backend in ("pardiso", "qdldl"):
+                # one analysis for every system of the three steps: all are needed for a distance
                 names = self._heat_factor_names() + ("poisson",)
                 # regular by construction (a pinned vertex per component, decoupled rows): no kernel check
-                facs = linear.factorize_shared([self._system(n, 1) for n in names], "pardiso",
-                                               check_symmetric=False, check_kernel=False)
+                # positive definite too (a PSD Laplacian plus M or a pin): no pivot check
+                facs = linear.factorize_shared([self._system(n, 1) for n in names], heat_backend,
+                                               check_symmetric=False, check_kernel=False, check_definite=False)
                 self.factorizations.update(zip(names, facs))
                 fac = self.factorizations[key]
             else:
@@ -578,8 +587,11 @@ class HeatGeodesics:
         name = str(backend).lower()
         if name != "auto":
             return name
-        if not self._for_many_queries and linear.backend_available("pardiso"):
-            return "pardiso"
+        if not self._for_many_queries:
+            if self._n <= FIRST_USE_QDLDL_MAX_N and linear.backend_available("qdldl"):
+                return "qdldl"
+            if linear.backend_available("pardiso"):
+                return "pardiso"
         return linear.auto_backend(self._n)
 
     def _system(self, name, scale):

@@ -13,6 +13,10 @@ scipy      SuperLU (``scipy.sparse.linalg.splu``) without pivoting on a    alway
            here beyond (:func:`nested_dissection_ordering`)
 cholespy   CHOLMOD-based Cholesky of ``cholespy.CholeskySolverD`` (its     ``pip install cholespy``
            wheel bundles reference BLAS: fast solves, slow factor)
+qdldl      QDLDL's simplicial LDL^T after an AMD ordering                  ``pip install qdldl``
+           (``qdldl.Solver``): the lowest fixed cost, for small matrices
+           (the heat method's first query up to 1,200 unknowns); one
+           right-hand side per call
 pardiso    Intel MKL PARDISO, real SPD mode (``mtype=2``), via pypardiso   ``pip install pypardiso``
            (x86_64 / AMD64 only; pulls MKL)
 amg        iterative: conjugate gradients (``scipy.sparse.linalg.cg``)     ``pip install pyamg``
@@ -86,7 +90,7 @@ __all__ = [
 ]
 
 #: Every backend name understood by :func:`factorize` (besides ``"auto"``).
-BACKENDS = ("scipy", "cholespy", "pardiso", "amg")
+BACKENDS = ("scipy", "cholespy", "pardiso", "qdldl", "amg")
 
 #: Preference order of ``backend="auto"`` (first installed one wins): PARDISO factors fastest, cholespy
 #: solves about as fast; direct backends only.
@@ -99,6 +103,7 @@ AUTO_SMALL_N = 20_000
 _PIP_NAMES = {
     "cholespy": "cholespy",
     "pardiso": "pypardiso",
+    "qdldl": "qdldl",
     "amg": "pyamg",
 }
 
@@ -120,6 +125,9 @@ def _import_backend(name):
             point_pypardiso_at_mkl()       # pypardiso makes a solver on import, which walks sys.prefix
             mod = importlib.import_module("pypardiso")
             mod.PyPardisoSolver  # noqa: B018
+        elif name == "qdldl":
+            mod = importlib.import_module("qdldl")
+            mod.Solver  # noqa: B018
         elif name == "amg":
             mod = importlib.import_module("pyamg")
     except Exception:  # ImportError, OSError (missing MKL), AttributeError ...
@@ -963,6 +971,109 @@ class _PardisoFactorization(Factorization):
         return x
 
 
+def _qdldl_solver(indptr, indices, data, n, check_definite=True):
+    """A ``qdldl.Solver`` of the matrix whose upper triangle is the CSC arrays given; LinAlgError unless it is SPD.
+
+    QDLDL factors quasi-definite matrices as ``P^T L D L^T P`` without
+    complaint when ``D`` has negative entries, so the pivots are checked
+    here (reading them back copies the factor: a quarter of an ordering
+    and factorization at 700 unknowns) unless ``check_definite`` is False.
+    """
+    U = sp.csc_matrix((data, indices, indptr), shape=(n, n))
+    solver = _MODULES["qdldl"].Solver(U, upper=True)
+    if check_definite:
+        _check_qdldl_pivots(solver)
+    return solver
+
+
+def _check_qdldl_pivots(solver):
+    d = solver.factors()[1]
+    if d.size and not (np.isfinite(d).all() and d.min() > 1e-13 * np.abs(d).max()):
+        raise np.linalg.LinAlgError(
+            f"matrix is not positive definite (smallest LDL^T pivot {d.min():.3g}, largest {np.abs(d).max():.3g})")
+
+
+class _QdldlSlot:
+    """One ``qdldl.Solver`` (ordering and symbolic factorization done) shared by matrices of one pattern.
+
+    It holds one numerical factor at a time: ``holder`` is the
+    factorization whose matrix it holds.
+    """
+
+    __slots__ = ("solver", "holder")
+
+    def __init__(self, solver, holder):
+        self.solver, self.holder = solver, holder
+
+
+class _QdldlFactorization(Factorization):
+    """QDLDL's simplicial LDL^T after an AMD ordering (``qdldl.Solver``); cheapest on small matrices.
+
+    Alone it orders and factors ``A`` at once. Made by
+    :func:`factorize_shared`, the factorizations share one solver (one
+    ordering and symbolic factorization): the first matrix is factored at
+    once, every other one numerically, in place, when it is first solved
+    (its pivots are checked then). A factorization that finds the shared
+    solver holding another matrix after it has held its own gets a solver
+    of its own (one more ordering), so that alternating solves do not
+    re-factor every time.
+    """
+
+    backend = "qdldl"
+    best_columns = 1            # one right-hand side per call: a column loop
+
+    def __init__(self, A, upper=None, slot=None, check_definite=True):
+        super().__init__(A)
+        if upper is None:
+            upper = _upper_on_one_pattern([A], lower=True)
+            upper = upper[0], upper[1], upper[2][0]
+        self._upper = upper                  # (indptr, indices, data) of the upper triangle, CSC
+        self._own = None
+        self._slot = slot
+        self._held = False
+        self._check = check_definite
+        if slot is None:
+            self._own = _qdldl_solver(*upper, self.n, check_definite)
+        elif slot.solver is None:            # the first of a shared set: order and factor now
+            slot.solver, slot.holder = _qdldl_solver(*upper, self.n, check_definite), self
+            self._held = True
+
+    def _solver(self):
+        if self._own is not None:
+            return self._own
+        slot = self._slot
+        if slot.holder is self:
+            return slot.solver
+        t0 = time.perf_counter()
+        if self._held:                       # factored there before: alternation, take a solver of its own
+            self._own = _qdldl_solver(*self._upper, self.n, False)       # checked when first factored
+            solver = self._own
+        else:
+            indptr, indices, data = self._upper
+            try:
+                slot.solver.update(sp.csc_matrix((data, indices, indptr), shape=self.shape), upper=True)
+                if self._check:
+                    _check_qdldl_pivots(slot.solver)
+            except (np.linalg.LinAlgError, RuntimeError, ValueError) as exc:
+                slot.holder = None           # its factor is now neither matrix's
+                raise _factorization_failed("qdldl", exc) from exc
+            slot.holder, self._held, solver = self, True, slot.solver
+        self.factor_seconds += time.perf_counter() - t0
+        return solver
+
+    def _solve_real(self, b):
+        return self._solve_into(b, np.empty(b.shape, order="F"))
+
+    def _solve_into(self, b, x):
+        solver = self._solver()
+        if b.ndim == 1:
+            x[:] = solver.solve(b)
+        else:
+            for j in range(b.shape[1]):
+                x[:, j] = solver.solve(b[:, j])
+        return x
+
+
 def _cg_rtol_name():
     import inspect
 
@@ -1022,6 +1133,7 @@ _CLASSES = {
     "scipy": _ScipyFactorization,
     "cholespy": _CholespyFactorization,
     "pardiso": _PardisoFactorization,
+    "qdldl": _QdldlFactorization,
     "amg": _AmgFactorization,
 }
 
@@ -1037,7 +1149,7 @@ def factorize(A, backend="auto", *, check_symmetric=True, rtol=1e-12, maxiter=No
         format or index type work on a copy.  Positive *semi*-definite
         matrices such as a closed mesh's cotan Laplacian are singular: add
         Dirichlet data (:class:`DirichletSolver`) or regularise first.
-    backend : {"auto", "scipy", "cholespy", "pardiso", "amg"}
+    backend : {"auto", "scipy", "cholespy", "pardiso", "qdldl", "amg"}
         ``"auto"`` takes cholespy below :data:`AUTO_SMALL_N` unknowns when it
         is installed (its solves cost less per call there), else the first
         installed backend of :data:`AUTO_ORDER` (``pardiso``, ``cholespy``,
@@ -1113,7 +1225,7 @@ def _factorize_checked(M, name, check_kernel=False, rtol=1e-12, maxiter=None):
     return fac
 
 
-def factorize_shared(matrices, backend="auto", *, check_symmetric=True, check_kernel=True):
+def factorize_shared(matrices, backend="auto", *, check_symmetric=True, check_kernel=True, check_definite=True):
     """Factor several symmetric positive definite matrices of one size, sharing the ordering where possible.
 
     With PARDISO the matrices are put on the union of their sparsity
@@ -1121,8 +1233,12 @@ def factorize_shared(matrices, backend="auto", *, check_symmetric=True, check_ke
     (fill-reducing ordering and symbolic factorization); each then costs
     one numerical factorization.  The heat method's ``M + t L`` and ``L``
     are such a pair: the analysis is about two thirds of a factorization
-    there (``docs/design/solvers.md``).  The other backends factor each
-    matrix on its own, exactly as :func:`factorize` does.
+    there (``docs/design/solvers.md``).  With QDLDL the matrices share one
+    solver (one AMD ordering and symbolic factorization): the first is
+    factored now, each other one numerically, in place, when it is first
+    solved, so a matrix after the first that is not positive definite
+    raises ``LinAlgError`` at its first solve. The other backends factor
+    each matrix on its own, exactly as :func:`factorize` does.
 
     Parameters
     ----------
@@ -1140,6 +1256,12 @@ def factorize_shared(matrices, backend="auto", *, check_symmetric=True, check_ke
         method's, with one pinned vertex per component) skips the
         connected-components pass it costs; a singular matrix then fails in
         the factorization or gives a meaningless solution.
+    check_definite : bool
+        QDLDL only (the other backends always detect it): read the pivots
+        of each LDL^T factor back and raise ``LinAlgError`` unless all are
+        positive. QDLDL factors an indefinite matrix without complaint; a
+        caller whose matrices are positive definite by construction skips
+        the copy of the factor this costs.
 
     Returns
     -------
@@ -1175,6 +1297,24 @@ def factorize_shared(matrices, backend="auto", *, check_symmetric=True, check_ke
     name = _resolve_backend(backend, n)
     if name == "amg":
         raise ValueError("factorize_shared: backend 'amg' is iterative, there is nothing to share; use factorize")
+    if name == "qdldl" and n and len(mats) > 1:
+        if check_kernel:
+            for i, M in enumerate(mats):
+                _check_constant_kernel(M, _positive_diagonal(M, f"matrices[{i}]", ""))
+        t0 = time.perf_counter()
+        indptr, indices, values = _upper_on_one_pattern(mats, lower=True)
+        slot, out = _QdldlSlot(None, None), []
+        for i, (M, V) in enumerate(zip(mats, values)):
+            if not check_kernel:
+                _positive_diagonal(M, f"matrices[{i}]", "")
+            try:
+                fac = _QdldlFactorization(M, (indptr, indices, V), slot, check_definite)
+            except (np.linalg.LinAlgError, RuntimeError, ValueError) as exc:
+                raise _factorization_failed(name, np.linalg.LinAlgError(f"matrices[{i}]: {exc}")) from exc
+            fac.factor_seconds = time.perf_counter() - t0 if i == 0 else 0.0
+            t0 = time.perf_counter()
+            out.append(fac)
+        return out
     if name != "pardiso" or n == 0 or len(mats) == 1:
         if not check_kernel:
             return [_factorize_checked(M, name) for M in mats]
@@ -1206,26 +1346,28 @@ def factorize_shared(matrices, backend="auto", *, check_symmetric=True, check_ke
     return out
 
 
-def _upper_on_one_pattern(mats):
+def _upper_on_one_pattern(mats, lower=False):
     """The upper triangles of canonical CSR matrices on one pattern: (indptr, indices, [data per matrix]).
 
     Matrices of one pattern (the heat method's, whose decoupled rows keep
     explicit zeros) share it as it is; otherwise the union of the patterns
-    is built, with explicit zeros where a matrix lacks an entry.
+    is built, with explicit zeros where a matrix lacks an entry. With
+    ``lower=True`` the lower triangles instead: for a symmetric matrix
+    these are the CSC arrays of its upper triangle (what QDLDL reads).
     """
     first, n = mats[0], mats[0].shape[0]
     if all(np.array_equal(M.indptr, first.indptr) and np.array_equal(M.indices, first.indices) for M in mats[1:]):
         rows = np.repeat(np.arange(n), np.diff(first.indptr))
-        upper = first.indices >= rows
+        keep = first.indices <= rows if lower else first.indices >= rows
         indptr = np.zeros(n + 1, dtype=np.int64)
-        np.cumsum(np.bincount(rows[upper], minlength=n), out=indptr[1:])
-        return indptr, first.indices[upper], [M.data[upper] for M in mats]
-    uppers = [sp.triu(M, format="coo") for M in mats]
-    rows = np.concatenate([U.row for U in uppers])
-    cols = np.concatenate([U.col for U in uppers])
-    sizes = np.cumsum([0] + [U.nnz for U in uppers])
+        np.cumsum(np.bincount(rows[keep], minlength=n), out=indptr[1:])
+        return indptr, first.indices[keep], [M.data[keep] for M in mats]
+    triangles = [(sp.tril if lower else sp.triu)(M, format="coo") for M in mats]
+    rows = np.concatenate([U.row for U in triangles])
+    cols = np.concatenate([U.col for U in triangles])
+    sizes = np.cumsum([0] + [U.nnz for U in triangles])
     values = []
-    for i, U in enumerate(uppers):
+    for i, U in enumerate(triangles):
         data = np.zeros(sizes[-1])
         data[sizes[i]:sizes[i + 1]] = U.data
         # the same (row, col) list for every matrix: the same sorted, summed pattern (zeros kept)

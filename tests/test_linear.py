@@ -18,7 +18,7 @@ from halfedge.solvers.linear import (
     solve_dirichlet,
 )
 
-_IMPORT = {"cholespy": "cholespy", "pardiso": "pypardiso", "amg": "pyamg"}
+_IMPORT = {"cholespy": "cholespy", "pardiso": "pypardiso", "qdldl": "qdldl", "amg": "pyamg"}
 
 
 def _need(backend):
@@ -536,7 +536,7 @@ def test_solve_into_refuses_what_it_would_have_to_copy(spd):
 
 
 def test_rhs_order_and_best_columns_per_backend(spd):
-    expected = {"scipy": ("F", 32), "cholespy": ("C", 20), "pardiso": ("F", 32), "amg": ("F", 32)}
+    expected = {"scipy": ("F", 32), "cholespy": ("C", 20), "pardiso": ("F", 32), "qdldl": ("F", 1), "amg": ("F", 32)}
     for name in available_backends():
         fac = factorize(spd, name)
         assert (fac.rhs_order, fac.best_columns) == expected[name], name
@@ -546,7 +546,7 @@ def test_rhs_order_and_best_columns_per_backend(spd):
 # factorize_shared: one PARDISO analysis for several matrices
 # ---------------------------------------------------------------------------------------------
 
-@pytest.mark.parametrize("backend", ["scipy", "cholespy", "pardiso"])
+@pytest.mark.parametrize("backend", ["scipy", "cholespy", "pardiso", "qdldl"])
 def test_factorize_shared_equals_separate_factorizations(backend, lap):
     _need(backend)
     _, _, L, M = lap
@@ -599,7 +599,7 @@ def test_factorize_shared_bad_input(lap, spd):
         linear.factorize_shared([(L + M).tocsr(), negative.tocsr()], "pardiso")
 
 
-@pytest.mark.parametrize("backend", ["scipy", "cholespy", "pardiso"])
+@pytest.mark.parametrize("backend", ["scipy", "cholespy", "pardiso", "qdldl"])
 def test_factorize_shared_without_the_kernel_check(backend, lap, monkeypatch):
     _need(backend)
     _, _, L, M = lap
@@ -615,6 +615,44 @@ def test_factorize_shared_without_the_kernel_check(backend, lap, monkeypatch):
         np.testing.assert_allclose(other.solve(b), one.solve(b), rtol=1e-12, atol=1e-14)
     linear.factorize_shared(mats, backend)
     assert len(calls) == 2                                    # ... and run by default
+
+
+def test_qdldl_shared_solver_refactors_in_place_then_gives_each_its_own(lap):
+    """One ordering for the set: the second matrix is factored in place on first use, then alternation splits."""
+    _need("qdldl")
+    _, _, L, M = lap
+    pinned = (L + sp.diags(np.r_[1.0, np.zeros(L.shape[0] - 1)])).tocsr()
+    mats = [(M + 1e-3 * L).tocsr(), pinned]
+    b = np.random.default_rng(5).standard_normal(L.shape[0])
+    first, second = linear.factorize_shared(mats, "qdldl")
+    assert first._slot is second._slot and first._own is None and second._own is None
+    assert second.factor_seconds == 0.0                       # not factored yet: on its first solve
+    for rounds in range(3):                                   # heat, Poisson, heat, Poisson, ...
+        for A, fac in zip(mats, (first, second)):
+            assert relres(A, fac.solve(b), b) < 1e-12
+    assert second.factor_seconds > 0
+    # after the first alternation the first matrix has a solver of its own: no re-factoring per solve
+    assert first._own is not None and second._slot.holder is second
+    np.testing.assert_allclose(first.solve(b), factorize(mats[0], "scipy").solve(b), rtol=1e-10, atol=1e-13)
+
+
+def test_qdldl_detects_indefinite_matrices(lap):
+    """QDLDL factors indefinite matrices silently: the pivots are read back (unless told not to)."""
+    _need("qdldl")
+    _, _, L, M = lap
+    indefinite = (L - 0.5 * M).tocsr()                         # constants: 1^T A 1 = -area / 2 < 0
+    assert indefinite.diagonal().min() > 0                    # passes the diagonal check
+    assert np.linalg.eigvalsh(indefinite.toarray()).min() < 0
+    with pytest.raises(np.linalg.LinAlgError, match="qdldl.*not positive definite.*pivot"):
+        factorize(indefinite, "qdldl")
+    first, second = linear.factorize_shared([(L + M).tocsr(), indefinite], "qdldl")
+    with pytest.raises(np.linalg.LinAlgError, match="qdldl.*not positive definite"):
+        second.solve(np.ones(L.shape[0]))                     # the second is factored (and checked) here
+    b = np.ones(L.shape[0])
+    assert relres((L + M).tocsr(), first.solve(b), b) < 1e-12  # its sibling still solves
+    _, unchecked = linear.factorize_shared([(L + M).tocsr(), indefinite], "qdldl", check_definite=False)
+    x = unchecked.solve(b)                                    # an LDL^T of an indefinite matrix: not refused
+    assert relres(indefinite, x, b) < 1e-8
 
 
 def test_backend_available():
