@@ -373,7 +373,7 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--sizes", default="10k,47k,187k", help="comma list of 10k, 47k, 187k, 750k")
     ap.add_argument("--mesh", choices=["spot", "icosphere"], default="spot")
-    ap.add_argument("--backends", default=None, help="comma list (default: every installed direct backend)")
+    ap.add_argument("--backends", default=None, help="comma list (default: every installed direct backend but qdldl)")
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--sources", type=int, default=5, help="single-source queries timed per round")
     ap.add_argument("--batch", type=int, default=100, help="sources of the batch query (0: skip)")
@@ -390,7 +390,8 @@ def main():
             {"t_coef_boundary": study_t_coef_and_boundary, "regularization": study_regularization,
              "iterative_heat": study_iterative_heat}[name]()
         return
-    backends = args.backends.split(",") if args.backends else [b for b in available_backends() if b != "amg"]
+    backends = args.backends.split(",") if args.backends else [b for b in available_backends()
+                                                               if b not in ("amg", "qdldl")]   # qdldl: small only
     print(f"# bench_heat: {platform.machine()}, {os.cpu_count()} cpus, python {platform.python_version()}, "
           f"numpy {np.__version__}; backends {backends}; potpourri3d {'yes' if pp3d else 'no'}, "
           f"libigl {'yes' if igl else 'no'}; load average {os.getloadavg()[0]:.2f}")

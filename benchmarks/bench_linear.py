@@ -175,7 +175,7 @@ def bench_pp3d(V, F, repeat):
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--sizes", default="10k,47k,187k", help=f"comma list of {', '.join(SIZES)}")
-    ap.add_argument("--backends", default="all", help="comma list (default: all installed)")
+    ap.add_argument("--backends", default="all", help="comma list (default: all installed but qdldl)")
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--nrhs", type=int, default=100)
     ap.add_argument("--no-pp3d", action="store_true")
@@ -183,7 +183,9 @@ def main(argv=None):
 
     from halfedge.solvers import linear as lin
 
-    names = lin.available_backends() if args.backends == "all" else tuple(args.backends.split(","))
+    # qdldl (small matrices, one right-hand side per call) only when named: its 100 columns at 750k would dominate
+    names = tuple(b for b in lin.available_backends() if b != "qdldl") if args.backends == "all" \
+        else tuple(args.backends.split(","))
     rng = np.random.default_rng(0)
     try:
         ncpu = len(os.sched_getaffinity(0))

@@ -482,7 +482,9 @@ class Context:
         n = self.mesh.n_vertices
         self.singles = rng.choice(n, min(cfg.n_sources, n), replace=False).tolist()
         self.batch = rng.choice(n, min(cfg.n_batch, n), replace=False).tolist()
-        backends = [b for b in available_backends() if b not in ("amg", "cholmod")]
+        # amg is iterative; qdldl is for small matrices only (one right-hand side per call; the heat
+        # method's first query up to FIRST_USE_QDLDL_MAX_N unknowns, timed in the polygon_heat stage)
+        backends = [b for b in available_backends() if b not in ("amg", "cholmod", "qdldl")]
         self.auto = auto_backend(n)           # what backend="auto" takes at this size
         self.backends = [self.auto] + [b for b in backends if b != self.auto]
         self.default_name = f"ours[{self.auto}]"

@@ -8,8 +8,8 @@ solves. From (V, F) ours must at least build the ``SurfaceMesh`` (the
 equal-work rule of docs/benchmarks.md), factor the heat system ``M + t L``
 and the Poisson system ``L`` (pinned) and solve each once. This script times
 those parts alone on the meshes of ``bench_polygon_heat``, with the matrices
-already assembled, for every installed direct backend (PARDISO with its one
-shared analysis, :func:`halfedge.solvers.factorize_shared`), alternating with
+already assembled, for every installed direct backend (PARDISO and QDLDL with one
+shared ordering each, :func:`halfedge.solvers.factorize_shared`), alternating with
 potpourri3d round by round. Build + the fastest backend's two factorizations
 and two solves is a lower bound of any implementation on these backends,
 before a single operator is assembled.
@@ -18,7 +18,6 @@ before a single operator is assembled.
 from __future__ import annotations
 
 import argparse
-import time
 
 import numpy as np
 
@@ -36,9 +35,9 @@ def main(argv=None) -> list:
     from benchmarks.bench_polygon_heat import meshes
     from benchmarks.gaussian_bound import alternated_medians
     from halfedge import SurfaceMesh
-    from halfedge.solvers import HeatGeodesics, available_backends, factorize, factorize_shared
+    from halfedge.solvers import HeatGeodesics, available_backends, factorize_shared
 
-    backends = [b for b in ("cholespy", "scipy", "pardiso") if b in available_backends()]
+    backends = [b for b in ("cholespy", "scipy", "pardiso", "qdldl") if b in available_backends()]
     rows = []
     for name, mesh in sorted(meshes(False), key=lambda item: item[1].n_vertices)[:2 if args.quick else None]:
         V = np.asarray(mesh.positions, dtype=float)
@@ -59,36 +58,21 @@ def main(argv=None) -> list:
             "SurfaceMesh(V, F) alone": lambda: SurfaceMesh(V, faces),
         }
         for backend in backends:
-            if backend == "pardiso":
-                parts["factor both, pardiso (one analysis)"] = \
-                    lambda: factorize_shared(systems, "pardiso", check_symmetric=False)
-            else:
-                parts[f"factor both, {backend}"] = \
-                    lambda backend=backend: [factorize(A, backend, check_symmetric=False) for A in systems]
+            # factorize_shared: one analysis for PARDISO and QDLDL (whose second factor is made at its
+            # first solve, so the solves are timed with the factorizations), each on its own otherwise
+            parts[f"factor and solve both, {backend}"] = lambda backend=backend: [
+                fac.solve(b) for fac in factorize_shared(systems, backend, check_symmetric=False,
+                                                         check_kernel=False, check_definite=False)]
         medians = alternated_medians(parts, args.rounds)
-        solve = {}
-        for backend in backends:
-            facs = factorize_shared(systems, backend, check_symmetric=False)
-            ts = []
-            for _ in range(args.rounds):
-                start = time.perf_counter()
-                for fac in facs:
-                    fac.solve(b)
-                ts.append(time.perf_counter() - start)
-            solve[backend] = float(np.median(ts))
-        factor_keys = [k for k in medians if k.startswith("factor both")]
+        factor_keys = [k for k in medians if k.startswith("factor and solve")]
         best = min(factor_keys, key=medians.get)
-        best_backend = "pardiso" if "pardiso" in best else best.rsplit(", ", 1)[1]
         peer = medians["potpourri3d PolygonMeshHeatSolver + compute_distance"]
-        bound = medians["SurfaceMesh(V, F) alone"] + medians[best] + solve[best_backend]
+        bound = medians["SurfaceMesh(V, F) alone"] + medians[best]
         print(f"\n{name}: {mesh.n_vertices:,} vertices, {mesh.n_faces:,} faces; medians of {args.rounds} rounds")
         for key, seconds in medians.items():
             print(f"  {key:55s} {seconds * 1e3:7.2f} ms  {seconds / peer:5.2f}x potpourri3d")
-        print(f"  {'two solves, ' + best_backend:55s} {solve[best_backend] * 1e3:7.2f} ms")
-        print(f"  lower bound (build + {best.split(', ', 1)[1]} + two solves): {bound * 1e3:.2f} ms = "
-              f"{bound / peer:.2f}x potpourri3d")
-        rows.append({"mesh": name, "V": mesh.n_vertices, "medians": medians, "solves": solve,
-                     "bound": bound / peer})
+        print(f"  lower bound (build + {best.split(', ', 1)[1]}): {bound * 1e3:.2f} ms = {bound / peer:.2f}x potpourri3d")
+        rows.append({"mesh": name, "V": mesh.n_vertices, "medians": medians, "bound": bound / peer})
     return rows
 
 

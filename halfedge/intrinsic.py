@@ -713,7 +713,8 @@ def mesh_edge_lengths(mesh) -> np.ndarray:
     """
     points = np.ascontiguousarray(np.asarray(mesh.positions, dtype=float).T)      # (3, V)
     tail = np.asarray(mesh.halfedge_tail)
-    d = points.take(tail[1::2], axis=1) - points.take(tail[0::2], axis=1)      # take: faster than [idx] on (V, 3)
+    with np.errstate(over="ignore"):         # an overflowing difference is inf, refused by the callers by name
+        d = points.take(tail[1::2], axis=1) - points.take(tail[0::2], axis=1)  # take: faster than [idx] on (V, 3)
     return np.hypot(np.hypot(d[0], d[1]), d[2])
 
 
