@@ -98,7 +98,8 @@ POLYGON_STAGES = {
     "polygon_heat": (
         "Heat geodesics on polygon meshes: one solver and one distance", "vertices",
         "ours: `HeatGeodesics(SurfaceMesh(V, F)).distance(s)` (the polygon operators of de Goes, Butts and "
-        "Desbrun 2020; PARDISO on first use) **from (V, F)** and on a built mesh; potpourri3d: "
+        "Desbrun 2020; on first use QDLDL up to 1,200 vertices, PARDISO above: `FIRST_USE_QDLDL_MAX_N`) "
+        "**from (V, F)** and on a built mesh; potpourri3d: "
         "`PolygonMeshHeatSolver(V, F).compute_distance([s])`, F as a list of lists (its faster input: 1.2x "
         "its time with the (F, 4) array here). Quad tori, quad spheres and Catmull-Clark meshes "
         "(`meshes()` of benchmarks/bench_polygon_heat.py, whose script also reports the errors: equal to "

@@ -361,7 +361,8 @@ def machine_info() -> dict:
     from halfedge.solvers import linear
     versions = {"python": platform.python_version()}
     for dist in ("numpy", "scipy", "pyhalfedge", "openmesh", "libigl", "potpourri3d", "gpytoolbox",
-                 "pygeodesic", "pypardiso", "mkl", "cholespy", "pyamg", "matplotlib", "pygel3d", "threadpoolctl"):
+                 "pygeodesic", "pypardiso", "mkl", "cholespy", "qdldl", "pyamg", "matplotlib", "pygel3d",
+                 "threadpoolctl"):
         versions[dist] = _version(dist)
     return {
         "date": datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d %H:%M UTC"),

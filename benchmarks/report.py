@@ -879,9 +879,10 @@ def goals_section(goals, profiles, meta, rows, accuracy):
            f"`backend=\"auto\"`, which resolves to `{meta['auto_backend']}` here"
            + (f" (`{meta['auto_backend_small']}` below {meta['auto_small_n']:,} unknowns)"
               if meta.get("auto_backend_small", meta["auto_backend"]) != meta["auto_backend"] else "")
-           + " (pyhalfedge depends on pypardiso on x86_64 / AMD64 outside macOS, and on cholespy on x86_64 "
-           "Linux); \"best installed backend\" is the fastest of "
-           f"{', '.join(f'`{b}`' for b in meta['backends'] if b not in ('amg', 'cholmod'))} in the same row. "
+           + " (pyhalfedge depends on pypardiso on x86_64 / AMD64 outside macOS, on cholespy on x86_64 "
+           "Linux, and on qdldl, which only the heat method's first query on small meshes uses); \"best installed "
+           "backend\" is the fastest of "
+           f"{', '.join(f'`{b}`' for b in meta['backends'] if b not in ('amg', 'cholmod', 'qdldl'))} in the same row. "
            "Every goal names its scope: **from (V, F)** times `SurfaceMesh(V, F)` too, the work of a peer that "
            "takes arrays; **on a built mesh** starts from a fresh mesh built before the timer starts (nothing "
            "derived cached); the loop goal is the **cold** first traversal of a fresh mesh. Goals at 100k faces "
@@ -976,7 +977,7 @@ def write_report(out_dir: Path, meta, cfg, rows, accuracy, check, goals, profile
              + (f" (git {meta['git']})" if meta.get("git") else "") + "; peers: "
              + ", ".join(f"{k} {v[k]}" for k in ("openmesh", "libigl", "potpourri3d", "gpytoolbox", "pygeodesic")
                          if v.get(k) and k not in meta["missing_peers"])
-             + "; linear-solver backends: " + ", ".join(f"{k} {v[k]}" for k in ("pypardiso", "cholespy", "pyamg")
+             + "; linear-solver backends: " + ", ".join(f"{k} {v[k]}" for k in ("pypardiso", "cholespy", "qdldl", "pyamg")
                                                          if v.get(k))
              + f" (`auto` -> `{meta['auto_backend']}`"
              + (f", `{meta['auto_backend_small']}` below {meta['auto_small_n']:,} unknowns"
