@@ -653,6 +653,32 @@ def test_auto_is_pardiso_on_first_use_and_auto_backend_in_precompute(spot):
     assert all(lazy.factorizations[k] is v for k, v in made.items())
 
 
+@pytest.mark.parametrize("make", [lambda: he.shapes.icosphere(3), lambda: he.shapes.torus(24, 12, quads=True),
+                                  lambda: he.shapes.grid(20, 20)], ids=["icosphere", "quad torus", "grid"])
+def test_auto_is_qdldl_on_first_use_of_a_small_mesh(make):
+    """Up to FIRST_USE_QDLDL_MAX_N unknowns the first query factors with QDLDL (one shared ordering):
+    the same distances as another backend, also on the queries after it (each system then owns its factor)."""
+    if "qdldl" not in available_backends():
+        missing("qdldl is not installed (the README's install brings it)")
+    mesh = make()
+    assert mesh.n_vertices <= heat.FIRST_USE_QDLDL_MAX_N
+    lazy = HeatGeodesics(mesh)
+    ref = HeatGeodesics(mesh, backend="scipy")
+    for s in (0, 7, 0, mesh.n_vertices - 1):                 # alternating heat / Poisson solves, query after query
+        d = lazy.distance(s)
+        np.testing.assert_allclose(d, ref.distance(s), rtol=0, atol=1e-9 * d.max())
+    assert {f.backend for f in lazy.factorizations.values()} == {"qdldl"}
+    assert set(lazy.factorizations) == set(lazy._heat_factor_names()) | {"poisson"}
+    D = lazy.distances([3, 5, 11])                            # batches of one column (best_columns 1)
+    for row, s in zip(D, (3, 5, 11)):
+        assert np.abs(row - ref.distance(s)).max() <= 1e-9 * row.max()
+    big = he.shapes.icosphere(4)                              # 2,562 vertices: PARDISO's shared analysis
+    if "pardiso" in available_backends() and big.n_vertices > heat.FIRST_USE_QDLDL_MAX_N:
+        solver = HeatGeodesics(big)
+        solver.distance(0)
+        assert {f.backend for f in solver.factorizations.values()} == {"pardiso"}
+
+
 def test_heat_and_poisson_systems_share_one_pattern():
     """heat_system keeps the zeros of L (right angles of a grid) and decouple keeps the pattern."""
     from halfedge.solvers._heat_engine import decouple, heat_system

@@ -256,12 +256,12 @@ def test_unknown_kind_and_bad_range_raise():
     with pytest.raises(ValueError, match="unknown mesh kind"):
         meshes(kind="klein_bottle")
 
-    @given(delaunay_disks(min_points=10, max_points=5))
-    def draw(mesh):
-        pass
-
-    with pytest.raises(ValueError, match="max_points"):
-        draw()
+    # a bad range raises when the strategy is made, not inside hypothesis's engine at the first draw
+    for make, low in ((delaunay_disks, 10), (convex_hull_spheres, 10), (perturbed_tori, 20), (multi_boundary_meshes, 40)):
+        with pytest.raises(ValueError, match=f"{make.__name__}: max_points=5 is below min_points={low}"):
+            make(min_points=low, max_points=5)
+        with pytest.raises(ValueError, match="max_points=5 is below"):
+            make(low, 5)                                      # positionally too
 
 
 def test_module_docstring_example():

@@ -54,6 +54,8 @@ Examples
 
 from __future__ import annotations
 
+import functools
+import inspect
 from collections import namedtuple
 from typing import Iterable
 
@@ -411,7 +413,29 @@ def _check_range(min_points: int, max_points: int, floor: int, name: str):
     return min_points, int(max_points)
 
 
+def _range_checked_now(floor: int):
+    """Check ``min_points`` / ``max_points`` when the strategy is made, not at its first draw.
+
+    A composite strategy runs its body only when an example is drawn, so a
+    bad range would surface inside hypothesis's engine, after the test
+    started; checked here it raises ``ValueError`` at the call, naming the
+    strategy.
+    """
+    def wrap(make):
+        signature = inspect.signature(make)
+
+        @functools.wraps(make)
+        def checked(*args, **kwargs):
+            bound = signature.bind(*args, **kwargs)
+            bound.apply_defaults()
+            _check_range(bound.arguments["min_points"], bound.arguments["max_points"], floor, make.__name__)
+            return make(*args, **kwargs)
+        return checked
+    return wrap
+
+
 # ======================================================== public strategies
+@_range_checked_now(3)
 @st.composite
 def delaunay_disks(draw, min_points: int = 3, max_points: int = 60, min_angle: float | None = None,
                    relabel: bool = False, polygons: bool = False) -> SurfaceMesh:
@@ -447,6 +471,7 @@ def delaunay_disks(draw, min_points: int = 3, max_points: int = 60, min_angle: f
     return _finish(rng, vertices, faces, min_angle, relabel, polygons)
 
 
+@_range_checked_now(4)
 @st.composite
 def convex_hull_spheres(draw, min_points: int = 4, max_points: int = 60,
                         min_angle: float | None = None, relabel: bool = False,
@@ -494,6 +519,7 @@ def _grid_size(draw, min_points: int, max_points: int, min_u: int, min_v: int,
     return nu, nv
 
 
+@_range_checked_now(9)
 @st.composite
 def perturbed_tori(draw, min_points: int = 9, max_points: int = 120,
                    min_angle: float | None = None, relabel: bool = False,
@@ -585,6 +611,7 @@ def perturbed_quad_grids(draw, min_cells: int = 2, max_cells: int = 8, jitter: f
     return SurfaceMesh(vertices, faces)
 
 
+@_range_checked_now(30)
 @st.composite
 def multi_boundary_meshes(draw, min_points: int = 30, max_points: int = 120, max_holes: int = 4,
                           min_angle: float | None = None, relabel: bool = False,
