@@ -668,7 +668,7 @@ def test_auto_is_qdldl_on_first_use_of_a_small_mesh(make):
         d = lazy.distance(s)
         np.testing.assert_allclose(d, ref.distance(s), rtol=0, atol=1e-9 * d.max())
     assert {f.backend for f in lazy.factorizations.values()} == {"qdldl"}
-    assert set(lazy.factorizations) == set(lazy._heat_factor_names()) | {"poisson"}
+    assert "poisson" in lazy.factorizations and len(lazy.factorizations) == (3 if lazy.boundary == "average" else 2)
     D = lazy.distances([3, 5, 11])                            # batches of one column (best_columns 1)
     for row, s in zip(D, (3, 5, 11)):
         assert np.abs(row - ref.distance(s)).max() <= 1e-9 * row.max()

@@ -617,22 +617,44 @@ def test_factorize_shared_without_the_kernel_check(backend, lap, monkeypatch):
     assert len(calls) == 2                                    # ... and run by default
 
 
-def test_qdldl_shared_solver_refactors_in_place_then_gives_each_its_own(lap):
+def test_qdldl_shared_solver_refactors_in_place_then_gives_each_its_own(lap, monkeypatch):
     """One ordering for the set: the second matrix is factored in place on first use, then alternation splits."""
     _need("qdldl")
+    import qdldl
+    calls = {"orderings": 0, "updates": 0}
+
+    class Counted:                                            # qdldl.Solver, counting its orderings and updates
+        def __init__(self, *args, **kwargs):
+            calls["orderings"] += 1
+            self.solver = original(*args, **kwargs)
+
+        def update(self, *args, **kwargs):
+            calls["updates"] += 1
+            return self.solver.update(*args, **kwargs)
+
+        def solve(self, b):
+            return self.solver.solve(b)
+
+        def factors(self):
+            return self.solver.factors()
+    original = qdldl.Solver
+    monkeypatch.setattr(qdldl, "Solver", Counted)
     _, _, L, M = lap
     pinned = (L + sp.diags(np.r_[1.0, np.zeros(L.shape[0] - 1)])).tocsr()
     mats = [(M + 1e-3 * L).tocsr(), pinned]
     b = np.random.default_rng(5).standard_normal(L.shape[0])
     first, second = linear.factorize_shared(mats, "qdldl")
-    assert first._slot is second._slot and first._own is None and second._own is None
+    assert calls == {"orderings": 1, "updates": 0}
     assert second.factor_seconds == 0.0                       # not factored yet: on its first solve
+    for A, fac in zip(mats, (first, second)):
+        assert relres(A, fac.solve(b), b) < 1e-12
+    assert calls == {"orderings": 1, "updates": 1}            # the second, factored in place
+    assert second.factor_seconds > 0
     for rounds in range(3):                                   # heat, Poisson, heat, Poisson, ...
         for A, fac in zip(mats, (first, second)):
             assert relres(A, fac.solve(b), b) < 1e-12
-    assert second.factor_seconds > 0
-    # after the first alternation the first matrix has a solver of its own: no re-factoring per solve
-    assert first._own is not None and second._slot.holder is second
+    # the first matrix, back after the alternation, took a solver of its own once: no re-factoring per solve
+    assert calls == {"orderings": 2, "updates": 1}
     np.testing.assert_allclose(first.solve(b), factorize(mats[0], "scipy").solve(b), rtol=1e-10, atol=1e-13)
 
 
