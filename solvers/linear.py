@@ -1237,8 +1237,10 @@ def factorize_shared(matrices, backend="auto", *, check_symmetric=True, check_ke
     solver (one AMD ordering and symbolic factorization): the first is
     factored now, each other one numerically, in place, when it is first
     solved, so a matrix after the first that is not positive definite
-    raises ``LinAlgError`` at its first solve. The other backends factor
-    each matrix on its own, exactly as :func:`factorize` does.
+    raises ``LinAlgError`` at its first solve (and the factorizations of one
+    set must not solve from several threads at once: one may be re-factoring
+    the shared solver). The other backends factor each matrix on its own,
+    exactly as :func:`factorize` does.
 
     Parameters
     ----------
