@@ -110,7 +110,7 @@ def decouple(A, fixed):
         (the decoupled entries are explicit zeros), so that systems built
         from one matrix share a pattern (:func:`~halfedge.solvers.factorize_shared`).
     """
-    A = sp.csr_matrix(A)
+    A = A if sp.isspmatrix_csr(A) else sp.csr_matrix(A)      # (a new CSR object costs ~25 us on small meshes)
     if not fixed.any():
         return A
     n = A.shape[0]
@@ -144,14 +144,14 @@ def heat_system(L, M, t):
     than the Poisson system ``L`` and cost PARDISO a second analysis.
     ``M`` is diagonal.
     """
-    L = sp.csr_matrix(L)
+    L = L if sp.isspmatrix_csr(L) else sp.csr_matrix(L)
     n = L.shape[0]
     rows = np.repeat(np.arange(n), np.diff(L.indptr))
     on_diagonal = np.flatnonzero(rows == L.indices)
     if on_diagonal.size != n or not L.has_canonical_format:
         return (M + t * L).tocsr()
     data = t * L.data
-    data[on_diagonal] += sp.csr_matrix(M).diagonal()
+    data[on_diagonal] += M.diagonal()
     return sp.csr_matrix((data, L.indices, L.indptr), shape=L.shape)
 
 
