@@ -100,6 +100,11 @@ HASH_MULTIPLIER = 2654435761
 #: Selection passes per round (each takes independent local minima among the candidates left free).
 SELECTION_PASSES = 4
 
+#: While more than this many times the target's faces remain, an edge near a collapse accepted in a round stops
+#: competing in the round's later passes, so they fill the gaps (about twice the collapses per round); nearer the
+#: target it still competes, so that a cheaper neighbour is not overtaken.
+EXCLUSIVE_ABOVE = 2.0
+
 
 # ============================================================== quadrics
 def plane_quadrics(normals: np.ndarray, points: np.ndarray, weights: np.ndarray) -> np.ndarray:
@@ -119,7 +124,11 @@ def plane_quadrics(normals: np.ndarray, points: np.ndarray, weights: np.ndarray)
     d = -dot(n, np.asarray(points, dtype=np.float64))
     nx, ny, nz = n[:, 0], n[:, 1], n[:, 2]
     wx, wy, wz = w * nx, w * ny, w * nz
-    return np.stack([wx * nx, wx * ny, wx * nz, wy * ny, wy * nz, wz * nz, wx * d, wy * d, wz * d, w * d * d])
+    out = np.empty((_N_COEF, n.shape[0]))
+    for row, (u, v) in enumerate(((wx, nx), (wx, ny), (wx, nz), (wy, ny), (wy, nz), (wz, nz),
+                                  (wx, d), (wy, d), (wz, d), (w * d, d))):
+        np.multiply(u, v, out=out[row])
+    return out
 
 
 def quadric_errors(Q: np.ndarray, x: np.ndarray) -> np.ndarray:
@@ -260,12 +269,13 @@ def _check_arguments(mesh, target_faces, target_error, metric, feature_angle, ma
 def _initial_quadrics(X, fv, face_of_h, tail, nxt, feature_angle, preserve_boundary):
     """Vertex quadrics (10, V), vertex weights (V,), constrained (boundary or feature) edges (E,) and vertices (V,)."""
     n_v = X.shape[0]
-    N = cross(X[fv[:, 1]] - X[fv[:, 0]], X[fv[:, 2]] - X[fv[:, 0]])
-    double_area = np.linalg.norm(N, axis=1)
+    x0, x1, x2 = (X.take(fv[:, c], axis=0) for c in range(3))        # take: several times faster than X[idx]
+    N = cross(x1 - x0, x2 - x0)
+    double_area = np.sqrt(dot(N, N))
     with np.errstate(invalid="ignore", divide="ignore"):
         n = np.where(double_area[:, None] > 0, N / double_area[:, None], 0.0)
     area = 0.5 * double_area
-    K = plane_quadrics(n, X[fv[:, 0]], area)
+    K = plane_quadrics(n, x0, area)
     Q = np.zeros((_N_COEF, n_v))
     weight = np.zeros(n_v)
     for c in range(3):                                     # each face's quadric to its three corners
@@ -278,7 +288,7 @@ def _initial_quadrics(X, fv, face_of_h, tail, nxt, feature_angle, preserve_bound
     feature = np.zeros(n_e, dtype=bool)
     if feature_angle is not None:
         inner = ~boundary
-        cos = dot(n[np.maximum(f0, 0)], n[np.maximum(f1, 0)])
+        cos = dot(n.take(np.maximum(f0, 0), axis=0), n.take(np.maximum(f1, 0), axis=0))
         feature = inner & (cos < math.cos(math.radians(feature_angle)))
     constrained_edge = feature | (boundary if preserve_boundary else np.zeros(n_e, dtype=bool))
     # constraint planes through each constrained edge, perpendicular to each of its faces
@@ -350,55 +360,63 @@ def _plan(X, Q, weight, a, b, constrained, corner, constrained_edge, metric):
 
 # ============================================================== rounds
 
-def _select_round(W, a, b, keys, cost, remove, point, faces_gone, need, cos_limit):
+def _select_round(W, a, b, keys, cost, remove, point, faces_gone, need, cos_limit, exclusive=False):
     """The collapses of one round: local minima of ``keys``, checked, in passes, as a greedy loop would take them.
 
-    Each pass takes the independent local minima (:func:`independent_collapses_by_rank`)
-    of the keys of the candidates still competing, keeps those that do not
-    touch the one-rings of the collapses already accepted this round, and
-    checks them (link conditions, normals). A checked edge leaves the
-    competition (accepted, or rejected as a greedy loop would skip it); an
-    edge near an accepted collapse cannot be taken any more this round but
-    still competes, so that no edge is taken while a cheaper neighbour waits
-    for the next round. Passes repeat until enough faces go or nothing is
-    found; then the cheapest that are needed are returned.
+    Each pass takes the independent local minima
+    (:func:`halfedge.modeling.rounds.independent_collapses_by_rank`) of the
+    keys of the candidates still competing, keeps those that do not touch the
+    one-rings of the collapses already accepted this round, and checks them
+    (link conditions, normals). A checked edge leaves the competition
+    (accepted, or rejected as a greedy loop would skip it). An edge near an
+    accepted collapse cannot be taken any more this round; it still competes
+    (so that no edge is taken while a cheaper neighbour waits for the next
+    round) unless ``exclusive``, which lets the passes fill the space between
+    the accepted collapses (far from the target, where the order of cheap
+    collapses matters little). Passes repeat until enough faces go or nothing
+    is found; then the cheapest that are needed are returned.
     """
-    edges = np.stack([a, b], axis=1)
     n_v = W.n_vertices
     accepted = []
     found = 0
     blocked = np.zeros(n_v, dtype=bool)
     rank = keys.copy()
+    competing = np.flatnonzero(rank < EXCLUDED)
+    tip_of = W.tail.reshape(-1, 2)[:, ::-1].reshape(-1)
     passes = 0
-    while passes < SELECTION_PASSES:
-        chosen = independent_collapses_by_rank(edges, rank, n_v)
+    while passes < SELECTION_PASSES and competing.size:
+        chosen = independent_collapses_by_rank((a, b), rank, n_v, competing)
+        if not exclusive:
+            chosen = chosen[~(blocked.take(a.take(chosen)) | blocked.take(b.take(chosen)))]
         if not chosen.size:
             break
-        free = ~(blocked[a[chosen]] | blocked[b[chosen]])
-        chosen = chosen[free]
-        if not chosen.size:
-            break
-        h = 2 * chosen + remove[chosen]
-        rings = W.outgoing(W.tail[h]), W.outgoing(W.tail[h ^ 1])
+        h = 2 * chosen + remove.take(chosen)
+        rings = W.outgoing(W.tail.take(h)), W.outgoing(W.tail.take(h ^ 1))
         ok = W.collapse_ok(h, rings=rings)
         check = np.flatnonzero(ok)
         if check.size:
-            ok[check] = collapse_normals_ok(W, h[check], point[chosen[check]], cos_limit,
-                                             (rings[0][check], rings[1][check]))
+            ok[check] = collapse_normals_ok(W, h.take(check), point.take(chosen.take(check), axis=0), cos_limit,
+                                             (rings[0].take(check, axis=0), rings[1].take(check, axis=0)))
         rank[chosen] = EXCLUDED
-        good = chosen[ok]
+        good = np.flatnonzero(ok)
         if not good.size:
+            competing = competing[rank.take(competing) < EXCLUDED]
             continue                               # only rejections: the next pass sees their neighbours
         passes += 1
-        accepted.append(good)
-        found += int(faces_gone[good].sum())
+        accepted.append(chosen.take(good))
+        found += int(faces_gone.take(chosen.take(good)).sum())
         if found >= need:
             break
-        touched = np.zeros(n_v, dtype=bool)
-        touched[a[good]] = touched[b[good]] = True
-        blocked |= touched
-        blocked[b[touched[a]]] = True
-        blocked[a[touched[b]]] = True
+        # the accepted collapses' ends and their neighbours (the tips of their outgoing halfedges)
+        blocked[a.take(chosen.take(good))] = True
+        blocked[b.take(chosen.take(good))] = True
+        for ring in rings:
+            out = ring.take(good, axis=0).ravel()
+            blocked[tip_of.take(out.take(np.flatnonzero(out >= 0)))] = True
+        keep = rank.take(competing) < EXCLUDED
+        if exclusive:
+            keep &= ~(blocked.take(a.take(competing)) | blocked.take(b.take(competing)))
+        competing = competing[keep]
     if not accepted:
         return np.zeros(0, dtype=np.int64)
     chosen = np.concatenate(accepted)
@@ -476,10 +494,11 @@ def _decimate_rounds(mesh, target_faces, target_error, metric, feature_angle, pr
         boundary_edge = W.boundary_edges()
         faces_gone = np.where(boundary_edge, 1, 2)
         need = n_faces - target
+        exclusive = W.n_faces > EXCLUSIVE_ABOVE * target
         keys = _round_keys(cost, need)
         if keys is None:
             break
-        chosen = _select_round(W, a, b, keys, cost, remove, point, faces_gone, need, cos_limit)
+        chosen = _select_round(W, a, b, keys, cost, remove, point, faces_gone, need, cos_limit, exclusive)
         if not chosen.size:
             break
         h = 2 * chosen + remove[chosen]

@@ -97,6 +97,7 @@ class WorkingMesh:
         self.edge_deleted = np.zeros(mesh.n_edges, dtype=bool)
         self.face_deleted = np.zeros(mesh.n_faces, dtype=bool)
         self._degrees = None            # degrees(), until the next edit
+        self._boundary = None           # boundary_vertices(), until the next edit
 
     # ------------------------------------------------------------------ counts and bulk queries
     @property
@@ -133,10 +134,13 @@ class WorkingMesh:
         return np.stack([self.tail[h0], self.tail[h1], self.tail[self.next[h1]]], axis=1)
 
     def boundary_vertices(self) -> np.ndarray:
-        """(V,) bool: vertices with a boundary halfedge."""
-        mask = np.zeros(self.n_vertices, dtype=bool)
-        mask[self.tail[(self.face == -1) & (self.tail >= 0)]] = True
-        return mask
+        """(V,) bool: vertices with a boundary halfedge (read-only; recomputed after an edit)."""
+        if self._boundary is None:
+            mask = np.zeros(self.n_vertices, dtype=bool)
+            mask[self.tail[(self.face == -1) & (self.tail >= 0)]] = True
+            mask.flags.writeable = False
+            self._boundary = mask
+        return self._boundary
 
     def degrees(self) -> np.ndarray:
         """(V,) number of edges at each vertex (read-only; recomputed after an edit)."""
@@ -326,7 +330,7 @@ class WorkingMesh:
 
     def _fix_vertex_halfedges(self) -> None:
         """Every live vertex gets an outgoing halfedge; a boundary vertex the one whose twin is a boundary halfedge."""
-        self._degrees = None
+        self._degrees = self._boundary = None
         vh = np.full(self.n_vertices, -1, dtype=np.int64)
         live = np.flatnonzero(self.tail >= 0)
         vh[self.tail[live]] = live
@@ -464,22 +468,25 @@ class WorkingMesh:
         fmap, kept_f = renumber(self.face_deleted)
         if kept_v.size == vmap.size and kept_e.size == emap.size and kept_f.size == fmap.size:
             return CompactMaps(vmap, emap, fmap)
-        kept_h = np.stack([2 * kept_e, 2 * kept_e + 1], axis=1).reshape(-1)
+        kept_h = np.empty(2 * kept_e.size, dtype=np.int64)
+        np.multiply(kept_e, 2, out=kept_h[0::2])
+        np.add(kept_h[0::2], 1, out=kept_h[1::2])
         hmap = np.full(self.n_halfedges, -1, dtype=np.int64)
         hmap[kept_h] = np.arange(kept_h.size)
-        face = self.face[kept_h]
-        self.next = hmap[self.next[kept_h]]
-        self.prev = hmap[self.prev[kept_h]]
-        self.tail = vmap[self.tail[kept_h]]
-        self.face = np.where(face >= 0, fmap[np.maximum(face, 0)], -1)
-        vh = self.vertex_halfedge[kept_v]
-        self.vertex_halfedge = np.where(vh >= 0, hmap[np.maximum(vh, 0)], -1)
-        self.face_halfedge = hmap[self.face_halfedge[kept_f]]
+        # take: several times faster than fancy indexing here; a -1 (boundary face, isolated vertex) reads the
+        # -1 appended to the map
+        fmap_ = np.append(fmap, -1)
+        self.next = hmap.take(self.next.take(kept_h))
+        self.prev = hmap.take(self.prev.take(kept_h))
+        self.tail = vmap.take(self.tail.take(kept_h))
+        self.face = fmap_.take(self.face.take(kept_h))
+        self.vertex_halfedge = np.append(hmap, -1).take(self.vertex_halfedge.take(kept_v))
+        self.face_halfedge = hmap.take(self.face_halfedge.take(kept_f))
         self.positions = self.positions.take(kept_v, axis=0)
         self.vertex_deleted = np.zeros(kept_v.size, dtype=bool)
         self.edge_deleted = np.zeros(kept_e.size, dtype=bool)
         self.face_deleted = np.zeros(kept_f.size, dtype=bool)
-        self._degrees = None
+        self._degrees = self._boundary = None
         return CompactMaps(vmap, emap, fmap)
 
 
@@ -536,26 +543,30 @@ def priority_ranks(priority: np.ndarray) -> np.ndarray:
 EXCLUDED = np.iinfo(np.int64).max
 
 
-def independent_collapses_by_rank(edge_vertices: np.ndarray, rank: np.ndarray, n_vertices: int) -> np.ndarray:
+def independent_collapses_by_rank(edge_vertices: np.ndarray, rank: np.ndarray, n_vertices: int,
+                                  candidates: np.ndarray | None = None) -> np.ndarray:
     """:func:`independent_collapses` from distinct int64 keys (smaller is better; :data:`EXCLUDED` excludes).
 
     Lets a caller order once and exclude edges (set their key to
     :data:`EXCLUDED`) between passes. Keys must be distinct, e.g. the ranks of
-    :func:`priority_ranks`.
+    :func:`priority_ranks`. ``candidates``: the sorted indices of the edges
+    whose key is not :data:`EXCLUDED`, if the caller keeps that list (it
+    shrinks from pass to pass; all the edges still block through the one-rings).
+    ``edge_vertices`` may also be a pair ``(a, b)`` of (E,) arrays.
     """
-    n_e = EXCLUDED
-    candidates = np.flatnonzero(rank < n_e)
+    a, b = (edge_vertices[:, 0], edge_vertices[:, 1]) if isinstance(edge_vertices, np.ndarray) else edge_vertices
+    if candidates is None:
+        candidates = np.flatnonzero(rank < EXCLUDED)
     if not candidates.size:
         return candidates
-    a, b = edge_vertices[:, 0], edge_vertices[:, 1]
-    best1 = np.full(n_vertices, n_e, dtype=np.int64)        # best rank of an edge at each vertex
-    np.minimum.at(best1, a[candidates], rank[candidates])
-    np.minimum.at(best1, b[candidates], rank[candidates])
+    ca, cb, r = a.take(candidates), b.take(candidates), rank.take(candidates)
+    best1 = np.full(n_vertices, EXCLUDED, dtype=np.int64)    # best rank of a candidate at each vertex
+    np.minimum.at(best1, ca, r)
+    np.minimum.at(best1, cb, r)
     best2 = best1.copy()                                       # ... at a vertex of its closed one-ring
-    np.minimum.at(best2, a, best1[b])
-    np.minimum.at(best2, b, best1[a])
-    taken = candidates[(rank[candidates] == best2[a[candidates]]) & (rank[candidates] == best2[b[candidates]])]
-    return np.sort(taken)
+    np.minimum.at(best2, a, best1.take(b))
+    np.minimum.at(best2, b, best1.take(a))
+    return candidates[(r == best2.take(ca)) & (r == best2.take(cb))]
 
 
 def independent_edges(edge_faces: np.ndarray, priority: np.ndarray, n_faces: int) -> np.ndarray:
@@ -622,19 +633,19 @@ def collapse_normals_ok(W: WorkingMesh, h, points, cos_limit: float, rings=None)
     v0, v1 = tail[h], tail[h ^ 1]
     if rings is None:
         rings = W.outgoing(v0), W.outgoing(v1)
-    out = np.concatenate(rings, axis=1)
-    row, col = np.nonzero(out >= 0)
-    g = out[row, col]
-    inside = W.face[g] >= 0
-    row, g = row[inside], g[inside]
-    m, p, q = tail[g], tail[g ^ 1], tail[W.prev[g]]
-    other = np.where(m == v0[row], v1[row], v0[row])
-    alive = (p != other) & (q != other)                       # the faces at the edge disappear
-    row, m, p, q = row[alive], m[alive], p[alive], q[alive]
+    out = np.concatenate(rings, axis=1).ravel()
+    flat = np.flatnonzero(out >= 0)
+    g = out.take(flat)
+    row = flat // (rings[0].shape[1] + rings[1].shape[1])
+    m, p, q = tail.take(g), tail.take(g ^ 1), tail.take(W.prev.take(g))
+    other = np.where(m == v0.take(row), v1.take(row), v0.take(row))
+    keep = np.flatnonzero((W.face.take(g) >= 0) & (p != other) & (q != other))   # the faces at the edge disappear
+    row, m, p, q = row.take(keep), m.take(keep), p.take(keep), q.take(keep)
     X = W.positions
     xp, xq, xm = X.take(p, axis=0), X.take(q, axis=0), X.take(m, axis=0)
     n_old = cross(xp - xm, xq - xm)
-    e1, e2 = xp - points[row], xq - points[row]
+    x_new = np.asarray(points, dtype=np.float64).take(row, axis=0)
+    e1, e2 = xp - x_new, xq - x_new
     n_new = cross(e1, e2)
     norm_old = np.sqrt(dot(n_old, n_old))
     norm_new = np.sqrt(dot(n_new, n_new))
