@@ -793,17 +793,17 @@ class SurfaceMesh(MeshEditing):
             from scipy.sparse import csr_matrix
             from scipy.sparse.csgraph import connected_components
             tail, n = self._tail, self.n_vertices
-            # every halfedge, tail -> tip: a symmetric graph, whose strong components are the
-            # components, found without the transpose the undirected search builds; int32 and rows
-            # sorted by a counting sort, as csgraph takes them without a conversion
-            tip = tail.reshape(-1, 2)[:, ::-1].ravel()
-            indptr = np.zeros(n + 1, dtype=np.int32)
-            np.cumsum(np.bincount(tail, minlength=n), out=indptr[1:])
-            graph = csr_matrix((np.ones(tail.size), tip[np.argsort(tail, kind="stable")].astype(np.int32), indptr),
-                               shape=(n, n))
-            count, labels = connected_components(graph, directed=True, connection="strong")
+            n_e = tail.size // 2
+            # a node per edge, joined to its two ends (tail[2e], tail[2e + 1]): the rows come grouped,
+            # so no sort (sorting the halfedges by tail was most of the time); the weak components
+            # of this graph are the mesh's (every edge node hangs on two vertex nodes), read off at the vertices
+            indptr = np.full(n_e + n + 1, 2 * n_e, dtype=np.int32)
+            indptr[: n_e + 1] = np.arange(0, 2 * n_e + 1, 2, dtype=np.int32)
+            graph = csr_matrix((np.ones(tail.size), (tail + n_e).astype(np.int32), indptr), shape=(n_e + n, n_e + n))
+            count, labels = connected_components(graph, directed=True, connection="weak")
             if count == 1:
                 return readonly(np.zeros(n, dtype=INDEX))
+            labels = labels[n_e:]
             # numbered in the order of each component's first vertex
             _, first = np.unique(labels, return_index=True)
             rank = np.empty(count, dtype=INDEX)

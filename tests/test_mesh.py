@@ -430,6 +430,37 @@ def test_attribute_store_outlives_its_mesh():
         vertex_data["v"] = np.zeros(4)
 
 
+@pytest.mark.parametrize("seed", range(12))
+def test_connected_components_equal_scipys_on_shuffled_pieces(seed):
+    """Labels against scipy's undirected components of the vertex graph, renumbered by first vertex."""
+    import scipy.sparse as sp
+    from scipy.sparse.csgraph import connected_components
+    rng = np.random.default_rng(seed)
+    pieces = [shapes.icosphere(1), shapes.torus(8, 5), shapes.disk(2), shapes.grid(3, 4), shapes.cylinder(6, 2)]
+    chosen = [pieces[i] for i in rng.choice(len(pieces), size=int(rng.integers(1, 5)))]
+    V, F, offset = [], [], 0
+    for piece in chosen:
+        V.append(np.asarray(piece.positions) + offset)
+        F.append(np.asarray(piece.fv_indices()) + sum(len(v) for v in V[:-1]))
+        offset += 3.0
+    V.append(rng.random((int(rng.integers(0, 3)), 3)) - 10.0)          # isolated vertices
+    V = np.vstack(V)
+    perm = rng.permutation(len(V))                                     # shuffled ids
+    inverse = np.argsort(perm)
+    mesh = SurfaceMesh(V[perm], inverse[np.vstack(F)])
+    labels = np.asarray(mesh.connected_components())
+    fv = np.asarray(mesh.fv_indices())
+    rows = np.concatenate([fv[:, 0], fv[:, 1], fv[:, 2]])
+    cols = np.concatenate([fv[:, 1], fv[:, 2], fv[:, 0]])
+    graph = sp.csr_matrix((np.ones(rows.size), (rows, cols)), shape=(mesh.n_vertices,) * 2)
+    count, expected = connected_components(graph, directed=False)
+    _, first = np.unique(expected, return_index=True)
+    order = np.empty(count, dtype=np.int64)
+    order[expected[np.sort(first)]] = np.arange(count)
+    assert mesh.n_components == count == len(chosen) + (len(V) - sum(p.n_vertices for p in chosen))
+    np.testing.assert_array_equal(labels, order[expected])
+
+
 def test_genus_of_closed_open_and_several_components():
     two_tori = shapes.torus(12, 8)
     V = np.vstack([two_tori.positions, two_tori.positions + 5.0, [[9.0, 9.0, 9.0]]])

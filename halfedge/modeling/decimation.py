@@ -391,7 +391,8 @@ def _select_round(W, a, b, keys, cost, remove, point, faces_gone, need, cos_limi
         if not chosen.size:
             break
         h = 2 * chosen + remove.take(chosen)
-        rings = W.outgoing(W.tail.take(h)), W.outgoing(W.tail.take(h ^ 1))
+        both = W.outgoing(np.concatenate([W.tail.take(h), W.tail.take(h ^ 1)]))     # one walk for both ends
+        rings = both[: h.size], both[h.size:]
         ok = W.collapse_ok(h, rings=rings)
         check = np.flatnonzero(ok)
         if check.size:
