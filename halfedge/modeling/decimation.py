@@ -382,7 +382,6 @@ def _select_round(W, a, b, keys, cost, remove, point, faces_gone, need, cos_limi
     blocked = np.zeros(n_v, dtype=bool)
     rank = keys.copy()
     competing = np.flatnonzero(rank < EXCLUDED)
-    tip_of = W.tail.reshape(-1, 2)[:, ::-1].reshape(-1)
     passes = 0
     while passes < SELECTION_PASSES and competing.size:
         chosen = independent_collapses_by_rank((a, b), rank, n_v, competing)
@@ -413,7 +412,7 @@ def _select_round(W, a, b, keys, cost, remove, point, faces_gone, need, cos_limi
         blocked[b.take(chosen.take(good))] = True
         for ring in rings:
             out = ring.take(good, axis=0).ravel()
-            blocked[tip_of.take(out.take(np.flatnonzero(out >= 0)))] = True
+            blocked[W.tail.take(out.take(np.flatnonzero(out >= 0)) ^ 1)] = True
         keep = rank.take(competing) < EXCLUDED
         if exclusive:
             keep &= ~(blocked.take(a.take(competing)) | blocked.take(b.take(competing)))
@@ -440,20 +439,22 @@ def _round_keys(cost, need):
     finite = np.flatnonzero(np.isfinite(cost))
     if not finite.size:
         return None
-    values = cost[finite]
+    values = cost.take(finite)
     sample = np.sort(values[:: max(1, values.size // 4096)])
     fraction = min(CANDIDATE_FRACTION * cost.size, max(64, NEED_FACTOR * need)) / values.size
     if fraction < 1.0:
         cut = sample[min(sample.size - 1, int(fraction * sample.size))]
         inside = values <= cut
-        finite, values = finite[inside], values[inside]
+        finite, values = finite.compress(inside), values.compress(inside)
         sample = sample[sample <= cut]
     if COST_BUCKETS == 0:                        # exact cost order
         keys = np.full(cost.size, EXCLUDED, dtype=np.int64)
         keys[finite[np.argsort(values, kind="stable")]] = np.arange(finite.size)
         return keys
     bounds = sample[(np.arange(1, COST_BUCKETS) * sample.size) // COST_BUCKETS]
-    bucket = np.searchsorted(bounds, values, side="right").astype(np.int64)
+    bucket = np.zeros(values.size, dtype=np.int64)          # how many bounds each value reaches (a few compares:
+    for bound in bounds:                                     # faster than searchsorted here)
+        bucket += values >= bound
     mix = (finite.astype(np.uint64) * np.uint64(HASH_MULTIPLIER)) % np.uint64(4294967296)     # Knuth's hash
     keys = np.full(cost.size, EXCLUDED, dtype=np.int64)
     keys[finite] = (bucket << 32) | mix.astype(np.int64)
