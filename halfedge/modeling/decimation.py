@@ -10,9 +10,11 @@ the mesh has ``target_faces`` faces or no collapse is cheaper than
     normal flips, boundary and feature constraints), takes every candidate
     that is the cheapest edge around its two endpoints' one-rings
     (:func:`halfedge.modeling.rounds.independent_collapses`: no two taken
-    collapses touch a common face) and applies them all at once
-    (:meth:`halfedge.modeling.rounds.WorkingMesh.collapse`). Near the target
-    only as many as needed are taken, cheapest first.
+    collapses touch a common face), then, in a few more passes, the cheapest
+    of those left between them, and applies them all at once
+    (:meth:`halfedge.modeling.rounds.WorkingMesh.collapse`). "Cheapest" is by
+    cost bucket (quantiles), finer near the target. Near the target only as
+    many as needed are taken, cheapest first.
 ``method="greedy"``
     the textbook algorithm, for tests and for reading: a priority queue of
     edges, one :meth:`SurfaceMesh.collapse_edge` at a time, each checked
@@ -84,7 +86,7 @@ _N_COEF = 10
 #: Each round considers the cheapest this fraction of the edges (or 3x the collapses still needed, if fewer).
 CANDIDATE_FRACTION = 0.5
 
-#: Cost buckets of a round's candidates: within one, the order is pseudo-random (see ``_bucketed``).
+#: Cost buckets of a round's candidates: within one, the order is pseudo-random (see ``_round_keys``).
 COST_BUCKETS = 4
 
 #: ... or about this many times the collapses still needed, if fewer (the last rounds go slower).
@@ -100,10 +102,10 @@ HASH_MULTIPLIER = 2654435761
 #: Selection passes per round (each takes independent local minima among the candidates left free).
 SELECTION_PASSES = 4
 
-#: While more than this many times the target's faces remain, an edge near a collapse accepted in a round stops
-#: competing in the round's later passes, so they fill the gaps (about twice the collapses per round); nearer the
-#: target it still competes, so that a cheaper neighbour is not overtaken.
-EXCLUSIVE_ABOVE = 2.0
+#: Within this many times the target's faces, a round orders its candidates by ``NEAR_TARGET_BUCKETS`` cost
+#: buckets instead of ``COST_BUCKETS``: the last collapses decide the error, so their order is kept finer.
+NEAR_TARGET = 2.0
+NEAR_TARGET_BUCKETS = 32
 
 
 # ============================================================== quadrics
@@ -360,21 +362,19 @@ def _plan(X, Q, weight, a, b, constrained, corner, constrained_edge, metric):
 
 # ============================================================== rounds
 
-def _select_round(W, a, b, keys, cost, remove, point, faces_gone, need, cos_limit, exclusive=False):
+def _select_round(W, a, b, keys, cost, remove, point, faces_gone, need, cos_limit):
     """The collapses of one round: local minima of ``keys``, checked, in passes, as a greedy loop would take them.
 
     Each pass takes the independent local minima
     (:func:`halfedge.modeling.rounds.independent_collapses_by_rank`) of the
-    keys of the candidates still competing, keeps those that do not touch the
-    one-rings of the collapses already accepted this round, and checks them
-    (link conditions, normals). A checked edge leaves the competition
-    (accepted, or rejected as a greedy loop would skip it). An edge near an
-    accepted collapse cannot be taken any more this round; it still competes
-    (so that no edge is taken while a cheaper neighbour waits for the next
-    round) unless ``exclusive``, which lets the passes fill the space between
-    the accepted collapses (far from the target, where the order of cheap
-    collapses matters little). Passes repeat until enough faces go or nothing
-    is found; then the cheapest that are needed are returned.
+    keys of the candidates still competing and checks them (link conditions,
+    normals). A checked edge leaves the competition (accepted, or rejected as
+    a greedy loop would skip it), and so does every edge near an accepted
+    collapse (an end in its closed one-ring): it cannot be taken this round.
+    So the later passes fill the space between the accepted collapses. Within
+    a cost bucket the keys are in hash order anyway; cheaper buckets still go
+    first. Passes repeat until enough faces go or nothing is found; then the
+    cheapest that are needed are returned.
     """
     n_v = W.n_vertices
     accepted = []
@@ -385,8 +385,6 @@ def _select_round(W, a, b, keys, cost, remove, point, faces_gone, need, cos_limi
     passes = 0
     while passes < SELECTION_PASSES and competing.size:
         chosen = independent_collapses_by_rank((a, b), rank, n_v, competing)
-        if not exclusive:
-            chosen = chosen[~(blocked.take(a.take(chosen)) | blocked.take(b.take(chosen)))]
         if not chosen.size:
             break
         h = 2 * chosen + remove.take(chosen)
@@ -413,9 +411,7 @@ def _select_round(W, a, b, keys, cost, remove, point, faces_gone, need, cos_limi
         for ring in rings:
             out = ring.take(good, axis=0).ravel()
             blocked[W.tail.take(out.take(np.flatnonzero(out >= 0)) ^ 1)] = True
-        keep = rank.take(competing) < EXCLUDED
-        if exclusive:
-            keep &= ~(blocked.take(a.take(competing)) | blocked.take(b.take(competing)))
+        keep = (rank.take(competing) < EXCLUDED) & ~(blocked.take(a.take(competing)) | blocked.take(b.take(competing)))
         competing = competing[keep]
     if not accepted:
         return np.zeros(0, dtype=np.int64)
@@ -425,13 +421,13 @@ def _select_round(W, a, b, keys, cost, remove, point, faces_gone, need, cos_limi
     return chosen[: int(np.searchsorted(gone, need)) + 1]
 
 
-def _round_keys(cost, need):
+def _round_keys(cost, need, buckets=COST_BUCKETS):
     """(E,) distinct int64 keys of the round's candidates (:data:`EXCLUDED` for the others), or None.
 
     The candidates are the cheapest ``CANDIDATE_FRACTION`` of the edges (or
     about 3x the collapses still needed, if fewer), from the quantiles of an
     even sample of the finite costs. A key is the candidate's cost bucket
-    (``COST_BUCKETS`` quantiles of the candidates) then a hash of its edge id:
+    (``buckets`` quantiles of the candidates) then a hash of its edge id:
     a cost field is smooth over the surface, so its local minima are few;
     within one bucket the hash order (a bijection of 32-bit integers, so keys
     are distinct) has dense local minima. Cheaper buckets still go first.
@@ -447,11 +443,11 @@ def _round_keys(cost, need):
         inside = values <= cut
         finite, values = finite.compress(inside), values.compress(inside)
         sample = sample[sample <= cut]
-    if COST_BUCKETS == 0:                        # exact cost order
+    if buckets == 0:                        # exact cost order
         keys = np.full(cost.size, EXCLUDED, dtype=np.int64)
         keys[finite[np.argsort(values, kind="stable")]] = np.arange(finite.size)
         return keys
-    bounds = sample[(np.arange(1, COST_BUCKETS) * sample.size) // COST_BUCKETS]
+    bounds = sample[(np.arange(1, buckets) * sample.size) // buckets]
     bucket = np.zeros(values.size, dtype=np.int64)          # how many bounds each value reaches (a few compares:
     for bound in bounds:                                     # faster than searchsorted here)
         bucket += values >= bound
@@ -496,11 +492,10 @@ def _decimate_rounds(mesh, target_faces, target_error, metric, feature_angle, pr
         boundary_edge = W.boundary_edges()
         faces_gone = np.where(boundary_edge, 1, 2)
         need = n_faces - target
-        exclusive = W.n_faces > EXCLUSIVE_ABOVE * target
-        keys = _round_keys(cost, need)
+        keys = _round_keys(cost, need, COST_BUCKETS if W.n_faces > NEAR_TARGET * target else NEAR_TARGET_BUCKETS)
         if keys is None:
             break
-        chosen = _select_round(W, a, b, keys, cost, remove, point, faces_gone, need, cos_limit, exclusive)
+        chosen = _select_round(W, a, b, keys, cost, remove, point, faces_gone, need, cos_limit)
         if not chosen.size:
             break
         h = 2 * chosen + remove[chosen]
