@@ -107,6 +107,9 @@ SELECTION_PASSES = 4
 NEAR_TARGET = 2.0
 NEAR_TARGET_BUCKETS = 32
 
+#: The working mesh is compacted (deleted elements dropped) once this fraction of its edges is deleted, and at the end.
+COMPACT_FRACTION = 0.25
+
 
 # ============================================================== quadrics
 def plane_quadrics(normals: np.ndarray, points: np.ndarray, weights: np.ndarray) -> np.ndarray:
@@ -384,7 +387,7 @@ def _select_round(W, a, b, keys, cost, remove, point, faces_gone, need, cos_limi
     competing = np.flatnonzero(rank < EXCLUDED)
     passes = 0
     while passes < SELECTION_PASSES and competing.size:
-        chosen = independent_collapses_by_rank((a, b), rank, n_v, competing)
+        chosen = independent_collapses_by_rank((a, b), rank, n_v + 1, competing)   # slot n_v: deleted edges' -1
         if not chosen.size:
             break
         h = 2 * chosen + remove.take(chosen)
@@ -421,7 +424,7 @@ def _select_round(W, a, b, keys, cost, remove, point, faces_gone, need, cos_limi
     return chosen[: int(np.searchsorted(gone, need)) + 1]
 
 
-def _round_keys(cost, need, buckets=COST_BUCKETS):
+def _round_keys(cost, need, buckets=COST_BUCKETS, ids=None):
     """(E,) distinct int64 keys of the round's candidates (:data:`EXCLUDED` for the others), or None.
 
     The candidates are the cheapest ``CANDIDATE_FRACTION`` of the edges (or
@@ -431,13 +434,15 @@ def _round_keys(cost, need, buckets=COST_BUCKETS):
     a cost field is smooth over the surface, so its local minima are few;
     within one bucket the hash order (a bijection of 32-bit integers, so keys
     are distinct) has dense local minima. Cheaper buckets still go first.
+    ``ids`` (E,): the id of each edge in the compacted mesh, if the mesh has deleted edges (their costs are inf).
     """
     finite = np.flatnonzero(np.isfinite(cost))
     if not finite.size:
         return None
     values = cost.take(finite)
     sample = np.sort(values[:: max(1, values.size // 4096)])
-    fraction = min(CANDIDATE_FRACTION * cost.size, max(64, NEED_FACTOR * need)) / values.size
+    n_edges = cost.size if ids is None else int(ids[-1]) + 1                # live edges
+    fraction = min(CANDIDATE_FRACTION * n_edges, max(64, NEED_FACTOR * need)) / values.size
     if fraction < 1.0:
         cut = sample[min(sample.size - 1, int(fraction * sample.size))]
         inside = values <= cut
@@ -451,7 +456,8 @@ def _round_keys(cost, need, buckets=COST_BUCKETS):
     bucket = np.zeros(values.size, dtype=np.int64)          # how many bounds each value reaches (a few compares:
     for bound in bounds:                                     # faster than searchsorted here)
         bucket += values >= bound
-    mix = (finite.astype(np.uint64) * np.uint64(HASH_MULTIPLIER)) % np.uint64(4294967296)     # Knuth's hash
+    hashed = finite if ids is None else ids.take(finite)
+    mix = (hashed.astype(np.uint64) * np.uint64(HASH_MULTIPLIER)) % np.uint64(4294967296)     # Knuth's hash
     keys = np.full(cost.size, EXCLUDED, dtype=np.int64)
     keys[finite] = (bucket << 32) | mix.astype(np.int64)
     return keys
@@ -471,28 +477,30 @@ def _decimate_rounds(mesh, target_faces, target_error, metric, feature_angle, pr
     target = target_faces if target_faces is not None else 0
     n_faces = W.n_faces
     bar = _progress_bar(progress, n_faces - target)
-    plan = maps = v1 = None                  # plan: (remove, point, cost, error) of every edge
+    plan = v1 = None                         # plan: (remove, point, cost, error) of every edge
+    compacted = True
     while n_faces > target:
         tail = W.tail
-        a, b = tail[0::2], tail[1::2]
+        a, b = tail[0::2].copy(), tail[1::2].copy()    # contiguous (take is slow with strided indices); -1 at deleted edges
         if plan is None:
             plan = _plan(W.positions, Q, weight, a, b, constrained, corner, constrained_edge, metric)
         else:                                  # only the edges at a merged vertex changed
-            kept_e = maps.edges >= 0
-            plan = tuple(array.compress(kept_e, axis=0) for array in plan)   # 4x faster than array[mask] on (E, 3)
-            dirty = np.zeros(W.n_vertices, dtype=bool)
-            dirty[maps.vertices[v1]] = True
-            redo = np.flatnonzero(dirty[a] | dirty[b])
-            for array, value in zip(plan, _plan(W.positions, Q, weight, a[redo], b[redo], constrained, corner,
-                                                constrained_edge[redo], metric)):
+            dirty = np.zeros(W.n_vertices + 1, dtype=bool)      # the last slot stands for a deleted edge's -1
+            dirty[v1] = True
+            redo = np.flatnonzero(dirty.take(a) | dirty.take(b))
+            for array, value in zip(plan, _plan(W.positions, Q, weight, a.take(redo), b.take(redo), constrained,
+                                                corner, constrained_edge.take(redo), metric)):
                 array[redo] = value
+            if not compacted:
+                plan[2][W.edge_deleted] = np.inf
         remove, point, cost, error = plan
         if target_error is not None:
             cost = np.where(error <= target_error, cost, np.inf)
         boundary_edge = W.boundary_edges()
         faces_gone = np.where(boundary_edge, 1, 2)
         need = n_faces - target
-        keys = _round_keys(cost, need, COST_BUCKETS if W.n_faces > NEAR_TARGET * target else NEAR_TARGET_BUCKETS)
+        ids = None if compacted else np.cumsum(~W.edge_deleted) - 1     # the ids a compact mesh would give
+        keys = _round_keys(cost, need, COST_BUCKETS if n_faces > NEAR_TARGET * target else NEAR_TARGET_BUCKETS, ids)
         if keys is None:
             break
         chosen = _select_round(W, a, b, keys, cost, remove, point, faces_gone, need, cos_limit)
@@ -514,20 +522,30 @@ def _decimate_rounds(mesh, target_faces, target_error, metric, feature_angle, pr
         constrained_edge[op[inner_o] >> 1] |= constrained_edge[on[inner_o] >> 1]
         merged = np.arange(W.n_vertices)
         merged[v0] = v1
+        owner = merged.take(owner)
         W.collapse(h, point[chosen])
-        maps = W.compact()
-        kept_v = maps.vertices >= 0
-        owner = maps.vertices[merged[owner]]
-        Q, weight = Q.compress(kept_v, axis=1), weight[kept_v]
-        constrained, corner, origin = constrained[kept_v], corner[kept_v], origin[kept_v]
-        constrained_edge = constrained_edge[maps.edges >= 0]
-        face_origin = face_origin[maps.faces >= 0]
-        removed = n_faces - W.n_faces
-        n_faces = W.n_faces
+        removed = int(faces_gone[chosen].sum())
+        n_faces -= removed
+        compacted = n_faces <= target or W.edge_deleted.sum() > COMPACT_FRACTION * W.n_edges
+        if compacted:
+            maps = W.compact()
+            kept_v, kept_e = maps.vertices >= 0, maps.edges >= 0
+            owner = maps.vertices.take(owner)
+            v1 = maps.vertices.take(v1)
+            Q, weight = Q.compress(kept_v, axis=1), weight.compress(kept_v)
+            constrained, corner, origin = constrained.compress(kept_v), corner.compress(kept_v), origin.compress(kept_v)
+            constrained_edge = constrained_edge.compress(kept_e)
+            face_origin = face_origin.compress(maps.faces >= 0)
+            plan = tuple(array.compress(kept_e, axis=0) for array in plan)   # 4x faster than array[mask] on (E, 3)
         if bar is not None:
             bar.update(removed)
     if bar is not None:
         bar.close()
+    if not compacted:
+        maps = W.compact()
+        owner = maps.vertices.take(owner)
+        origin = origin.compress(maps.vertices >= 0)
+        face_origin = face_origin.compress(maps.faces >= 0)
     out = W.to_mesh()
     return out, origin, face_origin, owner
 
