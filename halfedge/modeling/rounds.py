@@ -280,10 +280,10 @@ class WorkingMesh:
         fh, fo = face[h].copy(), face[o].copy()
         hn, hp = nxt[h].copy(), prv[h].copy()
         on, op = nxt[o].copy(), prv[o].copy()
-        vmap = np.arange(self.n_vertices)
+        vmap = np.arange(self.n_vertices + 1)
         vmap[v0] = v1
-        live = tail >= 0
-        tail[live] = vmap[tail[live]]
+        vmap[-1] = -1                                      # deleted halfedges' -1 reads the last slot
+        vmap.take(tail, out=tail)
         # a boundary side: the boundary loop skips o
         side = fo < 0
         self._link(op[side], on[side])
@@ -331,12 +331,11 @@ class WorkingMesh:
     def _fix_vertex_halfedges(self) -> None:
         """Every live vertex gets an outgoing halfedge; a boundary vertex the one whose twin is a boundary halfedge."""
         self._degrees = self._boundary = None
-        vh = np.full(self.n_vertices, -1, dtype=np.int64)
-        live = np.flatnonzero(self.tail >= 0)
-        vh[self.tail[live]] = live
-        boundary = np.flatnonzero((self.face == -1) & (self.tail >= 0))
-        vh[self.tail[boundary ^ 1]] = boundary ^ 1       # tail(twin(b)) = tip(b): the interior halfedge leaving it
-        self.vertex_halfedge = vh
+        vh = np.full(self.n_vertices + 1, -1, dtype=np.int64)   # the last slot takes deleted halfedges' -1
+        vh[self.tail] = np.arange(self.n_halfedges)               # the last halfedge leaving each vertex
+        boundary = np.flatnonzero(self.face == -1) ^ 1
+        vh[self.tail.take(boundary)] = boundary         # tail(twin(b)) = tip(b): the interior halfedge leaving it
+        self.vertex_halfedge = vh[:-1]
 
     def flip(self, edges: np.ndarray) -> None:
         """Flip each of the independent interior edges (no two in one face), as ``SurfaceMesh.flip_edge``."""
