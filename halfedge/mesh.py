@@ -598,8 +598,11 @@ class SurfaceMesh(MeshEditing):
 
     def boundary_loop_vertices(self) -> list[list[int]]:
         """Boundary loops as lists of vertices (the tails of :meth:`boundary_loops`)."""
+        loops = self.boundary_loops()
+        if not loops:                       # closed: no need for the circulators' views (ms on large meshes)
+            return []
         tail = self._views().tail
-        return [[tail[h] for h in loop] for loop in self.boundary_loops()]
+        return [[tail[h] for h in loop] for loop in loops]
 
     # ------------------------------------------------------------ bulk arrays
     def _require_collected(self, what: str) -> None:
