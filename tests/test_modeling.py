@@ -273,6 +273,35 @@ def test_decimate_target_error_and_metric():
     assert short.n_faces in (99, 100) and short.genus() == 0
 
 
+def test_decimate_compacting_less_often_changes_nothing(bunnyhead, monkeypatch):
+    """The working mesh is compacted only now and then; compacting every round gives the same output, bit for bit."""
+    from halfedge.modeling import decimation
+    rng = np.random.default_rng(3)
+    ico = shapes.icosphere(4)
+    noisy = SurfaceMesh(np.asarray(ico.positions) * (1 + 0.05 * rng.random((ico.n_vertices, 1))), ico.fv_indices())
+    for mesh, target in ((bunnyhead, 400), (noisy, 500)):      # a boundary; features (feature_angle=60)
+        lazy = modeling.decimate(mesh, target_faces=target)
+        monkeypatch.setattr(decimation, "COMPACT_FRACTION", 0.0)
+        every = modeling.decimate(mesh, target_faces=target)
+        monkeypatch.undo()
+        assert_same_mesh(lazy[0], every[0])
+        for a, b in zip(lazy[1], every[1]):
+            np.testing.assert_array_equal(a, b)
+
+
+@pytest.mark.parametrize("target", [600, 1200])
+def test_decimate_spot_hausdorff_against_qslim(igl, spot, target):
+    """The symmetric Hausdorff distance to the input within 1.3x of ``igl.qslim``'s at the same face count (measured
+    0.79x and 0.98x; collapsing in a random order instead of by cost gives 3.2x and 4.0x, so this can fail)."""
+    V, F = np.asarray(spot.positions), np.asarray(spot.fv_indices(), dtype=np.int64)
+    Vq, Fq = (np.ascontiguousarray(a) for a in igl.qslim(V, F, target)[:2])
+    coarse, _ = modeling.decimate(spot, target_faces=target)
+    coarse.validate()
+    ours = max(modeling.hausdorff_distance(spot, coarse))
+    theirs = max(modeling.hausdorff_distance(spot, SurfaceMesh(Vq, Fq)))
+    assert ours <= 1.3 * theirs
+
+
 def test_decimate_bunnyhead_keeps_its_boundary(bunnyhead):
     coarse, _ = modeling.decimate(bunnyhead, target_faces=300)
     coarse.validate()
