@@ -49,8 +49,9 @@ def summary(mesh) -> dict:
     x = mesh.positions
     s["bbox_min"], s["bbox_max"] = x.min(axis=0), x.max(axis=0)
     lengths = mesh_edge_lengths(mesh)
-    s["edge_length_mean"], s["edge_length_min"], s["edge_length_max"] = (
-        lengths.mean(), lengths.min(), lengths.max())
+    top = lengths.max() if lengths.size else 0.0
+    s["edge_length_mean"], s["edge_length_min"], s["edge_length_max"] = (   # the mean scaled: no overflow near 1e308
+        top * (lengths / top).mean() if 0 < top < np.inf else lengths.mean(), lengths.min(), top)
     tri = mesh if s["triangles_only"] else mesh.triangulated()
     angles = ops.corner_angles(tri)
     if not np.isfinite(angles).all():   # an edge vector overflowed: say so rather than skip those faces

@@ -74,6 +74,7 @@ def test_the_issues_triangle_near_1e308():
         np.testing.assert_allclose(s["smallest_angle_deg"], np.degrees(np.arctan2(1, 3)), rtol=1e-12, atol=0)
         q = mesh_quality(he.SurfaceMesh(corners * scale, [[0, 1, 2]]))
         np.testing.assert_allclose(q["max_angle_deg"], 135.0, rtol=1e-12, atol=0)
+        np.testing.assert_allclose(q["edge_length_max"], np.sqrt(5) * scale, rtol=1e-12, atol=0)
 
 
 def test_edge_vectors_that_overflow_give_a_clear_error():

@@ -55,6 +55,14 @@ def hausdorff_distance(a, b) -> tuple[float, float]:
     return ab, ba
 
 
+def _mean(values) -> float:
+    """The mean, scaled by the largest value (no overflow near 1e308); nan when empty."""
+    if not values.size:
+        return float("nan")
+    top = float(np.abs(values).max())
+    return top * float((values / top).mean()) if 0 < top < np.inf else float(values.mean())
+
+
 def mesh_quality(mesh, reference=None, target_edge_length: float | None = None) -> dict:
     """Counts, topology and shape of ``mesh``, and its distance to ``reference``.
 
@@ -94,14 +102,15 @@ def mesh_quality(mesh, reference=None, target_edge_length: float | None = None) 
     tri = mesh if mesh.is_triangle_mesh() else mesh.triangulated()
     X = np.asarray(mesh.positions, dtype=np.float64)
     ev = np.asarray(mesh.ev_indices())
-    lengths = norm(X[ev[:, 1]] - X[ev[:, 0]]) if ev.size else np.zeros(0)
+    d = X[ev[:, 1]] - X[ev[:, 0]] if ev.size else np.zeros((0, 3))
+    lengths = np.hypot(np.hypot(d[:, 0], d[:, 1]), d[:, 2])        # no overflow of the squares near 1e308
     fv = np.asarray(tri.fv_indices())
     angles = np.degrees(_corner_angles(np.asarray(tri.positions, dtype=np.float64), fv)) if fv.size else np.zeros(0)
     q = {
         "vertices": mesh.n_vertices, "edges": mesh.n_edges, "faces": mesh.n_faces,
         "boundary_loops": mesh.n_boundary_loops, "euler_characteristic": mesh.euler_characteristic(),
         "genus": mesh.genus(), "closed": mesh.is_closed(), "valid": valid,
-        "edge_length_mean": float(lengths.mean()) if lengths.size else float("nan"),
+        "edge_length_mean": _mean(lengths),
         "edge_length_min": float(lengths.min()) if lengths.size else float("nan"),
         "edge_length_max": float(lengths.max()) if lengths.size else float("nan"),
         "min_angle_deg": float(angles.min()) if angles.size else float("nan"),
