@@ -289,17 +289,19 @@ def test_decimate_compacting_less_often_changes_nothing(bunnyhead, monkeypatch):
             np.testing.assert_array_equal(a, b)
 
 
-@pytest.mark.parametrize("target", [600, 1200])
-def test_decimate_spot_hausdorff_against_qslim(igl, spot, target):
-    """The symmetric Hausdorff distance to the input within 1.3x of ``igl.qslim``'s at the same face count (measured
-    0.79x and 0.98x; collapsing in a random order instead of by cost gives 3.2x and 4.0x, so this can fail)."""
+def test_decimate_spot_hausdorff_against_qslim(igl, spot):
+    """The symmetric Hausdorff distance to the input over ``igl.qslim``'s at the same face count, at 5 targets: median
+    at most 1.2 and none above 1.6 (measured: median 1.16, largest 1.32; collapsing in a random order instead of by
+    cost gives 3-4x at 600 and 1,200, so this can fail). One worst vertex decides each ratio, hence the median."""
     V, F = np.asarray(spot.positions), np.asarray(spot.fv_indices(), dtype=np.int64)
-    Vq, Fq = (np.ascontiguousarray(a) for a in igl.qslim(V, F, target)[:2])
-    coarse, _ = modeling.decimate(spot, target_faces=target)
-    coarse.validate()
-    ours = max(modeling.hausdorff_distance(spot, coarse))
-    theirs = max(modeling.hausdorff_distance(spot, SurfaceMesh(Vq, Fq)))
-    assert ours <= 1.3 * theirs
+    ratios = []
+    for target in (300, 600, 900, 1200, 2000):
+        Vq, Fq = (np.ascontiguousarray(a) for a in igl.qslim(V, F, target)[:2])
+        coarse, _ = modeling.decimate(spot, target_faces=target)
+        coarse.validate()
+        ratios.append(max(modeling.hausdorff_distance(spot, coarse))
+                      / max(modeling.hausdorff_distance(spot, SurfaceMesh(Vq, Fq))))
+    assert np.median(ratios) <= 1.2 and max(ratios) <= 1.6, ratios
 
 
 def test_decimate_bunnyhead_keeps_its_boundary(bunnyhead):

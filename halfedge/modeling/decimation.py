@@ -103,7 +103,8 @@ HASH_MULTIPLIER = 2654435761
 SELECTION_PASSES = 4
 
 #: Within this many times the target's faces, a round orders its candidates by ``NEAR_TARGET_BUCKETS`` cost
-#: buckets instead of ``COST_BUCKETS``: the last collapses decide the error, so their order is kept finer.
+#: buckets instead of ``COST_BUCKETS``, and an edge near an accepted collapse still blocks the dearer buckets'
+#: edges around it: the last collapses decide the error, so their order is kept closer to the greedy one.
 NEAR_TARGET = 2.0
 NEAR_TARGET_BUCKETS = 32
 
@@ -368,7 +369,7 @@ def _plan(X, Q, weight, a, b, constrained, corner, constrained_edge, metric):
 
 # ============================================================== rounds
 
-def _select_round(W, a, b, keys, cost, remove, point, faces_gone, need, cos_limit):
+def _select_round(W, a, b, keys, cost, remove, point, faces_gone, need, cos_limit, near_target=False):
     """The collapses of one round: local minima of ``keys``, checked, in passes, as a greedy loop would take them.
 
     Each pass takes the independent local minima
@@ -379,8 +380,12 @@ def _select_round(W, a, b, keys, cost, remove, point, faces_gone, need, cos_limi
     collapse (an end in its closed one-ring): it cannot be taken this round.
     So the later passes fill the space between the accepted collapses. Within
     a cost bucket the keys are in hash order anyway; cheaper buckets still go
-    first. Passes repeat until enough faces go or nothing is found; then the
-    cheapest that are needed are returned.
+    first. ``near_target``: an edge that leaves for being near an accepted
+    collapse keeps blocking the candidates of dearer buckets around it (as a
+    ``blockers`` key just after its own bucket's), so that a fill pass does not
+    take an edge while a cheaper neighbour waits for the next round. Passes
+    repeat until enough faces go or nothing is found; then the cheapest that
+    are needed are returned.
     """
     n_v = W.n_vertices
     accepted = []
@@ -388,9 +393,12 @@ def _select_round(W, a, b, keys, cost, remove, point, faces_gone, need, cos_limi
     blocked = np.zeros(n_v, dtype=bool)
     rank = keys.copy()
     competing = np.flatnonzero(rank < EXCLUDED)
+    late = near_target
+    blockers = np.full(n_v + 1, EXCLUDED, dtype=np.int64) if late else None
     passes = 0
     while passes < SELECTION_PASSES and competing.size:
-        chosen = independent_collapses_by_rank((a, b), rank, n_v + 1, competing)   # slot n_v: deleted edges' -1
+        # slot n_v: deleted edges' -1
+        chosen = independent_collapses_by_rank((a, b), rank, n_v + 1, competing, blockers)
         if not chosen.size:
             break
         h = 2 * chosen + remove.take(chosen)
@@ -417,8 +425,14 @@ def _select_round(W, a, b, keys, cost, remove, point, faces_gone, need, cos_limi
         for ring in rings:
             out = ring.take(good, axis=0).ravel()
             blocked[W.tail.take(out.take(np.flatnonzero(out >= 0)) ^ 1)] = True
-        keep = (rank.take(competing) < EXCLUDED) & ~(blocked.take(a.take(competing)) | blocked.take(b.take(competing)))
-        competing = competing[keep]
+        alive = rank.take(competing) < EXCLUDED
+        near = blocked.take(a.take(competing)) | blocked.take(b.take(competing))
+        if late:                       # they still block the edges of dearer buckets around them
+            waiting = competing[alive & near]
+            key = rank.take(waiting) | (np.int64(1) << 32)        # after their bucket's candidates
+            np.minimum.at(blockers, a.take(waiting), key)
+            np.minimum.at(blockers, b.take(waiting), key)
+        competing = competing[alive & ~near]
     if not accepted:
         return np.zeros(0, dtype=np.int64)
     chosen = np.concatenate(accepted)
@@ -462,7 +476,7 @@ def _round_keys(cost, need, buckets=COST_BUCKETS, ids=None):
     hashed = finite if ids is None else ids.take(finite)
     mix = (hashed.astype(np.uint64) * np.uint64(HASH_MULTIPLIER)) % np.uint64(4294967296)     # Knuth's hash
     keys = np.full(cost.size, EXCLUDED, dtype=np.int64)
-    keys[finite] = (bucket << 32) | mix.astype(np.int64)
+    keys[finite] = (bucket << 33) | mix.astype(np.int64)       # bit 32: see _select_round
     return keys
 
 
@@ -503,10 +517,11 @@ def _decimate_rounds(mesh, target_faces, target_error, metric, feature_angle, pr
         faces_gone = np.where(boundary_edge, 1, 2)
         need = n_faces - target
         ids = None if compacted else np.cumsum(~W.edge_deleted) - 1     # the ids a compact mesh would give
-        keys = _round_keys(cost, need, COST_BUCKETS if n_faces > NEAR_TARGET * target else NEAR_TARGET_BUCKETS, ids)
+        near_target = n_faces <= NEAR_TARGET * target
+        keys = _round_keys(cost, need, NEAR_TARGET_BUCKETS if near_target else COST_BUCKETS, ids)
         if keys is None:
             break
-        chosen = _select_round(W, a, b, keys, cost, remove, point, faces_gone, need, cos_limit)
+        chosen = _select_round(W, a, b, keys, cost, remove, point, faces_gone, need, cos_limit, near_target)
         if not chosen.size:
             break
         h = 2 * chosen + remove[chosen]

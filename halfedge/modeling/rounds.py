@@ -543,7 +543,7 @@ EXCLUDED = np.iinfo(np.int64).max
 
 
 def independent_collapses_by_rank(edge_vertices: np.ndarray, rank: np.ndarray, n_vertices: int,
-                                  candidates: np.ndarray | None = None) -> np.ndarray:
+                                  candidates: np.ndarray | None = None, blockers: np.ndarray | None = None) -> np.ndarray:
     """:func:`independent_collapses` from distinct int64 keys (smaller is better; :data:`EXCLUDED` excludes).
 
     Lets a caller order once and exclude edges (set their key to
@@ -551,7 +551,9 @@ def independent_collapses_by_rank(edge_vertices: np.ndarray, rank: np.ndarray, n
     :func:`priority_ranks`. ``candidates``: the sorted indices of the edges
     whose key is not :data:`EXCLUDED`, if the caller keeps that list (it
     shrinks from pass to pass; all the edges still block through the one-rings).
-    ``edge_vertices`` may also be a pair ``(a, b)`` of (E,) arrays.
+    ``blockers`` (n_vertices,): the least key, at each vertex, of edges that
+    are not candidates but still block the candidates around them (they are
+    never taken). ``edge_vertices`` may also be a pair ``(a, b)`` of (E,) arrays.
     """
     a, b = (edge_vertices[:, 0], edge_vertices[:, 1]) if isinstance(edge_vertices, np.ndarray) else edge_vertices
     if candidates is None:
@@ -559,7 +561,7 @@ def independent_collapses_by_rank(edge_vertices: np.ndarray, rank: np.ndarray, n
     if not candidates.size:
         return candidates
     ca, cb, r = a.take(candidates), b.take(candidates), rank.take(candidates)
-    best1 = np.full(n_vertices, EXCLUDED, dtype=np.int64)    # best rank of a candidate at each vertex
+    best1 = np.full(n_vertices, EXCLUDED, dtype=np.int64) if blockers is None else blockers.copy()
     np.minimum.at(best1, ca, r)
     np.minimum.at(best1, cb, r)
     best2 = best1.copy()                                       # ... at a vertex of its closed one-ring
