@@ -304,6 +304,38 @@ def test_decimate_spot_hausdorff_against_qslim(igl, spot):
     assert np.median(ratios) <= 1.2 and max(ratios) <= 1.6, ratios
 
 
+def test_working_mesh_degrees_and_boundary_follow_the_collapses(bunnyhead):
+    """WorkingMesh updates its degrees and boundary mask through a collapse instead of recounting: against a recount
+    after each of 8 rounds of independent collapses (with a boundary, with and without compaction)."""
+    from halfedge.modeling.rounds import WorkingMesh, collapse_normals_ok, independent_collapses
+    W = WorkingMesh(bunnyhead)
+    rng = np.random.default_rng(0)
+    for round_ in range(8):
+        edges = np.flatnonzero(~W.edge_deleted)
+        ends = np.stack([W.tail[0::2], W.tail[1::2]], axis=1)
+        priority = np.full(W.n_edges, np.inf)
+        priority[edges] = rng.random(edges.size)
+        chosen = independent_collapses(np.where(ends >= 0, ends, W.n_vertices), priority, W.n_vertices + 1)
+        h = 2 * chosen
+        ok = W.collapse_ok(h)
+        h = h[ok]
+        h = h[collapse_normals_ok(W, h, W.positions[W.tail[h ^ 1]], 0.0)]
+        W.degrees(), W.boundary_vertices()                       # cached before the edit
+        W.collapse(h)
+        if round_ % 3 == 2:
+            W.compact()
+        live = W.tail >= 0
+        np.testing.assert_array_equal(W.degrees(), np.bincount(W.tail[live], minlength=W.n_vertices))
+        boundary = np.zeros(W.n_vertices, dtype=bool)
+        boundary[W.tail[live & (W.face == -1)]] = True
+        np.testing.assert_array_equal(W.boundary_vertices(), boundary)
+        assert h.size > 20
+    W.compact()
+    out = W.to_mesh()
+    out.validate()
+    assert out.n_boundary_loops == bunnyhead.n_boundary_loops
+
+
 def test_decimate_bunnyhead_keeps_its_boundary(bunnyhead):
     coarse, _ = modeling.decimate(bunnyhead, target_faces=300)
     coarse.validate()

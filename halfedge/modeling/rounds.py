@@ -161,18 +161,21 @@ class WorkingMesh:
         is back at its start. ``d`` is the largest degree met (or ``width``).
         """
         vertices = np.asarray(vertices, dtype=np.int64)
-        start = self.vertex_halfedge[vertices]
+        start = self.vertex_halfedge.take(vertices)
+        degree = np.where(start >= 0, self.degrees().take(vertices), 0)
         if width is None:
-            width = int(self.degrees()[vertices].max(initial=0))
-        out = np.full((vertices.size, max(width, 1)), -1, dtype=np.int64)
-        h = start.copy()
-        active = np.flatnonzero(start >= 0)
-        step = 0
-        while active.size and step < out.shape[1]:
-            out[active, step] = h[active]
-            h[active] = self.prev[h[active]] ^ 1
-            active = active[h[active] != start[active]]
-            step += 1
+            width = int(degree.max(initial=0))
+        width = max(width, 1)
+        # every walk takes all `width` steps (no shrinking set of active walks: plain takes), then the steps
+        # past each vertex's degree (back at its start, or none for an isolated vertex) are blanked
+        walk = np.empty((width, vertices.size), dtype=np.int64)
+        h, prev = start, self.prev
+        for step in range(width):
+            walk[step] = h
+            if step + 1 < width:
+                h = prev.take(h) ^ 1
+        out = walk.T.copy()
+        out[np.arange(width) >= degree[:, None]] = -1
         return out
 
     def to_mesh(self) -> SurfaceMesh:
@@ -280,6 +283,7 @@ class WorkingMesh:
         fh, fo = face[h].copy(), face[o].copy()
         hn, hp = nxt[h].copy(), prv[h].copy()
         on, op = nxt[o].copy(), prv[o].copy()
+        degree, boundary = self._updated_caches(v0, v1, fh >= 0, fo >= 0, tail[hp], tail[op])
         vmap = np.arange(self.n_vertices + 1)
         vmap[v0] = v1
         vmap[-1] = -1                                      # deleted halfedges' -1 reads the last slot
@@ -309,6 +313,30 @@ class WorkingMesh:
         self.vertex_deleted[v0] = True
         self.vertex_halfedge[v0] = -1
         self._fix_vertex_halfedges()
+        self._degrees, self._boundary = degree, boundary
+
+    def _updated_caches(self, v0, v1, fh, fo, vl, vr):
+        """degrees() and boundary_vertices() after the collapses of ``v0`` into ``v1`` (None if not cached).
+
+        The survivor has ``deg(v0) + deg(v1) - 2 - (faces at the edge)`` edges,
+        each opposite corner (``vl`` where ``fh``, ``vr`` where ``fo``) one
+        fewer; the survivor is on the boundary if either end was. No other
+        vertex changes (the collapses are independent).
+        """
+        degree, boundary = self._degrees, self._boundary
+        if degree is not None:
+            degree = degree.copy()
+            degree[v1] += degree[v0] - 2 - fh - fo
+            degree[v0] = 0
+            np.subtract.at(degree, vl[fh], 1)                   # a corner may be shared by two collapses
+            np.subtract.at(degree, vr[fo], 1)
+            degree.flags.writeable = False
+        if boundary is not None:
+            boundary = boundary.copy()
+            boundary[v1] |= boundary[v0]
+            boundary[v0] = False
+            boundary.flags.writeable = False
+        return degree, boundary
 
     def _link(self, a: np.ndarray, b: np.ndarray) -> None:
         self.next[a] = b
