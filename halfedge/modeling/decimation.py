@@ -470,9 +470,12 @@ def _round_keys(cost, need, buckets=COST_BUCKETS, ids=None):
         keys[finite[np.argsort(values, kind="stable")]] = np.arange(finite.size)
         return keys
     bounds = sample[(np.arange(1, buckets) * sample.size) // buckets]
-    bucket = np.zeros(values.size, dtype=np.int64)          # how many bounds each value reaches (a few compares:
-    for bound in bounds:                                     # faster than searchsorted here)
-        bucket += values >= bound
+    if bounds.size <= 4:                                     # how many bounds each value reaches: a few compares
+        bucket = np.zeros(values.size, dtype=np.int64)       # are faster than searchsorted
+        for bound in bounds:
+            bucket += values >= bound
+    else:
+        bucket = np.searchsorted(bounds, values, side="right").astype(np.int64)
     hashed = finite if ids is None else ids.take(finite)
     mix = (hashed.astype(np.uint64) * np.uint64(HASH_MULTIPLIER)) % np.uint64(4294967296)     # Knuth's hash
     keys = np.full(cost.size, EXCLUDED, dtype=np.int64)
