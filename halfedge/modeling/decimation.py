@@ -276,7 +276,8 @@ def _check_arguments(mesh, target_faces, target_error, metric, feature_angle, ma
 def _initial_quadrics(X, fv, face_of_h, tail, nxt, feature_angle, preserve_boundary):
     """Vertex quadrics (10, V), vertex weights (V,), constrained (boundary or feature) edges (E,) and vertices (V,)."""
     n_v = X.shape[0]
-    x0, x1, x2 = (X.take(fv[:, c], axis=0) for c in range(3))        # take: several times faster than X[idx]
+    corners = np.ascontiguousarray(fv.T)          # contiguous columns: take and bincount copy strided indices
+    x0, x1, x2 = (X.take(corners[c], axis=0) for c in range(3))      # take: several times faster than X[idx]
     N = cross(x1 - x0, x2 - x0)
     double_area = np.sqrt(dot(N, N))
     with np.errstate(invalid="ignore", divide="ignore"):
@@ -287,8 +288,8 @@ def _initial_quadrics(X, fv, face_of_h, tail, nxt, feature_angle, preserve_bound
     weight = np.zeros(n_v)
     for c in range(3):                                     # each face's quadric to its three corners
         for i in range(_N_COEF):
-            Q[i] += np.bincount(fv[:, c], weights=K[i], minlength=n_v)
-        weight += np.bincount(fv[:, c], weights=area, minlength=n_v)
+            Q[i] += np.bincount(corners[c], weights=K[i], minlength=n_v)
+        weight += np.bincount(corners[c], weights=area, minlength=n_v)
     n_e = tail.size // 2
     f0, f1 = face_of_h[0::2], face_of_h[1::2]
     boundary = (f0 < 0) | (f1 < 0)
