@@ -14,7 +14,9 @@ Stages, each on meshes generated from ../shared/data (spot.obj, bunnyhead.obj):
   distance to the input (``igl.hausdorff``) for each. Goals: Hausdorff at most
   1.1x ``igl.qslim``'s, time at most 1.0x ``igl.decimate``'s.
 * **remeshing**: spot and bunnyhead to their mean edge length: share of edges
-  within [0.8, 1.33] L, smallest angle, Hausdorff / L (goals 90%, 20 degrees, 0.2).
+  within [0.8, 1.33] L, smallest angle, Hausdorff / L (goals 90%, 20 degrees, 0.2);
+  beside it PyGEL3D's nearest tools chained (it has no isotropic remesher:
+  ``gel_remesh_tools``), for time and quality.
 * **hole filling**: bunnyhead: ours (triangulate, refine, fair) against
   ``hmesh.close_holes`` (one polygon per hole, then triangulated).
 
@@ -166,21 +168,45 @@ def bench_decimation(mesh, fraction, igl, hmesh, runs, results):
     print(f"- our output validates (manifold, oriented): {ours_valid}")
 
 
-def bench_remesh(meshes, runs, results):
+def gel_remesh_tools(hmesh, V, F, L, iterations=5):
+    """PyGEL3D has no isotropic remesher; its nearest tools chained as Botsch and Kobbelt's loop (a Manifold).
+
+    Per iteration: ``refine_edges`` above 4/3 L (then ``triangulate``: a split leaves a valence-two vertex),
+    ``remove_needles`` below 4/5 L (it collapses only the short edge of needle triangles), ``optimize_valency``
+    and ``maximize_min_angle`` (flips). It has no tangential relaxation or projection onto the input.
+    """
+    m = hmesh.Manifold.from_triangles(V, F)
+    for _ in range(iterations):
+        hmesh.refine_edges(m, 4 / 3 * L)
+        hmesh.triangulate(m)
+        hmesh.remove_needles(m, 0.8 * L / hmesh.average_edge_length(m))
+        hmesh.optimize_valency(m)
+        hmesh.maximize_min_angle(m)
+    return m
+
+
+def bench_remesh(meshes, runs, results, hmesh=None):
     rows = []
     for name, mesh in meshes.items():
         L = modeling.mesh_quality(mesh)["edge_length_mean"]
-        t = alternate({"ours": lambda: modeling.remesh(mesh, target_edge_length=L)}, runs)["ours"]
-        out = modeling.remesh(mesh, target_edge_length=L)
-        q = modeling.mesh_quality(out, reference=mesh, target_edge_length=L)
-        results.setdefault("remesh", {})[name] = {"seconds": t, **{k: q[k] for k in (
-            "faces", "edges_within_target", "min_angle_deg", "hausdorff", "valid", "genus")}}
-        rows.append([name, f"{mesh.n_faces:,} -> {out.n_faces:,}", f"{t:.2f}",
-                     f"{100 * q['edges_within_target']:.1f}% ({'met' if q['edges_within_target'] >= 0.9 else 'missed'})",
-                     f"{q['min_angle_deg']:.1f} ({'met' if q['min_angle_deg'] >= 20 else 'missed'})",
-                     f"{q['hausdorff'] / L:.3f} ({'met' if q['hausdorff'] < 0.2 * L else 'missed'})", q["valid"]])
-    table("Isotropic remeshing to the mean edge length L, 5 iterations",
-          ["mesh", "faces", "seconds", "edges in [0.8, 1.33] L (goal 90%)", "min angle (goal 20)",
+        V, F = arrays(mesh)
+        c = {"ours": lambda: modeling.remesh(he.SurfaceMesh(V, F), target_edge_length=L)}
+        outs = {"ours": modeling.remesh(mesh, target_edge_length=L)}
+        if hmesh is not None:
+            c["PyGEL3D tools"] = lambda: gel_remesh_tools(hmesh, V, F, L)
+            outs["PyGEL3D tools"] = he.SurfaceMesh(*gel_arrays(gel_remesh_tools(hmesh, V, F, L)))
+        t = alternate(c, runs)
+        for method, out in outs.items():
+            q = modeling.mesh_quality(out, reference=mesh, target_edge_length=L)
+            results.setdefault("remesh", {}).setdefault(name, {})[method] = {"seconds": t[method], **{k: q[k] for k in (
+                "faces", "edges_within_target", "min_angle_deg", "hausdorff", "valid", "genus")}}
+            rows.append([name, method, f"{mesh.n_faces:,} -> {out.n_faces:,}", f"{t[method]:.2f}",
+                         f"{100 * q['edges_within_target']:.1f}% ({'met' if q['edges_within_target'] >= 0.9 else 'missed'})",
+                         f"{q['min_angle_deg']:.1f} ({'met' if q['min_angle_deg'] >= 20 else 'missed'})",
+                         f"{q['hausdorff'] / L:.3f} ({'met' if q['hausdorff'] < 0.2 * L else 'missed'})", q["valid"]])
+    table("Isotropic remeshing to the mean edge length L, 5 iterations (from (V, F); PyGEL3D: its tools chained, "
+          "see gel_remesh_tools)",
+          ["mesh", "method", "faces", "seconds", "edges in [0.8, 1.33] L (goal 90%)", "min angle (goal 20)",
            "Hausdorff / L (goal 0.2)", "valid"], rows)
 
 
@@ -221,7 +247,7 @@ def main(argv=None):
         subdivision_meshes["spot Loop 2"] = big
     bench_subdivision(subdivision_meshes, igl, hmesh, runs, results)
     bench_decimation(big, args.fraction, igl, hmesh, runs, results)
-    bench_remesh({"spot": spot, "bunnyhead": bunny}, max(1, runs // 2), results)
+    bench_remesh({"spot": spot, "bunnyhead": bunny}, max(1, runs // 2), results, hmesh)
     bench_fill(bunny, hmesh, runs, results)
     if args.json:
         Path(args.json).write_text(json.dumps(results, indent=1, default=float))
