@@ -696,10 +696,12 @@ def polygon_in_plane_gradient_matrix(mesh) -> sp.csr_matrix:
     def compute():
         nf = mesh.n_faces
         counts = np.tile(np.asarray(mesh.face_sizes(), dtype=np.int64), 2)
-        indptr = np.zeros(2 * nf + 1, dtype=np.int64)
+        # scipy keeps int32 indices when they fit; given int64 it checks and converts them (twice the time)
+        index = np.int32 if max(int(counts.sum()), mesh.n_vertices) < 2 ** 31 else np.int64
+        indptr = np.zeros(2 * nf + 1, dtype=index)
         np.cumsum(counts, out=indptr[1:])
         data = np.empty(indptr[-1])
-        indices = np.empty(indptr[-1], dtype=np.int64)
+        indices = np.empty(indptr[-1], dtype=index)
         groups = polygon_degree_groups(mesh)
         for d, faces, corners, _ in groups:
             grad = _hat_gradients(mesh, faces, corners)[0]                        # (3, d, n)
@@ -1094,7 +1096,8 @@ def polygon_mass_matrix(mesh, method: str = "vectorized") -> sp.csr_matrix:
         for d, faces, corners, _ in polygon_degree_groups(mesh):
             m += np.bincount(corners.ravel(), np.repeat(area[faces] / d, d), minlength=mesh.n_vertices)
         n = mesh.n_vertices
-        return sp.csr_matrix((m, np.arange(n), np.arange(n + 1)), shape=(n, n))
+        index = np.int32 if n < 2 ** 31 - 1 else np.int64          # scipy's own choice: no conversion
+        return sp.csr_matrix((m, np.arange(n, dtype=index), np.arange(n + 1, dtype=index)), shape=(n, n))
     compute = vectorized if method == "vectorized" else lambda: circulation.polygon_mass_matrix(mesh)
     return cached_matrix(mesh, ("polygon_mass_matrix", method), compute)
 

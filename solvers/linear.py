@@ -1361,7 +1361,7 @@ def _upper_on_one_pattern(mats, lower=False):
     if all(np.array_equal(M.indptr, first.indptr) and np.array_equal(M.indices, first.indices) for M in mats[1:]):
         rows = np.repeat(np.arange(n), np.diff(first.indptr))
         keep = first.indices <= rows if lower else first.indices >= rows
-        indptr = np.zeros(n + 1, dtype=np.int64)
+        indptr = np.zeros(n + 1, dtype=first.indices.dtype)       # scipy's index type: no conversion later
         np.cumsum(np.bincount(rows[keep], minlength=n), out=indptr[1:])
         return indptr, first.indices[keep], [M.data[keep] for M in mats]
     triangles = [(sp.tril if lower else sp.triu)(M, format="coo") for M in mats]
