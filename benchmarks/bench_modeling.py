@@ -200,8 +200,9 @@ def bench_remesh(meshes, runs, results, hmesh=None):
             q = modeling.mesh_quality(out, reference=mesh, target_edge_length=L)
             results.setdefault("remesh", {}).setdefault(name, {})[method] = {"seconds": t[method], **{k: q[k] for k in (
                 "faces", "edges_within_target", "min_angle_deg", "hausdorff", "valid", "genus")}}
+            in_range = q["edges_within_target"]
             rows.append([name, method, f"{mesh.n_faces:,} -> {out.n_faces:,}", f"{t[method]:.2f}",
-                         f"{100 * q['edges_within_target']:.1f}% ({'met' if q['edges_within_target'] >= 0.9 else 'missed'})",
+                         f"{100 * in_range:.1f}% ({'met' if in_range >= 0.9 else 'missed'})",
                          f"{q['min_angle_deg']:.1f} ({'met' if q['min_angle_deg'] >= 20 else 'missed'})",
                          f"{q['hausdorff'] / L:.3f} ({'met' if q['hausdorff'] < 0.2 * L else 'missed'})", q["valid"]])
     table("Isotropic remeshing to the mean edge length L, 5 iterations (from (V, F); PyGEL3D: its tools chained, "

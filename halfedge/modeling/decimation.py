@@ -170,8 +170,7 @@ def quadric_minimizers(Q: np.ndarray, a: np.ndarray, b: np.ndarray):
     x[:, 1] = (c01 * b0 + c11 * b1 + c12 * b2) * inverse
     x[:, 2] = (c02 * b0 + c12 * b1 + c22 * b2) * inverse
     if not solved.all():
-        bad = ~solved
-        bad = np.flatnonzero(bad)
+        bad = np.flatnonzero(~solved)
         x[bad] = segment_minimizers(Q.take(bad, axis=1), a.take(bad, axis=0), b.take(bad, axis=0))
     return x, solved
 
@@ -394,8 +393,7 @@ def _select_round(W, a, b, keys, cost, remove, point, faces_gone, need, cos_limi
     blocked = np.zeros(n_v, dtype=bool)
     rank = keys.copy()
     competing = np.flatnonzero(rank < EXCLUDED)
-    late = near_target
-    blockers = np.full(n_v + 1, EXCLUDED, dtype=np.int64) if late else None
+    blockers = np.full(n_v + 1, EXCLUDED, dtype=np.int64) if near_target else None
     passes = 0
     while passes < SELECTION_PASSES and competing.size:
         # slot n_v: deleted edges' -1
@@ -428,7 +426,7 @@ def _select_round(W, a, b, keys, cost, remove, point, faces_gone, need, cos_limi
             blocked[W.tail.take(out.take(np.flatnonzero(out >= 0)) ^ 1)] = True
         alive = rank.take(competing) < EXCLUDED
         near = blocked.take(a.take(competing)) | blocked.take(b.take(competing))
-        if late:                       # they still block the edges of dearer buckets around them
+        if near_target:                # they still block the edges of dearer buckets around them
             waiting = competing[alive & near]
             key = rank.take(waiting) | (np.int64(1) << 32)        # after their bucket's candidates
             np.minimum.at(blockers, a.take(waiting), key)
@@ -502,7 +500,8 @@ def _decimate_rounds(mesh, target_faces, target_error, metric, feature_angle, pr
     compacted = True
     while n_faces > target:
         tail = W.tail
-        a, b = tail[0::2].copy(), tail[1::2].copy()    # contiguous (take is slow with strided indices); -1 at deleted edges
+        # the ends, contiguous (take copies a strided index array each call); -1 at deleted edges
+        a, b = tail[0::2].copy(), tail[1::2].copy()
         if plan is None:
             plan = _plan(W.positions, Q, weight, a, b, constrained, corner, constrained_edge, metric)
         else:                                  # only the edges at a merged vertex changed
@@ -556,7 +555,8 @@ def _decimate_rounds(mesh, target_faces, target_error, metric, feature_angle, pr
             owner = maps.vertices.take(owner)
             v1 = maps.vertices.take(v1)
             Q, weight = Q.compress(kept_v, axis=1), weight.compress(kept_v)
-            constrained, corner, origin = constrained.compress(kept_v), corner.compress(kept_v), origin.compress(kept_v)
+            constrained, corner = constrained.compress(kept_v), corner.compress(kept_v)
+            origin = origin.compress(kept_v)
             constrained_edge = constrained_edge.compress(kept_e)
             face_origin = face_origin.compress(maps.faces >= 0)
             plan = tuple(array.compress(kept_e, axis=0) for array in plan)   # 4x faster than array[mask] on (E, 3)

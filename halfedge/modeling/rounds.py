@@ -502,11 +502,11 @@ class WorkingMesh:
         hmap[kept_h] = np.arange(kept_h.size)
         # take: several times faster than fancy indexing here; a -1 (boundary face, isolated vertex) reads the
         # -1 appended to the map
-        fmap_ = np.append(fmap, -1)
+        face_map = np.append(fmap, -1)
         self.next = hmap.take(self.next.take(kept_h))
         self.prev = hmap.take(self.prev.take(kept_h))
         self.tail = vmap.take(self.tail.take(kept_h))
-        self.face = fmap_.take(self.face.take(kept_h))
+        self.face = face_map.take(self.face.take(kept_h))
         self.vertex_halfedge = np.append(hmap, -1).take(self.vertex_halfedge.take(kept_v))
         self.face_halfedge = hmap.take(self.face_halfedge.take(kept_f))
         self.positions = self.positions.take(kept_v, axis=0)
@@ -571,7 +571,8 @@ EXCLUDED = np.iinfo(np.int64).max
 
 
 def independent_collapses_by_rank(edge_vertices: np.ndarray, rank: np.ndarray, n_vertices: int,
-                                  candidates: np.ndarray | None = None, blockers: np.ndarray | None = None) -> np.ndarray:
+                                  candidates: np.ndarray | None = None,
+                                  blockers: np.ndarray | None = None) -> np.ndarray:
     """:func:`independent_collapses` from distinct int64 keys (smaller is better; :data:`EXCLUDED` excludes).
 
     Lets a caller order once and exclude edges (set their key to
@@ -582,6 +583,8 @@ def independent_collapses_by_rank(edge_vertices: np.ndarray, rank: np.ndarray, n
     ``blockers`` (n_vertices,): the least key, at each vertex, of edges that
     are not candidates but still block the candidates around them (they are
     never taken). ``edge_vertices`` may also be a pair ``(a, b)`` of (E,) arrays.
+    An end of -1 (a deleted edge of an uncompacted mesh) reads and writes the
+    last vertex slot: give ``n_vertices`` one more than the vertices then.
     """
     a, b = (edge_vertices[:, 0], edge_vertices[:, 1]) if isinstance(edge_vertices, np.ndarray) else edge_vertices
     if candidates is None:
