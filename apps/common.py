@@ -234,6 +234,9 @@ def add_heat_arguments(p) -> None:
                         "docs/heat-method.md)")
     p.add_argument("--boundary", choices=solvers.BOUNDARY_CONDITIONS, default=None,
                    help="heat boundary condition on meshes with boundary (default: the library's rule)")
+    p.add_argument("--shift", choices=solvers.heat.SHIFTS, default=None,
+                   help="how the distance's constant is fixed: 0 at the source ('source', the practical's) or "
+                        "fit on the source's one ring ('one_ring'); default: the library's rule")
     p.add_argument("--solver", default="auto",
                    help="linear solver backend: auto, scipy, cholespy, pardiso, amg (default auto)")
     p.add_argument("--cotan", action="store_true",
@@ -254,13 +257,14 @@ def make_solver(mesh, args, log: Log):
     intrinsic = not getattr(args, "cotan", False)
     refine = getattr(args, "refine", False)
     n = fmt_count(mesh.n_vertices)
+    settings = dict(t_coef=args.t_coef, boundary=args.boundary, shift=getattr(args, "shift", None),
+                    backend=args.solver)
     warm_up_backend(args.solver, log, mesh.n_vertices)
     if not mesh.is_triangle_mesh():
         if refine:
             raise ValueError("--refine runs on an intrinsic triangulation: a polygon mesh needs triangles "
                              "(triangulate it first)")
-        solver = solvers.HeatGeodesics(mesh, t_coef=args.t_coef, boundary=args.boundary, backend=args.solver,
-                                       intrinsic_delaunay=False)
+        solver = solvers.HeatGeodesics(mesh, **settings, intrinsic_delaunay=False)
         with log.stage("assembling the polygon operators (de Goes et al. 2020): L, M, gradient, divergence",
                        key="assemble"):
             ops.polygon_laplacian(mesh)
@@ -270,8 +274,7 @@ def make_solver(mesh, args, log: Log):
         if not intrinsic:
             raise ValueError("--refine runs on an intrinsic triangulation: it cannot be combined with --cotan")
         with log.stage(f"intrinsic Delaunay refinement (min angle {args.min_angle:g} degrees)", key="assemble"):
-            solver = solvers.HeatGeodesics(mesh, t_coef=args.t_coef, boundary=args.boundary, backend=args.solver,
-                                           refine=True, min_angle=args.min_angle)
+            solver = solvers.HeatGeodesics(mesh, **settings, refine=True, min_angle=args.min_angle)
         tri = solver.intrinsic
         info = tri.refinement
         log.info(f"  {fmt_count(tri.n_insertions)} insertions ({fmt_count(info['n_boundary_splits'])} on the "
@@ -284,11 +287,10 @@ def make_solver(mesh, args, log: Log):
         n = fmt_count(tri.n_vertices)
     elif intrinsic:
         with log.stage("intrinsic Delaunay triangulation (edge flips by lengths)", key="assemble"):
-            solver = solvers.HeatGeodesics(mesh, t_coef=args.t_coef, boundary=args.boundary, backend=args.solver)
+            solver = solvers.HeatGeodesics(mesh, **settings)
         log.info(f"  {solver.intrinsic.n_flips} edge flips")
     else:
-        solver = solvers.HeatGeodesics(mesh, t_coef=args.t_coef, boundary=args.boundary, backend=args.solver,
-                                       intrinsic_delaunay=False)
+        solver = solvers.HeatGeodesics(mesh, **settings, intrinsic_delaunay=False)
         with log.stage("assembling L, M, the gradient and divergence matrices", key="assemble"):
             ops.cotan_laplacian(mesh)
             ops.mass_matrix(mesh)
@@ -299,7 +301,8 @@ def make_solver(mesh, args, log: Log):
     backends = sorted({getattr(f, "backend", "?") for f in solver.factorizations.values()})
     log.info(f"  factorizations: {', '.join(solver.factorizations)} (backend {', '.join(backends)})")
     if solver.default_reason:
-        log.detail(f"  default t_coef {solver.t_coef:g}, boundary {solver.boundary} ({solver.default_reason})")
+        log.detail(f"  default t_coef {solver.t_coef:g}, boundary {solver.boundary}, shift {solver.shift} "
+                   f"({solver.default_reason})")
     return solver
 
 

@@ -16,7 +16,8 @@ DESCRIPTION = """\
 Questions 10-12: the heat method (halfedge.solvers.HeatGeodesics).
   1. heat:     (M + t L) u = delta_sources
   2. X = -grad u / |grad u|
-  3. Poisson:  L phi = -div(X) / 2, shifted to 0 at the sources.
+  3. Poisson:  L phi = -div(X) / 2, shifted to 0 at the sources (by default
+     fit on their one rings, except on closed meshes of varying curvature).
 Everything that does not depend on the source is built once: the
 factorizations of M + tL and L. Changing the source (Q12) changes only the
 right-hand side: the command times a second query from another vertex to
@@ -198,7 +199,8 @@ def make_gui(viewer, solver, state, args, log):
             ui["t_coef"] = value
         if psim.Button("refactorize with this t_coef"):
             start = time.perf_counter()
-            ui["solver"] = type(solver)(mesh, t_coef=ui["t_coef"], boundary=args.boundary, backend=args.solver,
+            ui["solver"] = type(solver)(mesh, t_coef=ui["t_coef"], boundary=solver.boundary, shift=solver.shift,
+                                        backend=args.solver,
                                         intrinsic_delaunay=solver.intrinsic_delaunay, refine=solver.refine,
                                         min_angle=args.min_angle)
             ui["solver"].precompute()

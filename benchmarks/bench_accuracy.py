@@ -46,7 +46,7 @@ import halfedge as he
 import halfedge.operators as ops
 from halfedge import shapes
 from halfedge.solvers import HeatGeodesics
-from halfedge.solvers.heat import curvature_variation, default_settings
+from halfedge.solvers.heat import SHIFTS, curvature_variation, default_settings, default_shift
 
 REPO = Path(__file__).resolve().parents[1]
 DATA = REPO.parent / "shared" / "data"
@@ -312,7 +312,7 @@ def mesh_properties(mesh):
             "curvature_variation": curvature_variation(mesh), "min_angle": float(ang.min()),
             "max_angle": float(ang.max()), "obtuse_fraction": float((ang > 90).any(1).mean()),
             "valence_std": float(deg.std()) if deg.size else 0.0,
-            "default": list(default_settings(mesh)[:2])}
+            "default": [*default_settings(mesh)[:2], default_shift(mesh)]}
 
 
 def switches(mesh):
@@ -324,6 +324,8 @@ def switches(mesh):
         for bc in ("neumann", "average", "dirichlet"):
             out[f"ours (boundary={bc})"] = {"boundary": bc}
     out["ours (mass=voronoi)"] = {"mass": "voronoi"}
+    for shift in SHIFTS:
+        out[f"ours (shift={shift})"] = {"shift": shift}
     if "refine" in inspect.signature(HeatGeodesics).parameters:
         out["ours (refine=True)"] = {"refine": True}
     return out
@@ -463,7 +465,8 @@ def table(result, switch_columns=True):
     out = ["| " + " | ".join(head) + " |", "|---|---|---:|---|" + "---:|" * (len(head) - 4)]
     for name, e in cases.items():
         m, v = e["methods"], e["verdict"]
-        cells = [name, e.get("kind", ""), f"{e['n_vertices']:,}", f"{e['default'][0]:g}, {e['default'][1]}"]
+        rule = ", ".join(f"{x:g}" if isinstance(x, float) else str(x) for x in e["default"])
+        cells = [name, e.get("kind", ""), f"{e['n_vertices']:,}", rule]
         for c in cols:
             r = m.get(c)
             if r is None:

@@ -13,7 +13,8 @@ reference :func:`halfedge.solvers.geodesics_in_heat`:
   points in faces) and their integrated Dirac deltas;
 * :func:`lost_heat`, :func:`patch_underflow`: where the heat underflows to
   0, the direction field is taken from the heat at 2t, 4t, ...;
-* :func:`shift_to_sources`: one constant per component and field;
+* :func:`shift_to_sources`: one constant per component and field, fit at
+  the source corners or (:func:`one_ring_fit`) on the rings around them;
 * :class:`Workspace`, :func:`batch_width`, :func:`store_fields`: the work
   arrays and batches of :meth:`HeatGeodesics.distances`;
 * :class:`Report`: the warnings of one public call.
@@ -38,6 +39,7 @@ __all__ = [
     "HeatUnderflowWarning", "HeatUnderflowError", "HeatOperators", "mesh_operators", "intrinsic_operators",
     "decouple", "fortran_copy", "Workspace", "batch_width", "store_fields", "Sources", "parse_sources", "source_points", "face_points",
     "heat_rhs", "clear_rhs", "unit_rescaled", "lost_heat", "patch_underflow", "shift_to_sources",
+    "vertex_fan", "cone_distance", "one_ring_fit", "SHIFTS",
     "negative_heat", "negative_distance", "Report",
 ]
 
@@ -61,6 +63,10 @@ CSR_DIVERGENCE_MAX_FACES = 65536
 LOST_HEAT = 1e-318
 #: The underflow fallback tries the heat at 2t, 4t, ..., 2**MAX_DOUBLINGS t.
 MAX_DOUBLINGS = 10
+
+#: How the distance's constant is fixed: 0 at the source corners (the practical's), or fit on the
+#: one rings around them (:func:`one_ring_fit`).
+SHIFTS = ("source", "one_ring")
 
 #: Warn when min(d) < -NEGATIVE_TOLERANCE * max(d): far more than the method's own error near a source.
 NEGATIVE_TOLERANCE = 0.05
@@ -526,9 +532,9 @@ def store_fields(out, start, fields):
 class Sources:
     """Parsed source set: corner vertices with weights, and expected distances for the shift."""
 
-    __slots__ = ("verts", "weights", "expected", "text", "vertex")
+    __slots__ = ("verts", "weights", "expected", "text", "vertex", "fit")
 
-    def __init__(self, verts, weights, expected, text, vertex=None):
+    def __init__(self, verts, weights, expected, text, vertex=None, fit=None):
         self.verts = verts          # (n,) int64 vertex ids (three per point source)
         self.weights = weights      # (n,) float heat injected at each (barycentric coordinates)
         self.expected = expected    # (n,) exact distance from the source point to that vertex
@@ -536,6 +542,8 @@ class Sources:
         # the vertex id when the set is that one vertex (weight 1, expected distance 0): the
         # right-hand side is a unit column and the shift is phi at that vertex (the fast paths)
         self.vertex = vertex
+        # (verts, weights, expected) the shift is fit on instead of the corners: one_ring_fit
+        self.fit = fit
 
 
 # weights and expected distances of a one-vertex source set, shared by all of them (read-only)
@@ -556,7 +564,10 @@ def _is_point(x):
     """A (face, barycentric) pair: a 2-sequence whose second item is a 3-sequence."""
     if isinstance(x, (tuple, list)) and len(x) == 2 and _is_int(x[0]):
         b = x[1]
-        return isinstance(b, (tuple, list, np.ndarray)) and np.ndim(b) == 1 and len(b) == 3
+        if isinstance(b, np.ndarray):
+            return b.ndim == 1 and b.size == 3
+        # (not np.ndim: a sequence such as [40, (30, (0.2, 0.3, 0.5))] is ragged, and numpy raises on it)
+        return isinstance(b, (tuple, list)) and len(b) == 3 and all(_is_real(c) for c in b)
     return False
 
 
@@ -673,6 +684,186 @@ def parse_sources(mesh, sources):
         expected.extend(dist.tolist())
     vertex = verts[0] if len(items) == 1 and _is_int(items[0]) else None
     return Sources(np.array(verts, np.int64), np.array(weights), np.array(expected), repr(sources), vertex)
+
+
+# ------------------------------------------------------------------------------ the one-ring fit
+
+def vertex_fan(mesh, positions, v):
+    """The fan of vertex ``v`` by circulation: its ring and the ring's polar coordinates on the cone of ``v``.
+
+    Walks ``mesh.outgoing_halfedges(v)`` (counter-clockwise; on the boundary
+    from the interior halfedge along one boundary edge to the outgoing
+    boundary halfedge). The angle coordinate of each outgoing halfedge is the
+    sum of the corner angles at ``v`` before it, so the fan laid out flat is
+    the cone of ``v``: ``(r, theta)`` polar coordinates in which every face of
+    the fan is its own triangle, unbent.
+
+    Returns
+    -------
+    halfedges : (n,) int64 array
+        The outgoing halfedges, in order.
+    tips : (n,) int64 array
+        The ring vertices (their tips).
+    lengths : (n,) float array
+        The edge lengths ``|p_tip - p_v|``: the exact distances on the surface.
+    theta : (n,) float array
+        The angle coordinate of each halfedge, ``theta[0] = 0``.
+    total : float or None
+        The angle sum of ``v`` (the cone's angle) when the fan is closed,
+        None for a boundary vertex (the fan is open and nothing wraps).
+    """
+    hs = np.fromiter(mesh.outgoing_halfedges(v), np.int64)
+    tips = np.fromiter(mesh.adjacent_vertices(v), np.int64, hs.size)     # the same walk: tip of each
+    edges = positions[tips] - positions[v]
+    lengths = np.sqrt(np.einsum("ij,ij->i", edges, edges))
+    nxt = np.roll(edges, -1, axis=0)                 # the corner of face(h_i) lies between h_i and h_(i+1)
+    corner = np.arctan2(np.linalg.norm(np.cross(edges, nxt), axis=1), np.einsum("ij,ij->i", edges, nxt))
+    closed = hs.size > 0 and mesh.face(int(hs[-1])) >= 0
+    theta = np.concatenate([[0.0], np.cumsum(corner[:-1])]) if hs.size else np.zeros(0)
+    return hs, tips, lengths, theta, (float(corner.sum()) if closed else None)
+
+
+def cone_distance(r, theta_p, lengths, theta, total):
+    """Distances from the point ``(r, theta_p)`` to the points ``(lengths, theta)`` on the cone of a vertex.
+
+    The straight segment in the unrolled fan when the angle between them is
+    below pi (the shorter way round on a closed fan), else the path through
+    the apex, ``r + length``: the exact geodesic distance on the cone.
+    """
+    delta = np.abs(theta - theta_p)
+    if total is not None:
+        delta = np.minimum(delta, total - delta)
+    straight = np.sqrt(np.maximum(r * r + lengths * lengths - 2.0 * r * lengths * np.cos(delta), 0.0))
+    return np.where(delta < np.pi, straight, r + lengths)
+
+
+def _fan_entries(mesh, P, k, weight, r=0.0, toward=None, in_face=None, point=None):
+    """(ring vertices, expected distances, weights) of corner ``k`` for a source point near it.
+
+    The point is at distance ``r`` from ``k``: along the halfedge to ``toward``
+    (an edge point), inside face ``in_face`` at ``point`` (a face point), or
+    at ``k`` itself (``r = 0``, a vertex source).
+    """
+    hs, tips, lengths, theta, total = vertex_fan(mesh, P, k)
+    if tips.size == 0:
+        return tips, lengths, lengths
+    if r == 0.0:
+        expected = lengths
+    else:
+        if toward is not None:
+            theta_p = theta[np.flatnonzero(tips == toward)[0]]
+        else:
+            i = next(i for i, h in enumerate(hs) if mesh.face(int(h)) == in_face)
+            a, b = P[tips[i]] - P[k], point - P[k]
+            theta_p = theta[i] + np.arctan2(np.linalg.norm(np.cross(a, b)), a @ b)
+        expected = cone_distance(r, theta_p, lengths, theta, total)
+    return tips, expected, np.full(tips.size, weight / tips.size)
+
+
+def one_ring_fit(mesh, sources):
+    """Where and to what the distance's constant is fit with ``shift="one_ring"``: (verts, weights, expected).
+
+    The Poisson step's solution is a cone at a source vertex, and a linear
+    element cannot carry a cone's apex: its value there is off by a fraction
+    of an edge length, and a shift that makes it 0 moves the whole field by
+    that much. This fit takes the constant from the vertices *around* the
+    source instead, where the distance is smooth and known exactly:
+
+    * a source vertex ``s``: its one ring, each neighbour ``j`` expected at the
+      edge length ``|p_j - p_s|``, weight ``1 / deg(s)``;
+    * a point in a face or on an edge: the one rings of its corners, each
+      corner ``k`` with its barycentric weight spread over its ring, each ring
+      vertex expected at its exact distance from the point on the cone of
+      ``k`` (:func:`cone_distance`). As the point moves to a corner this
+      becomes that vertex's fit, so the distance is continuous in the source.
+
+    With several sources a vertex in more than one ring takes the smallest
+    expected distance and the sum of the weights; source vertices themselves
+    are left out of the fit (they are apexes), and the shifted distance is set
+    to its exact value 0 there. When nothing is left (every neighbour is a
+    source, or the source is isolated) the source corners themselves are used,
+    which is ``shift="source"``. The fit is always on the input mesh (its
+    vertices are the first ``V`` of an intrinsic or refined triangulation).
+
+    Parameters
+    ----------
+    mesh : SurfaceMesh
+    sources :
+        What :func:`parse_sources` accepts (validated by it).
+
+    Returns
+    -------
+    verts : (n,) int64 array
+    weights : (n,) float array
+        Positive; they sum to the number of source items.
+    expected : (n,) float array
+    zeros : (m,) int64 array
+        The source vertices (vertex items, and points that are a vertex:
+        ``t`` of 0 or 1, a barycentric coordinate of 1), where the distance
+        is 0.
+
+    Examples
+    --------
+    >>> import halfedge as he
+    >>> grid = he.shapes.grid(2, 2)                     # vertex 4 is the middle one
+    >>> verts, weights, expected, zeros = one_ring_fit(grid, 4)
+    >>> sorted(verts.tolist()) == sorted(grid.adjacent_vertices(4))
+    True
+    >>> bool(abs(weights.sum() - 1.0) < 1e-12)
+    True
+    """
+    P = np.asarray(mesh.positions, dtype=float)
+    if _is_int(sources):                                 # the common case: the ring and its edge lengths
+        v = _source_vertex(sources, mesh.n_vertices)
+        ring = np.fromiter(mesh.adjacent_vertices(v), np.int64)
+        zeros = np.array([v], np.int64)
+        if ring.size == 0:
+            return zeros, np.ones(1), np.zeros(1), zeros
+        edges = P[ring] - P[v]
+        return ring, np.full(ring.size, 1.0 / ring.size), np.sqrt(np.einsum("ij,ij->i", edges, edges)), zeros
+    parsed = parse_sources(mesh, sources)                # validates every item
+    if _is_point(sources) or _is_edge_point(sources):
+        items = [sources]
+    else:
+        items = sources.tolist() if isinstance(sources, np.ndarray) else list(sources)
+    fv = mesh.fv_indices()
+    parts = []
+    apexes = set()
+    for item in items:
+        if _is_int(item):
+            apexes.add(int(item))
+            parts.append(_fan_entries(mesh, P, int(item), 1.0))
+        elif _is_edge_point(item):
+            ends, w, dist = _edge_point_ends(mesh, item)
+            for k, other, wk, rk in ((ends[0], ends[1], w[0], dist[0]), (ends[1], ends[0], w[1], dist[1])):
+                if wk == 1.0:                                # the point is that vertex
+                    apexes.add(int(k))
+                if wk > 0:
+                    parts.append(_fan_entries(mesh, P, int(k), wk, rk, toward=int(other)))
+        else:
+            corners, w, dist = _point_corners(mesh, item)
+            f = int(item[0])
+            point = w @ P[fv[f, :3]]
+            for k, wk, rk in zip(corners, w, dist):
+                if wk == 1.0:
+                    apexes.add(int(k))
+                if wk > 0:
+                    parts.append(_fan_entries(mesh, P, int(k), wk, rk, in_face=f, point=point))
+    verts = np.concatenate([p[0] for p in parts])
+    expected = np.concatenate([p[1] for p in parts])
+    weights = np.concatenate([p[2] for p in parts])
+    zeros = np.fromiter(apexes, np.int64, len(apexes))
+    if apexes:
+        keep = ~np.isin(verts, zeros)
+        verts, expected, weights = verts[keep], expected[keep], weights[keep]
+    if verts.size == 0:
+        return parsed.verts, parsed.weights, parsed.expected, zeros
+    ids, inverse = np.unique(verts, return_inverse=True)
+    if ids.size == verts.size:
+        return verts, weights, expected, zeros
+    smallest = np.full(ids.size, np.inf)
+    np.minimum.at(smallest, inverse, expected)
+    return ids, np.bincount(inverse, weights, ids.size), smallest, zeros
 
 
 def _check_repeated_vertices(items) -> None:
@@ -793,26 +984,48 @@ def shift_to_sources(phi, parsed, labels, n_components):
     """phi shifted per (component, field) to ~0 on the sources; inf on components without one: (V, k).
 
     The constant makes the weighted mean of ``phi - expected`` over the
-    source corners 0: for one source vertex that is ``phi`` there.  ``phi``
-    is shifted in place when the mesh has one component.
+    source corners 0 (for one source vertex that is ``phi`` there), or over
+    the vertices of ``s.fit`` when a set has one (``shift="one_ring"``:
+    :func:`one_ring_fit`).  ``phi`` is shifted in place when the mesh has
+    one component.
     """
     k = phi.shape[1]
-    if n_components == 1 and all(s.vertex is not None for s in parsed):
+    if n_components == 1 and all(s.vertex is not None and s.fit is None for s in parsed):
         # one vertex per source set (weight 1, expected 0): the general formula below gives this value
         phi -= phi[parsed[0].vertex, 0] if k == 1 else phi[[s.vertex for s in parsed], np.arange(k)]
+        return phi
+    if n_components == 1:
+        fits = [s.fit if s.fit is not None else (s.verts, s.weights, s.expected, s.verts[:0]) for s in parsed]
+        if k == 1:
+            verts, weights, expected, zeros = fits[0]
+            phi -= (weights @ (phi[verts, 0] - expected)) / weights.sum()
+            phi[zeros, 0] = 0.0                                 # the exact value at a source vertex
+            return phi
+        # all fields at once: one gather and two bincounts instead of a loop of small products
+        sizes = np.array([f[0].size for f in fits])
+        cols = np.repeat(np.arange(k), sizes)
+        verts = np.concatenate([f[0] for f in fits])
+        weights = np.concatenate([f[1] for f in fits])
+        misfit = weights * (phi[verts, cols] - np.concatenate([f[2] for f in fits]))
+        phi -= np.bincount(cols, misfit, k) / np.bincount(cols, weights, k)
+        zeros = np.concatenate([f[3] for f in fits])
+        if zeros.size:
+            phi[zeros, np.repeat(np.arange(k), [f[3].size for f in fits])] = 0.0
         return phi
     shift = np.zeros((n_components, k))
     wsum = np.zeros((n_components, k))
     for j, s in enumerate(parsed):
-        c = labels[s.verts]
-        np.add.at(shift[:, j], c, s.weights * (phi[s.verts, j] - s.expected))
-        np.add.at(wsum[:, j], c, s.weights)
+        verts, weights, expected = s.fit[:3] if s.fit is not None else (s.verts, s.weights, s.expected)
+        c = labels[verts]
+        np.add.at(shift[:, j], c, weights * (phi[verts, j] - expected))
+        np.add.at(wsum[:, j], c, weights)
     sourced = wsum > 0
     shift = np.where(sourced, shift / np.where(sourced, wsum, 1.0), 0.0)
-    if n_components == 1:
-        phi -= shift[0]
-        return phi
-    return np.where(sourced[labels], phi - shift[labels], np.inf)
+    out = np.where(sourced[labels], phi - shift[labels], np.inf)
+    for j, s in enumerate(parsed):
+        if s.fit is not None:
+            out[s.fit[3], j] = 0.0
+    return out
 
 
 # ------------------------------------------------------------------------------ underflow and checks

@@ -55,9 +55,11 @@ from ._heat_engine import (
     mesh_operators,
     negative_distance,
     negative_heat,
+    one_ring_fit,
     parse_sources,
     patch_underflow,
     polygon_operators,
+    SHIFTS,
     shift_to_sources,
     source_points,
     store_fields,
@@ -66,9 +68,10 @@ from ._heat_engine import (
 
 __all__ = ["HeatGeodesics", "geodesic_distance", "HeatUnderflowError", "HeatUnderflowWarning",
            "BOUNDARY_CONDITIONS", "INTRINSIC_MOLLIFY_FACTOR", "REFINE_RESOLUTION", "FIRST_USE_QDLDL_MAX_N",
-           "default_settings",
+           "default_settings", "default_shift", "corner_turning", "SHIFTS",
            "curvature_variation", "DEFAULT_T_COEF", "CONSTANT_CURVATURE_T_COEF", "BOUNDARY_T_COEF",
-           "CONSTANT_CURVATURE_TOLERANCE", "parse_sources", "source_points"]
+           "POLYGON_T_COEF", "REFINED_CONSTANT_CURVATURE_T_COEF", "CONSTANT_CURVATURE_TOLERANCE", "CORNER_DEGREES",
+           "parse_sources", "source_points", "one_ring_fit"]
 
 #: Boundary conditions for the heat step on meshes with boundary.
 BOUNDARY_CONDITIONS = ("neumann", "dirichlet", "average")
@@ -88,11 +91,21 @@ DEFAULT_T_COEF = 0.8
 #: ... on closed meshes of constant Gaussian curvature (spheres: the heat kernel is radially symmetric,
 #: so a longer time does not bend the direction field and only averages the discretisation noise) ...
 CONSTANT_CURVATURE_T_COEF = 2.0
-#: ... and on meshes with boundary, where the heat is the average of its Neumann and Dirichlet solutions.
-BOUNDARY_T_COEF = 1.0
+#: ... on meshes with boundary, where the heat is the average of its Neumann and Dirichlet solutions ...
+BOUNDARY_T_COEF = 0.8
+#: ... except on polygons of constant curvature (a disk whose boundary turns only at its corners: straight
+#: sides, at which the averaged condition cancels the mirror image of the heat, so that, as on a sphere,
+#: a longer time only averages the discretisation noise).
+POLYGON_T_COEF = 1.4
 #: "Constant Gaussian curvature": :func:`curvature_variation` (the area-weighted standard deviation of
 #: the two-ring averaged Gaussian curvature, times the area over 4 pi) is below this.
 CONSTANT_CURVATURE_TOLERANCE = 0.5
+#: ``refine=True`` where the curvature is constant: on the fine, irregular refined triangulation a longer
+#: time averages out the direction noise that shorter ones leave (docs/heat-method.md).
+REFINED_CONSTANT_CURVATURE_T_COEF = 4.0
+#: A boundary vertex is a corner when the boundary turns there by more than this (degrees); a boundary
+#: "turns at its corners" when they hold more than half of its total turning (:func:`corner_turning`).
+CORNER_DEGREES = 30.0
 
 #: Intrinsic mollification of ``intrinsic_delaunay=True`` (geometry-central's robust heat method uses 1e-5):
 #: lengths grow only where a triangle is within 1e-5 mean edge lengths of degenerate.
@@ -155,17 +168,103 @@ def curvature_variation(mesh, mean_edge_length=None):
     return float(np.sqrt((a * (k - mean) ** 2).sum() / a.sum()) * area.sum() / (4.0 * np.pi))
 
 
+def corner_turning(mesh):
+    """The fraction of the boundary's turning that happens at its corners (0 on a closed mesh).
+
+    The boundary turns at a boundary vertex by ``pi`` minus its angle sum (its
+    geodesic curvature); a corner turns by more than ``CORNER_DEGREES``. A
+    polygon (a grid, a strip, a parallelogram) turns only at its corners (1.0);
+    a round disk turns a little at every vertex (0.0); a scanned patch's ragged
+    boundary lies in between.
+
+    Returns
+    -------
+    float
+        In [0, 1]; 0.0 when the boundary does not turn at all (a cylinder).
+
+    Examples
+    --------
+    >>> import halfedge as he
+    >>> corner_turning(he.shapes.grid(6, 6))
+    1.0
+    >>> corner_turning(he.shapes.disk(8))
+    0.0
+    """
+    boundary = np.asarray(mesh.boundary_vertex_mask())
+    if not boundary.any():
+        return 0.0
+    fv = np.asarray(mesh.fv_indices())
+    angle_sum = np.bincount(fv.ravel(), weights=np.asarray(ops.corner_angles(mesh)).ravel(),
+                            minlength=mesh.n_vertices)
+    turning = np.abs(np.pi - angle_sum[boundary])
+    total = turning.sum()
+    if not total > 1e-9:
+        return 0.0
+    return float(turning[turning > np.radians(CORNER_DEGREES)].sum() / total)
+
+
+def _is_a_disk(mesh):
+    """Euler characteristic 1 over the vertices in faces (isolated vertices do not count)."""
+    used = int((np.asarray(mesh.vertex_halfedge) >= 0).sum())
+    return used - mesh.n_edges + mesh.n_faces == 1
+
+
+def _rule(mesh, intrinsic_delaunay=True, refine=False):
+    """(t_coef, boundary, shift, reason): the default rule (see :func:`default_settings`)."""
+    if not intrinsic_delaunay:
+        return 1.0, "neumann", "source", "the practical's method (intrinsic_delaunay=False)"
+    variation = curvature_variation(mesh)
+    constant = variation < CONSTANT_CURVATURE_TOLERANCE
+    if refine and constant:
+        return (REFINED_CONSTANT_CURVATURE_T_COEF, "neumann" if mesh.is_closed() else "average", "one_ring",
+                f"refine=True, constant Gaussian curvature ({variation:.2g})")
+    if mesh.is_closed():
+        if constant:
+            return (CONSTANT_CURVATURE_T_COEF, "neumann", "one_ring",
+                    f"closed, constant Gaussian curvature ({variation:.2g})")
+        return DEFAULT_T_COEF, "neumann", "source", f"closed, varying Gaussian curvature ({variation:.2g})"
+    if constant and mesh.n_boundary_loops == 1 and _is_a_disk(mesh):
+        corners = corner_turning(mesh)
+        if corners > 0.5:
+            return (POLYGON_T_COEF, "average", "one_ring",
+                    f"with boundary, a polygon of constant Gaussian curvature ({variation:.2g}; "
+                    f"{corners:.0%} of the boundary's turning at corners)")
+    return (BOUNDARY_T_COEF, "average", "one_ring",
+            f"with boundary, {'constant' if constant else 'varying'} Gaussian curvature ({variation:.2g})")
+
+
+def default_shift(mesh, intrinsic_delaunay=True):
+    """The ``shift`` that ``HeatGeodesics(mesh)`` uses by default: ``"source"`` or ``"one_ring"``.
+
+    ``"source"`` on closed meshes whose Gaussian curvature varies and with
+    ``intrinsic_delaunay=False`` (the practical's), ``"one_ring"`` elsewhere
+    (:func:`default_settings` states the whole rule).
+
+    Examples
+    --------
+    >>> import halfedge as he
+    >>> default_shift(he.shapes.torus(32, 16)), default_shift(he.shapes.grid(6, 6))
+    ('source', 'one_ring')
+    """
+    return _rule(mesh, intrinsic_delaunay)[2]
+
+
 def default_settings(mesh, intrinsic_delaunay=True, mean_edge_length=None):
     """The ``t_coef`` and boundary condition that ``HeatGeodesics(mesh)`` uses by default.
 
     The rule, chosen on the accuracy battery of ``python -m benchmarks --stage
-    accuracy`` (docs/heat-method.md): on the intrinsic Delaunay triangulation,
-    with the average of the Neumann and Dirichlet heat on a mesh with
-    boundary, **t_coef = 2 where the Gaussian curvature is constant
-    (spheres, flat sheets: :func:`curvature_variation` below
-    ``CONSTANT_CURVATURE_TOLERANCE``), else 0.8 on a closed mesh and 1 on a
-    mesh with boundary**. With ``intrinsic_delaunay=False`` the defaults
-    are the practical's (``t_coef = 1``, Neumann), so that the solver equals
+    accuracy`` (docs/heat-method.md), on the intrinsic Delaunay triangulation:
+    **on a closed mesh, Neumann and t_coef = 2 where the Gaussian curvature is
+    constant (:func:`curvature_variation` below
+    ``CONSTANT_CURVATURE_TOLERANCE``), 0.8 where it varies; on a mesh with
+    boundary, the average of the Neumann and Dirichlet heat with t_coef = 1.4
+    on a polygon of constant curvature (one boundary loop of a disk, turning
+    at its corners: :func:`corner_turning` above 0.5) and 0.8 elsewhere; the
+    distance's constant is fit on the sources' one rings
+    (``shift="one_ring"``) except on closed meshes of varying curvature,
+    where it is 0 at the sources** (:func:`default_shift`). With
+    ``intrinsic_delaunay=False`` the defaults are the practical's
+    (``t_coef = 1``, Neumann, ``shift="source"``), so that the solver equals
     :func:`halfedge.solvers.geodesics_in_heat`.
 
     Parameters
@@ -173,7 +272,7 @@ def default_settings(mesh, intrinsic_delaunay=True, mean_edge_length=None):
     mesh : SurfaceMesh
     intrinsic_delaunay : bool
     mean_edge_length : float, optional
-        ``h`` of the curvature test (default: the mesh's).
+        Unused (kept for the callers of the first version of the rule).
 
     Returns
     -------
@@ -189,18 +288,13 @@ def default_settings(mesh, intrinsic_delaunay=True, mean_edge_length=None):
     (2.0, 'neumann')
     >>> default_settings(he.shapes.torus(32, 16))[:2]
     (0.8, 'neumann')
-    >>> default_settings(he.shapes.disk(4))[:2]          # flat: constant curvature
-    (2.0, 'average')
+    >>> default_settings(he.shapes.grid(6, 6))[:2]       # a flat polygon
+    (1.4, 'average')
+    >>> default_settings(he.shapes.disk(4))[:2]          # flat, but a round boundary
+    (0.8, 'average')
     """
-    if not intrinsic_delaunay:
-        return 1.0, "neumann", "the practical's method (intrinsic_delaunay=False)"
-    closed = mesh.is_closed()
-    boundary = "neumann" if closed else "average"
-    where = "closed" if closed else "with boundary"
-    variation = curvature_variation(mesh, mean_edge_length)
-    if variation < CONSTANT_CURVATURE_TOLERANCE:
-        return CONSTANT_CURVATURE_T_COEF, boundary, f"{where}, constant Gaussian curvature ({variation:.2g})"
-    return (DEFAULT_T_COEF if closed else BOUNDARY_T_COEF), boundary, f"{where}, varying Gaussian curvature ({variation:.2g})"
+    t_coef, boundary, _, reason = _rule(mesh, intrinsic_delaunay)
+    return t_coef, boundary, reason
 
 
 class HeatGeodesics:
@@ -217,10 +311,11 @@ class HeatGeodesics:
         Time step ``t = t_coef * h^2``, h the mean edge length (of the
         intrinsic triangulation by default).  Default (``None`` or
         ``"auto"``): the rule of :func:`default_settings`, chosen on the
-        accuracy battery (docs/heat-method.md): **2 where the Gaussian
-        curvature is constant (spheres, flat sheets), else 0.8 on a closed
-        mesh and 1 on a mesh with boundary** (``t_coef = 1`` with
-        ``intrinsic_delaunay=False``, the practical's).  Larger ``t`` smooths
+        accuracy battery (docs/heat-method.md): **2 on closed meshes of
+        constant Gaussian curvature (spheres), 1.4 on polygons of constant
+        curvature (flat sheets with straight sides), else 0.8**
+        (``t_coef = 1`` with ``intrinsic_delaunay=False``, the practical's;
+        4 where the curvature is constant with ``refine=True``).  Larger ``t`` smooths
         the distance (more robust on bad meshes, less accurate near the
         source and where the curvature varies); smaller ``t`` is sharper but
         the heat underflows on large meshes (:class:`HeatUnderflowWarning`).
@@ -231,8 +326,8 @@ class HeatGeodesics:
         towards the boundary) or ``"average"``, the mean of the two heat
         solutions (the paper's section 3.2.2, libigl's choice).  Default
         (``None`` or ``"auto"``): ``"average"`` with the intrinsic Delaunay
-        triangulation (it beats Neumann on the battery's scanned and flat
-        meshes: 0.31% against 0.66% on a scanned patch), ``"neumann"`` with
+        triangulation, refined or not (it beats Neumann on the battery's
+        scanned and flat meshes), ``"neumann"`` with
         ``intrinsic_delaunay=False`` (the practical's).  Irrelevant on closed
         meshes.  The Poisson step always has natural boundary conditions.
     backend : str
@@ -298,9 +393,10 @@ class HeatGeodesics:
         of them (their locations: ``intrinsic.vertex_positions()``). Points on
         edges and in faces are located in the refined triangles (an
         ``(edge, t)`` point as the same point in a face of the edge).
-        ``t_coef`` follows the same default rule (decided on the input
-        mesh), with ``h`` the refined triangulation's mean edge length; the
-        default ``boundary`` is Neumann. Default False.
+        ``t_coef``, ``boundary`` and ``shift`` follow the same default rule
+        (decided on the input mesh), with ``h`` the refined triangulation's
+        mean edge length, except ``t_coef = 4`` where the curvature is
+        constant (``REFINED_CONSTANT_CURVATURE_T_COEF``). Default False.
     min_angle : float
         The angle bound of the refinement in degrees, in (0, 30] (default 25).
     max_insertions : int or None
@@ -321,6 +417,20 @@ class HeatGeodesics:
         potpourri3d's ``PolygonMeshHeatSolver``); used on polygon meshes only
         (it has no effect on triangles). It changes the accuracy
         (docs/heat-method.md, "Polygon meshes").
+    shift : {"source", "one_ring"} or "auto", optional
+        How the Poisson solution's free constant is fixed. ``"source"``: the
+        distance is 0 at the sources (the practical's; the weighted mean
+        over a point source's corners, see Notes). ``"one_ring"``: the
+        constant is fit on the vertices around the sources, where the
+        distance is known exactly and the solution is smooth
+        (:func:`one_ring_fit`): the Poisson
+        solution is a cone at a source vertex, whose apex a linear element
+        cannot carry, so its value there is off by a fraction of an edge
+        length and the source shift moves the whole field by that much. The
+        distance is still exactly 0 at source vertices. Default (``None``
+        or ``"auto"``): ``"one_ring"`` except on closed meshes of varying
+        curvature (:func:`default_shift`; docs/heat-method.md has the
+        measurements).
 
     Attributes
     ----------
@@ -330,11 +440,13 @@ class HeatGeodesics:
     mean_edge_length : float
     boundary : str
         The boundary condition actually used.
+    shift : str
+        The shift actually used (``"source"`` or ``"one_ring"``).
     t_coef : float
         The ``t_coef`` actually used.
     default_reason : str or None
-        Which clause of the default rule chose ``t_coef`` / ``boundary``
-        (None when both were given).
+        Which clause of the default rule chose ``t_coef`` / ``boundary`` /
+        ``shift`` (None when all three were given).
     backend, heat_backend : str
         Backend requested for the Poisson step and for the heat step (the
         same, except ``"auto"`` for the heat step when ``backend="amg"``).
@@ -391,11 +503,15 @@ class HeatGeodesics:
     heat step are handled the same way.
 
     **Shift.** On every component with sources, ``phi`` is shifted by one
-    constant so that the weighted mean of ``phi - d_expected`` over the
-    source corners is 0: for vertex sources that is the mean of ``phi``
-    over the source vertices; for a point source the corners count with
-    their barycentric weights and ``d_expected`` is the straight-line
-    distance from the point to the corner (as in geometry-central).  With
+    constant. With ``shift="source"`` it makes the weighted mean of
+    ``phi - d_expected`` over the source corners 0: for vertex sources that
+    is the mean of ``phi`` over the source vertices; for a point source the
+    corners count with their barycentric weights and ``d_expected`` is the
+    straight-line distance from the point to the corner (as in
+    geometry-central). With ``shift="one_ring"`` the same mean is taken
+    over the one rings of the source corners instead, each ring vertex
+    expected at its exact distance from the source on the cone of its
+    corner, and source vertices are then set to 0.  With
     several sources ``phi`` is not exactly equal on all of them (the
     normalised field is not exactly integrable), so the shifted distance is
     slightly negative at some sources and slightly positive at others; a
@@ -419,7 +535,7 @@ class HeatGeodesics:
 
     def __init__(self, mesh, t_coef=None, boundary=None, backend="auto", *, mass="barycentric",
                  intrinsic_delaunay=None, refine=False, min_angle=25.0, max_insertions=None,
-                 max_circumradius="auto", stabilization=1.0):
+                 max_circumradius="auto", stabilization=1.0, shift=None):
         if mesh.n_faces == 0:
             raise ValueError("HeatGeodesics needs a mesh with at least one face")
         self.polygon = not mesh.is_triangle_mesh()
@@ -443,15 +559,12 @@ class HeatGeodesics:
         self.intrinsic_delaunay = bool(intrinsic_delaunay)
         auto_t = t_coef is None or (isinstance(t_coef, str) and t_coef == "auto")
         auto_bc = boundary is None or boundary == "auto"
+        auto_shift = shift is None or (isinstance(shift, str) and shift == "auto")
         self.default_reason = None
-        if auto_t or auto_bc:
-            rule_t, rule_bc, self.default_reason = default_settings(mesh, self.intrinsic_delaunay)
+        if auto_t or auto_bc or auto_shift:
+            rule_t, rule_bc, rule_shift, self.default_reason = _rule(mesh, self.intrinsic_delaunay, refine)
+            shift = rule_shift if auto_shift else shift
             t_coef = rule_t if auto_t else t_coef
-            if auto_bc and refine and rule_bc != "neumann":
-                # on the refined triangulation the averaged condition's Dirichlet half biases long
-                # thin regions (docs/heat-method.md, "Intrinsic Delaunay refinement")
-                rule_bc = "neumann"
-                self.default_reason += "; refine=True: Neumann boundary"
             boundary = rule_bc if auto_bc else boundary
         try:
             t_coef = float(t_coef)
@@ -459,6 +572,8 @@ class HeatGeodesics:
             raise ValueError(f"t_coef must be a positive number or 'auto', got {t_coef!r}") from None
         if not (np.isfinite(t_coef) and t_coef > 0):
             raise ValueError(f"t_coef must be positive and finite, got {t_coef}")
+        if not (isinstance(shift, str) and shift in SHIFTS):
+            raise ValueError(f"shift must be one of {SHIFTS} or 'auto', got {shift!r}")
         if boundary not in BOUNDARY_CONDITIONS:
             raise ValueError(f"boundary must be one of {BOUNDARY_CONDITIONS} or 'auto', got {boundary!r}")
         if backend != "auto" and not (backend in linear.BACKENDS and linear.backend_available(backend)):
@@ -466,6 +581,7 @@ class HeatGeodesics:
         self.mesh = mesh
         self.t_coef = t_coef
         self.boundary = boundary
+        self.shift = shift
         self.backend = backend
         self.heat_backend = "auto" if backend == "amg" else backend
         self.mass = check_mass_kind(mass)
@@ -771,6 +887,8 @@ class HeatGeodesics:
     def _parse(self, sources):
         """:func:`parse_sources` on the mesh; with ``refine=True`` points (on edges, in faces) are located in the refined triangles."""
         parsed = parse_sources(self.mesh, sources)
+        if self.shift == "one_ring":
+            parsed.fit = one_ring_fit(self.mesh, sources)
         if not self.refine or parsed.vertex is not None or isinstance(sources, np.ndarray):
             return parsed                                    # (an array holds vertex ids only)
         items = face_points(self.mesh, sources)
@@ -793,7 +911,7 @@ class HeatGeodesics:
             expected.append(np.linalg.norm(layout - b[k] @ layout, axis=1))
             k += 1
         return Sources(np.concatenate(verts).astype(np.int64), np.concatenate(weights), np.concatenate(expected),
-                       parsed.text)
+                       parsed.text, fit=parsed.fit)
 
     def distances(self, list_of_sources):
         """Distance fields of many independent source sets at once.

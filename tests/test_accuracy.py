@@ -19,7 +19,7 @@ from conftest import require_package
 from halfedge import operators as ops
 from halfedge import shapes
 from halfedge.solvers import HeatGeodesics
-from halfedge.solvers.heat import curvature_variation, default_settings
+from halfedge.solvers.heat import corner_turning, curvature_variation, default_settings, default_shift
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 from benchmarks import bench_accuracy as BA  # noqa: E402
@@ -96,19 +96,52 @@ def test_battery_table_renders_every_row():
 def test_default_rule_clauses():
     assert default_settings(shapes.icosphere(3))[:2] == (2.0, "neumann")          # constant curvature
     assert default_settings(shapes.torus(32, 16))[:2] == (0.8, "neumann")         # varying, closed
-    assert default_settings(shapes.grid(10, 10))[:2] == (2.0, "average")          # flat, with boundary
+    assert default_settings(shapes.grid(10, 10))[:2] == (1.4, "average")          # a flat polygon
+    assert default_settings(BA.sheared_grid(12))[:2] == (1.4, "average")          # a parallelogram
+    assert default_settings(shapes.disk(8))[:2] == (0.8, "average")               # flat, round boundary
+    assert default_settings(shapes.cylinder(24, 3, 1.0, 4.0))[:2] == (0.8, "average")   # flat, not a disk
     cap = BA.scanned_patch(500, 3, surface="cap")
-    assert default_settings(cap)[:2] == (1.0, "average")                          # varying, with boundary
+    assert default_settings(cap)[:2] == (0.8, "average")                          # varying, with boundary
     assert default_settings(shapes.torus(32, 16), intrinsic_delaunay=False)[:2] == (1.0, "neumann")
+    # the shift: at the source only on closed meshes of varying curvature (and the practical's method)
+    assert default_shift(shapes.torus(32, 16)) == "source"
+    assert default_shift(shapes.torus(32, 16), intrinsic_delaunay=False) == "source"
+    assert {default_shift(m) for m in (shapes.icosphere(3), shapes.grid(10, 10), cap)} == {"one_ring"}
+    # an isolated vertex does not change the class of the grid it sits beside
+    g = shapes.grid(10, 10)
+    lonely = he.SurfaceMesh(np.vstack([g.positions, [[3.0, 3, 3]]]), g.fv_indices())
+    assert default_settings(lonely)[:2] == (1.4, "average")
     # explicit arguments win over the rule, one at a time
     s = HeatGeodesics(shapes.grid(10, 10), t_coef=0.5)
-    assert (s.t_coef, s.boundary) == (0.5, "average")
+    assert (s.t_coef, s.boundary, s.shift) == (0.5, "average", "one_ring")
     s = HeatGeodesics(shapes.grid(10, 10), boundary="neumann")
-    assert (s.t_coef, s.boundary, s.default_reason is not None) == (2.0, "neumann", True)
-    assert HeatGeodesics(shapes.grid(10, 10), t_coef=1.0, boundary="neumann").default_reason is None
-    assert HeatGeodesics(shapes.grid(4, 4), t_coef="auto").t_coef == 2.0
+    assert (s.t_coef, s.boundary, s.default_reason is not None) == (1.4, "neumann", True)
+    s = HeatGeodesics(shapes.grid(10, 10), shift="source")
+    assert (s.t_coef, s.boundary, s.shift) == (1.4, "average", "source")
+    assert HeatGeodesics(shapes.grid(10, 10), t_coef=1.0, boundary="neumann",
+                         shift="source").default_reason is None
+    assert HeatGeodesics(shapes.grid(4, 4), t_coef="auto").t_coef == 1.4
     with pytest.raises(ValueError, match="t_coef must be a positive number or 'auto'"):
         HeatGeodesics(shapes.grid(4, 4), t_coef="fast")
+    for bad in ("ring", "One_Ring", 0, True, ["one_ring"]):
+        with pytest.raises(ValueError, match="shift must be one of"):
+            HeatGeodesics(shapes.grid(4, 4), shift=bad)
+
+
+def test_corner_turning_separates_polygons_from_round_and_ragged_boundaries():
+    """pi minus the angle sum at the boundary vertices: a polygon turns only at its corners."""
+    assert corner_turning(shapes.grid(8, 8)) == 1.0
+    assert corner_turning(BA.sliver_strip(20, 0)) == 1.0
+    assert corner_turning(shapes.disk(8)) == 0.0                                 # 2 pi spread evenly
+    assert corner_turning(shapes.cylinder(12, 3, 1.0, 2.0)) == 0.0               # no turning at all
+    assert corner_turning(shapes.icosphere(2)) == 0.0                            # closed
+    assert 0.0 < corner_turning(BA.scanned_patch(500, 3, surface="cap")) < 1.0    # ragged
+    # Gauss-Bonnet on a flat disk: the boundary turns by 2 pi in total, whatever its shape
+    for mesh in (shapes.grid(8, 8), shapes.disk(8), BA.jittered_grid(10, 0.25, 0)):
+        angles = np.asarray(ops.corner_angles(mesh))
+        sums = np.bincount(np.asarray(mesh.fv_indices()).ravel(), weights=angles.ravel(), minlength=mesh.n_vertices)
+        b = np.asarray(mesh.boundary_vertex_mask())
+        assert np.isclose((np.pi - sums[b]).sum(), 2 * np.pi, rtol=1e-9, atol=1e-9)
 
 
 def test_curvature_variation_against_gauss_bonnet_and_the_sphere():

@@ -182,9 +182,10 @@ def test_lazy_precompute_and_repr():
     solver.precompute()
     assert set(solver.factorizations) == {"heat_neumann", "heat_dirichlet", "poisson"}
     assert np.isclose(solver.t, solver.mean_edge_length ** 2, rtol=1e-15, atol=0.0)
-    # the default rule: a flat grid has constant (zero) Gaussian curvature and a boundary
+    # the default rule: a flat grid is a polygon of constant (zero) Gaussian curvature
     auto = HeatGeodesics(mesh)
-    assert (auto.t_coef, auto.boundary) == (2.0, "average") and "constant Gaussian curvature" in auto.default_reason
+    assert (auto.t_coef, auto.boundary, auto.shift) == (1.4, "average", "one_ring")
+    assert "a polygon of constant Gaussian curvature" in auto.default_reason
     assert np.isclose(HeatGeodesics(mesh, t_coef=3.0).t, 3.0 * solver.t, rtol=1e-15, atol=0.0)
     # on a closed mesh the boundary condition does not matter: one heat factorization
     closed = HeatGeodesics(he.shapes.icosphere(1), boundary="average").precompute()
@@ -281,7 +282,8 @@ def test_point_sources():
     point = b @ P[F[f]]
     d = solver.distance((f, b))
     assert rel_error(d, np.linalg.norm(P - point, axis=1)) < 0.015
-    # the shift makes the corners' distances right on average (weighted by the coordinates)
+    # shift="source" makes the corners' distances right on average (weighted by the coordinates)
+    d = HeatGeodesics(mesh, shift="source").distance((f, b))
     corner_error = d[F[f]] - np.linalg.norm(P[F[f]] - point, axis=1)
     assert abs(b @ corner_error) < 1e-12
 
@@ -493,7 +495,8 @@ def test_intrinsic_delaunay_agrees_with_potpourri3d_robust(make, request):
     1.3e-5 (disk) .. 2.2e-4 (sheared grid) of the maximum; the rest is potpourri3d's L + 1e-6 I."""
     pp3d = require_package("potpourri3d")
     mesh = request.getfixturevalue(make) if isinstance(make, str) else make()
-    ours = HeatGeodesics(mesh, t_coef=1.0, boundary="neumann", intrinsic_delaunay=True)   # potpourri3d's settings
+    ours = HeatGeodesics(mesh, t_coef=1.0, boundary="neumann", intrinsic_delaunay=True,   # potpourri3d's settings
+                         shift="source")
     theirs = pp3d.MeshHeatMethodDistanceSolver(*arrays(mesh))
     for s in (0, mesh.n_vertices // 2):
         d, ref = ours.distance(s), theirs.compute_distance(s)
@@ -516,7 +519,7 @@ def test_intrinsic_delaunay_not_worse_on_random_flat_disks(mesh):
 
 def test_intrinsic_solver_reuses_factorizations_and_keeps_x_on_its_triangles():
     mesh = he.shapes.icosphere(3)
-    solver = HeatGeodesics(mesh, t_coef=1.0, intrinsic_delaunay=True)
+    solver = HeatGeodesics(mesh, t_coef=1.0, intrinsic_delaunay=True, shift="source")
     d = solver.distance(0)
     first = dict(solver.factorizations)
     solver.distance(7)
@@ -702,3 +705,83 @@ def test_heat_and_poisson_systems_share_one_pattern():
         np.testing.assert_array_equal(D[~fixed][:, ~fixed], H.toarray()[~fixed][:, ~fixed])
         assert np.all(np.diag(D)[fixed] == np.diag(H.toarray())[~fixed].mean())
     assert (ops.cotan_laplacian(he.shapes.grid(6, 5)).tocsr().data == 0).any()   # the zeros are there to keep
+
+
+# ------------------------------------------------------------------ shift="one_ring"
+def _exact_flat(mesh, points):
+    P = np.asarray(mesh.positions)
+    return np.min([np.linalg.norm(P - q, axis=1) for q in points], axis=0)
+
+
+@pytest.mark.parametrize("mesh_name", ["grid", "jittered", "boundary corner"])
+def test_one_ring_fit_returns_an_exact_field_unchanged(mesh_name):
+    """An identity the fit never uses: exact distances plus any constant, shifted, are the exact distances
+    again (vertex, edge and face sources, mixed sets). On a flat mesh the cone distance of every ring vertex
+    is the straight line, so this holds to rounding."""
+    from halfedge.solvers._heat_engine import one_ring_fit, parse_sources, shift_to_sources  # the fit alone
+    rng = np.random.default_rng(3)
+    mesh = he.shapes.grid(8, 8)
+    if mesh_name == "jittered":
+        P = np.array(mesh.positions)
+        inner = ~np.asarray(mesh.boundary_vertex_mask())
+        P[inner, :2] += rng.uniform(-0.02, 0.02, (inner.sum(), 2))
+        mesh = mesh.with_positions(P)
+    P, fv, ev = np.asarray(mesh.positions), np.asarray(mesh.fv_indices()), np.asarray(mesh.ev_indices())
+    corner = 0 if mesh_name == "boundary corner" else 40
+    face = int(np.flatnonzero((fv == 40).any(1))[0])
+    cases = {corner: [P[corner]], (50, 0.3): [0.7 * P[ev[50, 0]] + 0.3 * P[ev[50, 1]]],
+             (face, (0.2, 0.3, 0.5)): [np.array([0.2, 0.3, 0.5]) @ P[fv[face]]]}
+    cases[(corner, (face, (0.2, 0.3, 0.5)))] = cases[corner] + cases[(face, (0.2, 0.3, 0.5))]
+    for src, points in cases.items():
+        src = list(src) if isinstance(src, tuple) and isinstance(src[1], tuple) and len(src[1]) == 2 else src
+        exact = _exact_flat(mesh, points)
+        parsed = parse_sources(mesh, src)
+        parsed.fit = one_ring_fit(mesh, src)
+        for n_components, labels in ((1, np.zeros(mesh.n_vertices, int)), (2, np.zeros(mesh.n_vertices, int))):
+            phi = (exact + rng.uniform(-5, 5))[:, None].copy()
+            out = shift_to_sources(phi, [parsed], labels, n_components)[:, 0]
+            np.testing.assert_allclose(out, exact, rtol=0.0, atol=1e-12)
+    # the same in a batch of fields (the vectorized path)
+    srcs = [40, (50, 0.3), [40, 41]]
+    parsed = [parse_sources(mesh, s) for s in srcs]
+    for p, s in zip(parsed, srcs):
+        p.fit = one_ring_fit(mesh, s)
+    exact = np.stack([_exact_flat(mesh, [P[40]]), _exact_flat(mesh, [0.7 * P[ev[50, 0]] + 0.3 * P[ev[50, 1]]]),
+                      _exact_flat(mesh, [P[40], P[41]])], axis=1)
+    out = shift_to_sources(exact + np.array([1.0, -2.0, 3.5]), parsed, np.zeros(mesh.n_vertices, int), 1)
+    np.testing.assert_allclose(out, exact, rtol=0.0, atol=1e-12)
+
+
+def test_one_ring_distance_is_continuous_in_the_source_point():
+    """A face point moving onto a vertex gives that vertex's field (its own value, 0, aside), on the
+    intrinsic and on the refined triangulation."""
+    mesh = he.shapes.icosphere(2)
+    f = int(np.flatnonzero(np.asarray(mesh.fv_indices())[:, 0] == 5)[0])
+    for solver in (HeatGeodesics(mesh, shift="one_ring"), HeatGeodesics(mesh, shift="one_ring", refine=True,
+                                                                      max_circumradius=0.3)):
+        at_vertex = solver.distance(5)
+        assert at_vertex[5] == 0.0
+        for eps in (1e-3, 1e-6):
+            near = solver.distance((f, (1 - eps, eps / 2, eps / 2)))
+            others = np.arange(mesh.n_vertices) != 5
+            assert np.abs(near - at_vertex)[others].max() < 20 * eps * at_vertex.max()
+        # exactly at the vertex, as a face point and as an edge point: the vertex source itself
+        np.testing.assert_allclose(solver.distance((f, (1.0, 0.0, 0.0))), at_vertex, rtol=0.0, atol=1e-12)
+
+
+def test_one_ring_shift_is_more_accurate_where_the_rule_takes_it():
+    """Measured against exact distances (Euclidean on flat meshes, whose straight segments stay inside):
+    the ring fit removes the apex offset of the Poisson step, so it beats the source shift on flat
+    sheets and random spheres at the rule's t_coef (battery: 0.27x against 0.76x on a random sphere)."""
+    rng = np.random.default_rng(0)
+    mesh = he.shapes.grid(30, 30)
+    P = np.array(mesh.positions)
+    inner = ~np.asarray(mesh.boundary_vertex_mask())
+    P[inner, :2] += rng.uniform(-0.25, 0.25, (inner.sum(), 2)) / 30
+    mesh = mesh.with_positions(P)
+    sources = [int(v) for v in rng.choice(np.flatnonzero(inner), 5, replace=False)]
+    errors = {}
+    for shift in ("source", "one_ring"):
+        solver = HeatGeodesics(mesh, shift=shift)
+        errors[shift] = np.mean([rel_error(solver.distance(s), euclidean(mesh, s)) for s in sources])
+    assert errors["one_ring"] < 0.8 * errors["source"], errors

@@ -331,24 +331,28 @@ def test_edge_sources_on_the_refined_triangulation():
 
 
 def test_refine_follows_the_default_rule():
-    """refine=True takes t_coef from default_settings (h from the refined edges) and a Neumann boundary."""
-    from halfedge.solvers.heat import default_settings
-    for mesh in (sliver_grid(), hull_sphere(100, 5), he.shapes.torus(60, 5)):
+    """refine=True takes the default rule (h from the refined edges), with t_coef 4 where the curvature is constant."""
+    from halfedge.solvers.heat import REFINED_CONSTANT_CURVATURE_T_COEF, default_settings, default_shift
+    for mesh, constant in ((sliver_grid(), True), (hull_sphere(100, 5), True), (he.shapes.torus(60, 5), False)):
         solver = HeatGeodesics(mesh, refine=True)
         t_coef, boundary, reason = default_settings(mesh)
-        assert (solver.t_coef, solver.boundary) == (t_coef, "neumann")
-        assert solver.default_reason == (reason if boundary == "neumann" else reason + "; refine=True: Neumann boundary")
-        assert solver.t == pytest.approx(t_coef * solver.intrinsic.mean_edge_length() ** 2, rel=1e-12, abs=0.0)
-    assert default_settings(sliver_grid())[1] == "average"         # the rule differs there: the clause is tested
-    solver = HeatGeodesics(sliver_grid(), refine=True, t_coef=0.5, boundary="average")
-    assert (solver.t_coef, solver.boundary, solver.default_reason) == (0.5, "average", None)
+        assert solver.boundary == boundary and solver.shift == default_shift(mesh)
+        if constant:
+            assert solver.t_coef == REFINED_CONSTANT_CURVATURE_T_COEF == 4.0
+            assert solver.default_reason.startswith("refine=True, constant Gaussian curvature")
+        else:
+            assert (solver.t_coef, solver.default_reason) == (t_coef, reason)
+        assert solver.t == pytest.approx(solver.t_coef * solver.intrinsic.mean_edge_length() ** 2, rel=1e-12, abs=0.0)
+    assert default_settings(sliver_grid())[:2] == (1.4, "average")  # the unrefined rule differs there
+    solver = HeatGeodesics(sliver_grid(), refine=True, t_coef=0.5, boundary="neumann", shift="source")
+    assert (solver.t_coef, solver.boundary, solver.default_reason) == (0.5, "neumann", None)
 
 
 def test_refine_without_insertions_equals_the_intrinsic_delaunay_method():
     mesh = he.shapes.icosphere(2)
-    a = HeatGeodesics(mesh, refine=True, max_circumradius=None)
+    a = HeatGeodesics(mesh, refine=True, max_circumradius=None, t_coef=2.0)
     assert a.intrinsic.n_insertions == 0
-    b = HeatGeodesics(mesh)
+    b = HeatGeodesics(mesh, t_coef=2.0)
     np.testing.assert_allclose(a.distance(0), b.distance(0), rtol=1e-9, atol=1e-12)
 
 
