@@ -785,3 +785,22 @@ def test_one_ring_shift_is_more_accurate_where_the_rule_takes_it():
         solver = HeatGeodesics(mesh, shift=shift)
         errors[shift] = np.mean([rel_error(solver.distance(s), euclidean(mesh, s)) for s in sources])
     assert errors["one_ring"] < 0.8 * errors["source"], errors
+
+
+def test_one_ring_fit_on_a_polygon_mesh():
+    """The fit walks polygon fans too (corner angles between consecutive ring edges): on a flat quad grid
+    exact distances plus a constant come back exact, and the solver runs with shift="one_ring"."""
+    from halfedge.solvers._heat_engine import one_ring_fit, parse_sources, shift_to_sources  # the fit alone
+    V = np.array([[i, j, 0.0] for j in range(6) for i in range(6)], float)
+    quads = he.SurfaceMesh(V, [[j * 6 + i, j * 6 + i + 1, (j + 1) * 6 + i + 1, (j + 1) * 6 + i]
+                               for j in range(5) for i in range(5)])
+    ev = np.asarray(quads.ev_indices())
+    edge_point = 0.7 * V[ev[20, 0]] + 0.3 * V[ev[20, 1]]
+    for src, points in ((14, [V[14]]), ((20, 0.3), [edge_point]), ([14, (20, 0.3)], [V[14], edge_point])):
+        exact = _exact_flat(quads, points)
+        parsed = parse_sources(quads, src)
+        parsed.fit = one_ring_fit(quads, src)
+        out = shift_to_sources((exact + 2.0)[:, None].copy(), [parsed], np.zeros(36, int), 1)[:, 0]
+        np.testing.assert_allclose(out, exact, rtol=0.0, atol=1e-12)
+    d = HeatGeodesics(quads, shift="one_ring").distance(14)
+    assert d[14] == 0.0 and rel_error(d, _exact_flat(quads, [V[14]])) < 0.07     # source shift: 0.058
