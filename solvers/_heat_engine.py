@@ -39,7 +39,7 @@ __all__ = [
     "HeatUnderflowWarning", "HeatUnderflowError", "HeatOperators", "mesh_operators", "intrinsic_operators",
     "decouple", "fortran_copy", "Workspace", "batch_width", "store_fields", "Sources", "parse_sources", "source_points", "face_points",
     "heat_rhs", "clear_rhs", "unit_rescaled", "lost_heat", "patch_underflow", "shift_to_sources",
-    "vertex_fan", "cone_distance", "one_ring_fit", "SHIFTS",
+    "vertex_fan", "cone_distance", "one_ring_fit", "ring_table", "vertex_ring_fit", "SHIFTS",
     "negative_heat", "negative_distance", "Report",
 ]
 
@@ -760,6 +760,39 @@ def _fan_entries(mesh, P, k, weight, r=0.0, toward=None, in_face=None, point=Non
     return tips, expected, np.full(tips.size, weight / tips.size)
 
 
+def ring_table(mesh):
+    """Every vertex's one ring at once, for :func:`vertex_ring_fit`: (indptr, ring, lengths).
+
+    ``ring[indptr[v]:indptr[v + 1]]`` are the neighbours of ``v`` (in no
+    particular order) and ``lengths`` the edge lengths to them, built from
+    the edges in numpy (one stable sort by the first end).
+    """
+    ev = np.asarray(mesh.ev_indices(), dtype=np.int64)
+    P = np.asarray(mesh.positions, dtype=float)
+    d = P[ev[:, 1]] - P[ev[:, 0]]
+    length = np.sqrt(np.einsum("ij,ij->i", d, d))
+    first = np.concatenate([ev[:, 0], ev[:, 1]])
+    order = np.argsort(first, kind="stable")
+    ring = np.concatenate([ev[:, 1], ev[:, 0]])[order]
+    indptr = np.zeros(mesh.n_vertices + 1, dtype=np.int64)
+    np.cumsum(np.bincount(first, minlength=mesh.n_vertices), out=indptr[1:])
+    return indptr, ring, np.concatenate([length, length])[order]
+
+
+def vertex_ring_fit(table, v):
+    """:func:`one_ring_fit` of one source vertex from a :func:`ring_table`: (ring, None, lengths, [v]).
+
+    ``None`` weights mean equal ones (the plain mean over the ring); an
+    isolated vertex is fit on itself.
+    """
+    indptr, ring, lengths = table
+    a, b = indptr[v], indptr[v + 1]
+    zeros = np.array([v], dtype=np.int64)
+    if a == b:
+        return zeros, None, np.zeros(1), zeros
+    return ring[a:b], None, lengths[a:b], zeros
+
+
 def one_ring_fit(mesh, sources):
     """Where and to what the distance's constant is fit with ``shift="one_ring"``: (verts, weights, expected).
 
@@ -990,6 +1023,12 @@ def shift_to_sources(phi, parsed, labels, n_components):
     one component.
     """
     k = phi.shape[1]
+    if n_components == 1 and k == 1 and parsed[0].fit is not None and parsed[0].fit[1] is None:
+        verts, _, expected, zeros = parsed[0].fit                # one vertex's ring (the common query)
+        column = phi[:, 0]
+        column -= (column.take(verts).sum() - expected.sum()) / verts.size
+        column[zeros] = 0.0                                       # the exact value at a source vertex
+        return phi
     if n_components == 1 and all(s.vertex is not None and s.fit is None for s in parsed):
         # one vertex per source set (weight 1, expected 0): the general formula below gives this value
         phi -= phi[parsed[0].vertex, 0] if k == 1 else phi[[s.vertex for s in parsed], np.arange(k)]
@@ -998,14 +1037,17 @@ def shift_to_sources(phi, parsed, labels, n_components):
         fits = [s.fit if s.fit is not None else (s.verts, s.weights, s.expected, s.verts[:0]) for s in parsed]
         if k == 1:
             verts, weights, expected, zeros = fits[0]
-            phi -= (weights @ (phi[verts, 0] - expected)) / weights.sum()
+            if weights is None:                                 # equal weights: the mean over the ring
+                phi -= (phi[verts, 0].sum() - expected.sum()) / verts.size
+            else:
+                phi -= (weights @ (phi[verts, 0] - expected)) / weights.sum()
             phi[zeros, 0] = 0.0                                 # the exact value at a source vertex
             return phi
         # all fields at once: one gather and two bincounts instead of a loop of small products
         sizes = np.array([f[0].size for f in fits])
         cols = np.repeat(np.arange(k), sizes)
         verts = np.concatenate([f[0] for f in fits])
-        weights = np.concatenate([f[1] for f in fits])
+        weights = np.concatenate([np.full(f[0].size, 1.0 / f[0].size) if f[1] is None else f[1] for f in fits])
         misfit = weights * (phi[verts, cols] - np.concatenate([f[2] for f in fits]))
         phi -= np.bincount(cols, misfit, k) / np.bincount(cols, weights, k)
         zeros = np.concatenate([f[3] for f in fits])
@@ -1016,6 +1058,8 @@ def shift_to_sources(phi, parsed, labels, n_components):
     wsum = np.zeros((n_components, k))
     for j, s in enumerate(parsed):
         verts, weights, expected = s.fit[:3] if s.fit is not None else (s.verts, s.weights, s.expected)
+        if weights is None:
+            weights = np.full(verts.size, 1.0 / verts.size)
         c = labels[verts]
         np.add.at(shift[:, j], c, weights * (phi[verts, j] - expected))
         np.add.at(wsum[:, j], c, weights)

@@ -57,6 +57,8 @@ from ._heat_engine import (
     negative_heat,
     one_ring_fit,
     parse_sources,
+    ring_table,
+    vertex_ring_fit,
     patch_underflow,
     polygon_operators,
     SHIFTS,
@@ -618,6 +620,7 @@ class HeatGeodesics:
         self.factorizations = {}
         self._for_many_queries = False      # set by precompute(): see the class's ``backend``
         self._ops = None                                   # the matrices, built on first use
+        self._rings = None                                 # the one rings of shift="one_ring", likewise
         self._labels = np.asarray(mesh.connected_components())
         self._n_components = int(self._labels.max()) + 1
         self._isolated = np.asarray(mesh.vertex_halfedge) < 0
@@ -658,7 +661,15 @@ class HeatGeodesics:
             self._factor("poisson")
         finally:
             self._for_many_queries = False
+        if self.shift == "one_ring":
+            self._ring_table()
         return self
+
+    def _ring_table(self):
+        """The input mesh's one rings for ``shift="one_ring"`` (:func:`ring_table`), built on first use."""
+        if self._rings is None:
+            self._rings = ring_table(self.mesh)
+        return self._rings
 
     def _operators(self):
         """L, M, the in-plane gradient G (2F, V) and ``-div / 2`` (V, 2F): a HeatOperators, made once."""
@@ -888,7 +899,10 @@ class HeatGeodesics:
         """:func:`parse_sources` on the mesh; with ``refine=True`` points (on edges, in faces) are located in the refined triangles."""
         parsed = parse_sources(self.mesh, sources)
         if self.shift == "one_ring":
-            parsed.fit = one_ring_fit(self.mesh, sources)
+            if parsed.vertex is not None:                    # one vertex: slices of the ring table
+                parsed.fit = vertex_ring_fit(self._ring_table(), parsed.vertex)
+            else:
+                parsed.fit = one_ring_fit(self.mesh, sources)
         if not self.refine or parsed.vertex is not None or isinstance(sources, np.ndarray):
             return parsed                                    # (an array holds vertex ids only)
         items = face_points(self.mesh, sources)
