@@ -821,8 +821,10 @@ def one_ring_fit(mesh, sources):
     Parameters
     ----------
     mesh : SurfaceMesh
-    sources :
-        What :func:`parse_sources` accepts (validated by it).
+        The input mesh (triangles or polygons; face points need triangles).
+    sources : int, sequence, (edge, t) or (face, barycentric) pair
+        A source set as :meth:`HeatGeodesics.distance` takes it, checked by
+        :func:`parse_sources`.
 
     Returns
     -------
