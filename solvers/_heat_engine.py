@@ -1049,7 +1049,10 @@ def shift_to_sources(phi, parsed, labels, n_components):
         sizes = np.array([f[0].size for f in fits])
         cols = np.repeat(np.arange(k), sizes)
         verts = np.concatenate([f[0] for f in fits])
-        weights = np.concatenate([np.full(f[0].size, 1.0 / f[0].size) if f[1] is None else f[1] for f in fits])
+        if all(f[1] is None for f in fits):                     # vertex sources: equal weights per ring
+            weights = np.repeat(1.0 / sizes, sizes)
+        else:
+            weights = np.concatenate([np.full(f[0].size, 1.0 / f[0].size) if f[1] is None else f[1] for f in fits])
         misfit = weights * (phi[verts, cols] - np.concatenate([f[2] for f in fits]))
         phi -= np.bincount(cols, misfit, k) / np.bincount(cols, weights, k)
         zeros = np.concatenate([f[3] for f in fits])
