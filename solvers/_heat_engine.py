@@ -794,7 +794,7 @@ def vertex_ring_fit(table, v):
 
 
 def one_ring_fit(mesh, sources):
-    """Where and to what the distance's constant is fit with ``shift="one_ring"``: (verts, weights, expected).
+    """Where and to what the distance's constant is fit with ``shift="one_ring"``: (verts, weights, expected, zeros).
 
     The Poisson step's solution is a cone at a source vertex, and a linear
     element cannot carry a cone's apex: its value there is off by a fraction
